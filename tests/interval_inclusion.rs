@@ -8,8 +8,8 @@
 use gtrack::exact::{RMat, Rational};
 use gtrack::interval::{
     atan2_box, contains_rational, contains_rational_interval, expm_enclosure, from_rational,
-    hypot_box, phi_k, point, sampled_data_matrices, ExpmError, ExpmMethod, Heading, IMat, Interval,
-    SMat,
+    hypot_box, phi_k, point, sampled_data_matrices, Ends, ExpmError, ExpmMethod, Heading, IMat,
+    Interval, SMat, SparseMat,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -879,4 +879,98 @@ fn sampled_data_rejects_bad_input() {
     let unbounded = IMat::from_vec(1, 1, vec![Interval::ENTIRE]);
     assert!(expm_enclosure(&unbounded).is_err());
     assert!(expm_enclosure(&IMat::from_vec(1, 1, vec![Interval::EMPTY])).is_err());
+}
+
+// ---------------------------------------------------------------------------------------------
+// The observer's fast kernel (src/interval/fast.rs, proofs/fast-kernel.md)
+// ---------------------------------------------------------------------------------------------
+
+/// Like [`interval`], with the structured entries the kernel special-cases (0, 1, −1).
+fn structured_interval(range: f64) -> impl Strategy<Value = Interval> {
+    prop_oneof![
+        4 => interval(range),
+        1 => Just(point(0.0)),
+        1 => Just(point(1.0)),
+        1 => Just(point(-1.0)),
+    ]
+}
+
+fn structured_mat(rows: usize, cols: usize, range: f64) -> impl Strategy<Value = BoxMat> {
+    proptest::collection::vec((structured_interval(range), unit()), rows * cols).prop_map(
+        move |v| {
+            let data: Vec<Interval> = v.iter().map(|(x, _)| *x).collect();
+            let pts: Vec<Rational> = v.iter().map(|(x, t)| lerp(*x, t)).collect();
+            BoxMat {
+                imat: IMat::from_vec(rows, cols, data),
+                point: RMat::from_rows(pts.chunks(cols).map(<[Rational]>::to_vec).collect())
+                    .unwrap(),
+            }
+        },
+    )
+}
+
+fn ends(x: &[Interval]) -> Vec<Ends> {
+    x.iter().map(|v| Ends::of(*v)).collect()
+}
+
+fn assert_ends_contain(enc: &[Ends], truth: &[Rational], what: &str) -> Result<(), TestCaseError> {
+    let iv: Vec<Interval> = enc.iter().map(|e| e.to_interval()).collect();
+    assert_contains_vec(&iv, truth, what)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(CASES))]
+
+    /// SparseMat products enclose A x and o + A x for A ∈ [A], x ∈ [x], o ∈ [o], with zeros,
+    /// ones and minus ones among the entries; each end is within a few ulps of inari's.
+    #[test]
+    fn sparse_mul_vec_encloses((a, (x, xs), (o, os)) in (1..=4usize, 1..=4usize)
+        .prop_flat_map(|(r, c)| (structured_mat(r, c, 8.0), box_vec(c, 8.0), box_vec(r, 8.0)))) {
+        let sm = SparseMat::compile(&a.imat).expect("bounded entries");
+        let truth = a.point.mul(&RMat::column(xs)).unwrap();
+        let mut out = vec![Ends::point(f64::NAN); a.imat.rows()];
+        sm.mul_vec_into(&ends(&x), &mut out);
+        assert_ends_contain(&out, truth.as_slice(), "SparseMat::mul_vec_into")?;
+        let tight = a.imat.mul_vec(&x);
+        for (e, t) in out.iter().zip(&tight) {
+            let slack = 8.0 * (ulp(t.inf()) + ulp(t.sup())) + 1e-300;
+            prop_assert!(e.lo >= t.inf() - slack && e.hi <= t.sup() + slack,
+                "{:?} much wider than inari's {:?}", e, t);
+        }
+        let mut acc = ends(&o);
+        sm.mul_vec_add_into(&ends(&x), &mut acc);
+        let shifted = truth.add(&RMat::column(os)).unwrap();
+        assert_ends_contain(&acc, shifted.as_slice(), "SparseMat::mul_vec_add_into")?;
+    }
+
+    /// Ends::add, sub and scale_from_zero enclose x + y, x − y and t·x, t ∈ [0, h].
+    #[test]
+    fn ends_ops_enclose(x in interval(1e6), y in interval(1e-6), tx in unit(), ty in unit(),
+                        h in 0.0f64..2.0, th in unit()) {
+        let (xs, ys) = (lerp(x, &tx), lerp(y, &ty));
+        let (ex, ey) = (Ends::of(x), Ends::of(y));
+        let sum = Rational::from(&xs + &ys);
+        let diff = Rational::from(&xs - &ys);
+        let t = exact(h) * th;
+        let scaled = Rational::from(&t * &xs);
+        assert_ends_contain(&[ex + ey, ex - ey, ex.scale_from_zero(h)],
+            &[sum, diff, scaled], "Ends ops")?;
+    }
+}
+
+/// Overflow leaves an unbounded but valid end; the subset test and conversion stay sound.
+#[test]
+fn sparse_kernel_overflow_is_unbounded_not_wrong() {
+    let m = IMat::from_f64_rows(&[vec![1e300, -1e300]]);
+    let sm = SparseMat::compile(&m).unwrap();
+    let x = [Ends { lo: 1e10, hi: 2e10 }, Ends { lo: -1.0, hi: 1.0 }];
+    let mut out = [Ends::point(0.0)];
+    sm.mul_vec_into(&x, &mut out);
+    assert_eq!(out[0].hi, f64::INFINITY);
+    // The exact lower end (≈ 1e310) is above every float: the best lower end is large and finite.
+    assert!(out[0].lo > 1e307);
+    assert!(!out[0].is_finite());
+    assert!(out[0].to_interval().sup().is_infinite());
+    // An unbounded entry cannot be compiled.
+    assert!(SparseMat::compile(&IMat::from_vec(1, 1, vec![Interval::ENTIRE])).is_none());
 }

@@ -363,3 +363,49 @@ fn run_matches_repeated_steps_and_checks_lengths() {
     assert_eq!(env[50], last);
     assert!(o.run(&s.initial, &ys, &vs[..3], &ds).is_err());
 }
+
+/// The fast kernel of `step` and the all-inari `step_inari` compute the same enclosure up to
+/// rounding: over 3000 steps with moving inputs the ends stay within 1e−9 relative of each other
+/// (both are sound; they differ only in one-ulp roundings, `proofs/fast-kernel.md`).
+#[test]
+fn fast_step_agrees_with_inari_step() {
+    let s = spec(PAPER_X);
+    let (l, g) = (s.l.clone().unwrap(), s.g.clone().unwrap());
+    let mx = ObserverMatrices {
+        a: &s.a,
+        b: &s.b,
+        c: &s.c,
+        l: &l,
+        g: &g,
+        h: &s.sample_period,
+        noise: &s.noise,
+    };
+    let mut fast = SampledObserver::new(&mx).unwrap();
+    let mut slow = SampledObserver::new(&mx).unwrap();
+    let (mut sf, mut ss) = (
+        fast.initial_state(&s.initial),
+        slow.initial_state(&s.initial),
+    );
+    let mut worst = 0.0f64;
+    for k in 0..3000 {
+        let t = k as f64 * 1e-3;
+        let y = [(3.0 * t).sin() + 0.05 * (40.0 * t).cos()];
+        let v = [2.0 * (2.0 * t).cos()];
+        let d = [from_rational(&q("-1/3")).convex_hull(from_rational(&q("1/2")))];
+        fast.step(&mut sf, &y, &v, &d).unwrap();
+        slow.step_inari(&mut ss, &y, &v, &d).unwrap();
+        for (a, b) in sf.z.iter().zip(&ss.z) {
+            let scale = 1.0 + a.mag();
+            worst = worst
+                .max((a.inf() - b.inf()).abs() / scale)
+                .max((a.sup() - b.sup()).abs() / scale);
+        }
+    }
+    println!("fast vs inari step: worst relative end difference {worst:.3e}");
+    assert!(worst < 1e-9, "{worst:e}");
+    assert!(sf
+        .z
+        .iter()
+        .zip(&ss.z)
+        .all(|(a, b)| a != &Interval::ENTIRE && b.wid() > 0.0));
+}

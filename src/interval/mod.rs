@@ -8,6 +8,7 @@
 mod angle;
 mod convert;
 mod expm;
+mod fast;
 mod matrix;
 
 pub use angle::{atan2_box, hypot_box, to_degrees, Heading};
@@ -17,5 +18,6 @@ pub use convert::{
 pub use expm::{
     expm_enclosure, phi_k, sampled_data_matrices, ExpmError, ExpmMethod, SampledDataMatrices,
 };
+pub use fast::{Ends, SparseMat};
 pub use inari::Interval;
 pub use matrix::{inf_vec, sign_split_f64, sup_vec, IMat, SMat, SVec};

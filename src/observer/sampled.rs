@@ -22,7 +22,9 @@
 use super::design::Design;
 use super::spec::RBox;
 use crate::exact::{RMat, Rational};
-use crate::interval::{from_rational, point, sampled_data_matrices, IMat, Interval};
+use crate::interval::{
+    from_rational, point, sampled_data_matrices, Ends, IMat, Interval, SparseMat,
+};
 use thiserror::Error;
 
 /// Why an observer could not be built or stepped.
@@ -70,6 +72,186 @@ pub struct SampledObserver {
     gamma1: IMat,
     noise: Vec<Interval>,
     ws: Workspace,
+    /// The same step compiled for the fast kernel (`None` if a matrix has an unbounded entry).
+    fast: Option<Box<FastStep>>,
+}
+
+/// The step's matrices compiled to [`SparseMat`] and its workspace on [`Ends`]
+/// (`proofs/fast-kernel.md`): the same formulas as the inari path, one rounding per term.
+#[derive(Clone, Debug)]
+struct FastStep {
+    a: SparseMat,
+    b: SparseMat,
+    ca: SparseMat,
+    cb: SparseMat,
+    r: SparseMat,
+    gl: SparseMat,
+    gb: SparseMat,
+    phi: SparseMat,
+    gamma0: SparseMat,
+    gamma1: SparseMat,
+    noise: Vec<Ends>,
+    /// Upper end of the enclosure of h (the step's time interval is [0, h] ⊆ [0, h_sup]).
+    h_sup: f64,
+    z: Vec<Ends>,
+    sk: Vec<Ends>,
+    s: Vec<Ends>,
+    s_next: Vec<Ends>,
+    f: Vec<Ends>,
+    bu: Vec<Ends>,
+    u: Vec<Ends>,
+    ymeas: Vec<Ends>,
+    xdot: Vec<Ends>,
+    abox: Vec<Ends>,
+    bbox: Vec<Ends>,
+    znew: Vec<Ends>,
+}
+
+impl FastStep {
+    fn compile(o: &SampledObserver) -> Option<Self> {
+        let (n, m, p) = (o.n, o.m, o.p);
+        let noise: Vec<Ends> = o.noise.iter().map(|x| Ends::of(*x)).collect();
+        if !noise.iter().all(|e| e.is_finite()) || !o.h.sup().is_finite() {
+            return None;
+        }
+        let z = |k: usize| vec![Ends::point(0.0); k];
+        Some(FastStep {
+            a: SparseMat::compile(&o.a)?,
+            b: SparseMat::compile(&o.b)?,
+            ca: SparseMat::compile(&o.ca)?,
+            cb: SparseMat::compile(&o.cb)?,
+            r: SparseMat::compile(&o.r)?,
+            gl: SparseMat::compile(&o.gl)?,
+            gb: SparseMat::compile(&o.gb)?,
+            phi: SparseMat::compile(&o.phi)?,
+            gamma0: SparseMat::compile(&o.gamma0)?,
+            gamma1: SparseMat::compile(&o.gamma1)?,
+            noise,
+            h_sup: o.h.sup(),
+            z: z(n),
+            sk: z(n),
+            s: z(n),
+            s_next: z(n),
+            f: z(n),
+            bu: z(n),
+            u: z(m),
+            ymeas: z(p),
+            xdot: z(p),
+            abox: z(n),
+            bbox: z(n),
+            znew: z(n),
+        })
+    }
+
+    /// The step of [`SampledObserver::step`] on finite inputs; `false` (state untouched) if an
+    /// input is not finite, no a-priori enclosure was found or a result end is not finite, so
+    /// that the caller can take the inari path.
+    fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
+        for (e, x) in self.z.iter_mut().zip(z.iter()) {
+            *e = Ends::of(*x);
+        }
+        for ((u, vi), d) in self.u.iter_mut().zip(v).zip(delta) {
+            *u = Ends::point(*vi) + Ends::of(*d);
+        }
+        let inputs_finite =
+            self.z.iter().chain(&self.u).all(|e| e.is_finite()) && y.iter().all(|x| x.is_finite());
+        if !inputs_finite {
+            return false;
+        }
+        self.r.mul_vec_into(&self.z, &mut self.sk);
+        self.b.mul_vec_into(&self.u, &mut self.bu);
+        if !self.picard() {
+            return false;
+        }
+        self.ca.mul_vec_into(&self.s, &mut self.xdot);
+        self.cb.mul_vec_add_into(&self.u, &mut self.xdot);
+        for ((ym, yi), eta) in self.ymeas.iter_mut().zip(y).zip(&self.noise) {
+            *ym = Ends::point(*yi) - *eta;
+        }
+        self.gl.mul_vec_into(&self.ymeas, &mut self.abox);
+        self.gb.mul_vec_add_into(&self.u, &mut self.abox);
+        self.gl.mul_vec_into(&self.xdot, &mut self.bbox);
+        self.phi.mul_vec_into(&self.z, &mut self.znew);
+        self.gamma0.mul_vec_add_into(&self.abox, &mut self.znew);
+        self.gamma1.mul_vec_add_into(&self.bbox, &mut self.znew);
+        if !self.znew.iter().all(|e| e.is_finite()) {
+            return false;
+        }
+        for (x, e) in z.iter_mut().zip(&self.znew) {
+            *x = e.to_interval();
+        }
+        true
+    }
+
+    /// Ends of the σ envelope R·[Z] (finite Z only; `false` otherwise). Small n: on the stack.
+    fn sigma_bounds(&self, z: &[Interval], lo: &mut [f64], hi: &mut [f64]) -> bool {
+        const SMALL: usize = 8;
+        let n = z.len();
+        if n > SMALL {
+            return false;
+        }
+        let mut ze = [Ends::point(0.0); SMALL];
+        let mut out = [Ends::point(0.0); SMALL];
+        for (e, x) in ze.iter_mut().zip(z) {
+            *e = Ends::of(*x);
+            if !e.is_finite() {
+                return false;
+            }
+        }
+        self.r.mul_vec_into(&ze[..n], &mut out[..n]);
+        for (i, e) in out[..n].iter().enumerate() {
+            lo[i] = e.lo;
+            hi[i] = e.hi;
+        }
+        true
+    }
+
+    /// [`picard`] on [`Ends`]: finds S with S_k + [0, h]·(A S + BU) ⊆ S and leaves
+    /// S_k + [0, h]·(A S + BU) in `self.s`.
+    fn picard(&mut self) -> bool {
+        let FastStep {
+            a,
+            sk,
+            bu,
+            s,
+            s_next,
+            f,
+            h_sup,
+            ..
+        } = self;
+        let h = *h_sup;
+        let eval = |x: &[Ends], f: &mut [Ends], out: &mut [Ends]| {
+            a.mul_vec_into(x, f);
+            for ((o, fi), (ski, bui)) in out.iter_mut().zip(f.iter()).zip(sk.iter().zip(bu.iter()))
+            {
+                *o = *ski + (*fi + *bui).scale_from_zero(h);
+            }
+        };
+        eval(sk, f, s);
+        for _ in 0..12 {
+            for x in s.iter_mut() {
+                *x = inflate(*x);
+            }
+            eval(s, f, s_next);
+            let done = s_next.iter().zip(s.iter()).all(|(n, o)| n.subset(*o));
+            s.copy_from_slice(s_next);
+            if done {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// The Picard candidate's inflation S ← S + (0.1·rad(S) + tiny)·[−1, 1]. Any inflation is
+/// sound: only the verified inclusion of the next iterate matters.
+#[inline]
+fn inflate(x: Ends) -> Ends {
+    let eps = 0.05 * (x.hi - x.lo) + 1e-300 + 1e-15 * x.lo.abs().max(x.hi.abs());
+    Ends {
+        lo: x.lo - eps,
+        hi: x.hi + eps,
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -151,7 +333,7 @@ impl SampledObserver {
         let ca = mx.c.mul(mx.a).map_err(dim)?;
         let cb = mx.c.mul(mx.b).map_err(dim)?;
         let z = || vec![point(0.0); n];
-        Ok(SampledObserver {
+        let mut obs = SampledObserver {
             n,
             m,
             p,
@@ -187,7 +369,10 @@ impl SampledObserver {
                 bbox: z(),
                 znew: z(),
             },
-        })
+            fast: None,
+        };
+        obs.fast = FastStep::compile(&obs).map(Box::new);
+        Ok(obs)
     }
 
     /// State dimension n.
@@ -233,6 +418,31 @@ impl SampledObserver {
                 && delta.len() == self.m
                 && state.z.len() == self.n,
             "SampledObserver::step: shape"
+        );
+        if let Some(fast) = self.fast.as_deref_mut() {
+            if fast.step(&mut state.z, y, v, delta) {
+                return Ok(());
+            }
+        }
+        self.step_inari(state, y, v, delta)
+    }
+
+    /// The same step entirely in inari's tightest outward rounding: the reference the fast
+    /// kernel of [`SampledObserver::step`] is checked against (`proofs/fast-kernel.md`), and its
+    /// fallback when an input or result is not finite. Same guarantee, several times slower.
+    pub fn step_inari(
+        &mut self,
+        state: &mut ObserverState,
+        y: &[f64],
+        v: &[f64],
+        delta: &[Interval],
+    ) -> Result<(), ObserverError> {
+        assert!(
+            y.len() == self.p
+                && v.len() == self.m
+                && delta.len() == self.m
+                && state.z.len() == self.n,
+            "SampledObserver::step_inari: shape"
         );
         let ws = &mut self.ws;
         for ((u, vi), d) in ws.u.iter_mut().zip(v).zip(delta) {
@@ -367,6 +577,11 @@ impl super::IntervalObserver for SampledObserver {
     }
 
     fn sigma_bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
+        if let Some(fast) = self.fast.as_deref() {
+            if fast.sigma_bounds(&state.z, lo, hi) {
+                return;
+            }
+        }
         for i in 0..self.n {
             let x = dot_row(&self.r, i, &state.z);
             lo[i] = x.inf();

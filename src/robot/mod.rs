@@ -27,7 +27,10 @@ pub use flatness::{
     b_apply, b_inverse, b_matrix, inputs_from_flat, state_from_flat, FlatState, FlatnessError,
     SaturatedInverse, V_MIN,
 };
-pub use model::{flat_acceleration, flat_velocity, rhs, rk4_step, SlipDisturbance, WheelGeometry};
+pub use model::{
+    flat_acceleration, flat_velocity, flat_velocity_values, rhs, rhs_values, rk4_step,
+    SlipDisturbance, WheelGeometry,
+};
 pub use uncertainty::{
     check_admissible, AdmissibilityError, AdmissibilityViolation, AdmissibleCertificate,
     BoundsError, DerivedIntervals, Quantity, UncertaintyBounds, ViolationKind,

@@ -96,6 +96,20 @@ impl SlipDisturbance {
         dd_y: 0.0,
         dd_theta: 0.0,
     };
+
+    /// The six values (no derivatives) in the order v_t, v_s, w_s, d_x, d_y, d_θ: what the
+    /// plant (20) itself needs (see [`rhs_values`]).
+    #[inline]
+    pub fn values(&self) -> [f64; 6] {
+        [
+            self.v_t,
+            self.v_s,
+            self.w_s,
+            self.d_x,
+            self.d_y,
+            self.d_theta,
+        ]
+    }
 }
 
 /// Right-hand side of the uncertain kinematics (20) on the extended state (8):
@@ -112,16 +126,31 @@ impl SlipDisturbance {
 /// model (8).
 #[inline]
 pub fn rhs(x: &[f64; 4], u: [f64; 2], s: &SlipDisturbance) -> [f64; 4] {
-    let [xd, yd] = flat_velocity(x, s);
-    [xd, yd, u[0], u[1] + s.w_s + s.d_theta]
+    let (sin, cos) = x[ITHETA].sin_cos();
+    rhs_values(x, u, &s.values(), sin, cos)
+}
+
+/// [`rhs`] from the six values q = [v_t, v_s, w_s, d_x, d_y, d_θ] and `sin`, `cos` of θ = x[3]
+/// supplied by the caller (the closed loop evaluates them cheaply near a known angle).
+#[inline]
+pub fn rhs_values(x: &[f64; 4], u: [f64; 2], q: &[f64; 6], sin: f64, cos: f64) -> [f64; 4] {
+    let [xd, yd] = flat_velocity_values(x, q, sin, cos);
+    [xd, yd, u[0], u[1] + q[2] + q[5]]
 }
 
 /// The flat-output velocities (ẋ, ẏ) of (20) (= σ₁₂, σ₂₂ of (26)) at state `x` under `s`.
 #[inline]
 pub fn flat_velocity(x: &[f64; 4], s: &SlipDisturbance) -> [f64; 2] {
     let (sin, cos) = x[ITHETA].sin_cos();
-    let w = x[IV] + s.v_t;
-    [w * cos + s.v_s * sin + s.d_x, w * sin - s.v_s * cos + s.d_y]
+    flat_velocity_values(x, &s.values(), sin, cos)
+}
+
+/// [`flat_velocity`] from the six values q = [v_t, v_s, w_s, d_x, d_y, d_θ] and the caller's
+/// `sin`, `cos` of θ = x[3].
+#[inline]
+pub fn flat_velocity_values(x: &[f64; 4], q: &[f64; 6], sin: f64, cos: f64) -> [f64; 2] {
+    let w = x[IV] + q[0];
+    [w * cos + q[1] * sin + q[3], w * sin - q[1] * cos + q[4]]
 }
 
 /// The flat-output accelerations (ẍ, ÿ) along (20) with v̇ = u₁ (DESIGN.md §5), obtained by

@@ -17,9 +17,9 @@ use crate::observer::{
 };
 use crate::reference::Reference;
 use crate::robot::{
-    b_apply, check_admissible, flat_velocity, intersect_with_velocity, lumped_uncertainty,
-    paper_heading_speed, rhs, rk4_step, step_hull, update, CutOutcome, HeadingSpeed,
-    SlipDisturbance, UncertaintyBounds, V_MIN,
+    b_apply, check_admissible, flat_velocity, flat_velocity_values, intersect_with_velocity,
+    lumped_uncertainty, paper_heading_speed, rhs_values, rk4_step, step_hull, update, CutOutcome,
+    HeadingSpeed, SlipDisturbance, UncertaintyBounds, V_MIN,
 };
 use crate::verdict::Verdict;
 
@@ -324,20 +324,20 @@ fn luenberger_step(x: [f64; 2], l: [f64; 2], y: f64, v: f64, h: f64) -> [f64; 2]
 }
 
 /// RK4 of the true plant (20) over one sample period with `substeps` sub-steps; `grid` (length
-/// 2·substeps + 1, preallocated) receives the realization at the half-sub-step times.
+/// 2·substeps + 1) holds the realization's values at the half-sub-step times and `sc0` is
+/// (sin θ, cos θ) at the start of the period.
+///
+/// θ moves little in a period, so the stage angles' sin and cos come from `sc0` by angle
+/// addition ([`sin_cos_near`]) instead of 40 libm calls per period.
 #[inline]
-fn truth_step(
-    x: &[f64; 4],
-    u: [f64; 2],
-    t0: f64,
-    h: f64,
-    r: &Realization,
-    grid: &mut [SlipDisturbance],
-) -> [f64; 4] {
+fn truth_step(x: &[f64; 4], u: [f64; 2], h: f64, grid: &[[f64; 6]], sc0: (f64, f64)) -> [f64; 4] {
     let substeps = (grid.len() - 1) / 2;
     let dt = h / substeps as f64;
-    let mut s = *x;
-    r.slip_grid(t0, 0.5 * dt, grid);
+    let theta0 = x[3];
+    let f = |s: &[f64; 4], q: &[f64; 6]| {
+        let (sin, cos) = sin_cos_near(theta0, sc0, s[3]);
+        rhs_values(s, u, q, sin, cos)
+    };
     let add = |a: &[f64; 4], k: &[f64; 4], c: f64| {
         [
             a[0] + c * k[0],
@@ -346,17 +346,44 @@ fn truth_step(
             a[3] + c * k[3],
         ]
     };
+    let mut s = *x;
     for k in 0..substeps {
-        let (s_t, s_m, s_e) = (&grid[2 * k], &grid[2 * k + 1], &grid[2 * k + 2]);
-        let k1 = rhs(&s, u, s_t);
-        let k2 = rhs(&add(&s, &k1, 0.5 * dt), u, s_m);
-        let k3 = rhs(&add(&s, &k2, 0.5 * dt), u, s_m);
-        let k4 = rhs(&add(&s, &k3, dt), u, s_e);
+        let (q_t, q_m, q_e) = (&grid[2 * k], &grid[2 * k + 1], &grid[2 * k + 2]);
+        let k1 = f(&s, q_t);
+        let k2 = f(&add(&s, &k1, 0.5 * dt), q_m);
+        let k3 = f(&add(&s, &k2, 0.5 * dt), q_m);
+        let k4 = f(&add(&s, &k3, dt), q_e);
         for i in 0..4 {
             s[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
     }
     s
+}
+
+/// (sin θ, cos θ) from (sin θ₀, cos θ₀) = `sc0`: with δ = θ − θ₀,
+/// sin θ = sin θ₀ + (sin θ₀ (cos δ − 1) + cos θ₀ sin δ) and likewise for cos θ, where for
+/// |δ| ≤ 1/256 sin δ and cos δ − 1 are their Taylor polynomials to degree 5 and 6 (truncation
+/// below |δ|⁷/7! < 3e−21, far under the rounding of the sum); libm beyond. This is the simulated
+/// truth (float layer), accurate to a few ulps like libm itself.
+#[inline]
+fn sin_cos_near(theta0: f64, sc0: (f64, f64), theta: f64) -> (f64, f64) {
+    const S3: f64 = 1.0 / 6.0;
+    const S5: f64 = 1.0 / 120.0;
+    const C2: f64 = 0.5;
+    const C4: f64 = 1.0 / 24.0;
+    const C6: f64 = 1.0 / 720.0;
+    let d = theta - theta0;
+    if d.abs() > 1.0 / 256.0 {
+        return theta.sin_cos();
+    }
+    let d2 = d * d;
+    let sin_d = d * (1.0 - d2 * (S3 - d2 * S5));
+    let cos_d_m1 = -d2 * (C2 - d2 * (C4 - d2 * C6));
+    let (s0, c0) = sc0;
+    (
+        s0 + (s0 * cos_d_m1 + c0 * sin_d),
+        c0 + (c0 * cos_d_m1 - s0 * sin_d),
+    )
 }
 
 /// Reference sample at t (clamped to [0, horizon]) as the controller's [σ, σ̇, σ̈] per axis.
@@ -403,7 +430,8 @@ pub fn run(
     }
     // Admissibility record (checked after the run).
     let mut slips: Vec<SlipDisturbance> = Vec::with_capacity(steps + 1);
-    let mut grid = vec![SlipDisturbance::ZERO; 2 * s.substeps.max(1) + 1];
+    let mut grid = vec![[0.0f64; 6]; 2 * s.substeps.max(1) + 1];
+    let plan = r.grid_plan(0.5 * h / s.substeps.max(1) as f64);
     let mut speeds: Vec<f64> = Vec::with_capacity(steps + 1);
     let mut etas: Vec<[f64; 2]> = Vec::with_capacity(steps + 1);
     let mut x = s.x0;
@@ -460,8 +488,10 @@ pub fn run(
     let mut sq = 0.0;
     for k in 0..=steps {
         let t = k as f64 * h;
-        let slip = r.slip(t);
-        let vel = flat_velocity(&x, &slip);
+        // The realization at t (exactly `r.slip(t)`) and on the coming period's RK4 grid.
+        let slip = r.sample_with_grid(t, &plan, &mut grid);
+        let sc0 = x[3].sin_cos();
+        let vel = flat_velocity_values(&x, &slip.values(), sc0.0, sc0.1);
         // Paper mode: θ, v from (44)–(45) on the current envelope.
         let (theta_iv, v_iv) = match mode {
             Mode::Certified => (hs.theta, hs.v),
@@ -593,7 +623,7 @@ pub fn run(
             }
             hs = next;
         }
-        x = truth_step(&x, out.u, t, h, r, &mut grid);
+        x = truth_step(&x, out.u, h, &grid, sc0);
         if controller == ControllerKind::Fbtc {
             // Nominal model (8) without slip: FBTC's internal state (E10).
             x_nom = rk4_step(&x_nom, out.u, t, h, |_| SlipDisturbance::ZERO);

@@ -211,70 +211,94 @@ impl Realization {
         }
     }
 
-    /// Slip and disturbance at the equally spaced times t₀ + j·dt, j = 0..out.len(), written
-    /// into `out` without allocation. Equal to [`Realization::slip`] at each time up to a few
-    /// ulps: the sinusoids are advanced by exact-angle rotations (one `sin_cos` per channel per
-    /// call instead of one per time), which is where the simulation spends its time otherwise.
-    pub fn slip_grid(&self, t0: f64, dt: f64, out: &mut [SlipDisturbance]) {
-        // Per channel: (sin, cos) at t0 and the rotation by ω·dt.
-        let mut sc = [(0.0f64, 0.0f64); 6];
-        let mut rot = [(0.0f64, 1.0f64); 6];
+    /// The per-run constants of [`Realization::sample_with_grid`] for the spacing `dt`: the
+    /// rotation (sin ω·dt, cos ω·dt) of every channel.
+    pub fn grid_plan(&self, dt: f64) -> GridPlan {
+        GridPlan {
+            dt,
+            rot: self.channels.map(|ch| (ch.omega * dt).sin_cos()),
+        }
+    }
+
+    /// The sample at t₀ (equal to [`Realization::slip`]`(t₀)`, derivatives included) and the
+    /// channel values q(t₀ + j·dt), j = 0..out.len(), in the order v_t, v_s, w_s, d_x, d_y,
+    /// d_θ, written into `out` without allocation.
+    ///
+    /// The grid values equal `slip` at each time up to a few ulps: the sinusoids are advanced by
+    /// exact-angle rotations (six `sin_cos` per call instead of six per grid time, which is where
+    /// the simulation would otherwise spend its time). Derivatives are computed at t₀ only: the
+    /// plant (20) needs the values, the admissibility record the sample.
+    pub fn sample_with_grid(
+        &self,
+        t0: f64,
+        plan: &GridPlan,
+        out: &mut [[f64; 6]],
+    ) -> SlipDisturbance {
+        let mut sn = [0.0f64; 6];
+        let mut cs = [0.0f64; 6];
+        let mut centre = [0.0f64; 6];
+        let mut amp = [0.0f64; 6];
+        let mut gain = [0.0f64; 6];
+        let mut q0 = [(0.0f64, 0.0f64); 6];
+        let (r0, dr0) = ramp(t0, self.ramp);
         for (i, ch) in self.channels.iter().enumerate() {
-            sc[i] = (ch.omega * t0 + ch.phase).sin_cos();
-            rot[i] = (ch.omega * dt).sin_cos();
+            (sn[i], cs[i]) = (ch.omega * t0 + ch.phase).sin_cos();
+            q0[i] = ch.eval_with(sn[i], cs[i], r0, dr0);
+            centre[i] = ch.centre;
+            amp[i] = ch.amplitude;
+            gain[i] = ch.sat_gain;
         }
+        let saturating = gain.iter().any(|&k| k > 0.0);
         for (j, o) in out.iter_mut().enumerate() {
-            let t = t0 + j as f64 * dt;
-            let (r, dr) = ramp(t, self.ramp);
-            let mut q = [(0.0f64, 0.0f64); 6];
-            for (i, ch) in self.channels.iter().enumerate() {
-                let (sn, cs) = sc[i];
-                q[i] = ch.eval_with(sn, cs, r, dr);
+            let (r, _) = ramp(t0 + j as f64 * plan.dt, self.ramp);
+            for i in 0..6 {
+                // The shape of `Channel::eval_with`: a·sat(K·sin) (bang-bang) or a·sin.
+                let shape = if saturating && gain[i] > 0.0 {
+                    amp[i] * (gain[i] * sn[i]).clamp(-1.0, 1.0)
+                } else {
+                    amp[i] * sn[i]
+                };
+                o[i] = r * (centre[i] + shape);
                 // Advance to the next time: sin(a + b), cos(a + b).
-                let (sb, cb) = rot[i];
-                sc[i] = (sn * cb + cs * sb, cs * cb - sn * sb);
+                let (sb, cb) = plan.rot[i];
+                let s_next = sn[i] * cb + cs[i] * sb;
+                cs[i] = cs[i] * cb - sn[i] * sb;
+                sn[i] = s_next;
             }
-            *o = SlipDisturbance {
-                v_t: q[0].0,
-                v_s: q[1].0,
-                w_s: q[2].0,
-                d_x: q[3].0,
-                d_y: q[4].0,
-                d_theta: q[5].0,
-                dv_t: q[0].1,
-                dv_s: q[1].1,
-                dw_s: q[2].1,
-                dd_x: q[3].1,
-                dd_y: q[4].1,
-                dd_theta: q[5].1,
-            };
         }
+        slip_from(q0)
     }
 
     /// Slip and disturbance (and their derivatives) at time t.
     #[inline]
     pub fn slip(&self, t: f64) -> SlipDisturbance {
-        let e = |i: usize| self.channels[i].eval(t, self.ramp);
-        let (v_t, dv_t) = e(0);
-        let (v_s, dv_s) = e(1);
-        let (w_s, dw_s) = e(2);
-        let (d_x, dd_x) = e(3);
-        let (d_y, dd_y) = e(4);
-        let (d_theta, dd_theta) = e(5);
-        SlipDisturbance {
-            v_t,
-            v_s,
-            w_s,
-            d_x,
-            d_y,
-            d_theta,
-            dv_t,
-            dv_s,
-            dw_s,
-            dd_x,
-            dd_y,
-            dd_theta,
-        }
+        slip_from(self.channels.map(|ch| ch.eval(t, self.ramp)))
+    }
+}
+
+/// Per-run constants of [`Realization::sample_with_grid`] (see [`Realization::grid_plan`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridPlan {
+    dt: f64,
+    rot: [(f64, f64); 6],
+}
+
+/// The slip/disturbance record from the six channels' (q, q̇).
+#[inline]
+fn slip_from(q: [(f64, f64); 6]) -> SlipDisturbance {
+    SlipDisturbance {
+        v_t: q[0].0,
+        v_s: q[1].0,
+        w_s: q[2].0,
+        d_x: q[3].0,
+        d_y: q[4].0,
+        d_theta: q[5].0,
+        dv_t: q[0].1,
+        dv_s: q[1].1,
+        dw_s: q[2].1,
+        dd_x: q[3].1,
+        dd_y: q[4].1,
+        dd_theta: q[5].1,
     }
 }
 

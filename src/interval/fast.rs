@@ -1,0 +1,253 @@
+//! Outward-rounded kernels on plain `(lo, hi)` pairs for the observer's hot loop
+//! (`proofs/fast-kernel.md`).
+//!
+//! inari rounds every operation to the tightest enclosure; that costs a classification of both
+//! operands and an error-free transformation per end. In the observer step the matrices are
+//! fixed, small and mostly structured (zeros, ones, integer points, thin diagonals), so a
+//! precompiled sparse product with one rounding per accumulated term is several times faster.
+//!
+//! The rounding rule, used everywhere here: if `c = RN(z)` is the round-to-nearest result of one
+//! IEEE 754 operation (`+`, `−`, `×`, or a fused multiply-add, each rounded once) with exact
+//! value `z`, then `c.next_down() ≤ z ≤ c.next_up()`. Round-to-nearest returns a float adjacent
+//! to `z` or equal to it, and `next_down`/`next_up` step past it; at overflow
+//! (`c = ±∞`) the step lands on the largest finite float, still on the correct side of `z`. The
+//! result is at most one ulp wider per operation than a directed-rounding implementation.
+//!
+//! Preconditions, checked by the callers: every input end is finite (so no `∞ − ∞` or `0·∞`
+//! can arise from inputs). Intermediate overflow gives an infinite end, which is still a valid
+//! (unbounded) enclosure; the caller checks the final results for finiteness and falls back to
+//! inari when they are not.
+
+use super::IMat;
+use inari::Interval;
+
+/// A closed interval `[lo, hi]` as two floats (`lo ≤ hi` whenever built by this module from
+/// finite inputs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Ends {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+impl Ends {
+    /// The ends of an inari interval (`[−∞, +∞]` ends stay infinite).
+    #[inline]
+    pub fn of(x: Interval) -> Self {
+        Ends {
+            lo: x.inf(),
+            hi: x.sup(),
+        }
+    }
+
+    /// The point `x`.
+    #[inline]
+    pub fn point(x: f64) -> Self {
+        Ends { lo: x, hi: x }
+    }
+
+    /// Both ends finite.
+    #[inline]
+    pub fn is_finite(self) -> bool {
+        self.lo.is_finite() && self.hi.is_finite()
+    }
+
+    /// Back to inari: the same set, or `ENTIRE` if the ends are not an interval (NaN).
+    #[inline]
+    pub fn to_interval(self) -> Interval {
+        Interval::try_from((self.lo, self.hi)).unwrap_or(Interval::ENTIRE)
+    }
+
+    /// Outward `[0, h]·self` for `h ≥ 0`: contains t·x for all t ∈ [0, h], x ∈ self. The exact
+    /// set is [min(0, h·lo), max(0, h·hi)] (the product is linear in t and in x).
+    #[inline]
+    pub fn scale_from_zero(self, h: f64) -> Ends {
+        Ends {
+            lo: (h * self.lo).next_down().min(0.0),
+            hi: (h * self.hi).next_up().max(0.0),
+        }
+    }
+
+    /// `self ⊆ other`.
+    #[inline]
+    pub fn subset(self, other: Ends) -> bool {
+        self.lo >= other.lo && self.hi <= other.hi
+    }
+}
+
+impl std::ops::Add for Ends {
+    type Output = Ends;
+
+    /// Outward sum: contains x + y for all x ∈ self, y ∈ `other`.
+    #[inline]
+    fn add(self, other: Ends) -> Ends {
+        Ends {
+            lo: (self.lo + other.lo).next_down(),
+            hi: (self.hi + other.hi).next_up(),
+        }
+    }
+}
+
+impl std::ops::Sub for Ends {
+    type Output = Ends;
+
+    /// Outward difference: contains x − y for all x ∈ self, y ∈ `other`.
+    #[inline]
+    fn sub(self, other: Ends) -> Ends {
+        Ends {
+            lo: (self.lo - other.hi).next_down(),
+            hi: (self.hi - other.lo).next_up(),
+        }
+    }
+}
+
+/// One stored matrix entry, classified once when the matrix is compiled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Coef {
+    /// The point 1: the term is x itself.
+    One,
+    /// A nonzero point a: the term a·x uses the ends of x selected by the sign of a.
+    Point(f64),
+    /// A thin (or any bounded) interval [a̲, ā], not a point.
+    Span(f64, f64),
+}
+
+/// A sparse interval matrix compiled for outward products with [`Ends`] vectors. Zero entries
+/// (the point 0) are dropped: 0·x = 0 exactly for bounded x, so the product is unchanged.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SparseMat {
+    rows: usize,
+    cols: usize,
+    /// Row i's entries are `entries[start[i]..start[i + 1]]`.
+    start: Vec<usize>,
+    entries: Vec<(usize, Coef)>,
+}
+
+impl SparseMat {
+    /// Compiles `m`; `None` if an entry is unbounded (the kernel needs finite coefficients).
+    pub fn compile(m: &IMat) -> Option<Self> {
+        let mut start = Vec::with_capacity(m.rows() + 1);
+        let mut entries = Vec::new();
+        for i in 0..m.rows() {
+            start.push(entries.len());
+            for (j, a) in m.row(i).iter().enumerate() {
+                let (lo, hi) = (a.inf(), a.sup());
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return None;
+                }
+                let coef = if lo != hi {
+                    Coef::Span(lo, hi)
+                } else if lo == 0.0 {
+                    continue;
+                } else if lo == 1.0 {
+                    Coef::One
+                } else {
+                    Coef::Point(lo)
+                };
+                entries.push((j, coef));
+            }
+        }
+        start.push(entries.len());
+        Some(SparseMat {
+            rows: m.rows(),
+            cols: m.cols(),
+            start,
+            entries,
+        })
+    }
+
+    /// Rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// `out = self·x`: contains A·x for every A in the compiled matrix and x ∈ [x]. No
+    /// allocation. Panics on a shape mismatch.
+    #[inline]
+    pub fn mul_vec_into(&self, x: &[Ends], out: &mut [Ends]) {
+        assert!(
+            x.len() == self.cols && out.len() == self.rows,
+            "SparseMat::mul_vec_into: shape"
+        );
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.row_dot(i, x, None);
+        }
+    }
+
+    /// `out += self·x` (same inclusion property). No allocation.
+    #[inline]
+    pub fn mul_vec_add_into(&self, x: &[Ends], out: &mut [Ends]) {
+        assert!(
+            x.len() == self.cols && out.len() == self.rows,
+            "SparseMat::mul_vec_add_into: shape"
+        );
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.row_dot(i, x, Some(*o));
+        }
+    }
+
+    /// Row i times x, plus `acc` when given. The first term of a row without `acc` is exact
+    /// (`One`) or one rounding (`Point`, `Span`); every further term is one fused
+    /// multiply-add per end (`Point`), or a product then a sum (`Span`, `One`).
+    #[inline(always)]
+    fn row_dot(&self, i: usize, x: &[Ends], acc: Option<Ends>) -> Ends {
+        let row = &self.entries[self.start[i]..self.start[i + 1]];
+        let mut it = row.iter();
+        let mut acc = match acc {
+            Some(a) => a,
+            None => match it.next() {
+                None => return Ends::point(0.0),
+                Some(&(j, c)) => term(c, x[j]),
+            },
+        };
+        for &(j, c) in it {
+            let xj = x[j];
+            acc = match c {
+                Coef::One => acc + xj,
+                Coef::Point(a) => {
+                    let (l, h) = if a > 0.0 {
+                        (xj.lo, xj.hi)
+                    } else {
+                        (xj.hi, xj.lo)
+                    };
+                    Ends {
+                        lo: a.mul_add(l, acc.lo).next_down(),
+                        hi: a.mul_add(h, acc.hi).next_up(),
+                    }
+                }
+                Coef::Span(..) => acc + term(c, xj),
+            };
+        }
+        acc
+    }
+}
+
+/// The outward product c·x of one coefficient with an interval.
+#[inline]
+fn term(c: Coef, x: Ends) -> Ends {
+    match c {
+        Coef::One => x,
+        Coef::Point(a) => {
+            let (l, h) = if a > 0.0 { (x.lo, x.hi) } else { (x.hi, x.lo) };
+            Ends {
+                lo: (a * l).next_down(),
+                hi: (a * h).next_up(),
+            }
+        }
+        Coef::Span(al, ah) => {
+            // The exact product's ends are the min and max of the four end products; round to
+            // nearest is monotone, so min/max of the rounded products are the rounded min/max.
+            let (p1, p2, p3, p4) = (al * x.lo, al * x.hi, ah * x.lo, ah * x.hi);
+            Ends {
+                lo: p1.min(p2).min(p3.min(p4)).next_down(),
+                hi: p1.max(p2).max(p3.max(p4)).next_up(),
+            }
+        }
+    }
+}
