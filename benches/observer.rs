@@ -1,4 +1,5 @@
-//! One certified observer step (n = 2, both axes) and one paper-mode step.
+//! One certified observer step (n = 2, both axes; fast kernel and the all-inari reference) and
+//! one paper-mode step.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use gtrack::exact::{parse_rational, RMat};
@@ -38,6 +39,16 @@ fn bench(c: &mut Criterion) {
             ox.step(&mut sx, black_box(&[1.0]), black_box(&[0.5]), &delta)
                 .unwrap();
             oy.step(&mut sy, black_box(&[1.0]), black_box(&[0.5]), &delta)
+                .unwrap();
+        })
+    });
+    let (mut ix, mut isx) = (ox.clone(), ox.initial_state(&sigma0));
+    let (mut iy, mut isy) = (ox.clone(), ox.initial_state(&sigma0));
+    c.bench_function("certified observer step_inari, both axes (n = 2)", |bch| {
+        bch.iter(|| {
+            ix.step_inari(&mut isx, black_box(&[1.0]), black_box(&[0.5]), &delta)
+                .unwrap();
+            iy.step_inari(&mut isy, black_box(&[1.0]), black_box(&[0.5]), &delta)
                 .unwrap();
         })
     });

@@ -953,8 +953,24 @@ proptest! {
         let diff = Rational::from(&xs - &ys);
         let t = exact(h) * th;
         let scaled = Rational::from(&t * &xs);
-        assert_ends_contain(&[ex + ey, ex - ey, ex.scale_from_zero(h)],
-            &[sum, diff, scaled], "Ends ops")?;
+        let prod = Rational::from(&xs * &ys);
+        let neg = Rational::from(-&xs);
+        let abs = Rational::from(xs.abs_ref());
+        assert_ends_contain(&[ex + ey, ex - ey, ex.scale_from_zero(h), ex * ey, -ex, ex.abs()],
+            &[sum, diff, scaled, prod, neg, abs], "Ends ops")?;
+        // Intersection: exact, empty exactly when the intervals are disjoint.
+        let meet = x.intersection(y);
+        match ex.intersect(ey) {
+            Some(e) => prop_assert_eq!(e.to_interval(), meet),
+            None => prop_assert!(meet.is_empty()),
+        }
+    }
+
+    /// Ends::mul of two random-scale intervals (both factors of either sign).
+    #[test]
+    fn ends_mul_encloses(x in interval(1e3), y in interval(1e-3), tx in unit(), ty in unit()) {
+        let p = Rational::from(&lerp(x, &tx) * &lerp(y, &ty));
+        assert_ends_contain(&[Ends::of(x) * Ends::of(y)], &[p], "Ends::mul")?;
     }
 }
 

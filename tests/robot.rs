@@ -458,6 +458,14 @@ proptest! {
         prop_assert!(dx.subset(enc.delta_x), "Δx {dx:?} not in {:?}", enc.delta_x);
         prop_assert!(dy.subset(enc.delta_y), "Δy {dy:?} not in {:?}", enc.delta_y);
         prop_assert!(enc.delta_x.sup().is_finite() && enc.delta_y.inf().is_finite());
+        // The fast path (finite inputs) and the all-inari reference agree up to rounding.
+        let slow = lumped_inari(theta_box, v_box, u, v_cmd, &b);
+        prop_assert!(dx.subset(slow.delta_x) && dy.subset(slow.delta_y));
+        for (f, r) in [(enc.delta_x, slow.delta_x), (enc.delta_y, slow.delta_y)] {
+            let tol = 1e-12 * (1.0 + r.mag());
+            prop_assert!((f.inf() - r.inf()).abs() <= tol && (f.sup() - r.sup()).abs() <= tol,
+                "fast {f:?} vs inari {r:?}");
+        }
     }
 
     /// For point θ and v the grouped enclosure is the exact range up to rounding: its width
@@ -491,6 +499,19 @@ proptest! {
                 "axis {j}: width {} vs corner spread {}", w[j], hi[j] - lo[j]);
         }
     }
+}
+
+/// Inputs the fast path refuses (unbounded, or beyond its magnitude limit) go through inari and
+/// stay sound: an unbounded speed gives unbounded Δ, a huge finite one a finite or unbounded
+/// enclosure but never NaN.
+#[test]
+fn lumped_enclosure_handles_unbounded_and_huge_inputs() {
+    let b = UncertaintyBounds::simulation_1();
+    let enc = lumped_uncertainty(iv(0.1, 0.2), Interval::ENTIRE, [1.0, 0.5], [0.0, 0.0], &b);
+    assert!(enc.delta_x.sup().is_infinite() && enc.delta_y.inf().is_infinite(), "{enc:?}");
+    let enc = lumped_uncertainty(iv(0.1, 0.2), iv(1e200, 2e200), [1.0, 0.5], [0.0, 0.0], &b);
+    assert_eq!(enc, lumped_inari(iv(0.1, 0.2), iv(1e200, 2e200), [1.0, 0.5], [0.0, 0.0], &b));
+    assert!(!enc.delta_x.is_empty() && !enc.delta_y.is_empty());
 }
 
 #[test]

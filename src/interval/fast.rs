@@ -102,15 +102,111 @@ impl std::ops::Sub for Ends {
     }
 }
 
+impl std::ops::Mul for Ends {
+    type Output = Ends;
+
+    /// Outward product: contains x·y for all x ∈ self, y ∈ `other`, **for finite ends** (the
+    /// callers check; with an infinite end `0·∞` would give a NaN that `min`/`max` drop). The
+    /// exact ends are the min and max of the four end products (bilinearity); round to nearest
+    /// is monotone, so the min/max of the rounded products are the rounded min/max.
+    #[inline]
+    fn mul(self, other: Ends) -> Ends {
+        debug_assert!(
+            self.is_finite() && other.is_finite(),
+            "Ends::mul needs finite ends"
+        );
+        let (p1, p2, p3, p4) = (
+            self.lo * other.lo,
+            self.lo * other.hi,
+            self.hi * other.lo,
+            self.hi * other.hi,
+        );
+        Ends {
+            lo: p1.min(p2).min(p3.min(p4)).next_down(),
+            hi: p1.max(p2).max(p3.max(p4)).next_up(),
+        }
+    }
+}
+
+impl std::ops::Neg for Ends {
+    type Output = Ends;
+
+    /// −x (exact).
+    #[inline]
+    fn neg(self) -> Ends {
+        Ends {
+            lo: -self.hi,
+            hi: -self.lo,
+        }
+    }
+}
+
+impl Ends {
+    /// {|x| : x ∈ self} (exact).
+    #[inline]
+    pub fn abs(self) -> Ends {
+        if self.lo >= 0.0 {
+            self
+        } else if self.hi <= 0.0 {
+            -self
+        } else {
+            Ends {
+                lo: 0.0,
+                hi: (-self.lo).max(self.hi),
+            }
+        }
+    }
+
+    /// The intersection, or `None` when it is empty (exact).
+    #[inline]
+    pub fn intersect(self, other: Ends) -> Option<Ends> {
+        let e = Ends {
+            lo: self.lo.max(other.lo),
+            hi: self.hi.min(other.hi),
+        };
+        (e.lo <= e.hi).then_some(e)
+    }
+
+    /// The largest magnitude of an end.
+    #[inline]
+    pub fn mag(self) -> f64 {
+        self.lo.abs().max(self.hi.abs())
+    }
+}
+
 /// One stored matrix entry, classified once when the matrix is compiled.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Coef {
     /// The point 1: the term is x itself.
     One,
-    /// A nonzero point a: the term a·x uses the ends of x selected by the sign of a.
-    Point(f64),
-    /// A thin (or any bounded) interval [a̲, ā], not a point.
+    /// [a̲, ā] with a̲ > 0 (a point when a̲ = ā): the term's ends are a̲ or ā times x̲ (lower)
+    /// and x̄ (upper), the factor chosen by the sign of that end.
+    Pos(f64, f64),
+    /// [a̲, ā] with ā < 0: the term's ends are a̲ or ā times x̄ (lower) and x̲ (upper).
+    Neg(f64, f64),
+    /// [a̲, ā] with a̲ ≤ 0 ≤ ā, not the point 0: the four end products.
     Span(f64, f64),
+}
+
+impl Coef {
+    /// For a signed coefficient, the (factor, end of x) giving the lower and the upper end of
+    /// the product: for a̲ > 0 the product a·ξ is increasing in ξ for every a, so its minimum
+    /// is at ξ = x̲, where the smallest factor is a̲ if x̲ ≥ 0 and ā otherwise; likewise for the
+    /// rest (`proofs/fast-kernel.md`).
+    #[inline(always)]
+    fn signed_ends(al: f64, ah: f64, positive: bool, x: Ends) -> ((f64, f64), (f64, f64)) {
+        if positive {
+            (
+                (if x.lo >= 0.0 { al } else { ah }, x.lo),
+                (if x.hi >= 0.0 { ah } else { al }, x.hi),
+            )
+        } else {
+            (
+                (if x.hi >= 0.0 { al } else { ah }, x.hi),
+                (if x.lo >= 0.0 { ah } else { al }, x.lo),
+            )
+        }
+    }
 }
 
 /// A sparse interval matrix compiled for outward products with [`Ends`] vectors. Zero entries
@@ -136,14 +232,16 @@ impl SparseMat {
                 if !(lo.is_finite() && hi.is_finite()) {
                     return None;
                 }
-                let coef = if lo != hi {
-                    Coef::Span(lo, hi)
-                } else if lo == 0.0 {
+                let coef = if lo == 0.0 && hi == 0.0 {
                     continue;
-                } else if lo == 1.0 {
+                } else if lo == 1.0 && hi == 1.0 {
                     Coef::One
+                } else if lo > 0.0 {
+                    Coef::Pos(lo, hi)
+                } else if hi < 0.0 {
+                    Coef::Neg(lo, hi)
                 } else {
-                    Coef::Point(lo)
+                    Coef::Span(lo, hi)
                 };
                 entries.push((j, coef));
             }
@@ -169,7 +267,7 @@ impl SparseMat {
 
     /// `out = self·x`: contains A·x for every A in the compiled matrix and x ∈ [x]. No
     /// allocation. Panics on a shape mismatch.
-    #[inline]
+    #[inline(always)]
     pub fn mul_vec_into(&self, x: &[Ends], out: &mut [Ends]) {
         assert!(
             x.len() == self.cols && out.len() == self.rows,
@@ -181,7 +279,7 @@ impl SparseMat {
     }
 
     /// `out += self·x` (same inclusion property). No allocation.
-    #[inline]
+    #[inline(always)]
     pub fn mul_vec_add_into(&self, x: &[Ends], out: &mut [Ends]) {
         assert!(
             x.len() == self.cols && out.len() == self.rows,
@@ -193,8 +291,8 @@ impl SparseMat {
     }
 
     /// Row i times x, plus `acc` when given. The first term of a row without `acc` is exact
-    /// (`One`) or one rounding (`Point`, `Span`); every further term is one fused
-    /// multiply-add per end (`Point`), or a product then a sum (`Span`, `One`).
+    /// (`One`) or one rounding per end; every further term is one fused multiply-add per end
+    /// (`Pos`, `Neg`), or a product then a sum (`Span`) or a sum (`One`).
     #[inline(always)]
     fn row_dot(&self, i: usize, x: &[Ends], acc: Option<Ends>) -> Ends {
         let row = &self.entries[self.start[i]..self.start[i + 1]];
@@ -210,15 +308,12 @@ impl SparseMat {
             let xj = x[j];
             acc = match c {
                 Coef::One => acc + xj,
-                Coef::Point(a) => {
-                    let (l, h) = if a > 0.0 {
-                        (xj.lo, xj.hi)
-                    } else {
-                        (xj.hi, xj.lo)
-                    };
+                Coef::Pos(al, ah) | Coef::Neg(al, ah) => {
+                    let ((fl, el), (fh, eh)) =
+                        Coef::signed_ends(al, ah, matches!(c, Coef::Pos(..)), xj);
                     Ends {
-                        lo: a.mul_add(l, acc.lo).next_down(),
-                        hi: a.mul_add(h, acc.hi).next_up(),
+                        lo: fl.mul_add(el, acc.lo).next_down(),
+                        hi: fh.mul_add(eh, acc.hi).next_up(),
                     }
                 }
                 Coef::Span(..) => acc + term(c, xj),
@@ -229,15 +324,15 @@ impl SparseMat {
 }
 
 /// The outward product c·x of one coefficient with an interval.
-#[inline]
+#[inline(always)]
 fn term(c: Coef, x: Ends) -> Ends {
     match c {
         Coef::One => x,
-        Coef::Point(a) => {
-            let (l, h) = if a > 0.0 { (x.lo, x.hi) } else { (x.hi, x.lo) };
+        Coef::Pos(al, ah) | Coef::Neg(al, ah) => {
+            let ((fl, el), (fh, eh)) = Coef::signed_ends(al, ah, matches!(c, Coef::Pos(..)), x);
             Ends {
-                lo: (a * l).next_down(),
-                hi: (a * h).next_up(),
+                lo: (fl * el).next_down(),
+                hi: (fh * eh).next_up(),
             }
         }
         Coef::Span(al, ah) => {

@@ -76,35 +76,55 @@ pub struct SampledObserver {
     fast: Option<Box<FastStep>>,
 }
 
-/// The step's matrices compiled to [`SparseMat`] and its workspace on [`Ends`]
-/// (`proofs/fast-kernel.md`): the same formulas as the inari path, one rounding per term.
+/// The step compiled for the fast kernel (`proofs/fast-kernel.md`): the formulas of the inari
+/// path with the constant matrices fused, on [`Ends`], one rounding per term:
+///
+/// ```text
+/// S ⊇ S_k + [0, h]·([A | B]·[S; U])                    (Picard, as in `picard`)
+/// [ẋ] = [CA | CB]·[S; U]
+/// Z_{k+1} ∈ [Φ | Γ₀GL | Γ₀GB | Γ₁GL]·[Z_k; y − [η]; U; [ẋ]]
+/// ```
+///
+/// The fused blocks are interval matrix products of the enclosures (Γ₀·GL ∋ Γ₀*·GL for every
+/// Γ₀* ∈ [Γ₀]), so the last line encloses Φ Z + Γ₀(GL(y − η) + GB U) + Γ₁ GL ẋ exactly as the
+/// unfused form does.
 #[derive(Clone, Debug)]
 struct FastStep {
-    a: SparseMat,
-    b: SparseMat,
-    ca: SparseMat,
-    cb: SparseMat,
+    n: usize,
+    m: usize,
+    p: usize,
     r: SparseMat,
-    gl: SparseMat,
-    gb: SparseMat,
-    phi: SparseMat,
-    gamma0: SparseMat,
-    gamma1: SparseMat,
+    /// [A | B].
+    ab: SparseMat,
+    /// [CA | CB].
+    cab: SparseMat,
+    /// [Φ | Γ₀GL | Γ₀GB | Γ₁GL].
+    fused: SparseMat,
     noise: Vec<Ends>,
     /// Upper end of the enclosure of h (the step's time interval is [0, h] ⊆ [0, h_sup]).
     h_sup: f64,
-    z: Vec<Ends>,
     sk: Vec<Ends>,
     s: Vec<Ends>,
     s_next: Vec<Ends>,
     f: Vec<Ends>,
-    bu: Vec<Ends>,
-    u: Vec<Ends>,
-    ymeas: Vec<Ends>,
-    xdot: Vec<Ends>,
-    abox: Vec<Ends>,
-    bbox: Vec<Ends>,
+    /// [S; U] (Picard and [ẋ]).
+    su: Vec<Ends>,
+    /// [Z; y − η; U; ẋ].
+    w: Vec<Ends>,
     znew: Vec<Ends>,
+}
+
+/// [M₁ | M₂ | …] for matrices with the same number of rows.
+fn hcat(blocks: &[&IMat]) -> IMat {
+    let rows = blocks.first().map_or(0, |b| b.rows());
+    let cols: usize = blocks.iter().map(|b| b.cols()).sum();
+    let mut data = Vec::with_capacity(rows * cols);
+    for i in 0..rows {
+        for b in blocks {
+            data.extend_from_slice(b.row(i));
+        }
+    }
+    IMat::from_vec(rows, cols, data)
 }
 
 impl FastStep {
@@ -114,31 +134,26 @@ impl FastStep {
         if !noise.iter().all(|e| e.is_finite()) || !o.h.sup().is_finite() {
             return None;
         }
+        let g0gl = o.gamma0.mul(&o.gl);
+        let g0gb = o.gamma0.mul(&o.gb);
+        let g1gl = o.gamma1.mul(&o.gl);
         let z = |k: usize| vec![Ends::point(0.0); k];
         Some(FastStep {
-            a: SparseMat::compile(&o.a)?,
-            b: SparseMat::compile(&o.b)?,
-            ca: SparseMat::compile(&o.ca)?,
-            cb: SparseMat::compile(&o.cb)?,
+            n,
+            m,
+            p,
             r: SparseMat::compile(&o.r)?,
-            gl: SparseMat::compile(&o.gl)?,
-            gb: SparseMat::compile(&o.gb)?,
-            phi: SparseMat::compile(&o.phi)?,
-            gamma0: SparseMat::compile(&o.gamma0)?,
-            gamma1: SparseMat::compile(&o.gamma1)?,
+            ab: SparseMat::compile(&hcat(&[&o.a, &o.b]))?,
+            cab: SparseMat::compile(&hcat(&[&o.ca, &o.cb]))?,
+            fused: SparseMat::compile(&hcat(&[&o.phi, &g0gl, &g0gb, &g1gl]))?,
             noise,
             h_sup: o.h.sup(),
-            z: z(n),
             sk: z(n),
             s: z(n),
             s_next: z(n),
             f: z(n),
-            bu: z(n),
-            u: z(m),
-            ymeas: z(p),
-            xdot: z(p),
-            abox: z(n),
-            bbox: z(n),
+            su: z(n + m),
+            w: z(n + p + m + p),
             znew: z(n),
         })
     }
@@ -147,33 +162,33 @@ impl FastStep {
     /// input is not finite, no a-priori enclosure was found or a result end is not finite, so
     /// that the caller can take the inari path.
     fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
-        for (e, x) in self.z.iter_mut().zip(z.iter()) {
+        let (n, m, p) = (self.n, self.m, self.p);
+        // w = [Z; y − η; U; ẋ] (ẋ filled below); su = [S; U] (S filled by Picard).
+        let (wz, rest) = self.w.split_at_mut(n);
+        let (wy, rest) = rest.split_at_mut(p);
+        let (wu, _) = rest.split_at_mut(m);
+        for (e, x) in wz.iter_mut().zip(z.iter()) {
             *e = Ends::of(*x);
         }
-        for ((u, vi), d) in self.u.iter_mut().zip(v).zip(delta) {
+        for ((ym, yi), eta) in wy.iter_mut().zip(y).zip(&self.noise) {
+            *ym = Ends::point(*yi) - *eta;
+        }
+        for ((u, vi), d) in wu.iter_mut().zip(v).zip(delta) {
             *u = Ends::point(*vi) + Ends::of(*d);
         }
-        let inputs_finite =
-            self.z.iter().chain(&self.u).all(|e| e.is_finite()) && y.iter().all(|x| x.is_finite());
-        if !inputs_finite {
+        if !self.w[..n + p + m].iter().all(|e| e.is_finite()) {
             return false;
         }
-        self.r.mul_vec_into(&self.z, &mut self.sk);
-        self.b.mul_vec_into(&self.u, &mut self.bu);
+        copy(&mut self.su[n..], &self.w[n + p..n + p + m]);
+        self.r.mul_vec_into(&self.w[..n], &mut self.sk);
         if !self.picard() {
             return false;
         }
-        self.ca.mul_vec_into(&self.s, &mut self.xdot);
-        self.cb.mul_vec_add_into(&self.u, &mut self.xdot);
-        for ((ym, yi), eta) in self.ymeas.iter_mut().zip(y).zip(&self.noise) {
-            *ym = Ends::point(*yi) - *eta;
-        }
-        self.gl.mul_vec_into(&self.ymeas, &mut self.abox);
-        self.gb.mul_vec_add_into(&self.u, &mut self.abox);
-        self.gl.mul_vec_into(&self.xdot, &mut self.bbox);
-        self.phi.mul_vec_into(&self.z, &mut self.znew);
-        self.gamma0.mul_vec_add_into(&self.abox, &mut self.znew);
-        self.gamma1.mul_vec_add_into(&self.bbox, &mut self.znew);
+        copy(&mut self.su[..n], &self.s);
+        let (head, xdot) = self.w.split_at_mut(n + p + m);
+        debug_assert_eq!(head.len(), n + p + m);
+        self.cab.mul_vec_into(&self.su, xdot);
+        self.fused.mul_vec_into(&self.w, &mut self.znew);
         if !self.znew.iter().all(|e| e.is_finite()) {
             return false;
         }
@@ -206,40 +221,50 @@ impl FastStep {
         true
     }
 
-    /// [`picard`] on [`Ends`]: finds S with S_k + [0, h]·(A S + BU) ⊆ S and leaves
-    /// S_k + [0, h]·(A S + BU) in `self.s`.
+    /// [`picard`] on [`Ends`]: finds S with S_k + [0, h]·([A | B]·[S; U]) ⊆ S and leaves
+    /// S_k + [0, h]·([A | B]·[S; U]) in `self.s` (`self.su` holds U in its last m entries).
     fn picard(&mut self) -> bool {
         let FastStep {
-            a,
+            n,
+            ab,
             sk,
-            bu,
             s,
             s_next,
             f,
+            su,
             h_sup,
             ..
         } = self;
-        let h = *h_sup;
-        let eval = |x: &[Ends], f: &mut [Ends], out: &mut [Ends]| {
-            a.mul_vec_into(x, f);
-            for ((o, fi), (ski, bui)) in out.iter_mut().zip(f.iter()).zip(sk.iter().zip(bu.iter()))
-            {
-                *o = *ski + (*fi + *bui).scale_from_zero(h);
+        let (n, h) = (*n, *h_sup);
+        let mut eval = |x: &[Ends], out: &mut [Ends]| {
+            copy(&mut su[..n], x);
+            ab.mul_vec_into(su, f);
+            for ((o, fi), ski) in out.iter_mut().zip(f.iter()).zip(sk.iter()) {
+                *o = *ski + fi.scale_from_zero(h);
             }
         };
-        eval(sk, f, s);
+        eval(sk, s);
         for _ in 0..12 {
             for x in s.iter_mut() {
                 *x = inflate(*x);
             }
-            eval(s, f, s_next);
+            eval(s, s_next);
             let done = s_next.iter().zip(s.iter()).all(|(n, o)| n.subset(*o));
-            s.copy_from_slice(s_next);
+            copy(s, s_next);
             if done {
                 return true;
             }
         }
         false
+    }
+}
+
+/// `dst = src` element by element (for the tiny vectors of the hot loop, cheaper than the
+/// `memmove` call `copy_from_slice` becomes).
+#[inline(always)]
+fn copy(dst: &mut [Ends], src: &[Ends]) {
+    for (d, s) in dst.iter_mut().zip(src) {
+        *d = *s;
     }
 }
 

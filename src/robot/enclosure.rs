@@ -9,7 +9,7 @@
 
 use super::trig::{atan2_box_fast, sin_cos};
 use super::uncertainty::UncertaintyBounds;
-use crate::interval::{hypot_box, interval_or_entire, point, Heading, Interval};
+use crate::interval::{hypot_box, interval_or_entire, point, Ends, Heading, Interval};
 
 /// Enclosures of the lumped uncertainties of (26) at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,6 +46,84 @@ pub struct LumpedBounds {
 /// is intersected componentwise with that norm bound.
 #[inline]
 pub fn lumped_uncertainty(
+    theta: Interval,
+    v: Interval,
+    u: [f64; 2],
+    v_cmd: [f64; 2],
+    bounds: &UncertaintyBounds,
+) -> LumpedBounds {
+    if theta.is_empty() || v.is_empty() {
+        return LumpedBounds {
+            delta_x: Interval::ENTIRE,
+            delta_y: Interval::ENTIRE,
+        };
+    }
+    if let Some(b) = lumped_fast(theta, v, u, v_cmd, bounds) {
+        return b;
+    }
+    lumped_inari(theta, v, u, v_cmd, bounds)
+}
+
+/// Inputs of magnitude at most this take the fast path of [`lumped_uncertainty`]: every
+/// intermediate is then a polynomial of degree ≤ 2 in them with coefficients ≤ 4, far from
+/// overflow, so all ends stay finite and `Ends::mul`'s precondition holds.
+const FAST_INPUT_LIMIT: f64 = 1e100;
+
+/// [`lumped_uncertainty`] on [`Ends`] (the same formulas, one-ulp outward rounding per
+/// operation, `proofs/fast-kernel.md`); `None` when an input is beyond [`FAST_INPUT_LIMIT`] or
+/// not finite.
+#[inline]
+fn lumped_fast(
+    theta: Interval,
+    v: Interval,
+    u: [f64; 2],
+    v_cmd: [f64; 2],
+    bounds: &UncertaintyBounds,
+) -> Option<LumpedBounds> {
+    let small = |x: f64| x.abs() <= FAST_INPUT_LIMIT;
+    let inputs = [
+        theta.inf(),
+        theta.sup(),
+        v.inf(),
+        v.sup(),
+        u[0],
+        u[1],
+        v_cmd[0],
+        v_cmd[1],
+    ];
+    if !inputs.iter().all(|&x| small(x)) {
+        return None;
+    }
+    let iv = bounds.intervals();
+    let e = Ends::of;
+    let (s, c) = sin_cos(theta);
+    let (s, c, v) = (e(s), e(c), e(v));
+    let theta_dot = Ends::point(u[1]) + e(iv.gamma_sym[2]) + e(iv.d[2]);
+    let w = v * e(iv.forward_factor);
+    let abs_v = v.abs();
+    let v_s = abs_v * e(iv.gamma_sym[1]);
+    let norm = abs_v * e(iv.speed_gain);
+    let norm_sym = Ends {
+        lo: -norm.hi,
+        hi: norm.hi,
+    };
+    let a_t = Ends::point(u[0]) + e(iv.gamma_sym[3]);
+    let dv_s = e(iv.gamma_sym[4]);
+    let rot_x = c * v_s - s * w;
+    let rot_y = c * w + s * v_s;
+    let q_x = rot_x.intersect(norm_sym).unwrap_or(rot_x);
+    let q_y = rot_y.intersect(norm_sym).unwrap_or(rot_y);
+    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + e(iv.d[3]) - Ends::point(v_cmd[0]);
+    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + e(iv.d[4]) - Ends::point(v_cmd[1]);
+    Some(LumpedBounds {
+        delta_x: delta_x.to_interval(),
+        delta_y: delta_y.to_interval(),
+    })
+}
+
+/// [`lumped_uncertainty`] in inari (any inputs, including unbounded ones); the reference the
+/// fast path is tested against.
+pub fn lumped_inari(
     theta: Interval,
     v: Interval,
     u: [f64; 2],

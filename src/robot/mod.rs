@@ -19,9 +19,9 @@ pub mod trig;
 pub mod uncertainty;
 
 pub use enclosure::{
-    intersect_mod_2pi, intersect_with_velocity, lumped_uncertainty, paper_heading_speed, propagate,
-    step_hull, update, CutOutcome, HeadingSpeed, IntersectionInfo, LumpedBounds, ModIntersection,
-    PaperHeadingSpeed,
+    intersect_mod_2pi, intersect_with_velocity, lumped_inari, lumped_uncertainty,
+    paper_heading_speed, propagate, step_hull, update, CutOutcome, HeadingSpeed, IntersectionInfo,
+    LumpedBounds, ModIntersection, PaperHeadingSpeed,
 };
 pub use flatness::{
     b_apply, b_inverse, b_matrix, inputs_from_flat, state_from_flat, FlatState, FlatnessError,

@@ -483,6 +483,11 @@ pub fn check_admissible(
     let d_hi_iv: [Interval; 6] = std::array::from_fn(|i| from_rational(&bounds.d_upper[i]));
     let eta_lo_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_lower[i]));
     let eta_hi_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_upper[i]));
+    // Slope limits per step h, loop invariants: γᵢh (i = 4, 5, 6) and h·[d̲ᵢ, d̄ᵢ] (i = 4, 5, 6).
+    let sym_slope: [Interval; 3] = std::array::from_fn(|k| iv.gamma[3 + k] * h_iv);
+    let box_allowed: [Interval; 3] = std::array::from_fn(|k| iv.d[3 + k] * h_iv);
+    let box_lo: [Interval; 3] = std::array::from_fn(|k| d_lo_iv[3 + k] * h_iv);
+    let box_hi: [Interval; 3] = std::array::from_fn(|k| d_hi_iv[3 + k] * h_iv);
     let mut dec = Decider { exact_decisions: 0 };
     let n = slip.len();
     for i in 0..n {
@@ -595,7 +600,7 @@ pub fn check_admissible(
             ];
             for (q, a, b, gi) in sym_slopes {
                 let diff = point(b) - point(a);
-                let bound = iv.gamma[gi] * h_iv;
+                let bound = sym_slope[gi - 3];
                 let ok = dec.within(diff, -bound, bound, || match (exact_f64(a), exact_f64(b)) {
                     (Some(a), Some(b)) => {
                         let d = Rational::from(&b - &a);
@@ -621,9 +626,7 @@ pub fn check_admissible(
             ];
             for (q, a, b, di) in box_slopes {
                 let diff = point(b) - point(a);
-                let allowed = iv.d[di] * h_iv;
-                let lo_iv = d_lo_iv[di] * h_iv;
-                let hi_iv = d_hi_iv[di] * h_iv;
+                let (allowed, lo_iv, hi_iv) = (box_allowed[di - 3], box_lo[di - 3], box_hi[di - 3]);
                 let ok = dec.within(diff, lo_iv, hi_iv, || match (exact_f64(a), exact_f64(b)) {
                     (Some(a), Some(b)) => {
                         let d = Rational::from(&b - &a);

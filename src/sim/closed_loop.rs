@@ -431,7 +431,7 @@ pub fn run(
     // Admissibility record (checked after the run).
     let mut slips: Vec<SlipDisturbance> = Vec::with_capacity(steps + 1);
     let mut grid = vec![[0.0f64; 6]; 2 * s.substeps.max(1) + 1];
-    let plan = r.grid_plan(0.5 * h / s.substeps.max(1) as f64);
+    let mut plan = r.grid_plan(0.5 * h / s.substeps.max(1) as f64);
     let mut speeds: Vec<f64> = Vec::with_capacity(steps + 1);
     let mut etas: Vec<[f64; 2]> = Vec::with_capacity(steps + 1);
     let mut x = s.x0;
@@ -488,8 +488,8 @@ pub fn run(
     let mut sq = 0.0;
     for k in 0..=steps {
         let t = k as f64 * h;
-        // The realization at t (exactly `r.slip(t)`) and on the coming period's RK4 grid.
-        let slip = r.sample_with_grid(t, &plan, &mut grid);
+        // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid.
+        let slip = r.sample_with_grid(t, &mut plan, &mut grid);
         let sc0 = x[3].sin_cos();
         let vel = flat_velocity_values(&x, &slip.values(), sc0.0, sc0.1);
         // Paper mode: θ, v from (44)–(45) on the current envelope.

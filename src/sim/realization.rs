@@ -211,44 +211,58 @@ impl Realization {
         }
     }
 
-    /// The per-run constants of [`Realization::sample_with_grid`] for the spacing `dt`: the
-    /// rotation (sin ω·dt, cos ω·dt) of every channel.
+    /// A fresh cursor for [`Realization::sample_with_grid`] with grid spacing `dt`: the
+    /// rotation (sin ω·dt, cos ω·dt) of every channel, and room for the carried phases.
     pub fn grid_plan(&self, dt: f64) -> GridPlan {
         GridPlan {
             dt,
             rot: self.channels.map(|ch| (ch.omega * dt).sin_cos()),
+            carried: None,
         }
     }
 
-    /// The sample at t₀ (equal to [`Realization::slip`]`(t₀)`, derivatives included) and the
-    /// channel values q(t₀ + j·dt), j = 0..out.len(), in the order v_t, v_s, w_s, d_x, d_y,
-    /// d_θ, written into `out` without allocation.
+    /// The sample at t₀ (derivatives included) and the channel values q(t₀ + j·dt),
+    /// j = 0..out.len(), in the order v_t, v_s, w_s, d_x, d_y, d_θ, written into `out` without
+    /// allocation.
     ///
-    /// The grid values equal `slip` at each time up to a few ulps: the sinusoids are advanced by
-    /// exact-angle rotations (six `sin_cos` per call instead of six per grid time, which is where
-    /// the simulation would otherwise spend its time). Derivatives are computed at t₀ only: the
-    /// plant (20) needs the values, the admissibility record the sample.
+    /// The sinusoids are advanced by exact-angle rotations, and when t₀ is where the previous
+    /// call's grid ended the phases are carried over, so `sin_cos` runs once per channel every
+    /// [`RESYNC_PERIODS`] calls instead of once per channel per grid time (which is where the
+    /// simulation would otherwise spend its time). Values equal [`Realization::slip`] at the
+    /// same times up to the rounding of ≤ 64·`out.len()` rotations (about 1e−13 relative);
+    /// after a resynchronization the sample at t₀ is exactly `slip(t₀)`. Derivatives are
+    /// computed at t₀ only: the plant (20) needs the values, the admissibility record the sample.
     pub fn sample_with_grid(
         &self,
         t0: f64,
-        plan: &GridPlan,
+        plan: &mut GridPlan,
         out: &mut [[f64; 6]],
     ) -> SlipDisturbance {
         let mut sn = [0.0f64; 6];
         let mut cs = [0.0f64; 6];
-        let mut centre = [0.0f64; 6];
-        let mut amp = [0.0f64; 6];
-        let mut gain = [0.0f64; 6];
-        let mut q0 = [(0.0f64, 0.0f64); 6];
+        let carried = plan.carried.take().filter(|c| {
+            c.since_sync < RESYNC_PERIODS && (c.t_end - t0).abs() <= 1e-12 * t0.abs().max(1.0)
+        });
+        let since_sync = match carried {
+            Some(c) => {
+                (sn, cs) = (c.sn, c.cs);
+                c.since_sync + 1
+            }
+            None => {
+                for (i, ch) in self.channels.iter().enumerate() {
+                    (sn[i], cs[i]) = (ch.omega * t0 + ch.phase).sin_cos();
+                }
+                0
+            }
+        };
         let (r0, dr0) = ramp(t0, self.ramp);
-        for (i, ch) in self.channels.iter().enumerate() {
-            (sn[i], cs[i]) = (ch.omega * t0 + ch.phase).sin_cos();
-            q0[i] = ch.eval_with(sn[i], cs[i], r0, dr0);
-            centre[i] = ch.centre;
-            amp[i] = ch.amplitude;
-            gain[i] = ch.sat_gain;
-        }
+        let q0: [(f64, f64); 6] =
+            std::array::from_fn(|i| self.channels[i].eval_with(sn[i], cs[i], r0, dr0));
+        let centre = self.channels.map(|ch| ch.centre);
+        let amp = self.channels.map(|ch| ch.amplitude);
+        let gain = self.channels.map(|ch| ch.sat_gain);
         let saturating = gain.iter().any(|&k| k > 0.0);
+        let last = out.len().saturating_sub(1);
         for (j, o) in out.iter_mut().enumerate() {
             let (r, _) = ramp(t0 + j as f64 * plan.dt, self.ramp);
             for i in 0..6 {
@@ -259,13 +273,21 @@ impl Realization {
                     amp[i] * sn[i]
                 };
                 o[i] = r * (centre[i] + shape);
-                // Advance to the next time: sin(a + b), cos(a + b).
-                let (sb, cb) = plan.rot[i];
-                let s_next = sn[i] * cb + cs[i] * sb;
-                cs[i] = cs[i] * cb - sn[i] * sb;
-                sn[i] = s_next;
+                if j < last {
+                    // Advance to the next time: sin(a + b), cos(a + b).
+                    let (sb, cb) = plan.rot[i];
+                    let s_next = sn[i] * cb + cs[i] * sb;
+                    cs[i] = cs[i] * cb - sn[i] * sb;
+                    sn[i] = s_next;
+                }
             }
         }
+        plan.carried = Some(Carried {
+            t_end: t0 + last as f64 * plan.dt,
+            sn,
+            cs,
+            since_sync,
+        });
         slip_from(q0)
     }
 
@@ -276,11 +298,24 @@ impl Realization {
     }
 }
 
-/// Per-run constants of [`Realization::sample_with_grid`] (see [`Realization::grid_plan`]).
+/// Calls of [`Realization::sample_with_grid`] between two exact `sin_cos` resynchronizations.
+pub const RESYNC_PERIODS: u32 = 64;
+
+/// The cursor of [`Realization::sample_with_grid`] (see [`Realization::grid_plan`]): the
+/// per-channel rotation for the grid spacing and the phases where the last grid ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GridPlan {
     dt: f64,
     rot: [(f64, f64); 6],
+    carried: Option<Carried>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Carried {
+    t_end: f64,
+    sn: [f64; 6],
+    cs: [f64; 6],
+    since_sync: u32,
 }
 
 /// The slip/disturbance record from the six channels' (q, q̇).
