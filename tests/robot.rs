@@ -508,9 +508,15 @@ proptest! {
 fn lumped_enclosure_handles_unbounded_and_huge_inputs() {
     let b = UncertaintyBounds::simulation_1();
     let enc = lumped_uncertainty(iv(0.1, 0.2), Interval::ENTIRE, [1.0, 0.5], [0.0, 0.0], &b);
-    assert!(enc.delta_x.sup().is_infinite() && enc.delta_y.inf().is_infinite(), "{enc:?}");
+    assert!(
+        enc.delta_x.sup().is_infinite() && enc.delta_y.inf().is_infinite(),
+        "{enc:?}"
+    );
     let enc = lumped_uncertainty(iv(0.1, 0.2), iv(1e200, 2e200), [1.0, 0.5], [0.0, 0.0], &b);
-    assert_eq!(enc, lumped_inari(iv(0.1, 0.2), iv(1e200, 2e200), [1.0, 0.5], [0.0, 0.0], &b));
+    assert_eq!(
+        enc,
+        lumped_inari(iv(0.1, 0.2), iv(1e200, 2e200), [1.0, 0.5], [0.0, 0.0], &b)
+    );
     assert!(!enc.delta_x.is_empty() && !enc.delta_y.is_empty());
 }
 

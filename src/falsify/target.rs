@@ -13,8 +13,8 @@ use crate::observer::{
 use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use crate::robot::UncertaintyBounds;
 use crate::sim::{
-    run, run_containment, BoxSignal, ControllerKind, LinearPlant, Mode, Pattern, Realization,
-    RealizationKind, RunSummary, Sample, Scenario, SplitMix64,
+    run_containment, run_with, BoxSignal, ControllerKind, LinearPlant, Mode, Pattern, Realization,
+    RealizationKind, RunOptions, RunSummary, Sample, Scenario, SplitMix64,
 };
 
 /// A pattern of an LTI disturbance, noise or input signal inside its box (a serializable mirror
@@ -435,7 +435,20 @@ impl RobotTarget {
         controller: ControllerKind,
         log: Option<&mut Vec<Sample>>,
     ) -> Result<RunSummary, crate::sim::SimError> {
-        run(&self.scenario, &self.reference, r, mode, controller, log)
+        // An inadmissible run never counts: stop it as soon as that is known. A logged run
+        // (a replay) always goes to the end.
+        let opts = RunOptions {
+            stop_when_inadmissible: log.is_none(),
+        };
+        run_with(
+            &self.scenario,
+            &self.reference,
+            r,
+            mode,
+            controller,
+            log,
+            opts,
+        )
     }
 
     fn perturb(&self, r: &mut Realization, rng: &mut SplitMix64) {

@@ -197,7 +197,23 @@ pub struct RunSummary {
     pub inconsistent: usize,
     /// The realization's admissibility verdict: `None` = admissible, `Some(reason)` otherwise.
     pub inadmissible: Option<String>,
+    /// `Some(t)` when the run stopped at time t because its realization had been found
+    /// inadmissible ([`RunOptions::stop_when_inadmissible`]); the other figures then cover
+    /// [0, t] only.
+    pub stopped_at: Option<f64>,
 }
+
+/// How [`run_with`] runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Stop as soon as the realization is found inadmissible (the admissibility check runs on
+    /// windows of [`ADMISSIBILITY_WINDOW`] samples as the run goes). A falsifier wants this:
+    /// an inadmissible run never counts. Off by default, so a user's run is always complete.
+    pub stop_when_inadmissible: bool,
+}
+
+/// Samples per admissibility window of a run (see [`RunOptions`]).
+pub const ADMISSIBILITY_WINDOW: usize = 250;
 
 impl RunSummary {
     /// Admissible and contained at every sample.
@@ -395,20 +411,68 @@ fn flat_ref(reference: &Reference, t: f64, tf: f64) -> FlatReference {
     }
 }
 
+/// The admissibility verdict of the samples from `checked − 1` on (the overlap carries the
+/// slope limit between windows): `None` if admissible, else the reason, with sample indices of
+/// the whole run.
+fn check_window(
+    slips: &[SlipDisturbance],
+    speeds: &[f64],
+    etas: &[[f64; 2]],
+    checked: usize,
+    bounds: &UncertaintyBounds,
+    h: &Rational,
+) -> Option<String> {
+    let a = checked.saturating_sub(1);
+    match check_admissible(bounds, &slips[a..], &speeds[a..], &etas[a..], h) {
+        Ok(Verdict::Certified(_)) => None,
+        Ok(Verdict::Refuted(mut v)) => {
+            v.index += a;
+            Some(v.to_string())
+        }
+        Ok(Verdict::Inconclusive { reason }) => {
+            Some(format!("admissibility not decided: {reason}"))
+        }
+        Err(e) => Some(e.to_string()),
+    }
+}
+
 /// Angle distance margin of θ to a heading enclosure (≥ 0 inside, modulo 2π).
 fn heading_contains(theta_iv: Interval, theta: f64) -> bool {
     Heading::Arc(theta_iv).contains_angle(theta)
 }
 
-/// Runs one closed-loop simulation. `log`, when given, receives one [`Sample`] per period
-/// (it is cleared and reserved once, before the loop).
+/// Runs one closed-loop simulation to the end. `log`, when given, receives one [`Sample`] per
+/// period (it is cleared and reserved once, before the loop).
 pub fn run(
     s: &Scenario,
     reference: &Reference,
     r: &Realization,
     mode: Mode,
     controller: ControllerKind,
+    log: Option<&mut Vec<Sample>>,
+) -> Result<RunSummary, SimError> {
+    run_with(
+        s,
+        reference,
+        r,
+        mode,
+        controller,
+        log,
+        RunOptions::default(),
+    )
+}
+
+/// [`run`] with options. The admissibility verdict is the same either way: the windows of
+/// [`ADMISSIBILITY_WINDOW`] samples overlap by one sample (for the slope limits) and are
+/// checked in order, so the first violation found is the run's first violation.
+pub fn run_with(
+    s: &Scenario,
+    reference: &Reference,
+    r: &Realization,
+    mode: Mode,
+    controller: ControllerKind,
     mut log: Option<&mut Vec<Sample>>,
+    opts: RunOptions,
 ) -> Result<RunSummary, SimError> {
     let steps = s.steps();
     let h = s.h.to_f64();
@@ -484,8 +548,25 @@ pub fn run(
         saturations: 0,
         inconsistent: 0,
         inadmissible: None,
+        stopped_at: None,
     };
+    // Admissibility: σ(0) in its box, then (22)–(25) on windows as the samples accumulate.
+    let in_box = |b: &RBox, vals: [f64; 2]| {
+        vals.iter()
+            .zip(b.lower.iter().zip(&b.upper))
+            .all(|(v, (l, u))| Rational::from_f64(*v).is_some_and(|q| q >= *l && q <= *u))
+    };
+    let v0 = flat_velocity(&s.x0, &r.slip(0.0));
+    if !in_box(&s.sigma0[0], [s.x0[0], v0[0]]) || !in_box(&s.sigma0[1], [s.x0[1], v0[1]]) {
+        sum.inadmissible = Some("σ(0) outside the initial box".into());
+        if opts.stop_when_inadmissible {
+            sum.stopped_at = Some(0.0);
+            return Ok(sum);
+        }
+    }
+    let mut checked = 0usize;
     let mut sq = 0.0;
+    let mut samples = 0usize;
     for k in 0..=steps {
         let t = k as f64 * h;
         // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid.
@@ -525,6 +606,15 @@ pub fn run(
         speeds.push(x[2]);
         let eta = noise.next_sample();
         etas.push(eta);
+        samples = k + 1;
+        if sum.inadmissible.is_none() && (samples - checked >= ADMISSIBILITY_WINDOW || k == steps) {
+            sum.inadmissible = check_window(&slips, &speeds, &etas, checked, bounds, &s.h);
+            checked = samples;
+            if sum.inadmissible.is_some() && opts.stop_when_inadmissible {
+                sum.stopped_at = Some(t);
+                break;
+            }
+        }
         // Controller.
         let env = EnvelopeEstimate {
             sigma_x: [iv(lo[0], hi[0]), iv(lo[1], hi[1])],
@@ -629,25 +719,6 @@ pub fn run(
             x_nom = rk4_step(&x_nom, out.u, t, h, |_| SlipDisturbance::ZERO);
         }
     }
-    sum.rms_error = (sq / (steps + 1) as f64).sqrt();
-    // Admissibility: (22)–(25) at every sample with slope limits, and σ(0) in its box.
-    let in_box = |b: &RBox, vals: [f64; 2]| {
-        vals.iter()
-            .zip(b.lower.iter().zip(&b.upper))
-            .all(|(v, (l, u))| Rational::from_f64(*v).is_some_and(|q| q >= *l && q <= *u))
-    };
-    let v0 = flat_velocity(&s.x0, &r.slip(0.0));
-    if !in_box(&s.sigma0[0], [s.x0[0], v0[0]]) || !in_box(&s.sigma0[1], [s.x0[1], v0[1]]) {
-        sum.inadmissible = Some("σ(0) outside the initial box".into());
-    } else {
-        match check_admissible(bounds, &slips, &speeds, &etas, &s.h) {
-            Ok(Verdict::Certified(_)) => {}
-            Ok(Verdict::Refuted(v)) => sum.inadmissible = Some(v.to_string()),
-            Ok(Verdict::Inconclusive { reason }) => {
-                sum.inadmissible = Some(format!("admissibility not decided: {reason}"))
-            }
-            Err(e) => sum.inadmissible = Some(e.to_string()),
-        }
-    }
+    sum.rms_error = (sq / samples.max(1) as f64).sqrt();
     Ok(sum)
 }

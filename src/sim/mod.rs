@@ -6,7 +6,10 @@ pub mod linear;
 pub mod realization;
 pub mod rng;
 
-pub use closed_loop::{run, ControllerKind, Mode, RunSummary, Sample, Scenario, SimError};
+pub use closed_loop::{
+    run, run_with, ControllerKind, Mode, RunOptions, RunSummary, Sample, Scenario, SimError,
+    ADMISSIBILITY_WINDOW,
+};
 pub use linear::{
     run_containment, BoxSignal, Containment, LinearPlant, Pattern, DEFAULT_TOLERANCE,
 };

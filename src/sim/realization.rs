@@ -258,26 +258,30 @@ impl Realization {
         let (r0, dr0) = ramp(t0, self.ramp);
         let q0: [(f64, f64); 6] =
             std::array::from_fn(|i| self.channels[i].eval_with(sn[i], cs[i], r0, dr0));
+        // Branch-free shape a_s·sin + a_b·sat(K·sin): a_b = 0 for a plain sine, a_s = 0 for a
+        // bang-bang channel, which reproduces `Channel::eval_with` exactly (the unused term
+        // is an exact zero).
         let centre = self.channels.map(|ch| ch.centre);
-        let amp = self.channels.map(|ch| ch.amplitude);
+        let amp_sine = self
+            .channels
+            .map(|ch| if ch.sat_gain > 0.0 { 0.0 } else { ch.amplitude });
+        let amp_bang = self
+            .channels
+            .map(|ch| if ch.sat_gain > 0.0 { ch.amplitude } else { 0.0 });
         let gain = self.channels.map(|ch| ch.sat_gain);
-        let saturating = gain.iter().any(|&k| k > 0.0);
+        let (rs, rc) = (plan.rot.map(|r| r.0), plan.rot.map(|r| r.1));
         let last = out.len().saturating_sub(1);
         for (j, o) in out.iter_mut().enumerate() {
             let (r, _) = ramp(t0 + j as f64 * plan.dt, self.ramp);
             for i in 0..6 {
-                // The shape of `Channel::eval_with`: a·sat(K·sin) (bang-bang) or a·sin.
-                let shape = if saturating && gain[i] > 0.0 {
-                    amp[i] * (gain[i] * sn[i]).clamp(-1.0, 1.0)
-                } else {
-                    amp[i] * sn[i]
-                };
+                let shape = amp_sine[i] * sn[i] + amp_bang[i] * (gain[i] * sn[i]).clamp(-1.0, 1.0);
                 o[i] = r * (centre[i] + shape);
-                if j < last {
-                    // Advance to the next time: sin(a + b), cos(a + b).
-                    let (sb, cb) = plan.rot[i];
-                    let s_next = sn[i] * cb + cs[i] * sb;
-                    cs[i] = cs[i] * cb - sn[i] * sb;
+            }
+            if j < last {
+                // Advance to the next time: sin(a + b), cos(a + b).
+                for i in 0..6 {
+                    let s_next = sn[i] * rc[i] + cs[i] * rs[i];
+                    cs[i] = cs[i] * rc[i] - sn[i] * rs[i];
                     sn[i] = s_next;
                 }
             }
