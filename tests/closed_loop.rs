@@ -2,7 +2,9 @@
 //! tracking, and the paper's qualitative FBTC/GFBTC claim.
 
 use gtrack::reference::{design, DesignOptions, ReferenceSpec};
-use gtrack::sim::{run, ControllerKind, Mode, Realization, RealizationKind, Scenario};
+use gtrack::sim::{
+    run, run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, Scenario,
+};
 use std::sync::OnceLock;
 
 fn reference() -> &'static gtrack::reference::Reference {
@@ -57,8 +59,11 @@ fn certified_envelopes_contain_the_truth_over_50_admissible_seeds() {
     }
 }
 
-/// GFBTC tracks (simulation 1 within 0.2 m at the end; simulation 2 within 0.5 m — 0.26 m with
-/// the default seed, see the note on the issue), FBTC — fed the nominal model (E10) — ends more than 1 m away in both.
+/// GFBTC tracks, FBTC — fed the nominal model (E10) — ends more than 1 m away in both
+/// simulations (default seed 1). Simulation 1 ends within 0.2 m with seed 1. In simulation 2
+/// the noise (|η| ≤ 0.5 m, held up to 0.2 s) is in the loop's band, so the end error is a
+/// random draw: seed 1 ends at 0.34 m (asserted < 0.5 m) and the *median* over the first 30
+/// admissible smooth realizations is asserted < 0.2 m in both simulations.
 #[test]
 fn gfbtc_tracks_and_fbtc_diverges() {
     for (sim, tol) in [(1, 0.2), (2, 0.5)] {
@@ -89,6 +94,33 @@ fn gfbtc_tracks_and_fbtc_diverges() {
         assert!(g.final_error < tol, "{g:?}");
         assert!(f.final_error > 1.0, "{f:?}");
         assert!(g.contained() && f.contained());
+        // The median over admissible realizations.
+        let mut ends: Vec<f64> = (0..400u64)
+            .map(|seed| Realization::draw(RealizationKind::Smooth, seed, &s.bounds))
+            .filter_map(|r| {
+                let o = RunOptions {
+                    stop_when_inadmissible: true,
+                };
+                let x = run_with(
+                    &s,
+                    reference(),
+                    &r,
+                    Mode::Certified,
+                    ControllerKind::Gfbtc,
+                    None,
+                    o,
+                );
+                x.ok().filter(|x| x.inadmissible.is_none())
+            })
+            .take(30)
+            .map(|x| x.final_error)
+            .collect();
+        assert_eq!(ends.len(), 30);
+        ends.sort_by(f64::total_cmp);
+        let median = 0.5 * (ends[14] + ends[15]);
+        let within = ends.iter().filter(|&&e| e < 0.2).count();
+        println!("simulation {sim}: GFBTC median final error {median:.3} m over 30 admissible seeds, {within}/30 within 0.2 m");
+        assert!(median < 0.2, "{ends:?}");
     }
 }
 

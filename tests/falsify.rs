@@ -6,7 +6,8 @@ use gtrack::falsify::{
     LtiRealization, MergeError, PatternSpec, Shard, SignalSpec, Strategy, Witness,
 };
 use gtrack::observer::ObserverSpec;
-use gtrack::sim::{Mode, Realization, RealizationKind, Scenario};
+use gtrack::reference::{design, DesignOptions, ReferenceSpec};
+use gtrack::sim::{ControllerKind, Mode, Realization, RealizationKind, Scenario};
 use proptest::prelude::*;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -284,11 +285,25 @@ fn inadmissible_candidates_never_count_as_escapes() {
     let bad = evaluate(&cfg, &Candidate::Robot(r.clone())).unwrap();
     println!("admissible {ok:?}\ninadmissible {bad:?}");
     assert_eq!(ok.classify(1e-9), Class::Escape, "{ok:?}");
-    // It leaves the envelope (σ and θ/v) but violates the d_x bounds (24)–(25).
+    // Run to the end, it leaves the envelope (σ and θ/v) but violates the d_x bounds (24)–(25).
+    let reference = design(&ReferenceSpec::paper(), &DesignOptions::default())
+        .unwrap()
+        .reference;
+    let full = gtrack::sim::run(
+        &Scenario::paper(1),
+        &reference,
+        &r,
+        Mode::Paper,
+        ControllerKind::Gfbtc,
+        None,
+    )
+    .unwrap();
     assert!(
-        bad.theta_v_violations > 0 && bad.sigma_violations > 0,
-        "{bad:?}"
+        full.theta_v_violations > 0 && full.violations > 0 && full.stopped_at.is_none(),
+        "{full:?}"
     );
+    assert!(full.inadmissible.as_deref().unwrap().starts_with("d_x "));
+    // The falsifier stops such a run as soon as it is known to be inadmissible; it never counts.
     assert!(bad.inadmissible.as_deref().unwrap().starts_with("d_x "));
     assert_eq!(bad.classify(1e-9), Class::Inadmissible);
     // The same through a witness replay.

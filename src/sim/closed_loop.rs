@@ -69,10 +69,14 @@ pub struct Scenario {
     /// The controller knows v (the dynamic extension's own state, v(0) = x0[2]).
     pub v_known: bool,
     /// Gain of the controller's point estimator (a Luenberger observer, not certified; its
-    /// estimate is clamped into the certified envelope). Default [9, 20]: poles −4, −5, slower
-    /// than the interval observer's −10, −15 so that the noise reaches the feedback less (the
-    /// paper's "the feedback gain of the controllers and the observer have been adjusted").
+    /// estimate is clamped into the certified envelope). Default [18, 80]: poles −8, −10,
+    /// chosen by the median final error over 80 realizations of each simulation (see the
+    /// robot issue's note); the paper's "the feedback gain of the controllers and the observer
+    /// have been adjusted" leaves this choice open.
     pub estimator_l: [f64; 2],
+    /// Correction gain (1/s) of the controller's heading estimate toward the direction of the
+    /// estimated velocity (a complementary filter; not certified). Default [`HEADING_GAIN`].
+    pub heading_gain: f64,
 }
 
 fn q(s: &str) -> Rational {
@@ -115,7 +119,8 @@ impl Scenario {
             gains: TrackingGains::paper(),
             v0: (0.0, 100.0),
             v_known: true,
-            estimator_l: [9.0, 20.0],
+            estimator_l: [18.0, 80.0],
+            heading_gain: HEADING_GAIN,
         }
     }
 
@@ -223,7 +228,7 @@ impl RunSummary {
 }
 
 /// Correction gain (1/s) of the controller's heading estimate.
-pub const HEADING_GAIN: f64 = 0.5;
+pub const HEADING_GAIN: f64 = 2.0;
 
 /// Containment tolerance (DESIGN.md §7).
 pub const TOLERANCE: f64 = 1e-9;
@@ -516,7 +521,8 @@ pub fn run_with(
         theta: (-Interval::PI).convex_hull(Interval::PI),
         v: v_start,
     };
-    // The controller's point estimate (certified mode): a Luenberger observer with the same L,
+    // The controller's point estimate (certified mode): a Luenberger observer (gain
+    // `estimator_l`),
     // kept inside the envelope (any point of the envelope is a guaranteed estimate).
     let lx = s.estimator_l;
     let mut theta_est = (s.sigma0[1].center()[1].to_f64()).atan2(s.sigma0[0].center()[1].to_f64());
@@ -704,7 +710,7 @@ pub fn run_with(
         let seen = est[1][1].atan2(est[0][1]);
         let innov = (seen - theta_est + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
             - std::f64::consts::PI;
-        theta_est += h * (out.u[1] + HEADING_GAIN * innov);
+        theta_est += h * (out.u[1] + s.heading_gain * innov);
         obs.bounds(&mut lo, &mut hi);
         if mode == Mode::Certified {
             let (next, info) = update(hs, out.u, h_iv, iv(lo[1], hi[1]), iv(lo[3], hi[3]), bounds);
