@@ -83,7 +83,8 @@ enum Command {
         /// Simulation 1 or 2 of section VII.
         #[arg(long, default_value_t = 1)]
         sim: u32,
-        /// certified (sound formulas) or paper (as printed).
+        /// certified (sound formulas), paper (as printed: errata E2, E3, E12), or paper-noise
+        /// (the certified pipeline with only the observer's noise term as printed: E2 alone).
         #[arg(long, default_value = "certified")]
         mode: String,
         /// gfbtc (48) or fbtc (17).
@@ -116,7 +117,7 @@ enum Command {
         /// An LTI observer spec to attack instead of the robot.
         #[arg(long)]
         spec: Option<PathBuf>,
-        /// certified or paper.
+        /// certified, paper (errata E2, E3, E12 as printed) or paper-noise (E2 alone).
         #[arg(long, default_value = "certified")]
         mode: String,
         /// gfbtc or fbtc (robot only).
@@ -182,12 +183,16 @@ fn write_run_outputs(
     Ok(())
 }
 
-/// `--mode`: certified or paper.
+/// `--mode`: certified, paper or paper-noise.
 fn parse_mode(s: &str) -> Result<gtrack::sim::Mode> {
     match s {
         "certified" => Ok(gtrack::sim::Mode::Certified),
         "paper" => Ok(gtrack::sim::Mode::Paper),
-        other => Err(BadInput(format!("--mode must be certified or paper, got {other}")).into()),
+        "paper-noise" => Ok(gtrack::sim::Mode::PaperNoise),
+        other => Err(BadInput(format!(
+            "--mode must be certified, paper or paper-noise, got {other}"
+        ))
+        .into()),
     }
 }
 

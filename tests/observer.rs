@@ -3,7 +3,8 @@
 use gtrack::exact::{RMat, Rational};
 use gtrack::interval::{from_rational, Interval};
 use gtrack::observer::{
-    certify, IntervalObserver, ObserverMatrices, ObserverSpec, PaperObserver, RBox, SampledObserver,
+    certify, IntervalObserver, ObserverMatrices, ObserverSpec, PaperNoiseObserver, PaperObserver,
+    RBox, SampledObserver,
 };
 use gtrack::sim::{run_containment, BoxSignal, LinearPlant, Pattern, DEFAULT_TOLERANCE};
 use gtrack::VerdictLabel;
@@ -211,6 +212,47 @@ fn erratum_e2_paper_mode_is_escaped() {
     );
     assert_eq!(ours.violations, 0, "{ours:?}");
     assert!(ours.worst_margin >= 0.0);
+}
+
+/// Erratum E2 alone: the certified sampled-data pipeline with only the noise term as printed
+/// (`PaperNoiseObserver`) is escaped in the same setting, so E2 by itself is unsound (E12 is
+/// not needed for the escape).
+#[test]
+fn erratum_e2_alone_is_escaped() {
+    let s = spec(PAPER_X);
+    let zero = RBox::new(vec![q("0")], vec![q("0")]).unwrap();
+    let sigma0 = RBox::new(vec![q("1"), q("2")], vec![q("1"), q("2")]).unwrap();
+    let noise = noise_box("-0.1", "0.1");
+    let (l, g) = (s.l.clone().unwrap(), s.g.clone().unwrap());
+    let mut plant = LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
+    let mut dist = BoxSignal::new(&zero, Pattern::Zero, 1);
+    let mut eta = BoxSignal::new(
+        &noise,
+        Pattern::BangBang {
+            high: 800,
+            low: 200,
+        },
+        2,
+    );
+    let mut o =
+        PaperNoiseObserver::new(&s.a, &s.b, &s.c, &l, &g, &s.sample_period, &noise).unwrap();
+    let res = run_containment(
+        &mut o,
+        &mut plant,
+        &sigma0,
+        &[from_rational(&q("0"))],
+        &mut dist,
+        &mut eta,
+        3000,
+        |_k: usize, _y: &[f64], v: &mut [f64]| v[0] = 0.0,
+        DEFAULT_TOLERANCE,
+    )
+    .unwrap();
+    println!(
+        "E2 alone: worst margin {:.4} m, {} violating samples",
+        res.worst_margin, res.violations
+    );
+    assert!(res.violations > 0 && res.worst_margin < -0.01, "{res:?}");
 }
 
 /// The Z-box of (36) already fails in paper mode for constant noise at a bound.

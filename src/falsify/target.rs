@@ -8,7 +8,8 @@ use super::FalsifyError;
 use crate::exact::Rational;
 use crate::interval::{from_rational, Interval};
 use crate::observer::{
-    certify, ObserverMatrices, ObserverSpec, PaperObserver, RBox, SampledObserver,
+    certify, ObserverMatrices, ObserverSpec, PaperNoiseObserver, PaperObserver, RBox,
+    SampledObserver,
 };
 use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use crate::robot::UncertaintyBounds;
@@ -175,6 +176,7 @@ pub(crate) struct LtiTarget {
     plant: LinearPlant,
     sampled: SampledObserver,
     paper: PaperObserver,
+    paper_noise: PaperNoiseObserver,
     initial: RBox,
     init_lo: Vec<f64>,
     init_hi: Vec<f64>,
@@ -244,6 +246,16 @@ impl Prepared {
             &spec.noise,
         )
         .map_err(obs)?;
+        let paper_noise = PaperNoiseObserver::new(
+            &spec.a,
+            &spec.b,
+            &spec.c,
+            &design.l,
+            &design.g,
+            &spec.sample_period,
+            &spec.noise,
+        )
+        .map_err(obs)?;
         let n = spec.n();
         let plant = LinearPlant::new(
             &spec.a,
@@ -270,6 +282,7 @@ impl Prepared {
             plant,
             sampled,
             paper,
+            paper_noise,
             initial: spec.initial.clone(),
             init_lo,
             init_hi,
@@ -684,6 +697,20 @@ impl LtiTarget {
             }
             Mode::Paper => {
                 let mut o = self.paper.clone();
+                run_containment(
+                    &mut o,
+                    &mut plant,
+                    &self.initial,
+                    &self.delta_box,
+                    &mut dist,
+                    &mut noise,
+                    self.steps,
+                    input,
+                    tolerance,
+                )
+            }
+            Mode::PaperNoise => {
+                let mut o = self.paper_noise.clone();
                 run_containment(
                     &mut o,
                     &mut plant,

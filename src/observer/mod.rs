@@ -5,12 +5,14 @@ pub mod design;
 pub mod lmi_claims;
 pub mod optimize;
 pub mod paper;
+pub mod paper_noise;
 pub mod sampled;
 pub mod spec;
 
 pub use design::{certify, Certification, Claim, Design, GSource, LSource};
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
 pub use paper::{PaperObserver, PaperState};
+pub use paper_noise::PaperNoiseObserver;
 pub use sampled::{ObserverError, ObserverMatrices, ObserverState, SampledObserver};
 pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError};
 

@@ -13,7 +13,8 @@ use crate::control::{fbtc, gfbtc, ControlOutput, EnvelopeEstimate, FlatReference
 use crate::exact::{parse_rational, RMat, Rational};
 use crate::interval::{from_rational, point, Heading, Interval};
 use crate::observer::{
-    IntervalObserver, ObserverError, ObserverMatrices, PaperObserver, RBox, SampledObserver,
+    IntervalObserver, ObserverError, ObserverMatrices, PaperNoiseObserver, PaperObserver, RBox,
+    SampledObserver,
 };
 use crate::reference::Reference;
 use crate::robot::{
@@ -30,6 +31,23 @@ pub enum Mode {
     Certified,
     /// The paper's formulas as printed.
     Paper,
+    /// Erratum E2 alone: the certified pipeline with only the observer's noise term as printed
+    /// ([`PaperNoiseObserver`]); heading/speed enclosures, Δ bounds and controller as in
+    /// `Certified`. For isolating E2; not certified.
+    PaperNoise,
+}
+
+impl Mode {
+    /// The heading/speed enclosures and the Δ bounds built on them are the sound ones of
+    /// DESIGN.md §5 (everything but `Paper`).
+    pub fn sound_enclosures(self) -> bool {
+        !matches!(self, Mode::Paper)
+    }
+
+    /// The observer is the certified one (only `Certified`).
+    pub fn is_certified(self) -> bool {
+        matches!(self, Mode::Certified)
+    }
 }
 
 /// Which controller drives the robot.
@@ -248,6 +266,10 @@ enum Observers {
         [crate::observer::ObserverState; 2],
     ),
     Paper(Box<[PaperObserver; 2]>, [crate::observer::PaperState; 2]),
+    PaperNoise(
+        Box<[PaperNoiseObserver; 2]>,
+        [crate::observer::PaperState; 2],
+    ),
 }
 
 impl Observers {
@@ -287,6 +309,14 @@ impl Observers {
                 let st = [o[0].init(&s.sigma0[0]), o[1].init(&s.sigma0[1])];
                 Observers::Paper(Box::new(o), st)
             }
+            Mode::PaperNoise => {
+                let o = [
+                    PaperNoiseObserver::new(&a, &b, &c, &s.l, &s.g, &s.h, &nx)?,
+                    PaperNoiseObserver::new(&a, &b, &c, &s.l, &s.g, &s.h, &ny)?,
+                ];
+                let st = [o[0].init(&s.sigma0[0]), o[1].init(&s.sigma0[1])];
+                Observers::PaperNoise(Box::new(o), st)
+            }
         })
     }
 
@@ -297,6 +327,7 @@ impl Observers {
             match self {
                 Observers::Certified(o, st) => o[axis].sigma_bounds(&st[axis], &mut l, &mut h),
                 Observers::Paper(o, st) => o[axis].sigma_bounds(&st[axis], &mut l, &mut h),
+                Observers::PaperNoise(o, st) => o[axis].sigma_bounds(&st[axis], &mut l, &mut h),
             }
             lo[2 * axis] = l[0];
             lo[2 * axis + 1] = l[1];
@@ -317,6 +348,9 @@ impl Observers {
                     o[axis].step(&mut st[axis], &[y[axis]], &[v_cmd[axis]], &[delta[axis]])?
                 }
                 Observers::Paper(o, st) => {
+                    o[axis].step(&mut st[axis], &[y[axis]], &[v_cmd[axis]], &[delta[axis]])?
+                }
+                Observers::PaperNoise(o, st) => {
                     o[axis].step(&mut st[axis], &[y[axis]], &[v_cmd[axis]], &[delta[axis]])?
                 }
             }
@@ -536,7 +570,7 @@ pub fn run_with(
             s.sigma0[1].center()[1].to_f64(),
         ],
     ];
-    if mode == Mode::Certified {
+    if mode.sound_enclosures() {
         hs = intersect_with_velocity(hs, iv(lo[1], hi[1]), iv(lo[3], hi[3]), bounds).0;
     }
     let mut sum = RunSummary {
@@ -581,7 +615,7 @@ pub fn run_with(
         let vel = flat_velocity_values(&x, &slip.values(), sc0.0, sc0.1);
         // Paper mode: θ, v from (44)–(45) on the current envelope.
         let (theta_iv, v_iv) = match mode {
-            Mode::Certified => (hs.theta, hs.v),
+            Mode::Certified | Mode::PaperNoise => (hs.theta, hs.v),
             Mode::Paper => {
                 let p = paper_heading_speed(iv(lo[1], hi[1]), iv(lo[3], hi[3]));
                 (p.theta(), p.v())
@@ -635,7 +669,7 @@ pub fn run_with(
                 // Ours: the centre (43) of σ, and θ̂, v̂ from it through (5)–(6). The midpoint of
                 // a sound but wide heading arc is no estimate (it is 0 for the full circle);
                 // the point estimate is not certified anyway, only the envelope is.
-                Mode::Certified => {
+                Mode::Certified | Mode::PaperNoise => {
                     let clamp = |x: f64, i: Interval| x.clamp(i.inf(), i.sup().max(i.inf()));
                     let sx = [
                         clamp(est[0][0], env.sigma_x[0]),
@@ -671,7 +705,7 @@ pub fn run_with(
         sum.saturations += usize::from(out.saturated);
         // Δ over the coming period.
         let (th_d, v_d) = match mode {
-            Mode::Certified => {
+            Mode::Certified | Mode::PaperNoise => {
                 let hull = step_hull(hs, out.u, h_iv, bounds);
                 (hull.theta, hull.v)
             }
@@ -712,7 +746,7 @@ pub fn run_with(
             - std::f64::consts::PI;
         theta_est += h * (out.u[1] + s.heading_gain * innov);
         obs.bounds(&mut lo, &mut hi);
-        if mode == Mode::Certified {
+        if mode.sound_enclosures() {
             let (next, info) = update(hs, out.u, h_iv, iv(lo[1], hi[1]), iv(lo[3], hi[3]), bounds);
             if info.speed == CutOutcome::Inconsistent || info.heading == CutOutcome::Inconsistent {
                 sum.inconsistent += 1;
