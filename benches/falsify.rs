@@ -1,10 +1,15 @@
 //! Cost of soundness campaigns (DESIGN.md §7): one full admissible closed-loop run (simulation 1,
-//! 5 s horizon, h = 1 ms, 10 RK4 sub-steps, certified mode, GFBTC), and the throughput of a
-//! 2-thread Monte Carlo campaign (reported by criterion as runs/s).
+//! 5 s horizon, h = 1 ms, 10 RK4 sub-steps, certified mode, GFBTC), the same loop with the
+//! observer and Δ arithmetic in plain round-to-nearest f64 (`Arithmetic::Nearest`, the
+//! rigor-overhead baseline), and the throughput of a 2-thread Monte Carlo campaign (reported by
+//! criterion as runs/s).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gtrack::falsify::{run_campaign, CampaignConfig};
 use gtrack::reference::{design, DesignOptions, ReferenceSpec};
-use gtrack::sim::{run, ControllerKind, Mode, Realization, RealizationKind, Scenario};
+use gtrack::sim::{
+    run, run_with, Arithmetic, ControllerKind, Mode, Realization, RealizationKind, RunOptions,
+    Scenario,
+};
 use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
 
@@ -44,6 +49,23 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    let nearest = RunOptions {
+        arithmetic: Arithmetic::Nearest,
+        ..RunOptions::default()
+    };
+    g.bench_function("closed-loop run, sim 1, plain f64 baseline, GFBTC", |b| {
+        b.iter(|| {
+            run_with(
+                &s,
+                &reference,
+                black_box(&real),
+                Mode::Certified,
+                ControllerKind::Gfbtc,
+                None,
+                nearest,
+            )
+        })
+    });
     g.bench_function("reference design (once per campaign)", |b| {
         b.iter(|| design(&ReferenceSpec::paper(), &DesignOptions::default()).is_ok())
     });

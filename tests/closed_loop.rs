@@ -100,6 +100,7 @@ fn gfbtc_tracks_and_fbtc_diverges() {
             .filter_map(|r| {
                 let o = RunOptions {
                     stop_when_inadmissible: true,
+                    ..RunOptions::default()
                 };
                 let x = run_with(
                     &s,

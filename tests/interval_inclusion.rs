@@ -937,6 +937,24 @@ proptest! {
             prop_assert!(e.lo >= t.inf() - slack && e.hi <= t.sup() + slack,
                 "{:?} much wider than inari's {:?}", e, t);
         }
+        // Each x_j appears once per row, so the exact ends of the row over the whole box are
+        // the sums of the exact corner minima and maxima (rationals): the result must reach them.
+        for (i, e) in out.iter().enumerate() {
+            let (mut lo, mut hi) = (Rational::new(), Rational::new());
+            for (j, xj) in x.iter().enumerate() {
+                let a = a.imat[(i, j)];
+                let corners = [
+                    exact(a.inf()) * exact(xj.inf()),
+                    exact(a.inf()) * exact(xj.sup()),
+                    exact(a.sup()) * exact(xj.inf()),
+                    exact(a.sup()) * exact(xj.sup()),
+                ];
+                lo += corners.iter().min().unwrap();
+                hi += corners.iter().max().unwrap();
+            }
+            prop_assert!(exact(e.lo) <= lo && exact(e.hi) >= hi,
+                "row {}: {:?} misses the exact range [{}, {}]", i, e, lo.to_f64(), hi.to_f64());
+        }
         let mut acc = ends(&o);
         sm.mul_vec_add_into(&ends(&x), &mut acc);
         let shifted = truth.add(&RMat::column(os)).unwrap();
@@ -970,8 +988,44 @@ proptest! {
     #[test]
     fn ends_mul_encloses(x in interval(1e3), y in interval(1e-3), tx in unit(), ty in unit()) {
         let p = Rational::from(&lerp(x, &tx) * &lerp(y, &ty));
-        assert_ends_contain(&[Ends::of(x) * Ends::of(y)], &[p], "Ends::mul")?;
+        let prod = Ends::of(x) * Ends::of(y);
+        assert_ends_contain(&[prod], &[p], "Ends::mul")?;
+        // inari's product is the tightest float enclosure: ours must contain it.
+        prop_assert!((x * y).subset(prod.to_interval()), "{:?} ⊉ inari {:?}", prod, x * y);
     }
+}
+
+/// Edge cases of the Ends operations: h = 0 with unbounded ends, signed zeros, overflowing
+/// sums; and a span coefficient with a zero end times an unbounded interval.
+#[test]
+fn ends_edge_cases() {
+    let unbounded = Ends {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    };
+    assert_eq!(unbounded.scale_from_zero(0.0), Ends::point(0.0));
+    let z = Ends { lo: -0.0, hi: 0.0 };
+    assert!((z * Ends { lo: -3.0, hi: 5.0 }).to_interval().contains(0.0));
+    assert_eq!(z.abs().to_interval(), point(0.0));
+    let big = Ends {
+        lo: -f64::MAX,
+        hi: f64::MAX,
+    } + Ends::point(f64::MAX);
+    assert_eq!(big.hi, f64::INFINITY);
+    assert!(big.lo <= 0.0);
+    let m = IMat::from_vec(1, 1, vec![Interval::try_from((0.0, 2.0)).unwrap()]);
+    let sm = SparseMat::compile(&m).unwrap();
+    let mut out = [Ends::point(0.0)];
+    sm.mul_vec_into(
+        &[Ends {
+            lo: 1.0,
+            hi: f64::INFINITY,
+        }],
+        &mut out,
+    );
+    assert_eq!((out[0].lo, out[0].hi), (0.0_f64.next_down(), f64::INFINITY));
+    sm.mul_vec_into(&[unbounded], &mut out);
+    assert_eq!((out[0].lo, out[0].hi), (f64::NEG_INFINITY, f64::INFINITY));
 }
 
 /// Overflow leaves an unbounded but valid end; the subset test and conversion stay sound.

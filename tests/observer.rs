@@ -451,3 +451,71 @@ fn fast_step_agrees_with_inari_step() {
         .zip(&ss.z)
         .all(|(a, b)| a != &Interval::ENTIRE && b.wid() > 0.0));
 }
+
+/// A non-diagonal Metzler E = [[−10, 1], [0, −15]] (G = [[1, 0], [−15, 1]], GL = [25, −225]ᵀ
+/// of mixed sign, Φ, Γ₀, Γ₁ by the Van Loan route). The fast kernel ran and stays close to
+/// inari's step; it may be tighter, because its fused Γ₀GL·(y − [η]) keeps the correlation of
+/// the two Z components through the one noise value η_k (constant over the period, so fusing
+/// is exact), where inari's Γ₀·(GL·(y − [η])) first wraps it in a box. Both contain the truth
+/// over a bang-bang disturbance run.
+#[test]
+fn fast_step_agrees_with_inari_for_non_diagonal_e() {
+    let s = spec(PAPER_X);
+    let l = RMat::parse(&[&["25"], &["150"]]).unwrap();
+    let g = RMat::parse(&[&["1", "0"], &["-15", "1"]]).unwrap();
+    let mx = ObserverMatrices {
+        a: &s.a,
+        b: &s.b,
+        c: &s.c,
+        l: &l,
+        g: &g,
+        h: &s.sample_period,
+        noise: &s.noise,
+    };
+    let mut fast = SampledObserver::new(&mx).unwrap();
+    let mut slow = fast.clone();
+    let (mut sf, mut ss) = (
+        fast.initial_state(&s.initial),
+        slow.initial_state(&s.initial),
+    );
+    let (mut worst, mut tighter) = (0.0f64, 0.0f64);
+    for k in 0..2000 {
+        let t = k as f64 * 1e-3;
+        let y = [(2.0 * t).sin()];
+        let v = [(5.0 * t).cos()];
+        let d = [from_rational(&q("-1/2")).convex_hull(from_rational(&q("1/4")))];
+        fast.step(&mut sf, &y, &v, &d).unwrap();
+        slow.step_inari(&mut ss, &y, &v, &d).unwrap();
+        for (a, b) in sf.z.iter().zip(&ss.z) {
+            let scale = 1.0 + b.mag();
+            worst = worst
+                .max((a.inf() - b.inf()).abs() / scale)
+                .max((a.sup() - b.sup()).abs() / scale);
+            tighter = tighter
+                .max((a.inf() - b.inf()) / scale)
+                .max((b.sup() - a.sup()) / scale);
+        }
+    }
+    println!("non-diagonal E: worst relative difference {worst:.3e}, most tighter {tighter:.3e}");
+    assert!(worst > 0.0, "the fast kernel did not run");
+    assert!(worst < 1e-2, "{worst:e} {tighter:e}");
+    // Containment of the true state with this G (disturbance switching between its bounds).
+    let zero_in = RBox::new(vec![q("-1/2")], vec![q("1/4")]).unwrap();
+    let mut plant = LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
+    let mut dist = BoxSignal::new(&zero_in, Pattern::BangBang { high: 37, low: 23 }, 3);
+    let mut eta = BoxSignal::new(&s.noise, Pattern::BangBang { high: 50, low: 70 }, 4);
+    let sigma0 = RBox::new(vec![q("1"), q("2")], vec![q("1"), q("2")]).unwrap();
+    let res = run_containment(
+        &mut fast,
+        &mut plant,
+        &sigma0,
+        &[from_rational(&q("-1/2")).convex_hull(from_rational(&q("1/4")))],
+        &mut dist,
+        &mut eta,
+        3000,
+        |k: usize, _y: &[f64], v: &mut [f64]| v[0] = (k as f64 * 3e-3).sin(),
+        DEFAULT_TOLERANCE,
+    )
+    .unwrap();
+    assert_eq!(res.violations, 0, "{res:?}");
+}

@@ -518,6 +518,20 @@ fn lumped_enclosure_handles_unbounded_and_huge_inputs() {
         lumped_inari(iv(0.1, 0.2), iv(1e200, 2e200), [1.0, 0.5], [0.0, 0.0], &b)
     );
     assert!(!enc.delta_x.is_empty() && !enc.delta_y.is_empty());
+    // Bounds too large for the fast path (γ₂ = 10²⁰⁰): inari, no overflow panic, still sound.
+    let huge = UncertaintyBounds::from_decimals(
+        ["0.4", "1e200", "0.4", "0.5", "0.5", "0.5"],
+        ["-0.3", "-0.3", "-0.25", "-0.3", "-0.3", "-0.25"],
+        ["0.3", "0.3", "0.25", "0.3", "0.3", "0.25"],
+        ["-0.1", "-0.2"],
+        ["0.1", "0.2"],
+    )
+    .unwrap();
+    assert!(!huge.intervals().fast_ok && b.intervals().fast_ok);
+    let (th, v) = (iv(0.1, 0.2), iv(1.0, 2.0));
+    let enc = lumped_uncertainty(th, v, [1.0, 0.5], [0.0, 0.0], &huge);
+    assert_eq!(enc, lumped_inari(th, v, [1.0, 0.5], [0.0, 0.0], &huge));
+    assert!(enc.delta_x.mag() > 1e199);
 }
 
 #[test]

@@ -452,6 +452,7 @@ impl RobotTarget {
         // (a replay) always goes to the end.
         let opts = RunOptions {
             stop_when_inadmissible: log.is_none(),
+            ..RunOptions::default()
         };
         run_with(
             &self.scenario,

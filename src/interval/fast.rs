@@ -21,21 +21,73 @@
 use super::IMat;
 use inari::Interval;
 
+/// An outward-rounded interval `[lo, hi]`: an enclosure (see [`EndsR`]).
+pub type Ends = EndsR<true>;
+
+/// [`EndsR`] in plain round-to-nearest arithmetic: not an enclosure (benchmark baseline only).
+pub type NearestEnds = EndsR<false>;
+
+/// The lower end of one rounded result: one step down when outward.
+#[inline(always)]
+fn dn<const O: bool>(x: f64) -> f64 {
+    if O {
+        x.next_down()
+    } else {
+        x
+    }
+}
+
+/// Lower end of a·b + c: with a hardware fused multiply-add (one rounding, `target_feature =
+/// "fma"`, which `.cargo/config.toml` selects) one step; otherwise the product and the sum are
+/// each rounded and stepped (a software `fma` is not trusted on every platform).
+#[inline(always)]
+fn fma_dn<const O: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if cfg!(target_feature = "fma") {
+        dn::<O>(a.mul_add(b, c))
+    } else {
+        dn::<O>(dn::<O>(a * b) + c)
+    }
+}
+
+/// Upper end of a·b + c (see [`fma_dn`]).
+#[inline(always)]
+fn fma_up<const O: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if cfg!(target_feature = "fma") {
+        up::<O>(a.mul_add(b, c))
+    } else {
+        up::<O>(up::<O>(a * b) + c)
+    }
+}
+
+/// The upper end of one rounded result: one step up when outward.
+#[inline(always)]
+fn up<const O: bool>(x: f64) -> f64 {
+    if O {
+        x.next_up()
+    } else {
+        x
+    }
+}
+
 /// A closed interval `[lo, hi]` as two floats (`lo ≤ hi` whenever built by this module from
 /// finite inputs).
+///
+/// `OUTWARD = true` ([`Ends`]) steps every rounded end outward: an enclosure. `OUTWARD =
+/// false` ([`NearestEnds`]) keeps round-to-nearest ends: the same formulas in plain floating
+/// point, **not** an enclosure — the baseline that measures what rigor costs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Ends {
+pub struct EndsR<const OUTWARD: bool> {
     /// Lower end.
     pub lo: f64,
     /// Upper end.
     pub hi: f64,
 }
 
-impl Ends {
+impl<const O: bool> EndsR<O> {
     /// The ends of an inari interval (`[−∞, +∞]` ends stay infinite).
     #[inline]
     pub fn of(x: Interval) -> Self {
-        Ends {
+        EndsR::<O> {
             lo: x.inf(),
             hi: x.sup(),
         }
@@ -44,7 +96,7 @@ impl Ends {
     /// The point `x`.
     #[inline]
     pub fn point(x: f64) -> Self {
-        Ends { lo: x, hi: x }
+        EndsR::<O> { lo: x, hi: x }
     }
 
     /// Both ends finite.
@@ -62,55 +114,55 @@ impl Ends {
     /// Outward `[0, h]·self` for `h ≥ 0`: contains t·x for all t ∈ [0, h], x ∈ self. The exact
     /// set is [min(0, h·lo), max(0, h·hi)] (the product is linear in t and in x).
     #[inline]
-    pub fn scale_from_zero(self, h: f64) -> Ends {
-        Ends {
-            lo: (h * self.lo).next_down().min(0.0),
-            hi: (h * self.hi).next_up().max(0.0),
+    pub fn scale_from_zero(self, h: f64) -> EndsR<O> {
+        EndsR::<O> {
+            lo: dn::<O>(h * self.lo).min(0.0),
+            hi: up::<O>(h * self.hi).max(0.0),
         }
     }
 
     /// `self ⊆ other`.
     #[inline]
-    pub fn subset(self, other: Ends) -> bool {
+    pub fn subset(self, other: EndsR<O>) -> bool {
         self.lo >= other.lo && self.hi <= other.hi
     }
 }
 
-impl std::ops::Add for Ends {
-    type Output = Ends;
+impl<const O: bool> std::ops::Add for EndsR<O> {
+    type Output = EndsR<O>;
 
     /// Outward sum: contains x + y for all x ∈ self, y ∈ `other`.
     #[inline]
-    fn add(self, other: Ends) -> Ends {
-        Ends {
-            lo: (self.lo + other.lo).next_down(),
-            hi: (self.hi + other.hi).next_up(),
+    fn add(self, other: EndsR<O>) -> EndsR<O> {
+        EndsR::<O> {
+            lo: dn::<O>(self.lo + other.lo),
+            hi: up::<O>(self.hi + other.hi),
         }
     }
 }
 
-impl std::ops::Sub for Ends {
-    type Output = Ends;
+impl<const O: bool> std::ops::Sub for EndsR<O> {
+    type Output = EndsR<O>;
 
     /// Outward difference: contains x − y for all x ∈ self, y ∈ `other`.
     #[inline]
-    fn sub(self, other: Ends) -> Ends {
-        Ends {
-            lo: (self.lo - other.hi).next_down(),
-            hi: (self.hi - other.lo).next_up(),
+    fn sub(self, other: EndsR<O>) -> EndsR<O> {
+        EndsR::<O> {
+            lo: dn::<O>(self.lo - other.hi),
+            hi: up::<O>(self.hi - other.lo),
         }
     }
 }
 
-impl std::ops::Mul for Ends {
-    type Output = Ends;
+impl<const O: bool> std::ops::Mul for EndsR<O> {
+    type Output = EndsR<O>;
 
     /// Outward product: contains x·y for all x ∈ self, y ∈ `other`, **for finite ends** (the
     /// callers check; with an infinite end `0·∞` would give a NaN that `min`/`max` drop). The
     /// exact ends are the min and max of the four end products (bilinearity); round to nearest
     /// is monotone, so the min/max of the rounded products are the rounded min/max.
     #[inline]
-    fn mul(self, other: Ends) -> Ends {
+    fn mul(self, other: EndsR<O>) -> EndsR<O> {
         debug_assert!(
             self.is_finite() && other.is_finite(),
             "Ends::mul needs finite ends"
@@ -121,36 +173,36 @@ impl std::ops::Mul for Ends {
             self.hi * other.lo,
             self.hi * other.hi,
         );
-        Ends {
-            lo: p1.min(p2).min(p3.min(p4)).next_down(),
-            hi: p1.max(p2).max(p3.max(p4)).next_up(),
+        EndsR::<O> {
+            lo: dn::<O>(p1.min(p2).min(p3.min(p4))),
+            hi: up::<O>(p1.max(p2).max(p3.max(p4))),
         }
     }
 }
 
-impl std::ops::Neg for Ends {
-    type Output = Ends;
+impl<const O: bool> std::ops::Neg for EndsR<O> {
+    type Output = EndsR<O>;
 
     /// −x (exact).
     #[inline]
-    fn neg(self) -> Ends {
-        Ends {
+    fn neg(self) -> EndsR<O> {
+        EndsR::<O> {
             lo: -self.hi,
             hi: -self.lo,
         }
     }
 }
 
-impl Ends {
+impl<const O: bool> EndsR<O> {
     /// {|x| : x ∈ self} (exact).
     #[inline]
-    pub fn abs(self) -> Ends {
+    pub fn abs(self) -> EndsR<O> {
         if self.lo >= 0.0 {
             self
         } else if self.hi <= 0.0 {
             -self
         } else {
-            Ends {
+            EndsR::<O> {
                 lo: 0.0,
                 hi: (-self.lo).max(self.hi),
             }
@@ -159,8 +211,8 @@ impl Ends {
 
     /// The intersection, or `None` when it is empty (exact).
     #[inline]
-    pub fn intersect(self, other: Ends) -> Option<Ends> {
-        let e = Ends {
+    pub fn intersect(self, other: EndsR<O>) -> Option<EndsR<O>> {
+        let e = EndsR::<O> {
             lo: self.lo.max(other.lo),
             hi: self.hi.min(other.hi),
         };
@@ -194,7 +246,12 @@ impl Coef {
     /// is at ξ = x̲, where the smallest factor is a̲ if x̲ ≥ 0 and ā otherwise; likewise for the
     /// rest (`proofs/fast-kernel.md`).
     #[inline(always)]
-    fn signed_ends(al: f64, ah: f64, positive: bool, x: Ends) -> ((f64, f64), (f64, f64)) {
+    fn signed_ends<const O: bool>(
+        al: f64,
+        ah: f64,
+        positive: bool,
+        x: EndsR<O>,
+    ) -> ((f64, f64), (f64, f64)) {
         if positive {
             (
                 (if x.lo >= 0.0 { al } else { ah }, x.lo),
@@ -268,7 +325,7 @@ impl SparseMat {
     /// `out = self·x`: contains A·x for every A in the compiled matrix and x ∈ [x]. No
     /// allocation. Panics on a shape mismatch.
     #[inline(always)]
-    pub fn mul_vec_into(&self, x: &[Ends], out: &mut [Ends]) {
+    pub fn mul_vec_into<const O: bool>(&self, x: &[EndsR<O>], out: &mut [EndsR<O>]) {
         assert!(
             x.len() == self.cols && out.len() == self.rows,
             "SparseMat::mul_vec_into: shape"
@@ -280,7 +337,7 @@ impl SparseMat {
 
     /// `out += self·x` (same inclusion property). No allocation.
     #[inline(always)]
-    pub fn mul_vec_add_into(&self, x: &[Ends], out: &mut [Ends]) {
+    pub fn mul_vec_add_into<const O: bool>(&self, x: &[EndsR<O>], out: &mut [EndsR<O>]) {
         assert!(
             x.len() == self.cols && out.len() == self.rows,
             "SparseMat::mul_vec_add_into: shape"
@@ -294,13 +351,13 @@ impl SparseMat {
     /// (`One`) or one rounding per end; every further term is one fused multiply-add per end
     /// (`Pos`, `Neg`), or a product then a sum (`Span`) or a sum (`One`).
     #[inline(always)]
-    fn row_dot(&self, i: usize, x: &[Ends], acc: Option<Ends>) -> Ends {
+    fn row_dot<const O: bool>(&self, i: usize, x: &[EndsR<O>], acc: Option<EndsR<O>>) -> EndsR<O> {
         let row = &self.entries[self.start[i]..self.start[i + 1]];
         let mut it = row.iter();
         let mut acc = match acc {
             Some(a) => a,
             None => match it.next() {
-                None => return Ends::point(0.0),
+                None => return EndsR::<O>::point(0.0),
                 Some(&(j, c)) => term(c, x[j]),
             },
         };
@@ -311,9 +368,9 @@ impl SparseMat {
                 Coef::Pos(al, ah) | Coef::Neg(al, ah) => {
                     let ((fl, el), (fh, eh)) =
                         Coef::signed_ends(al, ah, matches!(c, Coef::Pos(..)), xj);
-                    Ends {
-                        lo: fl.mul_add(el, acc.lo).next_down(),
-                        hi: fh.mul_add(eh, acc.hi).next_up(),
+                    EndsR::<O> {
+                        lo: fma_dn::<O>(fl, el, acc.lo),
+                        hi: fma_up::<O>(fh, eh, acc.hi),
                     }
                 }
                 Coef::Span(..) => acc + term(c, xj),
@@ -325,23 +382,23 @@ impl SparseMat {
 
 /// The outward product c·x of one coefficient with an interval.
 #[inline(always)]
-fn term(c: Coef, x: Ends) -> Ends {
+fn term<const O: bool>(c: Coef, x: EndsR<O>) -> EndsR<O> {
     match c {
         Coef::One => x,
         Coef::Pos(al, ah) | Coef::Neg(al, ah) => {
             let ((fl, el), (fh, eh)) = Coef::signed_ends(al, ah, matches!(c, Coef::Pos(..)), x);
-            Ends {
-                lo: (fl * el).next_down(),
-                hi: (fh * eh).next_up(),
+            EndsR::<O> {
+                lo: dn::<O>(fl * el),
+                hi: up::<O>(fh * eh),
             }
         }
         Coef::Span(al, ah) => {
             // The exact product's ends are the min and max of the four end products; round to
             // nearest is monotone, so min/max of the rounded products are the rounded min/max.
             let (p1, p2, p3, p4) = (al * x.lo, al * x.hi, ah * x.lo, ah * x.hi);
-            Ends {
-                lo: p1.min(p2).min(p3.min(p4)).next_down(),
-                hi: p1.max(p2).max(p3.max(p4)).next_up(),
+            EndsR::<O> {
+                lo: dn::<O>(p1.min(p2).min(p3.min(p4))),
+                hi: up::<O>(p1.max(p2).max(p3.max(p4))),
             }
         }
     }

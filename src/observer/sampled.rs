@@ -23,7 +23,7 @@ use super::design::Design;
 use super::spec::RBox;
 use crate::exact::{RMat, Rational};
 use crate::interval::{
-    from_rational, point, sampled_data_matrices, Ends, IMat, Interval, SparseMat,
+    from_rational, point, sampled_data_matrices, EndsR, IMat, Interval, SparseMat,
 };
 use thiserror::Error;
 
@@ -73,45 +73,54 @@ pub struct SampledObserver {
     noise: Vec<Interval>,
     ws: Workspace,
     /// The same step compiled for the fast kernel (`None` if a matrix has an unbounded entry).
-    fast: Option<Box<FastStep>>,
+    fast: Option<Box<FastStep<true>>>,
+    /// The same kernel in round-to-nearest (benchmark baseline, [`Self::with_nearest_rounding`]).
+    nearest: Option<Box<FastStep<false>>>,
 }
 
 /// The step compiled for the fast kernel (`proofs/fast-kernel.md`): the formulas of the inari
-/// path with the constant matrices fused, on [`Ends`], one rounding per term:
+/// path on [`Ends`], one rounding per term, with the constant matrices of the last line fused:
 ///
 /// ```text
 /// S ⊇ S_k + [0, h]·([A | B]·[S; U])                    (Picard, as in `picard`)
 /// [ẋ] = [CA | CB]·[S; U]
-/// Z_{k+1} ∈ [Φ | Γ₀GL | Γ₀GB | Γ₁GL]·[Z_k; y − [η]; U; [ẋ]]
+/// Z_{k+1} ∈ [Φ | Γ₀GL | Γ₀ | Γ₁]·[Z_k; y − [η]; GB·U; GL·[ẋ]]
 /// ```
 ///
-/// The fused blocks are interval matrix products of the enclosures (Γ₀·GL ∋ Γ₀*·GL for every
-/// Γ₀* ∈ [Γ₀]), so the last line encloses Φ Z + Γ₀(GL(y − η) + GB U) + Γ₁ GL ẋ exactly as the
-/// unfused form does.
+/// Only factors that are constant over the period are fused: GL(y_k − η_k) is, so
+/// Γ₀·GL(y − η) = (Γ₀GL)(y − η) and [Γ₀GL] ∋ Γ₀*·GL for every Γ₀* ∈ [Γ₀]. GB·Δ(s) and
+/// GL·ẋ(s) vary within the period; they stay boxes in Z coordinates, multiplied by Γ₀, Γ₁ as
+/// the proof needs (e^{E(h−s)} ≥ 0 acting on a box). Fusing Γ₀·GB would be unsound when E is not
+/// diagonal: e^{E(h−s)}GB can change sign with s.
 #[derive(Clone, Debug)]
-struct FastStep {
+struct FastStep<const O: bool> {
     n: usize,
-    m: usize,
     p: usize,
     r: SparseMat,
     /// [A | B].
     ab: SparseMat,
     /// [CA | CB].
     cab: SparseMat,
-    /// [Φ | Γ₀GL | Γ₀GB | Γ₁GL].
+    gb: SparseMat,
+    gl: SparseMat,
+    /// [Φ | Γ₀GL | Γ₀ | Γ₁].
     fused: SparseMat,
-    noise: Vec<Ends>,
+    noise: Vec<EndsR<O>>,
     /// Upper end of the enclosure of h (the step's time interval is [0, h] ⊆ [0, h_sup]).
     h_sup: f64,
-    sk: Vec<Ends>,
-    s: Vec<Ends>,
-    s_next: Vec<Ends>,
-    f: Vec<Ends>,
+    sk: Vec<EndsR<O>>,
+    s: Vec<EndsR<O>>,
+    s_next: Vec<EndsR<O>>,
+    f: Vec<EndsR<O>>,
     /// [S; U] (Picard and [ẋ]).
-    su: Vec<Ends>,
-    /// [Z; y − η; U; ẋ].
-    w: Vec<Ends>,
-    znew: Vec<Ends>,
+    su: Vec<EndsR<O>>,
+    /// U.
+    u: Vec<EndsR<O>>,
+    /// [ẋ].
+    xdot: Vec<EndsR<O>>,
+    /// [Z; y − η; GB·U; GL·ẋ].
+    w: Vec<EndsR<O>>,
+    znew: Vec<EndsR<O>>,
 }
 
 /// [M₁ | M₂ | …] for matrices with the same number of rows.
@@ -127,25 +136,24 @@ fn hcat(blocks: &[&IMat]) -> IMat {
     IMat::from_vec(rows, cols, data)
 }
 
-impl FastStep {
+impl<const O: bool> FastStep<O> {
     fn compile(o: &SampledObserver) -> Option<Self> {
         let (n, m, p) = (o.n, o.m, o.p);
-        let noise: Vec<Ends> = o.noise.iter().map(|x| Ends::of(*x)).collect();
+        let noise: Vec<EndsR<O>> = o.noise.iter().map(|x| EndsR::<O>::of(*x)).collect();
         if !noise.iter().all(|e| e.is_finite()) || !o.h.sup().is_finite() {
             return None;
         }
         let g0gl = o.gamma0.mul(&o.gl);
-        let g0gb = o.gamma0.mul(&o.gb);
-        let g1gl = o.gamma1.mul(&o.gl);
-        let z = |k: usize| vec![Ends::point(0.0); k];
-        Some(FastStep {
+        let z = |k: usize| vec![EndsR::<O>::point(0.0); k];
+        Some(FastStep::<O> {
             n,
-            m,
             p,
             r: SparseMat::compile(&o.r)?,
             ab: SparseMat::compile(&hcat(&[&o.a, &o.b]))?,
             cab: SparseMat::compile(&hcat(&[&o.ca, &o.cb]))?,
-            fused: SparseMat::compile(&hcat(&[&o.phi, &g0gl, &g0gb, &g1gl]))?,
+            gb: SparseMat::compile(&o.gb)?,
+            gl: SparseMat::compile(&o.gl)?,
+            fused: SparseMat::compile(&hcat(&[&o.phi, &g0gl, &o.gamma0, &o.gamma1]))?,
             noise,
             h_sup: o.h.sup(),
             sk: z(n),
@@ -153,7 +161,9 @@ impl FastStep {
             s_next: z(n),
             f: z(n),
             su: z(n + m),
-            w: z(n + p + m + p),
+            u: z(m),
+            xdot: z(p),
+            w: z(n + p + n + n),
             znew: z(n),
         })
     }
@@ -162,32 +172,37 @@ impl FastStep {
     /// input is not finite, no a-priori enclosure was found or a result end is not finite, so
     /// that the caller can take the inari path.
     fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
-        let (n, m, p) = (self.n, self.m, self.p);
-        // w = [Z; y − η; U; ẋ] (ẋ filled below); su = [S; U] (S filled by Picard).
+        let (n, p) = (self.n, self.p);
+        // w = [Z; y − η; GB·U; GL·ẋ] (the last two blocks filled below).
         let (wz, rest) = self.w.split_at_mut(n);
         let (wy, rest) = rest.split_at_mut(p);
-        let (wu, _) = rest.split_at_mut(m);
+        let (wgbu, _) = rest.split_at_mut(n);
         for (e, x) in wz.iter_mut().zip(z.iter()) {
-            *e = Ends::of(*x);
+            *e = EndsR::<O>::of(*x);
         }
         for ((ym, yi), eta) in wy.iter_mut().zip(y).zip(&self.noise) {
-            *ym = Ends::point(*yi) - *eta;
+            *ym = EndsR::<O>::point(*yi) - *eta;
         }
-        for ((u, vi), d) in wu.iter_mut().zip(v).zip(delta) {
-            *u = Ends::point(*vi) + Ends::of(*d);
+        for ((u, vi), d) in self.u.iter_mut().zip(v).zip(delta) {
+            *u = EndsR::<O>::point(*vi) + EndsR::<O>::of(*d);
         }
-        if !self.w[..n + p + m].iter().all(|e| e.is_finite()) {
+        let finite = wz
+            .iter()
+            .chain(wy.iter())
+            .chain(&self.u)
+            .all(|e| e.is_finite());
+        if !finite {
             return false;
         }
-        copy(&mut self.su[n..], &self.w[n + p..n + p + m]);
-        self.r.mul_vec_into(&self.w[..n], &mut self.sk);
+        self.gb.mul_vec_into(&self.u, wgbu);
+        copy(&mut self.su[n..], &self.u);
+        self.r.mul_vec_into(wz, &mut self.sk);
         if !self.picard() {
             return false;
         }
         copy(&mut self.su[..n], &self.s);
-        let (head, xdot) = self.w.split_at_mut(n + p + m);
-        debug_assert_eq!(head.len(), n + p + m);
-        self.cab.mul_vec_into(&self.su, xdot);
+        self.cab.mul_vec_into(&self.su, &mut self.xdot);
+        self.gl.mul_vec_into(&self.xdot, &mut self.w[n + p + n..]);
         self.fused.mul_vec_into(&self.w, &mut self.znew);
         if !self.znew.iter().all(|e| e.is_finite()) {
             return false;
@@ -205,10 +220,10 @@ impl FastStep {
         if n > SMALL {
             return false;
         }
-        let mut ze = [Ends::point(0.0); SMALL];
-        let mut out = [Ends::point(0.0); SMALL];
+        let mut ze = [EndsR::<O>::point(0.0); SMALL];
+        let mut out = [EndsR::<O>::point(0.0); SMALL];
         for (e, x) in ze.iter_mut().zip(z) {
-            *e = Ends::of(*x);
+            *e = EndsR::<O>::of(*x);
             if !e.is_finite() {
                 return false;
             }
@@ -224,7 +239,7 @@ impl FastStep {
     /// [`picard`] on [`Ends`]: finds S with S_k + [0, h]·([A | B]·[S; U]) ⊆ S and leaves
     /// S_k + [0, h]·([A | B]·[S; U]) in `self.s` (`self.su` holds U in its last m entries).
     fn picard(&mut self) -> bool {
-        let FastStep {
+        let FastStep::<O> {
             n,
             ab,
             sk,
@@ -236,7 +251,7 @@ impl FastStep {
             ..
         } = self;
         let (n, h) = (*n, *h_sup);
-        let mut eval = |x: &[Ends], out: &mut [Ends]| {
+        let mut eval = |x: &[EndsR<O>], out: &mut [EndsR<O>]| {
             copy(&mut su[..n], x);
             ab.mul_vec_into(su, f);
             for ((o, fi), ski) in out.iter_mut().zip(f.iter()).zip(sk.iter()) {
@@ -262,7 +277,7 @@ impl FastStep {
 /// `dst = src` element by element (for the tiny vectors of the hot loop, cheaper than the
 /// `memmove` call `copy_from_slice` becomes).
 #[inline(always)]
-fn copy(dst: &mut [Ends], src: &[Ends]) {
+fn copy<const O: bool>(dst: &mut [EndsR<O>], src: &[EndsR<O>]) {
     for (d, s) in dst.iter_mut().zip(src) {
         *d = *s;
     }
@@ -271,9 +286,9 @@ fn copy(dst: &mut [Ends], src: &[Ends]) {
 /// The Picard candidate's inflation S ← S + (0.1·rad(S) + tiny)·[−1, 1]. Any inflation is
 /// sound: only the verified inclusion of the next iterate matters.
 #[inline]
-fn inflate(x: Ends) -> Ends {
+fn inflate<const O: bool>(x: EndsR<O>) -> EndsR<O> {
     let eps = 0.05 * (x.hi - x.lo) + 1e-300 + 1e-15 * x.lo.abs().max(x.hi.abs());
-    Ends {
+    EndsR::<O> {
         lo: x.lo - eps,
         hi: x.hi + eps,
     }
@@ -395,9 +410,18 @@ impl SampledObserver {
                 znew: z(),
             },
             fast: None,
+            nearest: None,
         };
         obs.fast = FastStep::compile(&obs).map(Box::new);
         Ok(obs)
+    }
+
+    /// The same observer with the fast kernel in plain round-to-nearest arithmetic: the
+    /// formulas of [`SampledObserver::step`] without outward rounding. **Its boxes are not
+    /// enclosures**; it exists to measure what rigor costs (the `plain f64` benchmark).
+    pub fn with_nearest_rounding(mut self) -> Self {
+        self.nearest = FastStep::compile(&self).map(Box::new);
+        self
     }
 
     /// State dimension n.
@@ -444,7 +468,11 @@ impl SampledObserver {
                 && state.z.len() == self.n,
             "SampledObserver::step: shape"
         );
-        if let Some(fast) = self.fast.as_deref_mut() {
+        if let Some(nearest) = self.nearest.as_deref_mut() {
+            if nearest.step(&mut state.z, y, v, delta) {
+                return Ok(());
+            }
+        } else if let Some(fast) = self.fast.as_deref_mut() {
             if fast.step(&mut state.z, y, v, delta) {
                 return Ok(());
             }
@@ -602,7 +630,11 @@ impl super::IntervalObserver for SampledObserver {
     }
 
     fn sigma_bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
-        if let Some(fast) = self.fast.as_deref() {
+        if let Some(nearest) = self.nearest.as_deref() {
+            if nearest.sigma_bounds(&state.z, lo, hi) {
+                return;
+            }
+        } else if let Some(fast) = self.fast.as_deref() {
             if fast.sigma_bounds(&state.z, lo, hi) {
                 return;
             }

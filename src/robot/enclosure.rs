@@ -9,7 +9,7 @@
 
 use super::trig::{atan2_box_fast, sin_cos};
 use super::uncertainty::UncertaintyBounds;
-use crate::interval::{hypot_box, interval_or_entire, point, Ends, Heading, Interval};
+use crate::interval::{hypot_box, interval_or_entire, point, EndsR, Heading, Interval};
 
 /// Enclosures of the lumped uncertainties of (26) at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,22 +58,37 @@ pub fn lumped_uncertainty(
             delta_y: Interval::ENTIRE,
         };
     }
-    if let Some(b) = lumped_fast(theta, v, u, v_cmd, bounds) {
+    if let Some(b) = lumped_fast::<true>(theta, v, u, v_cmd, bounds) {
         return b;
     }
     lumped_inari(theta, v, u, v_cmd, bounds)
 }
 
-/// Inputs of magnitude at most this take the fast path of [`lumped_uncertainty`]: every
-/// intermediate is then a polynomial of degree ≤ 2 in them with coefficients ≤ 4, far from
-/// overflow, so all ends stay finite and `Ends::mul`'s precondition holds.
+/// The formulas of [`lumped_uncertainty`] in plain round-to-nearest arithmetic (no outward
+/// rounding): **not an enclosure**. The baseline of the rigor-overhead benchmark only
+/// ([`crate::sim::Arithmetic::Nearest`]); falls back to the sound version on huge inputs.
+pub fn lumped_nearest(
+    theta: Interval,
+    v: Interval,
+    u: [f64; 2],
+    v_cmd: [f64; 2],
+    bounds: &UncertaintyBounds,
+) -> LumpedBounds {
+    lumped_fast::<false>(theta, v, u, v_cmd, bounds)
+        .unwrap_or_else(|| lumped_uncertainty(theta, v, u, v_cmd, bounds))
+}
+
+/// Inputs of magnitude at most this take the fast path of [`lumped_uncertainty`] (when the
+/// bounds' constants are at most 1e3, `DerivedIntervals::fast_ok`): every intermediate is then
+/// a sum of products of at most two such inputs with constants, below 1e210, so all ends stay
+/// finite and `Ends::mul`'s finite-operand precondition holds. The results are checked anyway.
 const FAST_INPUT_LIMIT: f64 = 1e100;
 
 /// [`lumped_uncertainty`] on [`Ends`] (the same formulas, one-ulp outward rounding per
 /// operation, `proofs/fast-kernel.md`); `None` when an input is beyond [`FAST_INPUT_LIMIT`] or
 /// not finite.
 #[inline]
-fn lumped_fast(
+fn lumped_fast<const O: bool>(
     theta: Interval,
     v: Interval,
     u: [f64; 2],
@@ -91,33 +106,41 @@ fn lumped_fast(
         v_cmd[0],
         v_cmd[1],
     ];
-    if !inputs.iter().all(|&x| small(x)) {
+    let iv = bounds.intervals();
+    if !iv.fast_ok || !inputs.iter().all(|&x| small(x)) {
         return None;
     }
-    let iv = bounds.intervals();
-    let e = Ends::of;
+    let e = EndsR::<O>::of;
     let (s, c) = sin_cos(theta);
     let (s, c, v) = (e(s), e(c), e(v));
-    let theta_dot = Ends::point(u[1]) + e(iv.gamma_sym[2]) + e(iv.d[2]);
+    if !(s.is_finite() && c.is_finite()) {
+        return None;
+    }
+    let theta_dot = EndsR::<O>::point(u[1]) + e(iv.gamma_sym[2]) + e(iv.d[2]);
     let w = v * e(iv.forward_factor);
     let abs_v = v.abs();
     let v_s = abs_v * e(iv.gamma_sym[1]);
     let norm = abs_v * e(iv.speed_gain);
-    let norm_sym = Ends {
+    let norm_sym = EndsR::<O> {
         lo: -norm.hi,
         hi: norm.hi,
     };
-    let a_t = Ends::point(u[0]) + e(iv.gamma_sym[3]);
+    let a_t = EndsR::<O>::point(u[0]) + e(iv.gamma_sym[3]);
     let dv_s = e(iv.gamma_sym[4]);
     let rot_x = c * v_s - s * w;
     let rot_y = c * w + s * v_s;
     let q_x = rot_x.intersect(norm_sym).unwrap_or(rot_x);
     let q_y = rot_y.intersect(norm_sym).unwrap_or(rot_y);
-    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + e(iv.d[3]) - Ends::point(v_cmd[0]);
-    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + e(iv.d[4]) - Ends::point(v_cmd[1]);
+    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + e(iv.d[3]) - EndsR::<O>::point(v_cmd[0]);
+    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + e(iv.d[4]) - EndsR::<O>::point(v_cmd[1]);
+    if !(delta_x.is_finite() && delta_y.is_finite()) {
+        return None;
+    }
+    // Round-to-nearest ends may cross by an ulp; keep an interval.
+    let ends = |x: EndsR<O>| interval_or_entire(x.lo.min(x.hi), x.lo.max(x.hi));
     Some(LumpedBounds {
-        delta_x: delta_x.to_interval(),
-        delta_y: delta_y.to_interval(),
+        delta_x: ends(delta_x),
+        delta_y: ends(delta_y),
     })
 }
 

@@ -19,7 +19,7 @@ pub mod trig;
 pub mod uncertainty;
 
 pub use enclosure::{
-    intersect_mod_2pi, intersect_with_velocity, lumped_inari, lumped_uncertainty,
+    intersect_mod_2pi, intersect_with_velocity, lumped_inari, lumped_nearest, lumped_uncertainty,
     paper_heading_speed, propagate, step_hull, update, CutOutcome, HeadingSpeed, IntersectionInfo,
     LumpedBounds, ModIntersection, PaperHeadingSpeed,
 };

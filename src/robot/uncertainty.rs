@@ -96,6 +96,9 @@ pub struct DerivedIntervals {
     /// [−β, β] with β = atan(γ₂/(1 − γ₁)) (outward): the slip angle between the heading and the
     /// slip-free velocity direction, DESIGN.md §5.
     pub slip_angle: Interval,
+    /// Every constant above has magnitude at most 1e3, so the fast path of
+    /// [`crate::robot::lumped_uncertainty`] cannot overflow (`proofs/fast-kernel.md`).
+    pub fast_ok: bool,
 }
 
 impl UncertaintyBounds {
@@ -266,6 +269,9 @@ impl DerivedIntervals {
         // β = atan(γ₂ / (1 − γ₁)); 1 − γ₁ > 0 by validation. atan is increasing, so the upper
         // end of the enclosure of atan over the quotient enclosure bounds β from above.
         let beta = (g[1] / one_minus).atan().sup();
+        let small = |x: &Interval| x.mag() <= 1e3;
+        let fast_ok = g.iter().chain(&gamma_sym).chain(&d).all(small)
+            && [forward_factor, speed_gain].iter().all(small);
         DerivedIntervals {
             gamma: g,
             gamma_sym,
@@ -275,6 +281,7 @@ impl DerivedIntervals {
             speed_divisor,
             speed_gain,
             slip_angle: interval_or_entire(-beta, beta),
+            fast_ok,
         }
     }
 }

@@ -19,8 +19,8 @@ use crate::observer::{
 use crate::reference::Reference;
 use crate::robot::{
     b_apply, check_admissible, flat_velocity, flat_velocity_values, intersect_with_velocity,
-    lumped_uncertainty, paper_heading_speed, rhs_values, rk4_step, step_hull, update, CutOutcome,
-    HeadingSpeed, SlipDisturbance, UncertaintyBounds, V_MIN,
+    lumped_nearest, lumped_uncertainty, paper_heading_speed, rhs_values, rk4_step, step_hull,
+    update, CutOutcome, HeadingSpeed, SlipDisturbance, UncertaintyBounds, V_MIN,
 };
 use crate::verdict::Verdict;
 
@@ -233,6 +233,19 @@ pub struct RunOptions {
     /// windows of [`ADMISSIBILITY_WINDOW`] samples as the run goes). A falsifier wants this:
     /// an inadmissible run never counts. Off by default, so a user's run is always complete.
     pub stop_when_inadmissible: bool,
+    /// The arithmetic of the observer step and the Δ bounds (certified and paper-noise modes).
+    pub arithmetic: Arithmetic,
+}
+
+/// Rounding of the observer and Δ-bound arithmetic in a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Arithmetic {
+    /// Outward rounding: the envelopes are enclosures (the default; the only certified choice).
+    #[default]
+    Outward,
+    /// The same formulas in plain round-to-nearest f64: **not an enclosure**. The baseline of
+    /// the rigor-overhead benchmark (`benches/falsify.rs`); never for a certified claim.
+    Nearest,
 }
 
 /// Samples per admissibility window of a run (see [`RunOptions`]).
@@ -518,6 +531,14 @@ pub fn run_with(
     let h_iv = from_rational(&s.h);
     let bounds = &s.bounds;
     let mut obs = Observers::new(s, mode)?;
+    let nearest = opts.arithmetic == Arithmetic::Nearest;
+    if nearest {
+        if let Observers::Certified(o, _) = &mut obs {
+            for axis in o.iter_mut() {
+                *axis = axis.clone().with_nearest_rounding();
+            }
+        }
+    }
     let eta_lo = [
         from_rational(bounds.eta_lower(0)).sup(),
         from_rational(bounds.eta_lower(1)).sup(),
@@ -711,7 +732,11 @@ pub fn run_with(
             }
             Mode::Paper => (theta_iv, v_iv),
         };
-        let lb = lumped_uncertainty(th_d, v_d, out.u, out.v_cmd, bounds);
+        let lb = if nearest {
+            lumped_nearest(th_d, v_d, out.u, out.v_cmd, bounds)
+        } else {
+            lumped_uncertainty(th_d, v_d, out.u, out.v_cmd, bounds)
+        };
         if let Some(l) = log.as_deref_mut() {
             l.push(Sample {
                 t,
