@@ -362,19 +362,7 @@ impl SparseMat {
             },
         };
         for &(j, c) in it {
-            let xj = x[j];
-            acc = match c {
-                Coef::One => acc + xj,
-                Coef::Pos(al, ah) | Coef::Neg(al, ah) => {
-                    let ((fl, el), (fh, eh)) =
-                        Coef::signed_ends(al, ah, matches!(c, Coef::Pos(..)), xj);
-                    EndsR::<O> {
-                        lo: fma_dn::<O>(fl, el, acc.lo),
-                        hi: fma_up::<O>(fh, eh, acc.hi),
-                    }
-                }
-                Coef::Span(..) => acc + term(c, xj),
-            };
+            acc = accumulate(acc, c, x[j]);
         }
         acc
     }
@@ -401,5 +389,65 @@ fn term<const O: bool>(c: Coef, x: EndsR<O>) -> EndsR<O> {
                 hi: up::<O>(p1.max(p2).max(p3.max(p4))),
             }
         }
+    }
+}
+
+/// A small dense interval matrix of fixed shape compiled for the same kernel as [`SparseMat`]
+/// (same coefficient classes and rounding, zeros skipped), for hot loops of a known size: the
+/// shapes are compile-time constants, so the products unroll without bounds checks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DenseMat<const R: usize, const C: usize> {
+    c: [[Option<Coef>; C]; R],
+}
+
+impl<const R: usize, const C: usize> DenseMat<R, C> {
+    /// Compiles `m`; `None` if its shape is not R × C or an entry is unbounded.
+    pub fn compile(m: &IMat) -> Option<Self> {
+        if m.rows() != R || m.cols() != C {
+            return None;
+        }
+        let sparse = SparseMat::compile(m)?;
+        let mut c = [[None; C]; R];
+        for (i, row) in c.iter_mut().enumerate() {
+            for &(j, coef) in &sparse.entries[sparse.start[i]..sparse.start[i + 1]] {
+                row[j] = Some(coef);
+            }
+        }
+        Some(DenseMat { c })
+    }
+
+    /// `self·x`: contains A·x for every A in the compiled matrix and x ∈ [x] (the row sums of
+    /// [`SparseMat::mul_vec_into`], term for term).
+    #[inline(always)]
+    pub fn mul_vec<const O: bool>(&self, x: &[EndsR<O>; C]) -> [EndsR<O>; R] {
+        std::array::from_fn(|i| {
+            let mut acc: Option<EndsR<O>> = None;
+            for (j, c) in self.c[i].iter().enumerate() {
+                if let Some(c) = *c {
+                    acc = Some(match acc {
+                        None => term(c, x[j]),
+                        Some(a) => accumulate(a, c, x[j]),
+                    });
+                }
+            }
+            acc.unwrap_or(EndsR::<O>::point(0.0))
+        })
+    }
+}
+
+/// `acc + c·x` with one rounding per end for signed coefficients (the loop body of
+/// [`SparseMat::mul_vec_into`]).
+#[inline(always)]
+fn accumulate<const O: bool>(acc: EndsR<O>, c: Coef, xj: EndsR<O>) -> EndsR<O> {
+    match c {
+        Coef::One => acc + xj,
+        Coef::Pos(al, ah) | Coef::Neg(al, ah) => {
+            let ((fl, el), (fh, eh)) = Coef::signed_ends(al, ah, matches!(c, Coef::Pos(..)), xj);
+            EndsR::<O> {
+                lo: fma_dn::<O>(fl, el, acc.lo),
+                hi: fma_up::<O>(fh, eh, acc.hi),
+            }
+        }
+        Coef::Span(..) => acc + term(c, xj),
     }
 }

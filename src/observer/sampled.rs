@@ -23,7 +23,7 @@ use super::design::Design;
 use super::spec::RBox;
 use crate::exact::{RMat, Rational};
 use crate::interval::{
-    from_rational, point, sampled_data_matrices, EndsR, IMat, Interval, SparseMat,
+    from_rational, point, sampled_data_matrices, DenseMat, EndsR, IMat, Interval, SparseMat,
 };
 use thiserror::Error;
 
@@ -73,9 +73,145 @@ pub struct SampledObserver {
     noise: Vec<Interval>,
     ws: Workspace,
     /// The same step compiled for the fast kernel (`None` if a matrix has an unbounded entry).
-    fast: Option<Box<FastStep<true>>>,
+    fast: Kernel<true>,
     /// The same kernel in round-to-nearest (benchmark baseline, [`Self::with_nearest_rounding`]).
-    nearest: Option<Box<FastStep<false>>>,
+    nearest: Kernel<false>,
+}
+
+/// The compiled fast step: fixed-size for n = 2, m = p = 1 (the robot's axes), general
+/// otherwise, or none (an unbounded matrix entry: inari only).
+#[derive(Clone, Debug)]
+enum Kernel<const O: bool> {
+    None,
+    Fixed(Box<FixedStep<O>>),
+    General(Box<FastStep<O>>),
+}
+
+impl<const O: bool> Kernel<O> {
+    fn compile(o: &SampledObserver) -> Self {
+        if let Some(k) = FixedStep::compile(o) {
+            return Kernel::Fixed(Box::new(k));
+        }
+        match FastStep::compile(o) {
+            Some(k) => Kernel::General(Box::new(k)),
+            None => Kernel::None,
+        }
+    }
+
+    fn is_some(&self) -> bool {
+        !matches!(self, Kernel::None)
+    }
+
+    /// The step; `false` if this kernel cannot take it (inari then does).
+    fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
+        match self {
+            Kernel::None => false,
+            Kernel::Fixed(k) => k.step(z, y, v, delta),
+            Kernel::General(k) => k.step(z, y, v, delta),
+        }
+    }
+
+    fn sigma_bounds(&self, z: &[Interval], lo: &mut [f64], hi: &mut [f64]) -> bool {
+        match self {
+            Kernel::None => false,
+            Kernel::Fixed(k) => k.sigma_bounds(z, lo, hi),
+            Kernel::General(k) => k.sigma_bounds(z, lo, hi),
+        }
+    }
+}
+
+/// [`FastStep`] for n = 2, m = p = 1 on fixed-size arrays ([`DenseMat`]): the same formulas,
+/// term for term, with the loops unrolled at compile time.
+#[derive(Clone, Debug)]
+struct FixedStep<const O: bool> {
+    r: DenseMat<2, 2>,
+    ab: DenseMat<2, 3>,
+    cab: DenseMat<1, 3>,
+    gb: DenseMat<2, 1>,
+    gl: DenseMat<2, 1>,
+    /// [Φ | Γ₀GL | Γ₀ | Γ₁].
+    fused: DenseMat<2, 7>,
+    noise: EndsR<O>,
+    h_sup: f64,
+}
+
+impl<const O: bool> FixedStep<O> {
+    fn compile(o: &SampledObserver) -> Option<Self> {
+        if (o.n, o.m, o.p) != (2, 1, 1) {
+            return None;
+        }
+        let noise = EndsR::<O>::of(o.noise[0]);
+        if !noise.is_finite() || !o.h.sup().is_finite() {
+            return None;
+        }
+        let g0gl = o.gamma0.mul(&o.gl);
+        Some(FixedStep {
+            r: DenseMat::compile(&o.r)?,
+            ab: DenseMat::compile(&hcat(&[&o.a, &o.b]))?,
+            cab: DenseMat::compile(&hcat(&[&o.ca, &o.cb]))?,
+            gb: DenseMat::compile(&o.gb)?,
+            gl: DenseMat::compile(&o.gl)?,
+            fused: DenseMat::compile(&hcat(&[&o.phi, &g0gl, &o.gamma0, &o.gamma1]))?,
+            noise,
+            h_sup: o.h.sup(),
+        })
+    }
+
+    fn step(&self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
+        let zz = [EndsR::<O>::of(z[0]), EndsR::<O>::of(z[1])];
+        let ym = EndsR::<O>::point(y[0]) - self.noise;
+        let u = EndsR::<O>::point(v[0]) + EndsR::<O>::of(delta[0]);
+        if !(zz[0].is_finite() && zz[1].is_finite() && ym.is_finite() && u.is_finite()) {
+            return false;
+        }
+        let gbu = self.gb.mul_vec(&[u]);
+        let sk = self.r.mul_vec(&zz);
+        let h = self.h_sup;
+        let eval = |x: [EndsR<O>; 2]| {
+            let f = self.ab.mul_vec(&[x[0], x[1], u]);
+            [
+                sk[0] + f[0].scale_from_zero(h),
+                sk[1] + f[1].scale_from_zero(h),
+            ]
+        };
+        let mut s = eval(sk);
+        let mut verified = false;
+        for _ in 0..12 {
+            let cand = [inflate(s[0]), inflate(s[1])];
+            s = eval(cand);
+            if s[0].subset(cand[0]) && s[1].subset(cand[1]) {
+                verified = true;
+                break;
+            }
+        }
+        if !verified {
+            return false;
+        }
+        let xdot = self.cab.mul_vec(&[s[0], s[1], u]);
+        let glx = self.gl.mul_vec(&xdot);
+        let zn = self
+            .fused
+            .mul_vec(&[zz[0], zz[1], ym, gbu[0], gbu[1], glx[0], glx[1]]);
+        if !(zn[0].is_finite() && zn[1].is_finite()) {
+            return false;
+        }
+        z[0] = zn[0].to_interval();
+        z[1] = zn[1].to_interval();
+        true
+    }
+
+    fn sigma_bounds(&self, z: &[Interval], lo: &mut [f64], hi: &mut [f64]) -> bool {
+        let zz = [EndsR::<O>::of(z[0]), EndsR::<O>::of(z[1])];
+        if !(zz[0].is_finite() && zz[1].is_finite()) {
+            return false;
+        }
+        let out = self.r.mul_vec(&zz);
+        for i in 0..2 {
+            lo[i] = out[i].lo;
+            hi[i] = out[i].hi;
+        }
+        true
+    }
 }
 
 /// The step compiled for the fast kernel (`proofs/fast-kernel.md`): the formulas of the inari
@@ -409,10 +545,10 @@ impl SampledObserver {
                 bbox: z(),
                 znew: z(),
             },
-            fast: None,
-            nearest: None,
+            fast: Kernel::None,
+            nearest: Kernel::None,
         };
-        obs.fast = FastStep::compile(&obs).map(Box::new);
+        obs.fast = Kernel::compile(&obs);
         Ok(obs)
     }
 
@@ -420,7 +556,7 @@ impl SampledObserver {
     /// formulas of [`SampledObserver::step`] without outward rounding. **Its boxes are not
     /// enclosures**; it exists to measure what rigor costs (the `plain f64` benchmark).
     pub fn with_nearest_rounding(mut self) -> Self {
-        self.nearest = FastStep::compile(&self).map(Box::new);
+        self.nearest = Kernel::compile(&self);
         self
     }
 
@@ -468,14 +604,13 @@ impl SampledObserver {
                 && state.z.len() == self.n,
             "SampledObserver::step: shape"
         );
-        if let Some(nearest) = self.nearest.as_deref_mut() {
-            if nearest.step(&mut state.z, y, v, delta) {
-                return Ok(());
-            }
-        } else if let Some(fast) = self.fast.as_deref_mut() {
-            if fast.step(&mut state.z, y, v, delta) {
-                return Ok(());
-            }
+        let kernel_done = if self.nearest.is_some() {
+            self.nearest.step(&mut state.z, y, v, delta)
+        } else {
+            self.fast.step(&mut state.z, y, v, delta)
+        };
+        if kernel_done {
+            return Ok(());
         }
         self.step_inari(state, y, v, delta)
     }
@@ -630,14 +765,13 @@ impl super::IntervalObserver for SampledObserver {
     }
 
     fn sigma_bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
-        if let Some(nearest) = self.nearest.as_deref() {
-            if nearest.sigma_bounds(&state.z, lo, hi) {
-                return;
-            }
-        } else if let Some(fast) = self.fast.as_deref() {
-            if fast.sigma_bounds(&state.z, lo, hi) {
-                return;
-            }
+        let kernel_done = if self.nearest.is_some() {
+            self.nearest.sigma_bounds(&state.z, lo, hi)
+        } else {
+            self.fast.sigma_bounds(&state.z, lo, hi)
+        };
+        if kernel_done {
+            return;
         }
         for i in 0..self.n {
             let x = dot_row(&self.r, i, &state.z);

@@ -7,7 +7,7 @@
 
 use super::model::SlipDisturbance;
 use crate::exact::{parse_rational, ParseError, Rational};
-use crate::interval::{from_rational, interval_or_entire, point, Interval};
+use crate::interval::{from_rational, interval_or_entire, point, Ends, Interval};
 use crate::verdict::Verdict;
 use std::fmt;
 use thiserror::Error;
@@ -427,20 +427,19 @@ struct Decider {
 }
 
 impl Decider {
-    fn within(
-        &mut self,
-        value: Interval,
-        lo: Interval,
-        hi: Interval,
-        exact: impl FnOnce() -> bool,
-    ) -> bool {
-        if value.is_empty() || lo.is_empty() || hi.is_empty() {
+    /// `lo ≤ value ≤ hi` for values and limits given by enclosures; the exact decision
+    /// `exact()` when they overlap. The enclosures are [`Ends`] (outward, `proofs/fast-kernel.md`)
+    /// or inari intervals converted to them; an empty or NaN end decides `false`.
+    #[inline]
+    fn within(&mut self, value: Ends, lo: Ends, hi: Ends, exact: impl FnOnce() -> bool) -> bool {
+        let valid = |e: Ends| e.lo <= e.hi;
+        if !(valid(value) && valid(lo) && valid(hi)) {
             return false;
         }
-        if value.inf() >= lo.sup() && value.sup() <= hi.inf() {
+        if value.lo >= lo.hi && value.hi <= hi.lo {
             return true;
         }
-        if value.sup() < lo.inf() || value.inf() > hi.sup() {
+        if value.hi < lo.lo || value.lo > hi.hi {
             return false;
         }
         self.exact_decisions += 1;
@@ -507,8 +506,8 @@ pub fn check_admissible(
             (Quantity::SlipLateral, s.v_s, 1),
         ];
         for (q, val, gi) in scaled {
-            let bound = iv.gamma[gi] * point(abs_v);
-            let ok = dec.within(point(val), -bound, bound, || {
+            let bound = Ends::of(iv.gamma[gi]) * Ends::point(abs_v);
+            let ok = dec.within(Ends::point(val), -bound, bound, || {
                 match (exact_f64(val), exact_f64(abs_v)) {
                     (Some(x), Some(a)) => {
                         let b = Rational::from(&bounds.gamma[gi] * &a);
@@ -523,7 +522,7 @@ pub fn check_admissible(
                     ViolationKind::Amplitude,
                     i,
                     val,
-                    bound,
+                    bound.to_interval(),
                 )));
             }
         }
@@ -536,7 +535,8 @@ pub fn check_admissible(
         ];
         for (q, val, gi) in sym {
             let g = iv.gamma[gi];
-            let ok = dec.within(point(val), -g, g, || {
+            let g = Ends::of(g);
+            let ok = dec.within(Ends::point(val), -g, g, || {
                 exact_f64(val).is_some_and(|x| x.abs() <= bounds.gamma[gi])
             });
             if !ok {
@@ -545,7 +545,7 @@ pub fn check_admissible(
                     ViolationKind::Amplitude,
                     i,
                     val,
-                    g,
+                    g.to_interval(),
                 )));
             }
         }
@@ -606,15 +606,17 @@ pub fn check_admissible(
                 (Quantity::SlipAngular, s.w_s, t.w_s, 5),
             ];
             for (q, a, b, gi) in sym_slopes {
-                let diff = point(b) - point(a);
+                let diff = Ends::point(b) - Ends::point(a);
                 let bound = sym_slope[gi - 3];
-                let ok = dec.within(diff, -bound, bound, || match (exact_f64(a), exact_f64(b)) {
-                    (Some(a), Some(b)) => {
-                        let d = Rational::from(&b - &a);
-                        let lim = Rational::from(&bounds.gamma[gi] * h);
-                        d.abs() <= lim
+                let ok = dec.within(diff, -Ends::of(bound), Ends::of(bound), || {
+                    match (exact_f64(a), exact_f64(b)) {
+                        (Some(a), Some(b)) => {
+                            let d = Rational::from(&b - &a);
+                            let lim = Rational::from(&bounds.gamma[gi] * h);
+                            d.abs() <= lim
+                        }
+                        _ => false,
                     }
-                    _ => false,
                 });
                 if !ok {
                     return Ok(Verdict::Refuted(violation(
@@ -632,16 +634,18 @@ pub fn check_admissible(
                 (Quantity::DisturbanceTheta, s.d_theta, t.d_theta, 5),
             ];
             for (q, a, b, di) in box_slopes {
-                let diff = point(b) - point(a);
+                let diff = Ends::point(b) - Ends::point(a);
                 let (allowed, lo_iv, hi_iv) = (box_allowed[di - 3], box_lo[di - 3], box_hi[di - 3]);
-                let ok = dec.within(diff, lo_iv, hi_iv, || match (exact_f64(a), exact_f64(b)) {
-                    (Some(a), Some(b)) => {
-                        let d = Rational::from(&b - &a);
-                        let lo = Rational::from(&bounds.d_lower[di] * h);
-                        let hi = Rational::from(&bounds.d_upper[di] * h);
-                        lo <= d && d <= hi
+                let ok = dec.within(diff, Ends::of(lo_iv), Ends::of(hi_iv), || {
+                    match (exact_f64(a), exact_f64(b)) {
+                        (Some(a), Some(b)) => {
+                            let d = Rational::from(&b - &a);
+                            let lo = Rational::from(&bounds.d_lower[di] * h);
+                            let hi = Rational::from(&bounds.d_upper[di] * h);
+                            lo <= d && d <= hi
+                        }
+                        _ => false,
                     }
-                    _ => false,
                 });
                 if !ok {
                     return Ok(Verdict::Refuted(violation(
@@ -669,7 +673,7 @@ fn in_box(
     lo_iv: Interval,
     hi_iv: Interval,
 ) -> bool {
-    dec.within(point(val), lo_iv, hi_iv, || {
+    dec.within(Ends::point(val), Ends::of(lo_iv), Ends::of(hi_iv), || {
         exact_f64(val).is_some_and(|x| *lo <= x && x <= *hi)
     })
 }
