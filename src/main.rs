@@ -392,8 +392,9 @@ fn run(cli: Cli) -> Result<Outcome> {
                 t0.elapsed().as_secs_f64()
             );
             println!(
-                "{:<4} {:<10} {:<6} {:>10} {:>10} {:>9} {:>9} {:>10} {:>6} {:>6}  admissible",
+                "{:<4} {:<5} {:<10} {:<6} {:>10} {:>10} {:>9} {:>9} {:>10} {:>6} {:>6}  admissible",
                 "sim",
+                "seed",
                 "mode",
                 "ctl",
                 "final (m)",
@@ -407,8 +408,9 @@ fn run(cli: Cli) -> Result<Outcome> {
             for r in &res.rows {
                 let s = &r.summary;
                 println!(
-                    "{:<4} {:<10} {:<6} {:>10.3} {:>10.3} {:>9.3} {:>9.3} {:>10.3} {:>6} {:>6}  {}",
+                    "{:<4} {:<5} {:<10} {:<6} {:>10.3} {:>10.3} {:>9.3} {:>9.3} {:>10.3} {:>6} {:>6}  {}",
                     r.sim,
+                    s.seed,
                     format!("{:?}", s.mode).to_lowercase(),
                     format!("{:?}", s.controller).to_uppercase(),
                     s.final_error,

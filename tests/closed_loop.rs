@@ -3,7 +3,8 @@
 
 use gtrack::reference::{design, DesignOptions, ReferenceSpec};
 use gtrack::sim::{
-    run, run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, Scenario,
+    first_admissible_seed, run, run_with, ControllerKind, Mode, Realization, RealizationKind,
+    RunOptions, Scenario,
 };
 use std::sync::OnceLock;
 
@@ -59,16 +60,21 @@ fn certified_envelopes_contain_the_truth_over_50_admissible_seeds() {
     }
 }
 
-/// GFBTC tracks, FBTC — fed the nominal model (E10) — ends more than 1 m away in both
-/// simulations (default seed 1). Simulation 1 ends within 0.2 m with seed 1. In simulation 2
-/// the noise (|η| ≤ 0.5 m, held up to 0.2 s) is in the loop's band, so the end error is a
-/// random draw: seed 1 ends at 0.34 m (asserted < 0.5 m) and the *median* over the first 30
-/// admissible smooth realizations is asserted < 0.2 m in both simulations.
+/// GFBTC ends within 0.2 m of the reference and FBTC — fed the nominal model (E10) — more than
+/// 1 m away, in both simulations, with the default realization of `gtrack paper` (the first
+/// admissible smooth realization from seed 1 on: seed 1 in simulation 1, seed 2 in simulation
+/// 2, whose seed 1 is inadmissible at t = 4.5 s). In simulation 2 the noise (|η| ≤ 0.5 m, held
+/// up to 0.2 s) is in the loop's band, so the end error is a random draw; the *median* over the
+/// first 30 admissible smooth realizations is asserted < 0.2 m as well, in both simulations.
 #[test]
 fn gfbtc_tracks_and_fbtc_diverges() {
-    for (sim, tol) in [(1, 0.2), (2, 0.5)] {
+    for (sim, tol) in [(1, 0.2), (2, 0.2)] {
         let s = Scenario::paper(sim);
-        let r = Realization::draw(RealizationKind::Smooth, 1, &s.bounds);
+        let seed = first_admissible_seed(&s, reference(), RealizationKind::Smooth, 1, 100)
+            .unwrap()
+            .unwrap();
+        assert_eq!(seed, sim as u64, "the default realization changed");
+        let r = Realization::draw(RealizationKind::Smooth, seed, &s.bounds);
         let g = run(
             &s,
             reference(),

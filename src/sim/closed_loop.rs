@@ -493,6 +493,40 @@ fn heading_contains(theta_iv: Interval, theta: f64) -> bool {
     Heading::Arc(theta_iv).contains_angle(theta)
 }
 
+/// The first seed in `start..start + tries` whose realization of `kind` is admissible for the
+/// certified GFBTC loop of `s` (`None` if there is none). Admissibility depends on the closed
+/// loop (|v_t| ≤ γ₁|v| with the true speed), so a seed is a realization of the paper's
+/// assumptions only once its run says so; `gtrack paper` shows the first admissible
+/// realization from its `--seed` on, chosen by this rule alone (not by any tracking figure).
+pub fn first_admissible_seed(
+    s: &Scenario,
+    reference: &Reference,
+    kind: super::RealizationKind,
+    start: u64,
+    tries: u64,
+) -> Result<Option<u64>, SimError> {
+    let opts = RunOptions {
+        stop_when_inadmissible: true,
+        ..RunOptions::default()
+    };
+    for seed in start..start.saturating_add(tries) {
+        let r = Realization::draw(kind, seed, &s.bounds);
+        let sum = run_with(
+            s,
+            reference,
+            &r,
+            Mode::Certified,
+            ControllerKind::Gfbtc,
+            None,
+            opts,
+        )?;
+        if sum.inadmissible.is_none() {
+            return Ok(Some(seed));
+        }
+    }
+    Ok(None)
+}
+
 /// Runs one closed-loop simulation to the end. `log`, when given, receives one [`Sample`] per
 /// period (it is cleared and reserved once, before the loop).
 pub fn run(

@@ -7,8 +7,8 @@ pub mod realization;
 pub mod rng;
 
 pub use closed_loop::{
-    run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary, Sample, Scenario,
-    SimError, ADMISSIBILITY_WINDOW,
+    first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary,
+    Sample, Scenario, SimError, ADMISSIBILITY_WINDOW,
 };
 pub use linear::{
     run_containment, BoxSignal, Containment, LinearPlant, Pattern, DEFAULT_TOLERANCE,
