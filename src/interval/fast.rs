@@ -8,10 +8,11 @@
 //!
 //! The rounding rule, used everywhere here: if `c = RN(z)` is the round-to-nearest result of one
 //! IEEE 754 operation (`+`, `−`, `×`, or a fused multiply-add, each rounded once) with exact
-//! value `z`, then `c.next_down() ≤ z ≤ c.next_up()`. Round-to-nearest returns a float adjacent
-//! to `z` or equal to it, and `next_down`/`next_up` step past it; at overflow
-//! (`c = ±∞`) the step lands on the largest finite float, still on the correct side of `z`. The
-//! result is at most one ulp wider per operation than a directed-rounding implementation.
+//! value `z`, then z lies between the two neighbours of c, and `dn(c) = RN(c − δ(c))`,
+//! `up(c) = RN(c + δ(c))` with δ(c) = |c|·2⁻⁵² + 2⁻¹⁰⁷⁴ lie at or beyond them, so
+//! `dn(c) ≤ z ≤ up(c)` (Lemmas 1 and 2 of the proof; at overflow the step lands on the largest
+//! finite float, still on the correct side of `z`). Branch-free, and at most two floats wider per
+//! operation than a directed-rounding implementation.
 //!
 //! Preconditions, checked by the callers: every input end is finite (so no `∞ − ∞` or `0·∞`
 //! can arise from inputs). Intermediate overflow gives an infinite end, which is still a valid
@@ -27,11 +28,50 @@ pub type Ends = EndsR<true>;
 /// [`EndsR`] in plain round-to-nearest arithmetic: not an enclosure (benchmark baseline only).
 pub type NearestEnds = EndsR<false>;
 
-/// The lower end of one rounded result: one step down when outward.
+/// 2⁻⁵² and the smallest positive subnormal η = 2⁻¹⁰⁷⁴: δ(c) = |c|·2⁻⁵² + η is at least the
+/// gap between c and either neighbouring float (`proofs/fast-kernel.md`, Lemma 2).
+const ULP_FACTOR: f64 = f64::EPSILON;
+const ETA: f64 = 5e-324;
+
+/// δ(c) ≥ the distance from c to its neighbours, finite for every c (|c| is capped at the
+/// largest float first, so ±∞ give a finite δ and NaN stays NaN after the sum).
+#[inline(always)]
+fn gap_bound(c: f64) -> f64 {
+    let a = c.abs().min(f64::MAX);
+    if cfg!(target_feature = "fma") {
+        a.mul_add(ULP_FACTOR, ETA)
+    } else {
+        a * ULP_FACTOR + ETA
+    }
+}
+
+/// The lower end of one rounded result: at or below its predecessor when outward
+/// (c − δ(c), rounded, which is ≤ pred(c); −∞ stays −∞, +∞ becomes the largest float, NaN stays
+/// NaN). Branch-free, two floats wider at most than a directed rounding.
 #[inline(always)]
 fn dn<const O: bool>(x: f64) -> f64 {
     if O {
-        x.next_down()
+        let y = x - gap_bound(x);
+        if y > f64::MAX {
+            f64::MAX
+        } else {
+            y
+        }
+    } else {
+        x
+    }
+}
+
+/// The upper end of one rounded result: at or above its successor when outward (see [`dn`]).
+#[inline(always)]
+fn up<const O: bool>(x: f64) -> f64 {
+    if O {
+        let y = x + gap_bound(x);
+        if y < -f64::MAX {
+            -f64::MAX
+        } else {
+            y
+        }
     } else {
         x
     }
@@ -56,16 +96,6 @@ fn fma_up<const O: bool>(a: f64, b: f64, c: f64) -> f64 {
         up::<O>(a.mul_add(b, c))
     } else {
         up::<O>(up::<O>(a * b) + c)
-    }
-}
-
-/// The upper end of one rounded result: one step up when outward.
-#[inline(always)]
-fn up<const O: bool>(x: f64) -> f64 {
-    if O {
-        x.next_up()
-    } else {
-        x
     }
 }
 

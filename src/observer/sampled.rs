@@ -133,9 +133,21 @@ struct FixedStep<const O: bool> {
     fused: DenseMat<2, 7>,
     noise: EndsR<O>,
     h_sup: f64,
+    /// The last Z box this kernel produced and its σ envelope R·[Z], so that the envelope the
+    /// caller reads and the S_k of the next step are computed once (keyed by equality of Z).
+    cache: Option<([Interval; 2], [EndsR<O>; 2])>,
 }
 
 impl<const O: bool> FixedStep<O> {
+    /// R·[Z] for this Z, from the cache when Z is the box the last step produced.
+    #[inline]
+    fn sigma(&self, zz: &[EndsR<O>; 2], z: &[Interval]) -> [EndsR<O>; 2] {
+        match &self.cache {
+            Some((cz, cs)) if cz[..] == z[..] => *cs,
+            _ => self.r.mul_vec(zz),
+        }
+    }
+
     fn compile(o: &SampledObserver) -> Option<Self> {
         if (o.n, o.m, o.p) != (2, 1, 1) {
             return None;
@@ -154,10 +166,11 @@ impl<const O: bool> FixedStep<O> {
             fused: DenseMat::compile(&hcat(&[&o.phi, &g0gl, &o.gamma0, &o.gamma1]))?,
             noise,
             h_sup: o.h.sup(),
+            cache: None,
         })
     }
 
-    fn step(&self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
+    fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
         let zz = [EndsR::<O>::of(z[0]), EndsR::<O>::of(z[1])];
         let ym = EndsR::<O>::point(y[0]) - self.noise;
         let u = EndsR::<O>::point(v[0]) + EndsR::<O>::of(delta[0]);
@@ -165,7 +178,7 @@ impl<const O: bool> FixedStep<O> {
             return false;
         }
         let gbu = self.gb.mul_vec(&[u]);
-        let sk = self.r.mul_vec(&zz);
+        let sk = self.sigma(&zz, z);
         let h = self.h_sup;
         let eval = |x: [EndsR<O>; 2]| {
             let f = self.ab.mul_vec(&[x[0], x[1], u]);
@@ -197,6 +210,8 @@ impl<const O: bool> FixedStep<O> {
         }
         z[0] = zn[0].to_interval();
         z[1] = zn[1].to_interval();
+        let next = [EndsR::<O>::of(z[0]), EndsR::<O>::of(z[1])];
+        self.cache = Some(([z[0], z[1]], self.r.mul_vec(&next)));
         true
     }
 
@@ -205,7 +220,7 @@ impl<const O: bool> FixedStep<O> {
         if !(zz[0].is_finite() && zz[1].is_finite()) {
             return false;
         }
-        let out = self.r.mul_vec(&zz);
+        let out = self.sigma(&zz, z);
         for i in 0..2 {
             lo[i] = out[i].lo;
             hi[i] = out[i].hi;

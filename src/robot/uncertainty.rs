@@ -494,6 +494,12 @@ pub fn check_admissible(
     let box_allowed: [Interval; 3] = std::array::from_fn(|k| iv.d[3 + k] * h_iv);
     let box_lo: [Interval; 3] = std::array::from_fn(|k| d_lo_iv[3 + k] * h_iv);
     let box_hi: [Interval; 3] = std::array::from_fn(|k| d_hi_iv[3 + k] * h_iv);
+    // The same enclosures as ends, converted once.
+    let gamma_e: [Ends; 6] = iv.gamma.map(Ends::of);
+    let (d_lo_e, d_hi_e) = (d_lo_iv.map(Ends::of), d_hi_iv.map(Ends::of));
+    let (eta_lo_e, eta_hi_e) = (eta_lo_iv.map(Ends::of), eta_hi_iv.map(Ends::of));
+    let sym_slope_e = sym_slope.map(Ends::of);
+    let (box_lo_e, box_hi_e) = (box_lo.map(Ends::of), box_hi.map(Ends::of));
     let mut dec = Decider { exact_decisions: 0 };
     let n = slip.len();
     for i in 0..n {
@@ -506,7 +512,7 @@ pub fn check_admissible(
             (Quantity::SlipLateral, s.v_s, 1),
         ];
         for (q, val, gi) in scaled {
-            let bound = Ends::of(iv.gamma[gi]) * Ends::point(abs_v);
+            let bound = gamma_e[gi] * Ends::point(abs_v);
             let ok = dec.within(Ends::point(val), -bound, bound, || {
                 match (exact_f64(val), exact_f64(abs_v)) {
                     (Some(x), Some(a)) => {
@@ -534,8 +540,7 @@ pub fn check_admissible(
             (Quantity::SlipAngularRate, s.dw_s, 5),
         ];
         for (q, val, gi) in sym {
-            let g = iv.gamma[gi];
-            let g = Ends::of(g);
+            let g = gamma_e[gi];
             let ok = dec.within(Ends::point(val), -g, g, || {
                 exact_f64(val).is_some_and(|x| x.abs() <= bounds.gamma[gi])
             });
@@ -564,8 +569,8 @@ pub fn check_admissible(
                 val,
                 &bounds.d_lower[di],
                 &bounds.d_upper[di],
-                d_lo_iv[di],
-                d_hi_iv[di],
+                d_lo_e[di],
+                d_hi_e[di],
             );
             if !ok {
                 return Ok(Verdict::Refuted(violation(
@@ -584,8 +589,8 @@ pub fn check_admissible(
                 val,
                 &bounds.eta_lower[axis],
                 &bounds.eta_upper[axis],
-                eta_lo_iv[axis],
-                eta_hi_iv[axis],
+                eta_lo_e[axis],
+                eta_hi_e[axis],
             );
             if !ok {
                 return Ok(Verdict::Refuted(violation(
@@ -608,7 +613,7 @@ pub fn check_admissible(
             for (q, a, b, gi) in sym_slopes {
                 let diff = Ends::point(b) - Ends::point(a);
                 let bound = sym_slope[gi - 3];
-                let ok = dec.within(diff, -Ends::of(bound), Ends::of(bound), || {
+                let ok = dec.within(diff, -sym_slope_e[gi - 3], sym_slope_e[gi - 3], || {
                     match (exact_f64(a), exact_f64(b)) {
                         (Some(a), Some(b)) => {
                             let d = Rational::from(&b - &a);
@@ -635,8 +640,8 @@ pub fn check_admissible(
             ];
             for (q, a, b, di) in box_slopes {
                 let diff = Ends::point(b) - Ends::point(a);
-                let (allowed, lo_iv, hi_iv) = (box_allowed[di - 3], box_lo[di - 3], box_hi[di - 3]);
-                let ok = dec.within(diff, Ends::of(lo_iv), Ends::of(hi_iv), || {
+                let allowed = box_allowed[di - 3];
+                let ok = dec.within(diff, box_lo_e[di - 3], box_hi_e[di - 3], || {
                     match (exact_f64(a), exact_f64(b)) {
                         (Some(a), Some(b)) => {
                             let d = Rational::from(&b - &a);
@@ -670,10 +675,10 @@ fn in_box(
     val: f64,
     lo: &Rational,
     hi: &Rational,
-    lo_iv: Interval,
-    hi_iv: Interval,
+    lo_iv: Ends,
+    hi_iv: Ends,
 ) -> bool {
-    dec.within(Ends::point(val), Ends::of(lo_iv), Ends::of(hi_iv), || {
+    dec.within(Ends::point(val), lo_iv, hi_iv, || {
         exact_f64(val).is_some_and(|x| *lo <= x && x <= *hi)
     })
 }

@@ -261,31 +261,38 @@ impl Realization {
         // Branch-free shape a_s·sin + a_b·sat(K·sin): a_b = 0 for a plain sine, a_s = 0 for a
         // bang-bang channel, which reproduces `Channel::eval_with` exactly (the unused term
         // is an exact zero).
-        let centre = self.channels.map(|ch| ch.centre);
-        let amp_sine = self
-            .channels
-            .map(|ch| if ch.sat_gain > 0.0 { 0.0 } else { ch.amplitude });
-        let amp_bang = self
-            .channels
-            .map(|ch| if ch.sat_gain > 0.0 { ch.amplitude } else { 0.0 });
-        let gain = self.channels.map(|ch| ch.sat_gain);
-        let (rs, rc) = (plan.rot.map(|r| r.0), plan.rot.map(|r| r.1));
+        // Eight lanes (two of them idle) so that the loops below vectorize.
+        let lane = |f: &dyn Fn(&Channel) -> f64| -> [f64; 8] {
+            std::array::from_fn(|i| self.channels.get(i).map_or(0.0, f))
+        };
+        let centre = lane(&|ch| ch.centre);
+        let amp_sine = lane(&|ch| if ch.sat_gain > 0.0 { 0.0 } else { ch.amplitude });
+        let amp_bang = lane(&|ch| if ch.sat_gain > 0.0 { ch.amplitude } else { 0.0 });
+        let gain = lane(&|ch| ch.sat_gain);
+        let rs: [f64; 8] = std::array::from_fn(|i| plan.rot.get(i).map_or(0.0, |r| r.0));
+        let rc: [f64; 8] = std::array::from_fn(|i| plan.rot.get(i).map_or(1.0, |r| r.1));
+        let mut s8: [f64; 8] = std::array::from_fn(|i| sn.get(i).copied().unwrap_or(0.0));
+        let mut c8: [f64; 8] = std::array::from_fn(|i| cs.get(i).copied().unwrap_or(1.0));
         let last = out.len().saturating_sub(1);
         for (j, o) in out.iter_mut().enumerate() {
             let (r, _) = ramp(t0 + j as f64 * plan.dt, self.ramp);
-            for i in 0..6 {
-                let shape = amp_sine[i] * sn[i] + amp_bang[i] * (gain[i] * sn[i]).clamp(-1.0, 1.0);
-                o[i] = r * (centre[i] + shape);
+            let mut q = [0.0f64; 8];
+            for i in 0..8 {
+                let sat = (gain[i] * s8[i]).clamp(-1.0, 1.0);
+                q[i] = r * (centre[i] + (amp_sine[i] * s8[i] + amp_bang[i] * sat));
             }
+            o.copy_from_slice(&q[..6]);
             if j < last {
                 // Advance to the next time: sin(a + b), cos(a + b).
-                for i in 0..6 {
-                    let s_next = sn[i] * rc[i] + cs[i] * rs[i];
-                    cs[i] = cs[i] * rc[i] - sn[i] * rs[i];
-                    sn[i] = s_next;
+                for i in 0..8 {
+                    let s_next = s8[i] * rc[i] + c8[i] * rs[i];
+                    c8[i] = c8[i] * rc[i] - s8[i] * rs[i];
+                    s8[i] = s_next;
                 }
             }
         }
+        sn.copy_from_slice(&s8[..6]);
+        cs.copy_from_slice(&c8[..6]);
         plan.carried = Some(Carried {
             t_end: t0 + last as f64 * plan.dt,
             sn,
