@@ -450,18 +450,22 @@ impl<const R: usize, const C: usize> DenseMat<R, C> {
     /// [`SparseMat::mul_vec_into`], term for term).
     #[inline(always)]
     pub fn mul_vec<const O: bool>(&self, x: &[EndsR<O>; C]) -> [EndsR<O>; R] {
-        std::array::from_fn(|i| {
+        let mut out = [EndsR::<O>::point(0.0); R];
+        for (o, row) in out.iter_mut().zip(&self.c) {
             let mut acc: Option<EndsR<O>> = None;
-            for (j, c) in self.c[i].iter().enumerate() {
+            for (c, xj) in row.iter().zip(x) {
                 if let Some(c) = *c {
                     acc = Some(match acc {
-                        None => term(c, x[j]),
-                        Some(a) => accumulate(a, c, x[j]),
+                        None => term(c, *xj),
+                        Some(a) => accumulate(a, c, *xj),
                     });
                 }
             }
-            acc.unwrap_or(EndsR::<O>::point(0.0))
-        })
+            if let Some(a) = acc {
+                *o = a;
+            }
+        }
+        out
     }
 }
 
