@@ -28,10 +28,12 @@ pub type Ends = EndsR<true>;
 /// [`EndsR`] in plain round-to-nearest arithmetic: not an enclosure (benchmark baseline only).
 pub type NearestEnds = EndsR<false>;
 
-/// 2⁻⁵² and the smallest positive subnormal η = 2⁻¹⁰⁷⁴: δ(c) = |c|·2⁻⁵² + η is at least the
-/// gap between c and either neighbouring float (`proofs/fast-kernel.md`, Lemma 2).
+/// 2⁻⁵² and the smallest positive *normal* float 2⁻¹⁰²²: δ(c) = |c|·2⁻⁵² + 2⁻¹⁰²² is at least
+/// the gap between c and either neighbouring float (`proofs/fast-kernel.md`, Lemma 2). (The
+/// smallest subnormal would do as well, but a subnormal operand costs a microcode assist on
+/// every operation on common x86 cores: ~40× slower.)
 const ULP_FACTOR: f64 = f64::EPSILON;
-const ETA: f64 = 5e-324;
+const ETA: f64 = f64::MIN_POSITIVE;
 
 /// δ(c) ≥ the distance from c to its neighbours, finite for every c (|c| is capped at the
 /// largest float first, so ±∞ give a finite δ and NaN stays NaN after the sum).
