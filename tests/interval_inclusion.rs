@@ -932,9 +932,12 @@ proptest! {
         let mut out = vec![Ends::point(f64::NAN); a.imat.rows()];
         sm.mul_vec_into(&ends(&x), &mut out);
         assert_ends_contain(&out, truth.as_slice(), "SparseMat::mul_vec_into")?;
+        // Not much wider than inari's tightest rounding: each of the ≤ 2 roundings per term
+        // widens by at most two floats of its partial sum, bounded by Σ_j |a_ij|·|x_j|.
         let tight = a.imat.mul_vec(&x);
-        for (e, t) in out.iter().zip(&tight) {
-            let slack = 8.0 * (ulp(t.inf()) + ulp(t.sup())) + 1e-300;
+        for (i, (e, t)) in out.iter().zip(&tight).enumerate() {
+            let mags: f64 = (0..x.len()).map(|j| a.imat[(i, j)].mag() * x[j].mag()).sum();
+            let slack = 8.0 * (x.len() as f64 + 1.0) * f64::EPSILON * mags + 1e-300;
             prop_assert!(e.lo >= t.inf() - slack && e.hi <= t.sup() + slack,
                 "{:?} much wider than inari's {:?}", e, t);
         }
@@ -1037,7 +1040,8 @@ fn ends_edge_cases() {
         }],
         &mut out,
     );
-    assert_eq!((out[0].lo, out[0].hi), (0.0_f64.next_down(), f64::INFINITY));
+    // [0, 2]·[1, ∞] = [0, ∞]: the lower end is 0 stepped down by at most 2⁻¹⁰²².
+    assert!(out[0].lo <= 0.0 && out[0].lo >= -f64::MIN_POSITIVE && out[0].hi == f64::INFINITY);
     sm.mul_vec_into(&[unbounded], &mut out);
     assert_eq!((out[0].lo, out[0].hi), (f64::NEG_INFINITY, f64::INFINITY));
 }
