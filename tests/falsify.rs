@@ -131,6 +131,21 @@ fn robot_certified_small_campaign_has_no_escape() {
     assert!(r.worst_margin.unwrap() >= 0.0);
 }
 
+/// Erratum E2 alone in the robot loop (`paper-noise`): the same campaign as the certified one
+/// above, with only the observer's noise term as printed. Its envelope is the certified one
+/// shrunk by the wrong noise term, so the worst margin must be smaller (the campaigns of
+/// docs/falsify.md find it positive: the Δ bounds leave room; the LTI test shows the escape).
+#[test]
+fn robot_paper_noise_mode_shrinks_the_margin() {
+    let cert = go(&robot(1, Mode::Certified, 40, 3));
+    let pn = go(&robot(1, Mode::PaperNoise, 40, 3));
+    check_counts(&pn);
+    let (wc, wp) = (cert.worst_margin.unwrap(), pn.worst_margin.unwrap());
+    println!("robot sim 1: worst margin certified {wc:.4}, paper-noise {wp:.4}");
+    assert!(pn.admissible >= 10, "{pn:#?}");
+    assert!(wp < wc - 0.1, "paper-noise {wp} vs certified {wc}");
+}
+
 #[test]
 fn robot_paper_mode_escapes_through_theta_v_and_replays() {
     let r = go(&robot(1, Mode::Paper, 12, 4));
