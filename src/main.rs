@@ -151,7 +151,9 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Seed of the uncertainty realizations.
+        /// Seed of the uncertainty realizations: each simulation uses the first seed from this
+        /// one on whose certified GFBTC run is admissible (chosen by admissibility alone; the
+        /// seed used is in the table and in summary.json).
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
