@@ -1,5 +1,6 @@
 //! The interval layer (trusted): outward-rounded interval vectors and matrices on `inari`
-//! (DESIGN.md §1), matrix-exponential enclosures, heading/speed box enclosures.
+//! (DESIGN.md §1), matrix-exponential enclosures, heading/speed box enclosures, the fast
+//! outward kernel of the hot loop (`fast`) and fast interval sin/cos (`trig`).
 //!
 //! Every function here states its inclusion property: the returned interval (matrix) contains
 //! the exact value for every point of the input enclosures. No solver calls, no I/O, no
@@ -10,6 +11,7 @@ mod convert;
 mod expm;
 mod fast;
 mod matrix;
+pub mod trig;
 
 pub use angle::{atan2_box, hypot_box, to_degrees, Heading};
 pub use convert::{

@@ -7,8 +7,8 @@
 //! true heading θ when some θ + 2πk (k an integer) lies in Θ. The model uses θ only through
 //! sin θ and cos θ, so this is all the observer and the Δ bounds need.
 
-use super::trig::{atan2_box_fast, sin_cos};
 use super::uncertainty::UncertaintyBounds;
+use crate::interval::trig::{atan2_box_fast, sin_cos};
 use crate::interval::{hypot_box, interval_or_entire, point, EndsR, Heading, Interval};
 
 /// Enclosures of the lumped uncertainties of (26) at one instant.

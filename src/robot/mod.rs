@@ -8,14 +8,16 @@
 //! | [`flatness`] | (5)–(7), B (9) and saturated B⁻¹ (10), E11 | float (controller) |
 //! | [`uncertainty`] | bounds (22)–(25), η; admissibility of a realization (E8) | exact |
 //! | [`enclosure`] | Δ_x, Δ_y (E7); heading/speed propagation and intersection (E3) | interval |
-//! | [`trig`] | fast rigorous sin/cos enclosures for the hot loop | interval |
+//! | [`trig`] | fast rigorous sin/cos enclosures for the hot loop (re-exported from `crate::interval::trig`) | interval |
 //!
 //! The soundness arguments are written out in `proofs/uncertainty.md`.
 
 pub mod enclosure;
 pub mod flatness;
 pub mod model;
-pub mod trig;
+/// Fast interval sin/cos and box headings; trusted code of the interval layer, re-exported
+/// here where the robot's enclosures use it.
+pub use crate::interval::trig;
 pub mod uncertainty;
 
 pub use enclosure::{

@@ -22,7 +22,7 @@
 //! Standard argument reduction and Taylor enclosure with Lagrange remainder; see e.g.
 //! J.-M. Muller, *Elementary Functions: Algorithms and Implementation*, 3rd ed., ch. 11.
 
-use crate::interval::{atan2_box, interval_or_entire, point, Heading, Interval};
+use super::{atan2_box, interval_or_entire, point, Heading, Interval};
 use std::f64::consts::{PI, TAU};
 
 const TERMS: usize = 9;
