@@ -6,7 +6,6 @@
 //! layer promises tightness.
 
 use gtrack::exact::{RMat, Rational};
-use gtrack::interval::DenseMat;
 use gtrack::interval::{
     atan2_box, contains_rational, contains_rational_interval, expm_enclosure, from_rational,
     hypot_box, phi_k, point, sampled_data_matrices, Ends, ExpmError, ExpmMethod, Heading, IMat,
@@ -963,19 +962,6 @@ proptest! {
         sm.mul_vec_add_into(&ends(&x), &mut acc);
         let shifted = truth.add(&RMat::column(os)).unwrap();
         assert_ends_contain(&acc, shifted.as_slice(), "SparseMat::mul_vec_add_into")?;
-    }
-
-    /// DenseMat (fixed 2×3) computes the same enclosure as SparseMat, term for term.
-    #[test]
-    fn dense_mat_equals_sparse((a, (x, _)) in (structured_mat(2, 3, 8.0), box_vec(3, 8.0))) {
-        let sm = SparseMat::compile(&a.imat).unwrap();
-        let dm = DenseMat::<2, 3>::compile(&a.imat).unwrap();
-        let xe = ends(&x);
-        let mut out = vec![Ends::point(0.0); 2];
-        sm.mul_vec_into(&xe, &mut out);
-        let dense = dm.mul_vec(&[xe[0], xe[1], xe[2]]);
-        prop_assert_eq!(out, dense.to_vec());
-        prop_assert!(DenseMat::<3, 2>::compile(&a.imat).is_none());
     }
 
     /// Ends::add, sub and scale_from_zero enclose x + y, x − y and t·x, t ∈ [0, h].

@@ -424,53 +424,6 @@ fn term<const O: bool>(c: Coef, x: EndsR<O>) -> EndsR<O> {
     }
 }
 
-/// A small dense interval matrix of fixed shape compiled for the same kernel as [`SparseMat`]
-/// (same coefficient classes and rounding, zeros skipped), for hot loops of a known size: the
-/// shapes are compile-time constants, so the products unroll without bounds checks.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DenseMat<const R: usize, const C: usize> {
-    c: [[Option<Coef>; C]; R],
-}
-
-impl<const R: usize, const C: usize> DenseMat<R, C> {
-    /// Compiles `m`; `None` if its shape is not R × C or an entry is unbounded.
-    pub fn compile(m: &IMat) -> Option<Self> {
-        if m.rows() != R || m.cols() != C {
-            return None;
-        }
-        let sparse = SparseMat::compile(m)?;
-        let mut c = [[None; C]; R];
-        for (i, row) in c.iter_mut().enumerate() {
-            for &(j, coef) in &sparse.entries[sparse.start[i]..sparse.start[i + 1]] {
-                row[j] = Some(coef);
-            }
-        }
-        Some(DenseMat { c })
-    }
-
-    /// `self·x`: contains A·x for every A in the compiled matrix and x ∈ [x] (the row sums of
-    /// [`SparseMat::mul_vec_into`], term for term).
-    #[inline(always)]
-    pub fn mul_vec<const O: bool>(&self, x: &[EndsR<O>; C]) -> [EndsR<O>; R] {
-        let mut out = [EndsR::<O>::point(0.0); R];
-        for (o, row) in out.iter_mut().zip(&self.c) {
-            let mut acc: Option<EndsR<O>> = None;
-            for (c, xj) in row.iter().zip(x) {
-                if let Some(c) = *c {
-                    acc = Some(match acc {
-                        None => term(c, *xj),
-                        Some(a) => accumulate(a, c, *xj),
-                    });
-                }
-            }
-            if let Some(a) = acc {
-                *o = a;
-            }
-        }
-        out
-    }
-}
-
 /// `acc + c·x` with one rounding per end for signed coefficients (the loop body of
 /// [`SparseMat::mul_vec_into`]).
 #[inline(always)]

@@ -20,6 +20,6 @@ pub use convert::{
 pub use expm::{
     expm_enclosure, phi_k, sampled_data_matrices, ExpmError, ExpmMethod, SampledDataMatrices,
 };
-pub use fast::{DenseMat, Ends, EndsR, NearestEnds, SparseMat};
+pub use fast::{Ends, EndsR, NearestEnds, SparseMat};
 pub use inari::Interval;
 pub use matrix::{inf_vec, sign_split_f64, sup_vec, IMat, SMat, SVec};

@@ -23,7 +23,7 @@ use super::design::Design;
 use super::spec::RBox;
 use crate::exact::{RMat, Rational};
 use crate::interval::{
-    from_rational, point, sampled_data_matrices, DenseMat, EndsR, IMat, Interval, SparseMat,
+    from_rational, point, sampled_data_matrices, EndsR, IMat, Interval, SparseMat,
 };
 use thiserror::Error;
 
@@ -73,160 +73,9 @@ pub struct SampledObserver {
     noise: Vec<Interval>,
     ws: Workspace,
     /// The same step compiled for the fast kernel (`None` if a matrix has an unbounded entry).
-    fast: Kernel<true>,
+    fast: Option<Box<FastStep<true>>>,
     /// The same kernel in round-to-nearest (benchmark baseline, [`Self::with_nearest_rounding`]).
-    nearest: Kernel<false>,
-}
-
-/// The compiled fast step: fixed-size for n = 2, m = p = 1 (the robot's axes), general
-/// otherwise, or none (an unbounded matrix entry: inari only).
-#[derive(Clone, Debug)]
-enum Kernel<const O: bool> {
-    None,
-    Fixed(Box<FixedStep<O>>),
-    General(Box<FastStep<O>>),
-}
-
-impl<const O: bool> Kernel<O> {
-    fn compile(o: &SampledObserver) -> Self {
-        if let Some(k) = FixedStep::compile(o) {
-            return Kernel::Fixed(Box::new(k));
-        }
-        match FastStep::compile(o) {
-            Some(k) => Kernel::General(Box::new(k)),
-            None => Kernel::None,
-        }
-    }
-
-    fn is_some(&self) -> bool {
-        !matches!(self, Kernel::None)
-    }
-
-    /// The step; `false` if this kernel cannot take it (inari then does).
-    fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
-        match self {
-            Kernel::None => false,
-            Kernel::Fixed(k) => k.step(z, y, v, delta),
-            Kernel::General(k) => k.step(z, y, v, delta),
-        }
-    }
-
-    fn sigma_bounds(&self, z: &[Interval], lo: &mut [f64], hi: &mut [f64]) -> bool {
-        match self {
-            Kernel::None => false,
-            Kernel::Fixed(k) => k.sigma_bounds(z, lo, hi),
-            Kernel::General(k) => k.sigma_bounds(z, lo, hi),
-        }
-    }
-}
-
-/// [`FastStep`] for n = 2, m = p = 1 on fixed-size arrays ([`DenseMat`]): the same formulas,
-/// term for term, with the loops unrolled at compile time.
-#[derive(Clone, Debug)]
-struct FixedStep<const O: bool> {
-    r: DenseMat<2, 2>,
-    ab: DenseMat<2, 3>,
-    cab: DenseMat<1, 3>,
-    gb: DenseMat<2, 1>,
-    gl: DenseMat<2, 1>,
-    /// [Φ | Γ₀GL | Γ₀ | Γ₁].
-    fused: DenseMat<2, 7>,
-    noise: EndsR<O>,
-    h_sup: f64,
-    /// The last Z box this kernel produced and its σ envelope R·[Z], so that the envelope the
-    /// caller reads and the S_k of the next step are computed once (keyed by equality of Z).
-    cache: Option<([Interval; 2], [EndsR<O>; 2])>,
-}
-
-impl<const O: bool> FixedStep<O> {
-    /// R·[Z] for this Z, from the cache when Z is the box the last step produced.
-    #[inline]
-    fn sigma(&self, zz: &[EndsR<O>; 2], z: &[Interval]) -> [EndsR<O>; 2] {
-        match &self.cache {
-            Some((cz, cs)) if cz[..] == z[..] => *cs,
-            _ => self.r.mul_vec(zz),
-        }
-    }
-
-    fn compile(o: &SampledObserver) -> Option<Self> {
-        if (o.n, o.m, o.p) != (2, 1, 1) {
-            return None;
-        }
-        let noise = EndsR::<O>::of(o.noise[0]);
-        if !noise.is_finite() || !o.h.sup().is_finite() {
-            return None;
-        }
-        let g0gl = o.gamma0.mul(&o.gl);
-        Some(FixedStep {
-            r: DenseMat::compile(&o.r)?,
-            ab: DenseMat::compile(&hcat(&[&o.a, &o.b]))?,
-            cab: DenseMat::compile(&hcat(&[&o.ca, &o.cb]))?,
-            gb: DenseMat::compile(&o.gb)?,
-            gl: DenseMat::compile(&o.gl)?,
-            fused: DenseMat::compile(&hcat(&[&o.phi, &g0gl, &o.gamma0, &o.gamma1]))?,
-            noise,
-            h_sup: o.h.sup(),
-            cache: None,
-        })
-    }
-
-    fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
-        let zz = [EndsR::<O>::of(z[0]), EndsR::<O>::of(z[1])];
-        let ym = EndsR::<O>::point(y[0]) - self.noise;
-        let u = EndsR::<O>::point(v[0]) + EndsR::<O>::of(delta[0]);
-        if !(zz[0].is_finite() && zz[1].is_finite() && ym.is_finite() && u.is_finite()) {
-            return false;
-        }
-        let gbu = self.gb.mul_vec(&[u]);
-        let sk = self.sigma(&zz, z);
-        let h = self.h_sup;
-        let eval = |x: [EndsR<O>; 2]| {
-            let f = self.ab.mul_vec(&[x[0], x[1], u]);
-            [
-                sk[0] + f[0].scale_from_zero(h),
-                sk[1] + f[1].scale_from_zero(h),
-            ]
-        };
-        let mut s = eval(sk);
-        let mut verified = false;
-        for _ in 0..12 {
-            let cand = [inflate(s[0]), inflate(s[1])];
-            s = eval(cand);
-            if s[0].subset(cand[0]) && s[1].subset(cand[1]) {
-                verified = true;
-                break;
-            }
-        }
-        if !verified {
-            return false;
-        }
-        let xdot = self.cab.mul_vec(&[s[0], s[1], u]);
-        let glx = self.gl.mul_vec(&xdot);
-        let zn = self
-            .fused
-            .mul_vec(&[zz[0], zz[1], ym, gbu[0], gbu[1], glx[0], glx[1]]);
-        if !(zn[0].is_finite() && zn[1].is_finite()) {
-            return false;
-        }
-        z[0] = zn[0].to_interval();
-        z[1] = zn[1].to_interval();
-        let next = [EndsR::<O>::of(z[0]), EndsR::<O>::of(z[1])];
-        self.cache = Some(([z[0], z[1]], self.r.mul_vec(&next)));
-        true
-    }
-
-    fn sigma_bounds(&self, z: &[Interval], lo: &mut [f64], hi: &mut [f64]) -> bool {
-        let zz = [EndsR::<O>::of(z[0]), EndsR::<O>::of(z[1])];
-        if !(zz[0].is_finite() && zz[1].is_finite()) {
-            return false;
-        }
-        let out = self.sigma(&zz, z);
-        for i in 0..2 {
-            lo[i] = out[i].lo;
-            hi[i] = out[i].hi;
-        }
-        true
-    }
+    nearest: Option<Box<FastStep<false>>>,
 }
 
 /// The step compiled for the fast kernel (`proofs/fast-kernel.md`): the formulas of the inari
@@ -560,10 +409,10 @@ impl SampledObserver {
                 bbox: z(),
                 znew: z(),
             },
-            fast: Kernel::None,
-            nearest: Kernel::None,
+            fast: None,
+            nearest: None,
         };
-        obs.fast = Kernel::compile(&obs);
+        obs.fast = FastStep::compile(&obs).map(Box::new);
         Ok(obs)
     }
 
@@ -571,7 +420,7 @@ impl SampledObserver {
     /// formulas of [`SampledObserver::step`] without outward rounding. **Its boxes are not
     /// enclosures**; it exists to measure what rigor costs (the `plain f64` benchmark).
     pub fn with_nearest_rounding(mut self) -> Self {
-        self.nearest = Kernel::compile(&self);
+        self.nearest = FastStep::compile(&self).map(Box::new);
         self
     }
 
@@ -619,10 +468,10 @@ impl SampledObserver {
                 && state.z.len() == self.n,
             "SampledObserver::step: shape"
         );
-        let kernel_done = if self.nearest.is_some() {
-            self.nearest.step(&mut state.z, y, v, delta)
-        } else {
-            self.fast.step(&mut state.z, y, v, delta)
+        let kernel_done = match (self.nearest.as_deref_mut(), self.fast.as_deref_mut()) {
+            (Some(k), _) => k.step(&mut state.z, y, v, delta),
+            (None, Some(k)) => k.step(&mut state.z, y, v, delta),
+            (None, None) => false,
         };
         if kernel_done {
             return Ok(());
@@ -780,10 +629,10 @@ impl super::IntervalObserver for SampledObserver {
     }
 
     fn sigma_bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
-        let kernel_done = if self.nearest.is_some() {
-            self.nearest.sigma_bounds(&state.z, lo, hi)
-        } else {
-            self.fast.sigma_bounds(&state.z, lo, hi)
+        let kernel_done = match (self.nearest.as_deref(), self.fast.as_deref()) {
+            (Some(k), _) => k.sigma_bounds(&state.z, lo, hi),
+            (None, Some(k)) => k.sigma_bounds(&state.z, lo, hi),
+            (None, None) => false,
         };
         if kernel_done {
             return;

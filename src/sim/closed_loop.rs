@@ -220,6 +220,9 @@ pub struct RunSummary {
     pub inconsistent: usize,
     /// The realization's admissibility verdict: `None` = admissible, `Some(reason)` otherwise.
     pub inadmissible: Option<String>,
+    /// The arithmetic of the observer and Δ bounds; only [`Arithmetic::Outward`] envelopes are
+    /// enclosures, so a `Nearest` run certifies nothing whatever its mode.
+    pub arithmetic: Arithmetic,
     /// `Some(t)` when the run stopped at time t because its realization had been found
     /// inadmissible ([`RunOptions::stop_when_inadmissible`]); the other figures then cover
     /// [0, t] only.
@@ -238,7 +241,7 @@ pub struct RunOptions {
 }
 
 /// Rounding of the observer and Δ-bound arithmetic in a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub enum Arithmetic {
     /// Outward rounding: the envelopes are enclosures (the default; the only certified choice).
     #[default]
@@ -643,6 +646,7 @@ pub fn run_with(
         saturations: 0,
         inconsistent: 0,
         inadmissible: None,
+        arithmetic: opts.arithmetic,
         stopped_at: None,
     };
     // Admissibility: σ(0) in its box, then (22)–(25) on windows as the samples accumulate.
