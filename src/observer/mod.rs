@@ -8,6 +8,7 @@ pub mod paper;
 pub mod paper_noise;
 pub mod sampled;
 pub mod spec;
+pub mod transform;
 
 pub use design::{certify, Certification, Claim, Design, GSource, LSource};
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
@@ -15,6 +16,7 @@ pub use paper::{PaperObserver, PaperState};
 pub use paper_noise::PaperNoiseObserver;
 pub use sampled::{ObserverError, ObserverMatrices, ObserverState, SampledObserver};
 pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError};
+pub use transform::{Transform, TransformError};
 
 use crate::interval::Interval;
 
