@@ -372,11 +372,15 @@ proptest! {
         let m = t.step / 10f64.powf(k);
         prop_assert!([1.0, 2.0, 5.0, 10.0].iter().any(|c| (m - c).abs() < 1e-9), "step {}", t.step);
         // equally spaced multiples of the step
+        // (up to the resolution of binary64 at |x|: a tick near 3e4 with a step of 5e−6 carries
+        // an absolute rounding of a few 1e−12, i.e. ~1e−6 of a step)
         for (i, &x) in v.iter().enumerate() {
             let q = x / t.step;
-            prop_assert!((q - q.round()).abs() < 1e-6, "{} is not a multiple of {}", x, t.step);
+            let slack = 1e-6 + 8.0 * f64::EPSILON * q.abs();
+            prop_assert!((q - q.round()).abs() < slack, "{} is not a multiple of {}", x, t.step);
             if i > 0 {
-                prop_assert!(((x - v[i - 1]) / t.step - 1.0).abs() < 1e-6);
+                let gap = (x - v[i - 1]) / t.step - 1.0;
+                prop_assert!(gap.abs() < slack, "ticks {} and {} are not one step {} apart", v[i - 1], x, t.step);
             }
         }
         // not wastefully loose: the ticks span at most step·(target+2)
