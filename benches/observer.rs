@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use gtrack::exact::{parse_rational, RMat};
 use gtrack::interval::{from_rational, Interval};
-use gtrack::observer::{IntervalObserver, ObserverMatrices, PaperObserver, RBox, SampledObserver};
+use gtrack::observer::{Formulas, IntervalObserver, Observer, ObserverMatrices, RBox};
 use std::hint::black_box;
 
 fn q(s: &str) -> gtrack::exact::Rational {
@@ -29,7 +29,7 @@ fn bench(c: &mut Criterion) {
         h: &h,
         noise: &noise,
     };
-    let mut ox = SampledObserver::new(&mx).unwrap();
+    let mut ox = Observer::certified(&mx).unwrap();
     let mut oy = ox.clone();
     let mut sx = ox.initial_state(&sigma0);
     let mut sy = sx.clone();
@@ -52,7 +52,7 @@ fn bench(c: &mut Criterion) {
                 .unwrap();
         })
     });
-    let mut px = PaperObserver::new(&a, &b, &cm, &l, &g, 1e-3, &noise).unwrap();
+    let mut px = Observer::new(&mx, Formulas::PAPER).unwrap();
     let mut ps = px.init(&sigma0);
     c.bench_function("paper-mode observer step, one axis (n = 2)", |bch| {
         bch.iter(|| {

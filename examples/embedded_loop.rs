@@ -8,7 +8,7 @@
 
 use gtrack::exact::{parse_rational, RMat};
 use gtrack::interval::{from_rational, point, Interval};
-use gtrack::observer::{ObserverMatrices, RBox, SampledObserver};
+use gtrack::observer::{Observer, ObserverMatrices, RBox};
 
 fn q(s: &str) -> gtrack::exact::Rational {
     parse_rational(s).expect("exact decimal")
@@ -32,7 +32,7 @@ fn main() {
         h: &h,
         noise: &noise,
     };
-    let mut obs = SampledObserver::new(&mx).expect("E is Metzler");
+    let mut obs = Observer::certified(&mx).expect("E is Metzler");
     let mut state = obs.initial_state(&sigma0);
     // Your disturbance bound: |Δ| ≤ 0.3 m/s².
     let delta = [from_rational(&q("-0.3")).convex_hull(from_rational(&q("0.3")))];

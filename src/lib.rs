@@ -49,14 +49,14 @@
 //! ```
 //! use gtrack::exact::{parse_rational as q, RMat};
 //! use gtrack::interval::{from_rational, Interval};
-//! use gtrack::observer::{ObserverMatrices, RBox, SampledObserver};
+//! use gtrack::observer::{Observer, ObserverMatrices, RBox};
 //! let a = RMat::parse(&[&["0", "1"], &["0", "0"]]).unwrap();
 //! let b = RMat::parse(&[&["0"], &["1"]]).unwrap();
 //! let c = RMat::parse(&[&["1", "0"]]).unwrap();
 //! let l = RMat::parse(&[&["25"], &["150"]]).unwrap();
 //! let g = RMat::parse(&[&["-2", "0.2"], &["3", "-0.2"]]).unwrap();
 //! let (h, noise) = (q("0.001").unwrap(), RBox::new(vec![q("-0.1").unwrap()], vec![q("0.1").unwrap()]).unwrap());
-//! let mut obs = SampledObserver::new(&ObserverMatrices { a: &a, b: &b, c: &c, l: &l, g: &g, h: &h, noise: &noise }).unwrap();
+//! let mut obs = Observer::certified(&ObserverMatrices { a: &a, b: &b, c: &c, l: &l, g: &g, h: &h, noise: &noise }).unwrap();
 //! let sigma0 = RBox::new(vec![q("0").unwrap(), q("0").unwrap()], vec![q("1").unwrap(), q("1").unwrap()]).unwrap();
 //! let mut state = obs.initial_state(&sigma0);
 //! let delta: [Interval; 1] = [from_rational(&q("-1").unwrap()).convex_hull(from_rational(&q("1").unwrap()))];

@@ -3,8 +3,7 @@
 use gtrack::exact::{RMat, Rational};
 use gtrack::interval::{from_rational, Interval};
 use gtrack::observer::{
-    certify, IntervalObserver, ObserverMatrices, ObserverSpec, PaperNoiseObserver, PaperObserver,
-    RBox, SampledObserver,
+    certify, Formulas, IntervalObserver, Observer, ObserverMatrices, ObserverSpec, RBox,
 };
 use gtrack::sim::{run_containment, BoxSignal, LinearPlant, Pattern, DEFAULT_TOLERANCE};
 use gtrack::VerdictLabel;
@@ -24,6 +23,21 @@ fn spec(text: &str) -> ObserverSpec {
 
 fn q(s: &str) -> Rational {
     gtrack::exact::parse_rational(s).unwrap()
+}
+
+/// An observer of the spec's plant with the paper's formulas (`Formulas::PAPER` or
+/// `PAPER_NOISE`).
+fn paper_observer(s: &ObserverSpec, l: &RMat, g: &RMat, noise: &RBox, f: Formulas) -> Observer {
+    let mx = ObserverMatrices {
+        a: &s.a,
+        b: &s.b,
+        c: &s.c,
+        l,
+        g,
+        h: &s.sample_period,
+        noise,
+    };
+    Observer::new(&mx, f).unwrap()
 }
 
 fn claim<'a>(c: &'a gtrack::observer::Certification, name: &str) -> &'a gtrack::observer::Claim {
@@ -162,7 +176,7 @@ fn erratum_e2_paper_mode_is_escaped() {
         let mut eta = BoxSignal::new(&noise, pattern.clone(), 2);
         let input = |_k: usize, _y: &[f64], v: &mut [f64]| v[0] = 0.0;
         if paper {
-            let mut o = PaperObserver::new(&s.a, &s.b, &s.c, &l, &g, 1e-3, &noise).unwrap();
+            let mut o = paper_observer(&s, &l, &g, &noise, Formulas::PAPER);
             run_containment(
                 &mut o,
                 &mut plant,
@@ -185,7 +199,7 @@ fn erratum_e2_paper_mode_is_escaped() {
                 h: &s.sample_period,
                 noise: &noise,
             };
-            let mut o = SampledObserver::new(&mx).unwrap();
+            let mut o = Observer::certified(&mx).unwrap();
             run_containment(
                 &mut o,
                 &mut plant,
@@ -215,7 +229,7 @@ fn erratum_e2_paper_mode_is_escaped() {
 }
 
 /// Erratum E2 alone: the certified sampled-data pipeline with only the noise term as printed
-/// (`PaperNoiseObserver`) is escaped in the same setting, so E2 by itself is unsound (E12 is
+/// (`Formulas::PAPER_NOISE`) is escaped in the same setting, so E2 by itself is unsound (E12 is
 /// not needed for the escape).
 #[test]
 fn erratum_e2_alone_is_escaped() {
@@ -234,8 +248,7 @@ fn erratum_e2_alone_is_escaped() {
         },
         2,
     );
-    let mut o =
-        PaperNoiseObserver::new(&s.a, &s.b, &s.c, &l, &g, &s.sample_period, &noise).unwrap();
+    let mut o = paper_observer(&s, &l, &g, &noise, Formulas::PAPER_NOISE);
     let res = run_containment(
         &mut o,
         &mut plant,
@@ -261,7 +274,7 @@ fn erratum_e2_z_box_fails_for_constant_noise() {
     let s = spec(PAPER_X);
     let noise = noise_box("-0.1", "0.1");
     let (l, g) = (s.l.clone().unwrap(), s.g.clone().unwrap());
-    let mut o = PaperObserver::new(&s.a, &s.b, &s.c, &l, &g, 1e-3, &noise).unwrap();
+    let mut o = paper_observer(&s, &l, &g, &noise, Formulas::PAPER);
     let sigma0 = RBox::new(vec![q("0"), q("0")], vec![q("0"), q("0")]).unwrap();
     let mut st = o.init(&sigma0);
     let delta = [from_rational(&q("0"))];
@@ -336,7 +349,7 @@ proptest! {
         prop_assert!(c.all_certified(), "{:#?}", c.claims);
         let d = c.design.unwrap();
         let mx = ObserverMatrices { a: &s.a, b: &s.b, c: &s.c, l: &d.l, g: &d.g, h: &s.sample_period, noise: &s.noise };
-        let mut o = SampledObserver::new(&mx).unwrap();
+        let mut o = Observer::certified(&mx).unwrap();
         let mut rng = gtrack::sim::SplitMix64::new(seed);
         let x0: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
         let mut plant = LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &x0).unwrap();
@@ -388,14 +401,14 @@ fn run_matches_repeated_steps_and_checks_lengths() {
         h: &s.sample_period,
         noise: &s.noise,
     };
-    let mut o = SampledObserver::new(&mx).unwrap();
+    let mut o = Observer::certified(&mx).unwrap();
     let d = vec![from_rational(&q("-1")).convex_hull(from_rational(&q("1")))];
     let ys: Vec<Vec<f64>> = (0..50).map(|k| vec![(k as f64 * 0.01).sin()]).collect();
     let vs = vec![vec![0.2]; 50];
     let ds = vec![d.clone(); 50];
     let env = o.run(&s.initial, &ys, &vs, &ds).unwrap();
     assert_eq!(env.len(), 51);
-    let mut o2 = SampledObserver::new(&mx).unwrap();
+    let mut o2 = Observer::certified(&mx).unwrap();
     let mut st = o2.initial_state(&s.initial);
     for k in 0..50 {
         o2.step(&mut st, &ys[k], &vs[k], &ds[k]).unwrap();
@@ -422,8 +435,8 @@ fn fast_step_agrees_with_inari_step() {
         h: &s.sample_period,
         noise: &s.noise,
     };
-    let mut fast = SampledObserver::new(&mx).unwrap();
-    let mut slow = SampledObserver::new(&mx).unwrap();
+    let mut fast = Observer::certified(&mx).unwrap();
+    let mut slow = Observer::certified(&mx).unwrap();
     let (mut sf, mut ss) = (
         fast.initial_state(&s.initial),
         slow.initial_state(&s.initial),
@@ -436,7 +449,7 @@ fn fast_step_agrees_with_inari_step() {
         let d = [from_rational(&q("-1/3")).convex_hull(from_rational(&q("1/2")))];
         fast.step(&mut sf, &y, &v, &d).unwrap();
         slow.step_inari(&mut ss, &y, &v, &d).unwrap();
-        for (a, b) in sf.z.iter().zip(&ss.z) {
+        for (a, b) in sf.z_box().iter().zip(&ss.z_box()) {
             let scale = 1.0 + a.mag();
             worst = worst
                 .max((a.inf() - b.inf()).abs() / scale)
@@ -446,18 +459,17 @@ fn fast_step_agrees_with_inari_step() {
     println!("fast vs inari step: worst relative end difference {worst:.3e}");
     assert!(worst < 1e-9, "{worst:e}");
     assert!(sf
-        .z
+        .z_box()
         .iter()
-        .zip(&ss.z)
+        .zip(&ss.z_box())
         .all(|(a, b)| a != &Interval::ENTIRE && b.wid() > 0.0));
 }
 
 /// A non-diagonal Metzler E = [[−10, 1], [0, −15]] (G = [[1, 0], [−15, 1]], GL = [25, −225]ᵀ
-/// of mixed sign, Φ, Γ₀, Γ₁ by the Van Loan route). The fast kernel ran and stays close to
-/// inari's step; it may be tighter, because its fused Γ₀GL·(y − [η]) keeps the correlation of
-/// the two Z components through the one noise value η_k (constant over the period, so fusing
-/// is exact), where inari's Γ₀·(GL·(y − [η])) first wraps it in a box. Both contain the truth
-/// over a bang-bang disturbance run.
+/// of mixed sign, Φ, Γ₀, Γ₁ by the Van Loan route). The one step in the fast arithmetic ran and
+/// stays close to the same step in inari (both use the fused Γ₀GL·(y − [η]), which keeps the
+/// correlation of the two Z components through the one noise value η_k, constant over the
+/// period, so fusing is exact). Both contain the truth over a bang-bang disturbance run.
 #[test]
 fn fast_step_agrees_with_inari_for_non_diagonal_e() {
     let s = spec(PAPER_X);
@@ -472,7 +484,7 @@ fn fast_step_agrees_with_inari_for_non_diagonal_e() {
         h: &s.sample_period,
         noise: &s.noise,
     };
-    let mut fast = SampledObserver::new(&mx).unwrap();
+    let mut fast = Observer::certified(&mx).unwrap();
     let mut slow = fast.clone();
     let (mut sf, mut ss) = (
         fast.initial_state(&s.initial),
@@ -486,7 +498,7 @@ fn fast_step_agrees_with_inari_for_non_diagonal_e() {
         let d = [from_rational(&q("-1/2")).convex_hull(from_rational(&q("1/4")))];
         fast.step(&mut sf, &y, &v, &d).unwrap();
         slow.step_inari(&mut ss, &y, &v, &d).unwrap();
-        for (a, b) in sf.z.iter().zip(&ss.z) {
+        for (a, b) in sf.z_box().iter().zip(&ss.z_box()) {
             let scale = 1.0 + b.mag();
             worst = worst
                 .max((a.inf() - b.inf()).abs() / scale)

@@ -7,10 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::FalsifyError;
 use crate::exact::Rational;
 use crate::interval::{from_rational, Interval};
-use crate::observer::{
-    certify, ObserverMatrices, ObserverSpec, PaperNoiseObserver, PaperObserver, RBox,
-    SampledObserver,
-};
+use crate::observer::{certify, Formulas, Observer, ObserverMatrices, ObserverSpec, RBox};
 use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use crate::robot::UncertaintyBounds;
 use crate::sim::{
@@ -174,9 +171,9 @@ pub(crate) struct RobotTarget {
 pub(crate) struct LtiTarget {
     n: usize,
     plant: LinearPlant,
-    sampled: SampledObserver,
-    paper: PaperObserver,
-    paper_noise: PaperNoiseObserver,
+    sampled: Observer,
+    paper: Observer,
+    paper_noise: Observer,
     initial: RBox,
     init_lo: Vec<f64>,
     init_hi: Vec<f64>,
@@ -226,7 +223,7 @@ impl Prepared {
             FalsifyError::Design(failed.join("; "))
         })?;
         let obs = |e: crate::observer::ObserverError| FalsifyError::Observer(e.to_string());
-        let sampled = SampledObserver::new(&ObserverMatrices {
+        let mx = ObserverMatrices {
             a: &spec.a,
             b: &spec.b,
             c: &spec.c,
@@ -234,28 +231,10 @@ impl Prepared {
             g: &design.g,
             h: &spec.sample_period,
             noise: &spec.noise,
-        })
-        .map_err(obs)?;
-        let paper = PaperObserver::new(
-            &spec.a,
-            &spec.b,
-            &spec.c,
-            &design.l,
-            &design.g,
-            spec.sample_period.to_f64(),
-            &spec.noise,
-        )
-        .map_err(obs)?;
-        let paper_noise = PaperNoiseObserver::new(
-            &spec.a,
-            &spec.b,
-            &spec.c,
-            &design.l,
-            &design.g,
-            &spec.sample_period,
-            &spec.noise,
-        )
-        .map_err(obs)?;
+        };
+        let sampled = Observer::new(&mx, Formulas::CERTIFIED).map_err(obs)?;
+        let paper = Observer::new(&mx, Formulas::PAPER).map_err(obs)?;
+        let paper_noise = Observer::new(&mx, Formulas::PAPER_NOISE).map_err(obs)?;
         let n = spec.n();
         let plant = LinearPlant::new(
             &spec.a,

@@ -19,6 +19,7 @@
 //! (unbounded) enclosure; the caller checks the final results for finiteness and falls back to
 //! inari when they are not.
 
+use super::arith::Arith;
 use super::IMat;
 use inari::Interval;
 
@@ -260,7 +261,7 @@ impl<const O: bool> EndsR<O> {
 
 /// One stored matrix entry, classified once when the matrix is compiled.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Coef {
+pub enum Coef {
     /// The point 1: the term is x itself.
     One,
     /// [a̲, ā] with a̲ > 0 (a point when a̲ = ā): the term's ends are a̲ or ā times x̲ (lower)
@@ -354,10 +355,11 @@ impl SparseMat {
         self.cols
     }
 
-    /// `out = self·x`: contains A·x for every A in the compiled matrix and x ∈ [x]. No
-    /// allocation. Panics on a shape mismatch.
+    /// `out = self·x`: contains A·x for every A in the compiled matrix and x ∈ [x], in the
+    /// arithmetic `T` (an enclosure for [`Ends`] and inari's `Interval`). No allocation.
+    /// Panics on a shape mismatch.
     #[inline(always)]
-    pub fn mul_vec_into<const O: bool>(&self, x: &[EndsR<O>], out: &mut [EndsR<O>]) {
+    pub fn mul_vec_into<T: Arith>(&self, x: &[T], out: &mut [T]) {
         assert!(
             x.len() == self.cols && out.len() == self.rows,
             "SparseMat::mul_vec_into: shape"
@@ -369,7 +371,7 @@ impl SparseMat {
 
     /// `out += self·x` (same inclusion property). No allocation.
     #[inline(always)]
-    pub fn mul_vec_add_into<const O: bool>(&self, x: &[EndsR<O>], out: &mut [EndsR<O>]) {
+    pub fn mul_vec_add_into<T: Arith>(&self, x: &[T], out: &mut [T]) {
         assert!(
             x.len() == self.cols && out.len() == self.rows,
             "SparseMat::mul_vec_add_into: shape"
@@ -383,18 +385,18 @@ impl SparseMat {
     /// (`One`) or one rounding per end; every further term is one fused multiply-add per end
     /// (`Pos`, `Neg`), or a product then a sum (`Span`) or a sum (`One`).
     #[inline(always)]
-    fn row_dot<const O: bool>(&self, i: usize, x: &[EndsR<O>], acc: Option<EndsR<O>>) -> EndsR<O> {
+    fn row_dot<T: Arith>(&self, i: usize, x: &[T], acc: Option<T>) -> T {
         let row = &self.entries[self.start[i]..self.start[i + 1]];
         let mut it = row.iter();
         let mut acc = match acc {
             Some(a) => a,
             None => match it.next() {
-                None => return EndsR::<O>::point(0.0),
-                Some(&(j, c)) => term(c, x[j]),
+                None => return T::point(0.0),
+                Some(&(j, c)) => T::coef_term(c, x[j]),
             },
         };
         for &(j, c) in it {
-            acc = accumulate(acc, c, x[j]);
+            acc = T::coef_accumulate(acc, c, x[j]);
         }
         acc
     }
@@ -402,7 +404,7 @@ impl SparseMat {
 
 /// The outward product c·x of one coefficient with an interval.
 #[inline(always)]
-fn term<const O: bool>(c: Coef, x: EndsR<O>) -> EndsR<O> {
+pub(super) fn term<const O: bool>(c: Coef, x: EndsR<O>) -> EndsR<O> {
     match c {
         Coef::One => x,
         Coef::Pos(al, ah) | Coef::Neg(al, ah) => {
@@ -427,7 +429,7 @@ fn term<const O: bool>(c: Coef, x: EndsR<O>) -> EndsR<O> {
 /// `acc + c·x` with one rounding per end for signed coefficients (the loop body of
 /// [`SparseMat::mul_vec_into`]).
 #[inline(always)]
-fn accumulate<const O: bool>(acc: EndsR<O>, c: Coef, xj: EndsR<O>) -> EndsR<O> {
+pub(super) fn accumulate<const O: bool>(acc: EndsR<O>, c: Coef, xj: EndsR<O>) -> EndsR<O> {
     match c {
         Coef::One => acc + xj,
         Coef::Pos(al, ah) | Coef::Neg(al, ah) => {

@@ -7,6 +7,7 @@
 //! `unsafe`.
 
 mod angle;
+mod arith;
 mod convert;
 mod expm;
 mod fast;
@@ -14,12 +15,13 @@ mod matrix;
 pub mod trig;
 
 pub use angle::{atan2_box, hypot_box, to_degrees, Heading};
+pub use arith::Arith;
 pub use convert::{
     contains_rational, contains_rational_interval, from_rational, interval_or_entire, point,
 };
 pub use expm::{
     expm_enclosure, phi_k, sampled_data_matrices, ExpmError, ExpmMethod, SampledDataMatrices,
 };
-pub use fast::{Ends, EndsR, NearestEnds, SparseMat};
+pub use fast::{Coef, Ends, EndsR, NearestEnds, SparseMat};
 pub use inari::Interval;
 pub use matrix::{inf_vec, sign_split_f64, sup_vec, IMat, SMat, SVec};

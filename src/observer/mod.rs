@@ -1,20 +1,18 @@
 //! The interval observer: spec files, exact design certificates, the certified sampled-data
-//! propagation and the paper's version for comparison (DESIGN.md §2–§4, §6).
+//! propagation and the paper's versions for comparison, as parameters of one observer.
 
 pub mod design;
+mod kernel;
 pub mod lmi_claims;
 pub mod optimize;
-pub mod paper;
-pub mod paper_noise;
 pub mod sampled;
 pub mod spec;
 pub mod transform;
 
 pub use design::{certify, Certification, Claim, Design, GSource, LSource};
+pub use kernel::{Apriori, Formulas, Integration, NoiseTerm};
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
-pub use paper::{PaperObserver, PaperState};
-pub use paper_noise::PaperNoiseObserver;
-pub use sampled::{ObserverError, ObserverMatrices, ObserverState, SampledObserver};
+pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};
 pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError};
 pub use transform::{Transform, TransformError};
 

@@ -1,31 +1,33 @@
-//! The certified sampled-data interval observer (DESIGN.md §4, errata E1, E2, E12).
+//! The interval observer of one LTI plant (any n, m, p): the certified sampled-data observer
+//! and, as parameters of the same type, the paper's versions for comparison (paper (30)–(34),
+//! errata E1, E2, E12).
 //!
-//! In the coordinates Z = Gσ with E = G(A − LC)G⁻¹ Metzler, the true state satisfies exactly
+//! One type, [`Observer`], runs the one step of [`super::kernel`] with the [`Formulas`] it was
+//! built with:
 //!
-//! ```text
-//! Ż = E Z + G L x(t) + G B (v_k + Δ(t)),      x(t) = Cσ(t),
-//! ```
+//! - [`Formulas::CERTIFIED`]: in the coordinates Z = Gσ with E = G(A − LC)G⁻¹ Metzler, the
+//!   sampled-data step with the exact discretisation and the inter-sample rate term. If Z(t_k)
+//!   is in the box, Δ(t) ∈ [Δ]_k on the period and η_k ∈ [η], the new box contains
+//!   Z(t_k + h) (`proofs/observer.md`). Outward rounding throughout; the hot loop
+//!   [`Observer::step`] allocates nothing. It runs in the fast outward arithmetic (`Ends`,
+//!   `proofs/fast-kernel.md`) and falls back to inari when an input or result is not finite;
+//!   [`Observer::step_inari`] is the same step in inari, the reference.
+//! - [`Formulas::PAPER_NOISE`]: the same step with only the noise term as printed (E2).
+//! - [`Formulas::PAPER`]: (32)–(33) as printed, integrated in continuous time (E2, E12).
 //!
-//! and over one period [t_k, t_k + h] (zero-order hold on v_k, y_k = Cσ(t_k) + η_k):
-//!
-//! ```text
-//! Z(t_k + h) ∈ [Φ]·[Z_k] + [Γ₀]·[a_k] + [Γ₁]·[b_k],
-//! [a_k] = GL·(y_k − [η]) + GB·(v_k + [Δ]_k),   [b_k] = GL·[ẋ]_k,
-//! ```
-//!
-//! with [ẋ]_k ⊇ {Cσ̇(t) : t ∈ [t_k, t_k + h]} = CA·S + CB·(v_k + [Δ]_k) from an a-priori
-//! enclosure S of σ over the step (one verified Picard/inflation step). The inclusion uses
-//! e^{E(h−s)} ≥ 0 (E Metzler) and s ≥ 0; the induction is in `proofs/observer.md`. All
-//! arithmetic is outward-rounded interval arithmetic; the hot loop [`SampledObserver::step`]
-//! allocates nothing.
+//! Only the certified formulas give enclosures ([`Observer::is_certified`]).
 
-use super::design::Design;
-use super::spec::RBox;
-use crate::exact::{RMat, Rational};
-use crate::interval::{
-    from_rational, point, sampled_data_matrices, EndsR, IMat, Interval, SparseMat,
+use super::kernel::{
+    sampled_step, sigma_bounds, sign_split_bounds, Compiled, Integration, NoiseTerm, PaperRk4,
+    StepEnd, Workspace,
 };
+use super::spec::RBox;
+use super::transform::{Transform, TransformError};
+use crate::exact::{RMat, Rational};
+use crate::interval::{from_rational, Ends, IMat, Interval, NearestEnds};
 use thiserror::Error;
+
+use super::kernel::Formulas;
 
 /// Why an observer could not be built or stepped.
 #[derive(Clone, Debug, PartialEq, Error)]
@@ -34,282 +36,45 @@ pub enum ObserverError {
     /// Inconsistent dimensions.
     #[error("dimension mismatch: {0}")]
     Dimension(String),
+    /// G is singular or a matrix has the wrong shape.
+    #[error("transform: {0}")]
+    Transform(#[from] TransformError),
     /// E is not certified Metzler (the sampled-data inclusion needs e^{Et} ≥ 0).
     #[error("E is not certified Metzler; the observer would not be sound")]
     NotMetzler,
     /// Matrix-exponential enclosure failed.
     #[error("enclosure of e^(Eh) failed: {0}")]
     Expm(String),
+    /// An enclosed matrix has an unbounded entry, so the step cannot be compiled.
+    #[error("an enclosed matrix of the step has an unbounded entry")]
+    Unbounded,
     /// No a-priori enclosure over the step could be verified (step too long for the dynamics).
     #[error("no a-priori enclosure of the state over one step could be verified")]
     NoAprioriEnclosure,
 }
 
-/// The observer's state: the box [Z̲_k, Z̄_k] as an interval vector.
+/// The observer's state: the bounds [Z̲_k, Z̄_k] per coordinate. For the certified formulas
+/// they are the ends of an enclosure of Z(t_k) (lo ≤ hi); the paper's bounds may cross.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObserverState {
-    /// Z box, one interval per coordinate.
-    pub z: Vec<Interval>,
+    /// Z̲ (length n).
+    pub lo: Vec<f64>,
+    /// Z̄ (length n).
+    pub hi: Vec<f64>,
 }
 
-/// The certified sampled-data observer for one LTI plant (any n, m, p).
-#[derive(Clone, Debug)]
-pub struct SampledObserver {
-    n: usize,
-    m: usize,
-    p: usize,
-    h: Interval,
-    a: IMat,
-    b: IMat,
-    ca: IMat,
-    cb: IMat,
-    r: IMat,
-    g: IMat,
-    gl: IMat,
-    gb: IMat,
-    phi: IMat,
-    gamma0: IMat,
-    gamma1: IMat,
-    noise: Vec<Interval>,
-    ws: Workspace,
-    /// The same step compiled for the fast kernel (`None` if a matrix has an unbounded entry).
-    fast: Option<Box<FastStep<true>>>,
-    /// The same kernel in round-to-nearest (benchmark baseline, [`Self::with_nearest_rounding`]).
-    nearest: Option<Box<FastStep<false>>>,
-}
-
-/// The step compiled for the fast kernel (`proofs/fast-kernel.md`): the formulas of the inari
-/// path on [`Ends`], one rounding per term, with the constant matrices of the last line fused:
-///
-/// ```text
-/// S ⊇ S_k + [0, h]·([A | B]·[S; U])                    (Picard, as in `picard`)
-/// [ẋ] = [CA | CB]·[S; U]
-/// Z_{k+1} ∈ [Φ | Γ₀GL | Γ₀ | Γ₁]·[Z_k; y − [η]; GB·U; GL·[ẋ]]
-/// ```
-///
-/// Only factors that are constant over the period are fused: GL(y_k − η_k) is, so
-/// Γ₀·GL(y − η) = (Γ₀GL)(y − η) and [Γ₀GL] ∋ Γ₀*·GL for every Γ₀* ∈ [Γ₀]. GB·Δ(s) and
-/// GL·ẋ(s) vary within the period; they stay boxes in Z coordinates, multiplied by Γ₀, Γ₁ as
-/// the proof needs (e^{E(h−s)} ≥ 0 acting on a box). Fusing Γ₀·GB would be unsound when E is not
-/// diagonal: e^{E(h−s)}GB can change sign with s.
-#[derive(Clone, Debug)]
-struct FastStep<const O: bool> {
-    n: usize,
-    p: usize,
-    r: SparseMat,
-    /// [A | B].
-    ab: SparseMat,
-    /// [CA | CB].
-    cab: SparseMat,
-    gb: SparseMat,
-    gl: SparseMat,
-    /// [Φ | Γ₀GL | Γ₀ | Γ₁].
-    fused: SparseMat,
-    noise: Vec<EndsR<O>>,
-    /// Upper end of the enclosure of h (the step's time interval is [0, h] ⊆ [0, h_sup]).
-    h_sup: f64,
-    sk: Vec<EndsR<O>>,
-    s: Vec<EndsR<O>>,
-    s_next: Vec<EndsR<O>>,
-    f: Vec<EndsR<O>>,
-    /// [S; U] (Picard and [ẋ]).
-    su: Vec<EndsR<O>>,
-    /// U.
-    u: Vec<EndsR<O>>,
-    /// [ẋ].
-    xdot: Vec<EndsR<O>>,
-    /// [Z; y − η; GB·U; GL·ẋ].
-    w: Vec<EndsR<O>>,
-    znew: Vec<EndsR<O>>,
-}
-
-/// [M₁ | M₂ | …] for matrices with the same number of rows.
-fn hcat(blocks: &[&IMat]) -> IMat {
-    let rows = blocks.first().map_or(0, |b| b.rows());
-    let cols: usize = blocks.iter().map(|b| b.cols()).sum();
-    let mut data = Vec::with_capacity(rows * cols);
-    for i in 0..rows {
-        for b in blocks {
-            data.extend_from_slice(b.row(i));
-        }
-    }
-    IMat::from_vec(rows, cols, data)
-}
-
-impl<const O: bool> FastStep<O> {
-    fn compile(o: &SampledObserver) -> Option<Self> {
-        let (n, m, p) = (o.n, o.m, o.p);
-        let noise: Vec<EndsR<O>> = o.noise.iter().map(|x| EndsR::<O>::of(*x)).collect();
-        if !noise.iter().all(|e| e.is_finite()) || !o.h.sup().is_finite() {
-            return None;
-        }
-        let g0gl = o.gamma0.mul(&o.gl);
-        let z = |k: usize| vec![EndsR::<O>::point(0.0); k];
-        Some(FastStep::<O> {
-            n,
-            p,
-            r: SparseMat::compile(&o.r)?,
-            ab: SparseMat::compile(&hcat(&[&o.a, &o.b]))?,
-            cab: SparseMat::compile(&hcat(&[&o.ca, &o.cb]))?,
-            gb: SparseMat::compile(&o.gb)?,
-            gl: SparseMat::compile(&o.gl)?,
-            fused: SparseMat::compile(&hcat(&[&o.phi, &g0gl, &o.gamma0, &o.gamma1]))?,
-            noise,
-            h_sup: o.h.sup(),
-            sk: z(n),
-            s: z(n),
-            s_next: z(n),
-            f: z(n),
-            su: z(n + m),
-            u: z(m),
-            xdot: z(p),
-            w: z(n + p + n + n),
-            znew: z(n),
-        })
-    }
-
-    /// The step of [`SampledObserver::step`] on finite inputs; `false` (state untouched) if an
-    /// input is not finite, no a-priori enclosure was found or a result end is not finite, so
-    /// that the caller can take the inari path.
-    fn step(&mut self, z: &mut [Interval], y: &[f64], v: &[f64], delta: &[Interval]) -> bool {
-        let (n, p) = (self.n, self.p);
-        // w = [Z; y − η; GB·U; GL·ẋ] (the last two blocks filled below).
-        let (wz, rest) = self.w.split_at_mut(n);
-        let (wy, rest) = rest.split_at_mut(p);
-        let (wgbu, _) = rest.split_at_mut(n);
-        for (e, x) in wz.iter_mut().zip(z.iter()) {
-            *e = EndsR::<O>::of(*x);
-        }
-        for ((ym, yi), eta) in wy.iter_mut().zip(y).zip(&self.noise) {
-            *ym = EndsR::<O>::point(*yi) - *eta;
-        }
-        for ((u, vi), d) in self.u.iter_mut().zip(v).zip(delta) {
-            *u = EndsR::<O>::point(*vi) + EndsR::<O>::of(*d);
-        }
-        let finite = wz
+impl ObserverState {
+    /// The Z box as intervals (`ENTIRE` for a coordinate whose bounds cross).
+    pub fn z_box(&self) -> Vec<Interval> {
+        self.lo
             .iter()
-            .chain(wy.iter())
-            .chain(&self.u)
-            .all(|e| e.is_finite());
-        if !finite {
-            return false;
-        }
-        self.gb.mul_vec_into(&self.u, wgbu);
-        copy(&mut self.su[n..], &self.u);
-        self.r.mul_vec_into(wz, &mut self.sk);
-        if !self.picard() {
-            return false;
-        }
-        copy(&mut self.su[..n], &self.s);
-        self.cab.mul_vec_into(&self.su, &mut self.xdot);
-        self.gl.mul_vec_into(&self.xdot, &mut self.w[n + p + n..]);
-        self.fused.mul_vec_into(&self.w, &mut self.znew);
-        if !self.znew.iter().all(|e| e.is_finite()) {
-            return false;
-        }
-        for (x, e) in z.iter_mut().zip(&self.znew) {
-            *x = e.to_interval();
-        }
-        true
-    }
-
-    /// Ends of the σ envelope R·[Z] (finite Z only; `false` otherwise). Small n: on the stack.
-    fn sigma_bounds(&self, z: &[Interval], lo: &mut [f64], hi: &mut [f64]) -> bool {
-        const SMALL: usize = 8;
-        let n = z.len();
-        if n > SMALL {
-            return false;
-        }
-        let mut ze = [EndsR::<O>::point(0.0); SMALL];
-        let mut out = [EndsR::<O>::point(0.0); SMALL];
-        for (e, x) in ze.iter_mut().zip(z) {
-            *e = EndsR::<O>::of(*x);
-            if !e.is_finite() {
-                return false;
-            }
-        }
-        self.r.mul_vec_into(&ze[..n], &mut out[..n]);
-        for (i, e) in out[..n].iter().enumerate() {
-            lo[i] = e.lo;
-            hi[i] = e.hi;
-        }
-        true
-    }
-
-    /// [`picard`] on [`Ends`]: finds S with S_k + [0, h]·([A | B]·[S; U]) ⊆ S and leaves
-    /// S_k + [0, h]·([A | B]·[S; U]) in `self.s` (`self.su` holds U in its last m entries).
-    fn picard(&mut self) -> bool {
-        let FastStep::<O> {
-            n,
-            ab,
-            sk,
-            s,
-            s_next,
-            f,
-            su,
-            h_sup,
-            ..
-        } = self;
-        let (n, h) = (*n, *h_sup);
-        let mut eval = |x: &[EndsR<O>], out: &mut [EndsR<O>]| {
-            copy(&mut su[..n], x);
-            ab.mul_vec_into(su, f);
-            for ((o, fi), ski) in out.iter_mut().zip(f.iter()).zip(sk.iter()) {
-                *o = *ski + fi.scale_from_zero(h);
-            }
-        };
-        eval(sk, s);
-        for _ in 0..12 {
-            for x in s.iter_mut() {
-                *x = inflate(*x);
-            }
-            eval(s, s_next);
-            let done = s_next.iter().zip(s.iter()).all(|(n, o)| n.subset(*o));
-            copy(s, s_next);
-            if done {
-                return true;
-            }
-        }
-        false
+            .zip(&self.hi)
+            .map(|(l, h)| Interval::try_from((*l, *h)).unwrap_or(Interval::ENTIRE))
+            .collect()
     }
 }
 
-/// `dst = src` element by element (for the tiny vectors of the hot loop, cheaper than the
-/// `memmove` call `copy_from_slice` becomes).
-#[inline(always)]
-fn copy<const O: bool>(dst: &mut [EndsR<O>], src: &[EndsR<O>]) {
-    for (d, s) in dst.iter_mut().zip(src) {
-        *d = *s;
-    }
-}
-
-/// The Picard candidate's inflation S ← S + (0.1·rad(S) + tiny)·[−1, 1]. Any inflation is
-/// sound: only the verified inclusion of the next iterate matters.
-#[inline]
-fn inflate<const O: bool>(x: EndsR<O>) -> EndsR<O> {
-    let eps = 0.05 * (x.hi - x.lo) + 1e-300 + 1e-15 * x.lo.abs().max(x.hi.abs());
-    EndsR::<O> {
-        lo: x.lo - eps,
-        hi: x.hi + eps,
-    }
-}
-
-#[derive(Clone, Debug)]
-struct Workspace {
-    sk: Vec<Interval>,
-    s: Vec<Interval>,
-    s_next: Vec<Interval>,
-    f: Vec<Interval>,
-    bu: Vec<Interval>,
-    u: Vec<Interval>,
-    ymeas: Vec<Interval>,
-    xdot: Vec<Interval>,
-    abox: Vec<Interval>,
-    bbox: Vec<Interval>,
-    znew: Vec<Interval>,
-}
-
-/// Exact inputs of a sampled-data observer (for building one outside a spec, e.g. per robot axis).
+/// Exact inputs of an observer (for building one outside a spec, e.g. per robot axis).
 #[derive(Clone, Debug)]
 pub struct ObserverMatrices<'a> {
     /// A (n×n).
@@ -320,7 +85,7 @@ pub struct ObserverMatrices<'a> {
     pub c: &'a RMat,
     /// L (n×p).
     pub l: &'a RMat,
-    /// G (n×n), with E = G(A−LC)G⁻¹ certified Metzler.
+    /// G (n×n); for the certified formulas E = G(A−LC)G⁻¹ must be Metzler.
     pub g: &'a RMat,
     /// Sample period h > 0.
     pub h: &'a Rational,
@@ -328,100 +93,121 @@ pub struct ObserverMatrices<'a> {
     pub noise: &'a RBox,
 }
 
-impl SampledObserver {
-    /// Builds the observer from a certified design. Fails unless E is exactly Metzler.
-    pub fn from_design(
-        design: &Design,
-        a: &RMat,
-        b: &RMat,
-        c: &RMat,
-        h: &Rational,
-        noise: &RBox,
-    ) -> Result<Self, ObserverError> {
-        Self::new(&ObserverMatrices {
-            a,
-            b,
-            c,
-            l: &design.l,
-            g: &design.g,
-            h,
-            noise,
-        })
+/// How each step of an [`Observer`] is computed.
+#[derive(Clone, Debug)]
+enum Stepper {
+    /// The sampled-data step in the fast arithmetic, inari as the fallback. `nearest` replaces
+    /// the fast outward arithmetic by round-to-nearest ([`Observer::with_nearest_rounding`]).
+    Sampled {
+        compiled: Box<Compiled>,
+        fast: Workspace<Ends>,
+        inari: Workspace<Interval>,
+        nearest: Option<Workspace<NearestEnds>>,
+    },
+    /// The paper's continuous-time bound dynamics.
+    PaperRk4(Box<PaperRk4>),
+}
+
+/// An interval observer for one LTI plant; see the module docs.
+#[derive(Clone, Debug)]
+pub struct Observer {
+    n: usize,
+    m: usize,
+    p: usize,
+    formulas: Formulas,
+    transform: Transform,
+    stepper: Stepper,
+    /// G and R in binary64, for the paper's sign-split initial box and output map.
+    g_f64: Vec<Vec<f64>>,
+    r_f64: Vec<Vec<f64>>,
+    /// R enclosed (the inari output map, for n > 8 or unbounded ends).
+    r_iv: IMat,
+}
+
+impl Observer {
+    /// The certified observer ([`Formulas::CERTIFIED`]); fails unless E is exactly Metzler.
+    pub fn certified(mx: &ObserverMatrices<'_>) -> Result<Self, ObserverError> {
+        Self::new(mx, Formulas::CERTIFIED)
     }
 
-    /// Builds the observer from exact matrices; checks E = G(A − LC)G⁻¹ Metzler exactly.
-    pub fn new(mx: &ObserverMatrices<'_>) -> Result<Self, ObserverError> {
-        let dim = |e: crate::exact::ExactError| ObserverError::Dimension(e.to_string());
-        let n = mx.a.rows();
-        let (m, p) = (mx.b.cols(), mx.c.rows());
+    /// An observer with the given formulas. The certified formulas need E = G(A − LC)G⁻¹
+    /// exactly Metzler ([`ObserverError::NotMetzler`] otherwise).
+    pub fn new(mx: &ObserverMatrices<'_>, formulas: Formulas) -> Result<Self, ObserverError> {
+        let t = Transform::derive(mx.a, mx.b, mx.c, mx.l, mx.g)?;
+        let (n, m, p) = (t.n(), t.m(), t.p());
         if mx.noise.len() != p {
             return Err(ObserverError::Dimension(format!(
                 "noise box has {} entries, p = {p}",
                 mx.noise.len()
             )));
         }
-        let r = mx.g.inverse().map_err(dim)?;
-        let h_mat = mx.a.sub(&mx.l.mul(mx.c).map_err(dim)?).map_err(dim)?;
-        let e = mx.g.mul(&h_mat).map_err(dim)?.mul(&r).map_err(dim)?;
-        let metz = crate::exact::metzler(&e).map_err(dim)?;
-        if !metz.is_certified() {
-            return Err(ObserverError::NotMetzler);
+        if formulas.is_certified() {
+            let metz =
+                crate::exact::metzler(&t.e).map_err(|e| ObserverError::Dimension(e.to_string()))?;
+            if !metz.is_certified() {
+                return Err(ObserverError::NotMetzler);
+            }
         }
-        let sd = sampled_data_matrices(&e, mx.h).map_err(|e| ObserverError::Expm(e.to_string()))?;
-        let gl = mx.g.mul(mx.l).map_err(dim)?;
-        let gb = mx.g.mul(mx.b).map_err(dim)?;
-        let ca = mx.c.mul(mx.a).map_err(dim)?;
-        let cb = mx.c.mul(mx.b).map_err(dim)?;
-        let z = || vec![point(0.0); n];
-        let mut obs = SampledObserver {
+        let stepper = match formulas.integration {
+            Integration::SampledData => {
+                let compiled = Compiled::new(&t, mx.h, mx.noise)?;
+                Stepper::Sampled {
+                    fast: Workspace::new(&compiled),
+                    inari: Workspace::new(&compiled),
+                    nearest: None,
+                    compiled: Box::new(compiled),
+                }
+            }
+            Integration::PaperRk4 => {
+                Stepper::PaperRk4(Box::new(PaperRk4::new(&t, mx.h.to_f64(), mx.noise)))
+            }
+        };
+        Ok(Observer {
             n,
             m,
             p,
-            h: from_rational(mx.h),
-            a: IMat::from_exact(mx.a),
-            b: IMat::from_exact(mx.b),
-            ca: IMat::from_exact(&ca),
-            cb: IMat::from_exact(&cb),
-            r: IMat::from_exact(&r),
-            g: IMat::from_exact(mx.g),
-            gl: IMat::from_exact(&gl),
-            gb: IMat::from_exact(&gb),
-            phi: sd.phi,
-            gamma0: sd.gamma0,
-            gamma1: sd.gamma1,
-            noise: mx
-                .noise
-                .lower
-                .iter()
-                .zip(&mx.noise.upper)
-                .map(|(l, u)| from_rational(l).convex_hull(from_rational(u)))
-                .collect(),
-            ws: Workspace {
-                sk: z(),
-                s: z(),
-                s_next: z(),
-                f: z(),
-                bu: z(),
-                u: vec![point(0.0); m],
-                ymeas: vec![point(0.0); p],
-                xdot: vec![point(0.0); p],
-                abox: z(),
-                bbox: z(),
-                znew: z(),
-            },
-            fast: None,
-            nearest: None,
-        };
-        obs.fast = FastStep::compile(&obs).map(Box::new);
-        Ok(obs)
+            formulas,
+            g_f64: t.g.to_f64_rows(),
+            r_f64: t.r.to_f64_rows(),
+            r_iv: IMat::from_exact(&t.r),
+            transform: t,
+            stepper,
+        })
     }
 
     /// The same observer with the fast kernel in plain round-to-nearest arithmetic: the
-    /// formulas of [`SampledObserver::step`] without outward rounding. **Its boxes are not
+    /// formulas of [`Observer::step`] without outward rounding. **Its boxes are not
     /// enclosures**; it exists to measure what rigor costs (the `plain f64` benchmark).
     pub fn with_nearest_rounding(mut self) -> Self {
-        self.nearest = FastStep::compile(&self).map(Box::new);
+        if let Stepper::Sampled {
+            compiled, nearest, ..
+        } = &mut self.stepper
+        {
+            *nearest = Some(Workspace::new(compiled));
+        }
         self
+    }
+
+    /// The formulas this observer applies.
+    pub fn formulas(&self) -> Formulas {
+        self.formulas
+    }
+
+    /// Its boxes are enclosures: certified formulas in outward-rounded arithmetic.
+    pub fn is_certified(&self) -> bool {
+        self.formulas.is_certified()
+            && !matches!(
+                self.stepper,
+                Stepper::Sampled {
+                    nearest: Some(_),
+                    ..
+                }
+            )
+    }
+
+    /// The exact matrices it was built from.
+    pub fn transform(&self) -> &Transform {
+        &self.transform
     }
 
     /// State dimension n.
@@ -429,31 +215,97 @@ impl SampledObserver {
         self.n
     }
 
-    /// The initial state: the box G·[σ(0)] (outward), containing Z(0) = Gσ(0) for every
-    /// σ(0) in the box.
+    /// The initial state. Certified formulas: the box G·[σ(0)] (outward), containing
+    /// Z(0) = Gσ(0) for every σ(0) in the box. The paper's: G⁺σ̲ − G⁻σ̄, G⁺σ̄ − G⁻σ̲ in binary64
+    /// (32).
     pub fn initial_state(&self, sigma0: &RBox) -> ObserverState {
+        if self.formulas.noise == NoiseTerm::AsPrinted {
+            let lo0: Vec<f64> = sigma0.lower.iter().map(|q| q.to_f64()).collect();
+            let hi0: Vec<f64> = sigma0.upper.iter().map(|q| q.to_f64()).collect();
+            let (mut lo, mut hi) = (vec![0.0; self.n], vec![0.0; self.n]);
+            sign_split_bounds(&self.g_f64, (&lo0, &hi0), &mut lo, &mut hi);
+            return ObserverState { lo, hi };
+        }
         let s: Vec<Interval> = sigma0
             .lower
             .iter()
             .zip(&sigma0.upper)
             .map(|(l, u)| from_rational(l).convex_hull(from_rational(u)))
             .collect();
+        let z = IMat::from_exact(&self.transform.g).mul_vec(&s);
         ObserverState {
-            z: self.g.mul_vec(&s),
+            lo: z.iter().map(|x| x.inf()).collect(),
+            hi: z.iter().map(|x| x.sup()).collect(),
         }
     }
 
     /// The σ envelope [R⁺Z̲ − R⁻Z̄, R⁺Z̄ − R⁻Z̲] (erratum E1), written into `out` (length n).
-    /// Contains σ(t_k) whenever the state's Z box contains Z(t_k).
-    #[inline]
+    /// For the certified formulas it contains σ(t_k) whenever the state's Z box contains
+    /// Z(t_k).
+    /// No allocation for n ≤ 8.
     pub fn sigma_envelope(&self, state: &ObserverState, out: &mut [Interval]) {
-        self.r.mul_vec_into(&state.z, out);
+        const SMALL: usize = 8;
+        let (mut lo_s, mut hi_s) = ([0.0; SMALL], [0.0; SMALL]);
+        let (mut lo_v, mut hi_v) = (Vec::new(), Vec::new());
+        let (lo, hi) = if self.n <= SMALL {
+            (&mut lo_s[..self.n], &mut hi_s[..self.n])
+        } else {
+            lo_v.resize(self.n, 0.0);
+            hi_v.resize(self.n, 0.0);
+            (&mut lo_v[..], &mut hi_v[..])
+        };
+        self.bounds(state, lo, hi);
+        for ((o, l), h) in out.iter_mut().zip(lo.iter()).zip(hi.iter()) {
+            *o = Interval::try_from((*l, *h)).unwrap_or(Interval::ENTIRE);
+        }
     }
 
-    /// One period: from the box at t_k to the box at t_k + h, given the measurement `y` (p),
-    /// the held input `v` (m) and the disturbance enclosure `delta` (m) valid on the period.
-    /// No allocation. If Z(t_k) is in the box, Δ(t) ∈ `delta` on the period and η_k is in the
-    /// noise box, the new box contains Z(t_k + h).
+    /// Lower and upper σ bounds (for the certified formulas outward-rounded ends of the
+    /// envelope of [`Observer::sigma_envelope`]). No allocation for n ≤ 8.
+    fn bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
+        let z = (&state.lo[..], &state.hi[..]);
+        let compiled = match &self.stepper {
+            Stepper::Sampled { compiled, .. } if self.formulas.noise == NoiseTerm::Sound => {
+                compiled
+            }
+            _ => return sign_split_bounds(&self.r_f64, z, lo, hi),
+        };
+        let done = match &self.stepper {
+            Stepper::Sampled {
+                nearest: Some(_), ..
+            } => sigma_bounds::<NearestEnds>(compiled, z, lo, hi),
+            _ => sigma_bounds::<Ends>(compiled, z, lo, hi),
+        };
+        if !done {
+            let zb = state.z_box();
+            for i in 0..self.n {
+                let x = self
+                    .r_iv
+                    .row(i)
+                    .iter()
+                    .zip(&zb)
+                    .fold(crate::interval::point(0.0), |acc, (a, b)| acc + *a * *b);
+                lo[i] = x.inf();
+                hi[i] = x.sup();
+            }
+        }
+    }
+
+    fn check_shapes(&self, state: &ObserverState, y: &[f64], v: &[f64], delta: &[Interval]) {
+        assert!(
+            y.len() == self.p
+                && v.len() == self.m
+                && delta.len() == self.m
+                && state.lo.len() == self.n
+                && state.hi.len() == self.n,
+            "Observer::step: shape"
+        );
+    }
+
+    /// One period: from the bounds at t_k to the bounds at t_k + h, given the measurement `y`
+    /// (p), the held input `v` (m) and the disturbance enclosure `delta` (m) valid on the
+    /// period. No allocation. Certified formulas: if Z(t_k) is in the box, Δ(t) ∈ `delta` on
+    /// the period and η_k is in the noise box, the new box contains Z(t_k + h).
     pub fn step(
         &mut self,
         state: &mut ObserverState,
@@ -461,27 +313,33 @@ impl SampledObserver {
         v: &[f64],
         delta: &[Interval],
     ) -> Result<(), ObserverError> {
-        assert!(
-            y.len() == self.p
-                && v.len() == self.m
-                && delta.len() == self.m
-                && state.z.len() == self.n,
-            "SampledObserver::step: shape"
-        );
-        let kernel_done = match (self.nearest.as_deref_mut(), self.fast.as_deref_mut()) {
-            (Some(k), _) => k.step(&mut state.z, y, v, delta),
-            (None, Some(k)) => k.step(&mut state.z, y, v, delta),
-            (None, None) => false,
+        self.check_shapes(state, y, v, delta);
+        let f = self.formulas;
+        let z = (&mut state.lo[..], &mut state.hi[..]);
+        let end = match &mut self.stepper {
+            Stepper::PaperRk4(rk4) => {
+                rk4.step(z, (y, v, delta));
+                StepEnd::Done
+            }
+            Stepper::Sampled {
+                compiled,
+                nearest: Some(ws),
+                ..
+            } => sampled_step::<NearestEnds>(compiled, f, ws, z, (y, v, delta)),
+            Stepper::Sampled { compiled, fast, .. } => {
+                sampled_step::<Ends>(compiled, f, fast, z, (y, v, delta))
+            }
         };
-        if kernel_done {
-            return Ok(());
+        match end {
+            StepEnd::Done => Ok(()),
+            StepEnd::Fallback | StepEnd::NoApriori => self.step_inari(state, y, v, delta),
         }
-        self.step_inari(state, y, v, delta)
     }
 
     /// The same step entirely in inari's tightest outward rounding: the reference the fast
-    /// kernel of [`SampledObserver::step`] is checked against (`proofs/fast-kernel.md`), and its
+    /// arithmetic of [`Observer::step`] is checked against (`proofs/fast-kernel.md`), and its
     /// fallback when an input or result is not finite. Same guarantee, several times slower.
+    /// The paper's continuous-time formulas have no inari version; they run as in `step`.
     pub fn step_inari(
         &mut self,
         state: &mut ObserverState,
@@ -489,55 +347,27 @@ impl SampledObserver {
         v: &[f64],
         delta: &[Interval],
     ) -> Result<(), ObserverError> {
-        assert!(
-            y.len() == self.p
-                && v.len() == self.m
-                && delta.len() == self.m
-                && state.z.len() == self.n,
-            "SampledObserver::step_inari: shape"
-        );
-        let ws = &mut self.ws;
-        for ((u, vi), d) in ws.u.iter_mut().zip(v).zip(delta) {
-            *u = point(*vi) + *d;
+        self.check_shapes(state, y, v, delta);
+        let f = self.formulas;
+        let z = (&mut state.lo[..], &mut state.hi[..]);
+        match &mut self.stepper {
+            Stepper::PaperRk4(rk4) => {
+                rk4.step(z, (y, v, delta));
+                Ok(())
+            }
+            Stepper::Sampled {
+                compiled, inari, ..
+            } => match sampled_step::<Interval>(compiled, f, inari, z, (y, v, delta)) {
+                StepEnd::Done => Ok(()),
+                StepEnd::Fallback | StepEnd::NoApriori => Err(ObserverError::NoAprioriEnclosure),
+            },
         }
-        // σ box at t_k and the a-priori enclosure S over [t_k, t_k + h]:
-        // S ⊇ S_k + [0, h]·(A S + B U)  ⇒  σ(t) ∈ S_k + [0, h]·(A S + B U) on the period.
-        self.r.mul_vec_into(&state.z, &mut ws.sk);
-        self.b.mul_vec_into(&ws.u, &mut ws.bu);
-        let h0 = point(0.0).convex_hull(self.h);
-        picard(
-            &self.a,
-            &ws.sk,
-            &ws.bu,
-            h0,
-            &mut ws.s,
-            &mut ws.s_next,
-            &mut ws.f,
-        )?;
-        // [ẋ] = CA·S + CB·U.
-        self.ca.mul_vec_into(&ws.s, &mut ws.xdot);
-        self.cb.mul_vec_add_into(&ws.u, &mut ws.xdot);
-        // [a] = GL(y − [η]) + GB·U ; [b] = GL·[ẋ].
-        for ((ym, yi), eta) in ws.ymeas.iter_mut().zip(y).zip(&self.noise) {
-            *ym = point(*yi) - *eta;
-        }
-        self.gl.mul_vec_into(&ws.ymeas, &mut ws.abox);
-        self.gb.mul_vec_add_into(&ws.u, &mut ws.abox);
-        self.gl.mul_vec_into(&ws.xdot, &mut ws.bbox);
-        // Z_{k+1} ∈ Φ[Z_k] + Γ₀[a] + Γ₁[b].
-        self.phi.mul_vec_into(&state.z, &mut ws.znew);
-        self.gamma0.mul_vec_add_into(&ws.abox, &mut ws.znew);
-        self.gamma1.mul_vec_add_into(&ws.bbox, &mut ws.znew);
-        state.z.copy_from_slice(&ws.znew);
-        Ok(())
     }
-}
 
-impl SampledObserver {
     /// Convenience: runs the observer over whole sequences (measurements `ys[k]` (p each),
     /// held inputs `vs[k]` (m each), disturbance boxes `deltas[k]` (m each)) from the σ(0)
     /// box and returns the σ envelope at every sample t₀, …, t_K (K = `ys.len()`). Allocates
-    /// the output; the embedded, allocation-free form is [`SampledObserver::step`].
+    /// the output; the embedded, allocation-free form is [`Observer::step`].
     pub fn run(
         &mut self,
         sigma0: &RBox,
@@ -555,7 +385,7 @@ impl SampledObserver {
         }
         let mut state = self.initial_state(sigma0);
         let mut out = Vec::with_capacity(ys.len() + 1);
-        let mut env = vec![point(0.0); self.n];
+        let mut env = vec![Interval::ENTIRE; self.n];
         self.sigma_envelope(&state, &mut env);
         out.push(env.clone());
         for ((y, v), d) in ys.iter().zip(vs).zip(deltas) {
@@ -572,46 +402,7 @@ impl SampledObserver {
     }
 }
 
-/// A-priori enclosure by Picard iteration with inflation: finds S with
-/// S_k + [0,h]·(A S + BU) ⊆ S and writes S_k + [0,h]·(A S + BU) into `s`.
-///
-/// If X ⊆ S for X = S_k + [0,h]·(A S + BU), the solution of σ̇ = Aσ + Bu(t), u(t) ∈ U, from any
-/// σ(t_k) ∈ S_k cannot leave S on [t_k, t_k + h] (the first exit time would contradict
-/// σ(t) ∈ S_k + (t − t_k)·(A S + BU) ⊆ X ⊆ S by convexity of boxes), hence stays in X.
-fn picard(
-    a: &IMat,
-    sk: &[Interval],
-    bu: &[Interval],
-    h0: Interval,
-    s: &mut [Interval],
-    s_next: &mut [Interval],
-    f: &mut [Interval],
-) -> Result<(), ObserverError> {
-    let eval = |x: &[Interval], f: &mut [Interval], out: &mut [Interval]| {
-        a.mul_vec_into(x, f);
-        for ((o, fi), (ski, bui)) in out.iter_mut().zip(f.iter()).zip(sk.iter().zip(bu)) {
-            *o = *ski + h0 * (*fi + *bui);
-        }
-    };
-    eval(sk, f, s);
-    for _ in 0..12 {
-        // Inflate: S ← S + 0.1·rad(S)·[−1, 1] + tiny.
-        for x in s.iter_mut() {
-            let rad = 0.5 * x.wid();
-            let eps = 0.1 * rad + 1e-300 + 1e-15 * x.mag();
-            *x = Interval::try_from((x.inf() - eps, x.sup() + eps)).unwrap_or(Interval::ENTIRE);
-        }
-        eval(s, f, s_next);
-        if s_next.iter().zip(s.iter()).all(|(n, o)| n.subset(*o)) {
-            s.copy_from_slice(s_next);
-            return Ok(());
-        }
-        s.copy_from_slice(s_next);
-    }
-    Err(ObserverError::NoAprioriEnclosure)
-}
-
-impl super::IntervalObserver for SampledObserver {
+impl super::IntervalObserver for Observer {
     type State = ObserverState;
 
     fn init(&self, sigma0: &RBox) -> ObserverState {
@@ -625,30 +416,10 @@ impl super::IntervalObserver for SampledObserver {
         v: &[f64],
         delta: &[Interval],
     ) -> Result<(), ObserverError> {
-        SampledObserver::step(self, state, y, v, delta)
+        Observer::step(self, state, y, v, delta)
     }
 
     fn sigma_bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
-        let kernel_done = match (self.nearest.as_deref(), self.fast.as_deref()) {
-            (Some(k), _) => k.sigma_bounds(&state.z, lo, hi),
-            (None, Some(k)) => k.sigma_bounds(&state.z, lo, hi),
-            (None, None) => false,
-        };
-        if kernel_done {
-            return;
-        }
-        for i in 0..self.n {
-            let x = dot_row(&self.r, i, &state.z);
-            lo[i] = x.inf();
-            hi[i] = x.sup();
-        }
+        self.bounds(state, lo, hi);
     }
-}
-
-#[inline]
-fn dot_row(m: &IMat, i: usize, x: &[Interval]) -> Interval {
-    m.row(i)
-        .iter()
-        .zip(x)
-        .fold(point(0.0), |acc, (a, b)| acc + *a * *b)
 }

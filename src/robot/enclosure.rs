@@ -9,7 +9,7 @@
 
 use super::uncertainty::UncertaintyBounds;
 use crate::interval::trig::{atan2_box_fast, sin_cos};
-use crate::interval::{hypot_box, interval_or_entire, point, EndsR, Heading, Interval};
+use crate::interval::{hypot_box, interval_or_entire, point, Arith, EndsR, Heading, Interval};
 
 /// Enclosures of the lumped uncertainties of (26) at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -84,9 +84,9 @@ pub fn lumped_nearest(
 /// finite and `Ends::mul`'s finite-operand precondition holds. The results are checked anyway.
 const FAST_INPUT_LIMIT: f64 = 1e100;
 
-/// [`lumped_uncertainty`] on [`Ends`] (the same formulas, one-ulp outward rounding per
-/// operation, `proofs/fast-kernel.md`); `None` when an input is beyond [`FAST_INPUT_LIMIT`] or
-/// not finite.
+/// [`lumped_uncertainty`] on [`Ends`] (the same formula, one-ulp outward rounding per
+/// operation, `proofs/fast-kernel.md`); `None` when an input is beyond [`FAST_INPUT_LIMIT`],
+/// a constant of the bounds is large, or an end is not finite.
 #[inline]
 fn lumped_fast<const O: bool>(
     theta: Interval,
@@ -106,41 +106,15 @@ fn lumped_fast<const O: bool>(
         v_cmd[0],
         v_cmd[1],
     ];
-    let iv = bounds.intervals();
-    if !iv.fast_ok || !inputs.iter().all(|&x| small(x)) {
+    if !bounds.intervals().fast_ok || !inputs.iter().all(|&x| small(x)) {
         return None;
     }
-    let e = EndsR::<O>::of;
-    let (s, c) = sin_cos(theta);
-    let (s, c, v) = (e(s), e(c), e(v));
-    if !(s.is_finite() && c.is_finite()) {
-        return None;
-    }
-    let theta_dot = EndsR::<O>::point(u[1]) + e(iv.gamma_sym[2]) + e(iv.d[2]);
-    let w = v * e(iv.forward_factor);
-    let abs_v = v.abs();
-    let v_s = abs_v * e(iv.gamma_sym[1]);
-    let norm = abs_v * e(iv.speed_gain);
-    let norm_sym = EndsR::<O> {
-        lo: -norm.hi,
-        hi: norm.hi,
-    };
-    let a_t = EndsR::<O>::point(u[0]) + e(iv.gamma_sym[3]);
-    let dv_s = e(iv.gamma_sym[4]);
-    let rot_x = c * v_s - s * w;
-    let rot_y = c * w + s * v_s;
-    let q_x = rot_x.intersect(norm_sym).unwrap_or(rot_x);
-    let q_y = rot_y.intersect(norm_sym).unwrap_or(rot_y);
-    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + e(iv.d[3]) - EndsR::<O>::point(v_cmd[0]);
-    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + e(iv.d[4]) - EndsR::<O>::point(v_cmd[1]);
-    if !(delta_x.is_finite() && delta_y.is_finite()) {
-        return None;
-    }
+    let (dx, dy) = lumped::<EndsR<O>>(theta, v, u, v_cmd, bounds)?;
     // Round-to-nearest ends may cross by an ulp; keep an interval.
     let ends = |x: EndsR<O>| interval_or_entire(x.lo.min(x.hi), x.lo.max(x.hi));
     Some(LumpedBounds {
-        delta_x: ends(delta_x),
-        delta_y: ends(delta_y),
+        delta_x: ends(dx),
+        delta_y: ends(dy),
     })
 }
 
@@ -153,38 +127,59 @@ pub fn lumped_inari(
     v_cmd: [f64; 2],
     bounds: &UncertaintyBounds,
 ) -> LumpedBounds {
+    let entire = LumpedBounds {
+        delta_x: Interval::ENTIRE,
+        delta_y: Interval::ENTIRE,
+    };
     if theta.is_empty() || v.is_empty() {
-        return LumpedBounds {
-            delta_x: Interval::ENTIRE,
-            delta_y: Interval::ENTIRE,
-        };
+        return entire;
     }
-    let iv = bounds.intervals();
-    let (s, c) = sin_cos(theta);
-    let theta_dot = point(u[1]) + iv.gamma_sym[2] + iv.d[2];
-    let w = v * iv.forward_factor;
-    let abs_v = v.abs();
-    let v_s = abs_v * iv.gamma_sym[1];
-    let norm = abs_v * iv.speed_gain;
-    let norm_sym = (-norm).convex_hull(norm);
-    let a_t = point(u[0]) + iv.gamma_sym[3];
-    let dv_s = iv.gamma_sym[4];
-    // Both are enclosures of the same quantity, so the intersection is non-empty whenever the
-    // inputs are; fall back to the first operand defensively.
-    let q_x = nonempty_or((c * v_s - s * w).intersection(norm_sym), c * v_s - s * w);
-    let q_y = nonempty_or((c * w + s * v_s).intersection(norm_sym), c * w + s * v_s);
-    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + iv.d[3] - point(v_cmd[0]);
-    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + iv.d[4] - point(v_cmd[1]);
-    LumpedBounds { delta_x, delta_y }
+    // inari needs no finite ends, so `lumped` always answers here.
+    match lumped::<Interval>(theta, v, u, v_cmd, bounds) {
+        Some((delta_x, delta_y)) => LumpedBounds { delta_x, delta_y },
+        None => entire,
+    }
 }
 
+/// The formula of [`lumped_uncertainty`] (its doc gives the guarantee and the grouping), once,
+/// in the arithmetic `T`: (Δ_x, Δ_y), or `None` when `T` needs finite ends and one is not
+/// finite (the caller falls back to inari).
 #[inline]
-fn nonempty_or(x: Interval, fallback: Interval) -> Interval {
-    if x.is_empty() {
-        fallback
-    } else {
-        x
+fn lumped<T: Arith>(
+    theta: Interval,
+    v: Interval,
+    u: [f64; 2],
+    v_cmd: [f64; 2],
+    bounds: &UncertaintyBounds,
+) -> Option<(T, T)> {
+    let iv = bounds.intervals();
+    let e = T::of;
+    let (s, c) = sin_cos(theta);
+    let (s, c, v) = (e(s), e(c), e(v));
+    if T::NEEDS_FINITE && !(s.is_finite() && c.is_finite()) {
+        return None;
     }
+    let theta_dot = T::point(u[1]) + e(iv.gamma_sym[2]) + e(iv.d[2]);
+    let w = v * e(iv.forward_factor);
+    let abs_v = v.abs();
+    let v_s = abs_v * e(iv.gamma_sym[1]);
+    let norm = abs_v * e(iv.speed_gain);
+    // norm ≥ 0, so [−n̄, n̄] is the hull of ±norm.
+    let norm_sym = T::from_ends(-norm.hi(), norm.hi());
+    let a_t = T::point(u[0]) + e(iv.gamma_sym[3]);
+    let dv_s = e(iv.gamma_sym[4]);
+    // Both are enclosures of the same quantity, so the intersection is non-empty whenever the
+    // inputs are; fall back to the first operand defensively.
+    let rot_x = c * v_s - s * w;
+    let rot_y = c * w + s * v_s;
+    let q_x = rot_x.intersect(norm_sym).unwrap_or(rot_x);
+    let q_y = rot_y.intersect(norm_sym).unwrap_or(rot_y);
+    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + e(iv.d[3]) - T::point(v_cmd[0]);
+    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + e(iv.d[4]) - T::point(v_cmd[1]);
+    if T::NEEDS_FINITE && !(delta_x.is_finite() && delta_y.is_finite()) {
+        return None;
+    }
+    Some((delta_x, delta_y))
 }
 
 /// Enclosures of the true heading (radians, modulo 2π, see the module docs) and speed.

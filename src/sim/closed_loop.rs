@@ -13,14 +13,13 @@ use crate::control::{fbtc, gfbtc, ControlOutput, EnvelopeEstimate, FlatReference
 use crate::exact::{parse_rational, RMat, Rational};
 use crate::interval::{from_rational, point, Heading, Interval};
 use crate::observer::{
-    IntervalObserver, ObserverError, ObserverMatrices, PaperNoiseObserver, PaperObserver, RBox,
-    SampledObserver,
+    Formulas, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverState, RBox,
 };
 use crate::reference::Reference;
 use crate::robot::{
     b_apply, check_admissible, flat_velocity, flat_velocity_values, intersect_with_velocity,
     lumped_nearest, lumped_uncertainty, paper_heading_speed, rhs_values, rk4_step, step_hull,
-    update, CutOutcome, HeadingSpeed, SlipDisturbance, UncertaintyBounds, V_MIN,
+    update, CutOutcome, HeadingSpeed, LumpedBounds, SlipDisturbance, UncertaintyBounds, V_MIN,
 };
 use crate::verdict::Verdict;
 
@@ -32,7 +31,7 @@ pub enum Mode {
     /// The paper's formulas as printed.
     Paper,
     /// Erratum E2 alone: the certified pipeline with only the observer's noise term as printed
-    /// ([`PaperNoiseObserver`]); heading/speed enclosures, Δ bounds and controller as in
+    /// ([`Formulas::PAPER_NOISE`]); heading/speed enclosures, Δ bounds and controller as in
     /// `Certified`. For isolating E2; not certified.
     PaperNoise,
 }
@@ -47,6 +46,15 @@ impl Mode {
     /// The observer is the certified one (only `Certified`).
     pub fn is_certified(self) -> bool {
         matches!(self, Mode::Certified)
+    }
+
+    /// The observer formulas of the mode.
+    pub fn formulas(self) -> Formulas {
+        match self {
+            Mode::Certified => Formulas::CERTIFIED,
+            Mode::Paper => Formulas::PAPER,
+            Mode::PaperNoise => Formulas::PAPER_NOISE,
+        }
     }
 }
 
@@ -97,19 +105,18 @@ pub struct Scenario {
     pub heading_gain: f64,
 }
 
+/// A decimal literal of this file (each is a valid exact decimal, so parsing cannot fail).
 fn q(s: &str) -> Rational {
-    parse_rational(s).unwrap_or_default()
+    parse_rational(s).expect("a valid decimal literal")
 }
 
+/// A box from decimal literals of this file (each lower ≤ upper, so it cannot fail).
 fn rbox(lo: &[&str], hi: &[&str]) -> RBox {
     RBox::new(
         lo.iter().map(|s| q(s)).collect(),
         hi.iter().map(|s| q(s)).collect(),
     )
-    .unwrap_or(RBox {
-        lower: vec![],
-        upper: vec![],
-    })
+    .expect("lower ≤ upper in every literal box")
 }
 
 impl Scenario {
@@ -129,8 +136,9 @@ impl Scenario {
                 rbox(&["-2", "0.2"], &["4", "7.47"]),
             ],
             x0: [1.0, 1.0, 7.74, 60f64.to_radians()],
-            l: RMat::parse(&[&["25"], &["150"]]).unwrap_or_else(|_| RMat::zeros(2, 1)),
-            g: RMat::parse(&[&["-2", "0.2"], &["3", "-0.2"]]).unwrap_or_else(|_| RMat::identity(2)),
+            l: RMat::column(vec![q("25"), q("150")]),
+            g: RMat::from_rows(vec![vec![q("-2"), q("0.2")], vec![q("3"), q("-0.2")]])
+                .expect("two rows of two entries"),
             h: q("1/1000"),
             substeps: 10,
             horizon: 5.0,
@@ -276,79 +284,51 @@ pub enum SimError {
     Observer(#[from] ObserverError),
 }
 
-enum Observers {
-    Certified(
-        Box<[SampledObserver; 2]>,
-        [crate::observer::ObserverState; 2],
-    ),
-    Paper(Box<[PaperObserver; 2]>, [crate::observer::PaperState; 2]),
-    PaperNoise(
-        Box<[PaperNoiseObserver; 2]>,
-        [crate::observer::PaperState; 2],
-    ),
+/// The two per-axis observers of a run with their states.
+struct AxisObservers {
+    obs: [Observer; 2],
+    state: [ObserverState; 2],
 }
 
-impl Observers {
-    fn new(s: &Scenario, mode: Mode) -> Result<Self, ObserverError> {
-        let a = RMat::parse(&[&["0", "1"], &["0", "0"]])
-            .map_err(|e| ObserverError::Dimension(e.to_string()))?;
-        let b =
-            RMat::parse(&[&["0"], &["1"]]).map_err(|e| ObserverError::Dimension(e.to_string()))?;
-        let c = RMat::parse(&[&["1", "0"]]).map_err(|e| ObserverError::Dimension(e.to_string()))?;
-        let (nx, ny) = (s.noise_box(0), s.noise_box(1));
-        Ok(match mode {
-            Mode::Certified => {
-                let mk = |noise: &RBox| {
-                    SampledObserver::new(&ObserverMatrices {
-                        a: &a,
-                        b: &b,
-                        c: &c,
-                        l: &s.l,
-                        g: &s.g,
-                        h: &s.h,
-                        noise,
-                    })
-                };
-                let o = [mk(&nx)?, mk(&ny)?];
-                let st = [
-                    o[0].initial_state(&s.sigma0[0]),
-                    o[1].initial_state(&s.sigma0[1]),
-                ];
-                Observers::Certified(Box::new(o), st)
-            }
-            Mode::Paper => {
-                let h = s.h.to_f64();
-                let o = [
-                    PaperObserver::new(&a, &b, &c, &s.l, &s.g, h, &nx)?,
-                    PaperObserver::new(&a, &b, &c, &s.l, &s.g, h, &ny)?,
-                ];
-                let st = [o[0].init(&s.sigma0[0]), o[1].init(&s.sigma0[1])];
-                Observers::Paper(Box::new(o), st)
-            }
-            Mode::PaperNoise => {
-                let o = [
-                    PaperNoiseObserver::new(&a, &b, &c, &s.l, &s.g, &s.h, &nx)?,
-                    PaperNoiseObserver::new(&a, &b, &c, &s.l, &s.g, &s.h, &ny)?,
-                ];
-                let st = [o[0].init(&s.sigma0[0]), o[1].init(&s.sigma0[1])];
-                Observers::PaperNoise(Box::new(o), st)
-            }
-        })
+impl AxisObservers {
+    /// Both axes' observers (the double integrator (26)–(27) with the scenario's L, G) with the
+    /// formulas of `mode`, in round-to-nearest arithmetic when `nearest`.
+    fn new(s: &Scenario, mode: Mode, nearest: bool) -> Result<Self, ObserverError> {
+        let (a, b, c) = double_integrator();
+        let mk = |noise: &RBox| {
+            let o = Observer::new(
+                &ObserverMatrices {
+                    a: &a,
+                    b: &b,
+                    c: &c,
+                    l: &s.l,
+                    g: &s.g,
+                    h: &s.h,
+                    noise,
+                },
+                mode.formulas(),
+            )?;
+            Ok::<_, ObserverError>(if nearest && mode.is_certified() {
+                o.with_nearest_rounding()
+            } else {
+                o
+            })
+        };
+        let obs = [mk(&s.noise_box(0))?, mk(&s.noise_box(1))?];
+        let state = [
+            obs[0].initial_state(&s.sigma0[0]),
+            obs[1].initial_state(&s.sigma0[1]),
+        ];
+        Ok(AxisObservers { obs, state })
     }
 
     /// [lo, hi] of [x, ẋ, y, ẏ].
     fn bounds(&self, lo: &mut [f64; 4], hi: &mut [f64; 4]) {
-        let (mut l, mut h) = ([0.0; 2], [0.0; 2]);
         for axis in 0..2 {
-            match self {
-                Observers::Certified(o, st) => o[axis].sigma_bounds(&st[axis], &mut l, &mut h),
-                Observers::Paper(o, st) => o[axis].sigma_bounds(&st[axis], &mut l, &mut h),
-                Observers::PaperNoise(o, st) => o[axis].sigma_bounds(&st[axis], &mut l, &mut h),
-            }
-            lo[2 * axis] = l[0];
-            lo[2 * axis + 1] = l[1];
-            hi[2 * axis] = h[0];
-            hi[2 * axis + 1] = h[1];
+            let (mut l, mut h) = ([0.0; 2], [0.0; 2]);
+            self.obs[axis].sigma_bounds(&self.state[axis], &mut l, &mut h);
+            lo[2 * axis..2 * axis + 2].copy_from_slice(&l);
+            hi[2 * axis..2 * axis + 2].copy_from_slice(&h);
         }
     }
 
@@ -359,20 +339,25 @@ impl Observers {
         delta: [Interval; 2],
     ) -> Result<(), ObserverError> {
         for axis in 0..2 {
-            match self {
-                Observers::Certified(o, st) => {
-                    o[axis].step(&mut st[axis], &[y[axis]], &[v_cmd[axis]], &[delta[axis]])?
-                }
-                Observers::Paper(o, st) => {
-                    o[axis].step(&mut st[axis], &[y[axis]], &[v_cmd[axis]], &[delta[axis]])?
-                }
-                Observers::PaperNoise(o, st) => {
-                    o[axis].step(&mut st[axis], &[y[axis]], &[v_cmd[axis]], &[delta[axis]])?
-                }
-            }
+            self.obs[axis].step(
+                &mut self.state[axis],
+                &[y[axis]],
+                &[v_cmd[axis]],
+                &[delta[axis]],
+            )?;
         }
         Ok(())
     }
+}
+
+/// The per-axis plant the observers see: σ = [position, velocity], A = [[0, 1], [0, 0]],
+/// B = [0, 1]ᵀ, C = [1, 0] ((26)–(27)).
+fn double_integrator() -> (RMat, RMat, RMat) {
+    let one = || Rational::from(1);
+    let a = RMat::from_rows(vec![vec![Rational::new(), one()], vec![Rational::new(); 2]]);
+    let b = RMat::column(vec![Rational::new(), one()]);
+    let c = RMat::from_rows(vec![vec![one(), Rational::new()]]);
+    (a.expect("two rows of two entries"), b, c.expect("one row"))
 }
 
 fn iv(lo: f64, hi: f64) -> Interval {
@@ -560,81 +545,281 @@ pub fn run_with(
     r: &Realization,
     mode: Mode,
     controller: ControllerKind,
-    mut log: Option<&mut Vec<Sample>>,
+    log: Option<&mut Vec<Sample>>,
     opts: RunOptions,
 ) -> Result<RunSummary, SimError> {
-    let steps = s.steps();
-    let h = s.h.to_f64();
-    let h_iv = from_rational(&s.h);
-    let bounds = &s.bounds;
-    let mut obs = Observers::new(s, mode)?;
-    let nearest = opts.arithmetic == Arithmetic::Nearest;
-    if nearest {
-        if let Observers::Certified(o, _) = &mut obs {
-            for axis in o.iter_mut() {
-                *axis = axis.clone().with_nearest_rounding();
-            }
-        }
-    }
-    let eta_lo = [
-        from_rational(bounds.eta_lower(0)).sup(),
-        from_rational(bounds.eta_lower(1)).sup(),
-    ];
-    let eta_hi = [
-        from_rational(bounds.eta_upper(0)).inf(),
-        from_rational(bounds.eta_upper(1)).inf(),
-    ];
-    let mut noise = NoiseSequence::new(r, eta_lo, eta_hi);
-    if let Some(l) = log.as_deref_mut() {
-        l.clear();
-        l.reserve(steps + 1);
-    }
-    // Admissibility record (checked after the run).
-    let mut slips: Vec<SlipDisturbance> = Vec::with_capacity(steps + 1);
-    let mut grid = vec![[0.0f64; 6]; 2 * s.substeps.max(1) + 1];
-    let mut plan = r.grid_plan(0.5 * h / s.substeps.max(1) as f64);
-    let mut speeds: Vec<f64> = Vec::with_capacity(steps + 1);
-    let mut etas: Vec<[f64; 2]> = Vec::with_capacity(steps + 1);
-    let mut x = s.x0;
-    let mut x_nom = {
-        let n = reference.nominal(0.0);
-        [n.x, n.y, n.v, n.theta]
-    };
-    let (mut lo, mut hi) = ([0.0; 4], [0.0; 4]);
-    obs.bounds(&mut lo, &mut hi);
-    // v is the state of the dynamic extension (8), v̇ = u₁: the controller's own integrator
-    // (the commanded wheel speed (2)), so it is known; slip acts through v_t, v_s in (20).
-    let v_start = if s.v_known {
-        point(s.x0[2])
-    } else {
-        iv(s.v0.0, s.v0.1)
-    };
-    let mut hs = HeadingSpeed {
-        theta: (-Interval::PI).convex_hull(Interval::PI),
-        v: v_start,
-    };
-    // The controller's point estimate (certified mode): a Luenberger observer (gain
-    // `estimator_l`),
-    // kept inside the envelope (any point of the envelope is a guaranteed estimate).
-    let lx = s.estimator_l;
-    let mut theta_est = (s.sigma0[1].center()[1].to_f64()).atan2(s.sigma0[0].center()[1].to_f64());
-    let mut est = [
-        [
-            s.sigma0[0].center()[0].to_f64(),
-            s.sigma0[0].center()[1].to_f64(),
-        ],
-        [
-            s.sigma0[1].center()[0].to_f64(),
-            s.sigma0[1].center()[1].to_f64(),
-        ],
-    ];
-    if mode.sound_enclosures() {
-        hs = intersect_with_velocity(hs, iv(lo[1], hi[1]), iv(lo[3], hi[3]), bounds).0;
-    }
-    let mut sum = RunSummary {
+    let setup = RunSetup {
+        s,
+        reference,
+        r,
         mode,
         controller,
-        seed: r.seed,
+        opts,
+    };
+    match mode {
+        Mode::Paper => run_loop::<PaperCorners>(&setup, log),
+        Mode::Certified | Mode::PaperNoise => run_loop::<SoundEnclosures>(&setup, log),
+    }
+}
+
+/// What a run is made of (the arguments of [`run_with`]).
+struct RunSetup<'a> {
+    s: &'a Scenario,
+    reference: &'a Reference,
+    r: &'a Realization,
+    mode: Mode,
+    controller: ControllerKind,
+    opts: RunOptions,
+}
+
+/// The heading/speed formulas of a mode (erratum E3): the sound enclosures of the heading and
+/// speed under slip, or the paper's corner formulas (44)–(45) on the envelope's velocity box,
+/// also where they feed the Δ bound and the controller. The closed loop is generic over this
+/// trait, so a mode is a type, not a runtime branch.
+trait HeadingFormulas {
+    /// The heading/speed state at t = 0 from the start enclosure and the envelope's velocity
+    /// box [ẋ] × [ẏ].
+    fn start(hs: HeadingSpeed, vel: [Interval; 2], b: &UncertaintyBounds) -> HeadingSpeed;
+    /// The θ and v enclosures reported at a sample.
+    fn at_sample(hs: &HeadingSpeed, vel: [Interval; 2]) -> (Interval, Interval);
+    /// The θ and v enclosures the Δ bound of the coming period uses.
+    fn over_period(
+        hs: &HeadingSpeed,
+        at_sample: (Interval, Interval),
+        u: [f64; 2],
+        h: Interval,
+        b: &UncertaintyBounds,
+    ) -> (Interval, Interval);
+    /// The heading/speed state at the next sample, and whether an intersection was empty.
+    fn next(
+        hs: HeadingSpeed,
+        u: [f64; 2],
+        h: Interval,
+        vel: [Interval; 2],
+        b: &UncertaintyBounds,
+    ) -> (HeadingSpeed, bool);
+    /// GFBTC (48) with this mode's estimate of σ, θ, v.
+    fn gfbtc(
+        rf: &FlatReference,
+        env: &EnvelopeEstimate,
+        est: &PointEstimate,
+        s: &Scenario,
+    ) -> ControlOutput;
+}
+
+/// The sound enclosures of DESIGN.md §5 (certified and paper-noise modes).
+struct SoundEnclosures;
+
+impl HeadingFormulas for SoundEnclosures {
+    fn start(hs: HeadingSpeed, vel: [Interval; 2], b: &UncertaintyBounds) -> HeadingSpeed {
+        intersect_with_velocity(hs, vel[0], vel[1], b).0
+    }
+
+    fn at_sample(hs: &HeadingSpeed, _vel: [Interval; 2]) -> (Interval, Interval) {
+        (hs.theta, hs.v)
+    }
+
+    fn over_period(
+        hs: &HeadingSpeed,
+        _at_sample: (Interval, Interval),
+        u: [f64; 2],
+        h: Interval,
+        b: &UncertaintyBounds,
+    ) -> (Interval, Interval) {
+        let hull = step_hull(*hs, u, h, b);
+        (hull.theta, hull.v)
+    }
+
+    fn next(
+        hs: HeadingSpeed,
+        u: [f64; 2],
+        h: Interval,
+        vel: [Interval; 2],
+        b: &UncertaintyBounds,
+    ) -> (HeadingSpeed, bool) {
+        let (next, info) = update(hs, u, h, vel[0], vel[1], b);
+        let empty =
+            info.speed == CutOutcome::Inconsistent || info.heading == CutOutcome::Inconsistent;
+        (next, empty)
+    }
+
+    /// The centre (43) of σ, and θ̂, v̂ from it through (5)–(6). The midpoint of a sound but
+    /// wide heading arc is no estimate (it is 0 for the full circle); the point estimate is not
+    /// certified anyway, only the envelope is.
+    fn gfbtc(
+        rf: &FlatReference,
+        env: &EnvelopeEstimate,
+        est: &PointEstimate,
+        s: &Scenario,
+    ) -> ControlOutput {
+        let clamp = |x: f64, i: Interval| x.clamp(i.inf(), i.sup().max(i.inf()));
+        let sx = [
+            clamp(est.sigma[0][0], env.sigma_x[0]),
+            clamp(est.sigma[0][1], env.sigma_x[1]),
+        ];
+        let sy = [
+            clamp(est.sigma[1][0], env.sigma_y[0]),
+            clamp(est.sigma[1][1], env.sigma_y[1]),
+        ];
+        let theta_hat = if env.theta.wid() < 0.5 {
+            env.theta.mid()
+        } else {
+            est.theta
+        };
+        let point_env = EnvelopeEstimate {
+            sigma_x: [point(sx[0]), point(sx[1])],
+            sigma_y: [point(sy[0]), point(sy[1])],
+            theta: point(theta_hat),
+            v: point(env.v.mid()),
+        };
+        gfbtc(rf, &point_env, &s.gains, V_MIN)
+    }
+}
+
+/// The paper's corner formulas (44)–(45) (paper mode).
+struct PaperCorners;
+
+impl HeadingFormulas for PaperCorners {
+    fn start(hs: HeadingSpeed, _vel: [Interval; 2], _b: &UncertaintyBounds) -> HeadingSpeed {
+        hs
+    }
+
+    fn at_sample(_hs: &HeadingSpeed, vel: [Interval; 2]) -> (Interval, Interval) {
+        let p = paper_heading_speed(vel[0], vel[1]);
+        (p.theta(), p.v())
+    }
+
+    fn over_period(
+        _hs: &HeadingSpeed,
+        at_sample: (Interval, Interval),
+        _u: [f64; 2],
+        _h: Interval,
+        _b: &UncertaintyBounds,
+    ) -> (Interval, Interval) {
+        at_sample
+    }
+
+    fn next(
+        hs: HeadingSpeed,
+        _u: [f64; 2],
+        _h: Interval,
+        _vel: [Interval; 2],
+        _b: &UncertaintyBounds,
+    ) -> (HeadingSpeed, bool) {
+        (hs, false)
+    }
+
+    /// The paper: θ̂, v̂ are the midpoints of (44)–(45), σ̂ the envelope's centre (43).
+    fn gfbtc(
+        rf: &FlatReference,
+        env: &EnvelopeEstimate,
+        _est: &PointEstimate,
+        s: &Scenario,
+    ) -> ControlOutput {
+        gfbtc(rf, env, &s.gains, V_MIN)
+    }
+}
+
+/// The controller's own point estimate (certified and paper-noise modes): a Luenberger
+/// observer per axis (gain `estimator_l`) and a heading filter; not certified, and clamped into
+/// the certified envelope before use.
+#[derive(Clone, Copy, Debug)]
+struct PointEstimate {
+    /// [position, velocity] per axis.
+    sigma: [[f64; 2]; 2],
+    /// Heading.
+    theta: f64,
+}
+
+impl PointEstimate {
+    /// The centre of the σ(0) box and the heading of its velocity centre.
+    fn start(s: &Scenario) -> Self {
+        let c = |axis: usize, i: usize| s.sigma0[axis].center()[i].to_f64();
+        PointEstimate {
+            sigma: [[c(0, 0), c(0, 1)], [c(1, 0), c(1, 1)]],
+            theta: c(1, 1).atan2(c(0, 1)),
+        }
+    }
+
+    /// One period: the per-axis Luenberger step on y and v_cmd, then dead reckoning on u₂
+    /// corrected slowly toward the heading of the estimated velocity (a complementary filter).
+    fn advance(&mut self, s: &Scenario, y: [f64; 2], out: &ControlOutput, h: f64) {
+        for axis in 0..2 {
+            self.sigma[axis] =
+                luenberger_step(self.sigma[axis], s.estimator_l, y[axis], out.v_cmd[axis], h);
+        }
+        let seen = self.sigma[1][1].atan2(self.sigma[0][1]);
+        let innov = (seen - self.theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        self.theta += h * (out.u[1] + s.heading_gain * innov);
+    }
+}
+
+/// The admissibility record of a run: the realization's samples, checked on windows.
+struct Admissibility {
+    slips: Vec<SlipDisturbance>,
+    speeds: Vec<f64>,
+    etas: Vec<[f64; 2]>,
+    checked: usize,
+}
+
+impl Admissibility {
+    fn new(steps: usize) -> Self {
+        Admissibility {
+            slips: Vec::with_capacity(steps + 1),
+            speeds: Vec::with_capacity(steps + 1),
+            etas: Vec::with_capacity(steps + 1),
+            checked: 0,
+        }
+    }
+
+    /// Records one sample; at the end of a window (or of the run) checks it and returns the
+    /// verdict (`Some(None)` admissible so far, `Some(Some(reason))` not), else `None`.
+    fn record(
+        &mut self,
+        slip: SlipDisturbance,
+        speed: f64,
+        eta: [f64; 2],
+        last: bool,
+        s: &Scenario,
+    ) -> Option<Option<String>> {
+        self.slips.push(slip);
+        self.speeds.push(speed);
+        self.etas.push(eta);
+        let samples = self.slips.len();
+        if samples - self.checked < ADMISSIBILITY_WINDOW && !last {
+            return None;
+        }
+        let verdict = check_window(
+            &self.slips,
+            &self.speeds,
+            &self.etas,
+            self.checked,
+            &s.bounds,
+            &s.h,
+        );
+        self.checked = samples;
+        Some(verdict)
+    }
+}
+
+/// σ(0) of the realization outside the initial box (the realization is then inadmissible).
+fn start_outside_box(s: &Scenario, r: &Realization) -> bool {
+    let in_box = |b: &RBox, vals: [f64; 2]| {
+        vals.iter()
+            .zip(b.lower.iter().zip(&b.upper))
+            .all(|(v, (l, u))| Rational::from_f64(*v).is_some_and(|q| q >= *l && q <= *u))
+    };
+    let v0 = flat_velocity(&s.x0, &r.slip(0.0));
+    !in_box(&s.sigma0[0], [s.x0[0], v0[0]]) || !in_box(&s.sigma0[1], [s.x0[1], v0[1]])
+}
+
+/// The empty summary of a run.
+fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
+    RunSummary {
+        mode: setup.mode,
+        controller: setup.controller,
+        seed: setup.r.seed,
         final_error: 0.0,
         max_error: 0.0,
         rms_error: 0.0,
@@ -646,182 +831,296 @@ pub fn run_with(
         saturations: 0,
         inconsistent: 0,
         inadmissible: None,
-        arithmetic: opts.arithmetic,
+        arithmetic: setup.opts.arithmetic,
         stopped_at: None,
-    };
-    // Admissibility: σ(0) in its box, then (22)–(25) on windows as the samples accumulate.
-    let in_box = |b: &RBox, vals: [f64; 2]| {
-        vals.iter()
-            .zip(b.lower.iter().zip(&b.upper))
-            .all(|(v, (l, u))| Rational::from_f64(*v).is_some_and(|q| q >= *l && q <= *u))
-    };
-    let v0 = flat_velocity(&s.x0, &r.slip(0.0));
-    if !in_box(&s.sigma0[0], [s.x0[0], v0[0]]) || !in_box(&s.sigma0[1], [s.x0[1], v0[1]]) {
-        sum.inadmissible = Some("σ(0) outside the initial box".into());
-        if opts.stop_when_inadmissible {
-            sum.stopped_at = Some(0.0);
-            return Ok(sum);
-        }
     }
-    let mut checked = 0usize;
-    let mut sq = 0.0;
-    let mut samples = 0usize;
-    for k in 0..=steps {
-        let t = k as f64 * h;
-        // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid.
-        let slip = r.sample_with_grid(t, &mut plan, &mut grid);
-        let sc0 = x[3].sin_cos();
-        let vel = flat_velocity_values(&x, &slip.values(), sc0.0, sc0.1);
-        // Paper mode: θ, v from (44)–(45) on the current envelope.
-        let (theta_iv, v_iv) = match mode {
-            Mode::Certified | Mode::PaperNoise => (hs.theta, hs.v),
-            Mode::Paper => {
-                let p = paper_heading_speed(iv(lo[1], hi[1]), iv(lo[3], hi[3]));
-                (p.theta(), p.v())
-            }
+}
+
+/// Everything that changes during a run.
+struct LoopState {
+    /// True state [x, y, v, θ].
+    x: [f64; 4],
+    /// FBTC's nominal model state (E10).
+    x_nom: [f64; 4],
+    /// Envelope ends of [x, ẋ, y, ẏ].
+    lo: [f64; 4],
+    hi: [f64; 4],
+    /// Heading/speed enclosure.
+    hs: HeadingSpeed,
+    /// The controller's point estimate.
+    est: PointEstimate,
+    observers: AxisObservers,
+}
+
+impl LoopState {
+    fn new<H: HeadingFormulas>(setup: &RunSetup<'_>) -> Result<Self, SimError> {
+        let s = setup.s;
+        let nearest = setup.opts.arithmetic == Arithmetic::Nearest;
+        let observers = AxisObservers::new(s, setup.mode, nearest)?;
+        let (mut lo, mut hi) = ([0.0; 4], [0.0; 4]);
+        observers.bounds(&mut lo, &mut hi);
+        // v is the state of the dynamic extension (8), v̇ = u₁: the controller's own integrator
+        // (the commanded wheel speed (2)), so it is known; slip acts through v_t, v_s in (20).
+        let v_start = if s.v_known {
+            point(s.x0[2])
+        } else {
+            iv(s.v0.0, s.v0.1)
         };
-        // Containment of σ = [x, ẋ, y, ẏ], θ and v.
-        let truth_sigma = [x[0], vel[0], x[1], vel[1]];
+        let hs = HeadingSpeed {
+            theta: (-Interval::PI).convex_hull(Interval::PI),
+            v: v_start,
+        };
+        let n = setup.reference.nominal(0.0);
+        let mut st = LoopState {
+            x: s.x0,
+            x_nom: [n.x, n.y, n.v, n.theta],
+            lo,
+            hi,
+            hs,
+            est: PointEstimate::start(s),
+            observers,
+        };
+        st.hs = H::start(st.hs, st.velocity_box(), &s.bounds);
+        Ok(st)
+    }
+
+    /// The envelope's velocity box [ẋ] × [ẏ].
+    fn velocity_box(&self) -> [Interval; 2] {
+        [iv(self.lo[1], self.hi[1]), iv(self.lo[3], self.hi[3])]
+    }
+
+    /// The σ containment margin (min over components; −∞ for NaN) of the true σ.
+    fn margin(&self, truth_sigma: &[f64; 4]) -> f64 {
         let mut margin = f64::INFINITY;
         for i in 0..4 {
-            let m = (truth_sigma[i] - lo[i]).min(hi[i] - truth_sigma[i]);
+            let m = (truth_sigma[i] - self.lo[i]).min(self.hi[i] - truth_sigma[i]);
             margin = margin.min(if m.is_nan() { f64::NEG_INFINITY } else { m });
         }
-        // Same tolerance as for σ: it absorbs the truth integrator's own rounding.
-        let widen = |i: Interval| iv(i.inf() - TOLERANCE, i.sup() + TOLERANCE);
-        let theta_v_ok = heading_contains(widen(theta_iv), x[3]) && widen(v_iv).contains(x[2]);
-        if margin < sum.min_margin {
-            sum.min_margin = margin;
-            sum.min_margin_t = t;
-        }
-        sum.violations += usize::from(margin < -TOLERANCE);
-        sum.theta_v_violations += usize::from(!theta_v_ok);
-        let rf = flat_ref(reference, t, s.horizon);
-        let err = ((x[0] - rf.x[0]).powi(2) + (x[1] - rf.y[0]).powi(2)).sqrt();
-        sum.max_error = sum.max_error.max(err);
-        sq += err * err;
-        sum.final_error = err;
-        slips.push(slip);
-        speeds.push(x[2]);
-        let eta = noise.next_sample();
-        etas.push(eta);
-        samples = k + 1;
-        if sum.inadmissible.is_none() && (samples - checked >= ADMISSIBILITY_WINDOW || k == steps) {
-            sum.inadmissible = check_window(&slips, &speeds, &etas, checked, bounds, &s.h);
-            checked = samples;
-            if sum.inadmissible.is_some() && opts.stop_when_inadmissible {
-                sum.stopped_at = Some(t);
-                break;
-            }
-        }
-        // Controller.
+        margin
+    }
+
+    /// The controller's output at a sample.
+    fn control<H: HeadingFormulas>(
+        &self,
+        setup: &RunSetup<'_>,
+        rf: &FlatReference,
+        (theta_iv, v_iv): (Interval, Interval),
+    ) -> ControlOutput {
+        let s = setup.s;
         let env = EnvelopeEstimate {
-            sigma_x: [iv(lo[0], hi[0]), iv(lo[1], hi[1])],
-            sigma_y: [iv(lo[2], hi[2]), iv(lo[3], hi[3])],
+            sigma_x: [iv(self.lo[0], self.hi[0]), iv(self.lo[1], self.hi[1])],
+            sigma_y: [iv(self.lo[2], self.hi[2]), iv(self.lo[3], self.hi[3])],
             theta: theta_iv,
             v: v_iv,
         };
-        let out: ControlOutput = match controller {
-            ControllerKind::Gfbtc => match mode {
-                // The paper: θ̂, v̂ are the midpoints of (44)–(45).
-                Mode::Paper => gfbtc(&rf, &env, &s.gains, V_MIN),
-                // Ours: the centre (43) of σ, and θ̂, v̂ from it through (5)–(6). The midpoint of
-                // a sound but wide heading arc is no estimate (it is 0 for the full circle);
-                // the point estimate is not certified anyway, only the envelope is.
-                Mode::Certified | Mode::PaperNoise => {
-                    let clamp = |x: f64, i: Interval| x.clamp(i.inf(), i.sup().max(i.inf()));
-                    let sx = [
-                        clamp(est[0][0], env.sigma_x[0]),
-                        clamp(est[0][1], env.sigma_x[1]),
-                    ];
-                    let sy = [
-                        clamp(est[1][0], env.sigma_y[0]),
-                        clamp(est[1][1], env.sigma_y[1]),
-                    ];
-                    let theta_hat = if theta_iv.wid() < 0.5 {
-                        theta_iv.mid()
-                    } else {
-                        theta_est
-                    };
-                    let point_env = EnvelopeEstimate {
-                        sigma_x: [point(sx[0]), point(sx[1])],
-                        sigma_y: [point(sy[0]), point(sy[1])],
-                        theta: point(theta_hat),
-                        v: point(v_iv.mid()),
-                    };
-                    gfbtc(&rf, &point_env, &s.gains, V_MIN)
-                }
-            },
+        match setup.controller {
+            ControllerKind::Gfbtc => H::gfbtc(rf, &env, &self.est, s),
             ControllerKind::Fbtc => {
-                let o = fbtc(&rf, &x_nom, &s.gains, V_MIN);
+                let o = fbtc(rf, &self.x_nom, &s.gains, V_MIN);
                 // The observer is told B(θ̂, v̂)·u at the envelope centre.
                 ControlOutput {
                     v_cmd: b_apply(theta_iv.mid(), v_iv.mid(), o.u),
                     ..o
                 }
             }
-        };
-        sum.saturations += usize::from(out.saturated);
-        // Δ over the coming period.
-        let (th_d, v_d) = match mode {
-            Mode::Certified | Mode::PaperNoise => {
-                let hull = step_hull(hs, out.u, h_iv, bounds);
-                (hull.theta, hull.v)
+        }
+    }
+}
+
+/// One logged sample from the loop's values at t_k.
+#[allow(clippy::too_many_arguments)]
+fn sample_row(
+    t: f64,
+    st: &LoopState,
+    vel: [f64; 2],
+    rf: &FlatReference,
+    (theta_iv, v_iv): (Interval, Interval),
+    out: &ControlOutput,
+    lb: &LumpedBounds,
+    (margin, theta_v_ok): (f64, bool),
+) -> Sample {
+    Sample {
+        t,
+        truth: st.x,
+        truth_vel: vel,
+        reference: [rf.x[0], rf.y[0], rf.x[1], rf.y[1]],
+        env_lo: st.lo,
+        env_hi: st.hi,
+        theta: [theta_iv.inf(), theta_iv.sup()],
+        speed: [v_iv.inf(), v_iv.sup()],
+        u: out.u,
+        delta_x: [lb.delta_x.inf(), lb.delta_x.sup()],
+        delta_y: [lb.delta_y.inf(), lb.delta_y.sup()],
+        margin,
+        theta_v_ok,
+        saturated: out.saturated,
+    }
+}
+
+/// Folds one sample's containment and tracking figures into the summary.
+fn tally_sample(sum: &mut RunSummary, t: f64, margin: f64, theta_v_ok: bool, err: f64) {
+    if margin < sum.min_margin {
+        sum.min_margin = margin;
+        sum.min_margin_t = t;
+    }
+    sum.violations += usize::from(margin < -TOLERANCE);
+    sum.theta_v_violations += usize::from(!theta_v_ok);
+    sum.max_error = sum.max_error.max(err);
+    sum.final_error = err;
+}
+
+/// The closed loop in the heading/speed formulas `H` (see [`run_with`]). The per-step loop
+/// allocates nothing (the log and the admissibility record are reserved once).
+fn run_loop<H: HeadingFormulas>(
+    setup: &RunSetup<'_>,
+    mut log: Option<&mut Vec<Sample>>,
+) -> Result<RunSummary, SimError> {
+    let s = setup.s;
+    let steps = s.steps();
+    let (h, h_iv) = (s.h.to_f64(), from_rational(&s.h));
+    let mut noise = noise_sequence(s, setup.r);
+    if let Some(l) = log.as_deref_mut() {
+        l.clear();
+        l.reserve(steps + 1);
+    }
+    let mut adm = Admissibility::new(steps);
+    let mut grid = vec![[0.0f64; 6]; 2 * s.substeps.max(1) + 1];
+    let mut plan = setup.r.grid_plan(0.5 * h / s.substeps.max(1) as f64);
+    let mut st = LoopState::new::<H>(setup)?;
+    let mut sum = new_summary(setup);
+    // Admissibility: σ(0) in its box, then (22)–(25) on windows as the samples accumulate.
+    if start_outside_box(s, setup.r) {
+        sum.inadmissible = Some("σ(0) outside the initial box".into());
+        if setup.opts.stop_when_inadmissible {
+            sum.stopped_at = Some(0.0);
+            return Ok(sum);
+        }
+    }
+    let (mut sq, mut samples) = (0.0, 0usize);
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid.
+        let slip = setup.r.sample_with_grid(t, &mut plan, &mut grid);
+        let sc0 = st.x[3].sin_cos();
+        let vel = flat_velocity_values(&st.x, &slip.values(), sc0.0, sc0.1);
+        let th_v = H::at_sample(&st.hs, st.velocity_box());
+        let contained = containment(&st, vel, th_v);
+        let rf = flat_ref(setup.reference, t, s.horizon);
+        let err = ((st.x[0] - rf.x[0]).powi(2) + (st.x[1] - rf.y[0]).powi(2)).sqrt();
+        tally_sample(&mut sum, t, contained.0, contained.1, err);
+        sq += err * err;
+        let eta = noise.next_sample();
+        samples = k + 1;
+        if sum.inadmissible.is_none() {
+            if let Some(verdict) = adm.record(slip, st.x[2], eta, k == steps, s) {
+                sum.inadmissible = verdict;
+                if sum.inadmissible.is_some() && setup.opts.stop_when_inadmissible {
+                    sum.stopped_at = Some(t);
+                    break;
+                }
             }
-            Mode::Paper => (theta_iv, v_iv),
-        };
-        let lb = if nearest {
-            lumped_nearest(th_d, v_d, out.u, out.v_cmd, bounds)
-        } else {
-            lumped_uncertainty(th_d, v_d, out.u, out.v_cmd, bounds)
-        };
+        }
+        let out = st.control::<H>(setup, &rf, th_v);
+        sum.saturations += usize::from(out.saturated);
+        let lb = delta_bounds::<H>(setup, &st, th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {
-            l.push(Sample {
-                t,
-                truth: x,
-                truth_vel: vel,
-                reference: [rf.x[0], rf.y[0], rf.x[1], rf.y[1]],
-                env_lo: lo,
-                env_hi: hi,
-                theta: [theta_iv.inf(), theta_iv.sup()],
-                speed: [v_iv.inf(), v_iv.sup()],
-                u: out.u,
-                delta_x: [lb.delta_x.inf(), lb.delta_x.sup()],
-                delta_y: [lb.delta_y.inf(), lb.delta_y.sup()],
-                margin,
-                theta_v_ok,
-                saturated: out.saturated,
-            });
+            l.push(sample_row(t, &st, vel, &rf, th_v, &out, &lb, contained));
         }
         if k == steps {
-            sum.end_widths = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], hi[3] - lo[3]];
+            sum.end_widths = std::array::from_fn(|i| st.hi[i] - st.lo[i]);
             break;
         }
-        let y = [x[0] + eta[0], x[1] + eta[1]];
-        obs.step(y, out.v_cmd, [lb.delta_x, lb.delta_y])?;
-        for axis in 0..2 {
-            est[axis] = luenberger_step(est[axis], lx, y[axis], out.v_cmd[axis], h);
-        }
-        // Heading estimate: dead reckoning on u₂ corrected slowly toward the heading of the
-        // estimated velocity (a complementary filter; the estimate is not certified).
-        let seen = est[1][1].atan2(est[0][1]);
-        let innov = (seen - theta_est + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        theta_est += h * (out.u[1] + s.heading_gain * innov);
-        obs.bounds(&mut lo, &mut hi);
-        if mode.sound_enclosures() {
-            let (next, info) = update(hs, out.u, h_iv, iv(lo[1], hi[1]), iv(lo[3], hi[3]), bounds);
-            if info.speed == CutOutcome::Inconsistent || info.heading == CutOutcome::Inconsistent {
-                sum.inconsistent += 1;
-            }
-            hs = next;
-        }
-        x = truth_step(&x, out.u, h, &grid, sc0);
-        if controller == ControllerKind::Fbtc {
-            // Nominal model (8) without slip: FBTC's internal state (E10).
-            x_nom = rk4_step(&x_nom, out.u, t, h, |_| SlipDisturbance::ZERO);
-        }
+        let period = Period {
+            t,
+            h,
+            eta,
+            grid: &grid,
+            sc0,
+        };
+        let empty = advance::<H>(setup, &mut st, &period, &out, &lb)?;
+        sum.inconsistent += usize::from(empty);
     }
     sum.rms_error = (sq / samples.max(1) as f64).sqrt();
     Ok(sum)
+}
+
+/// The noise sequence of a run, inside the inward-rounded noise box.
+fn noise_sequence(s: &Scenario, r: &Realization) -> NoiseSequence {
+    let b = &s.bounds;
+    let eta_lo = [
+        from_rational(b.eta_lower(0)).sup(),
+        from_rational(b.eta_lower(1)).sup(),
+    ];
+    let eta_hi = [
+        from_rational(b.eta_upper(0)).inf(),
+        from_rational(b.eta_upper(1)).inf(),
+    ];
+    NoiseSequence::new(r, eta_lo, eta_hi)
+}
+
+/// (σ margin, θ and v contained) of the truth at a sample.
+fn containment(
+    st: &LoopState,
+    vel: [f64; 2],
+    (theta_iv, v_iv): (Interval, Interval),
+) -> (f64, bool) {
+    let truth_sigma = [st.x[0], vel[0], st.x[1], vel[1]];
+    let margin = st.margin(&truth_sigma);
+    // Same tolerance as for σ: it absorbs the truth integrator's own rounding.
+    let widen = |i: Interval| iv(i.inf() - TOLERANCE, i.sup() + TOLERANCE);
+    let theta_v_ok = heading_contains(widen(theta_iv), st.x[3]) && widen(v_iv).contains(st.x[2]);
+    (margin, theta_v_ok)
+}
+
+/// The Δ enclosure over the coming period (erratum E7).
+fn delta_bounds<H: HeadingFormulas>(
+    setup: &RunSetup<'_>,
+    st: &LoopState,
+    th_v: (Interval, Interval),
+    out: &ControlOutput,
+    h_iv: Interval,
+) -> LumpedBounds {
+    let b = &setup.s.bounds;
+    let (th_d, v_d) = H::over_period(&st.hs, th_v, out.u, h_iv, b);
+    if setup.opts.arithmetic == Arithmetic::Nearest {
+        lumped_nearest(th_d, v_d, out.u, out.v_cmd, b)
+    } else {
+        lumped_uncertainty(th_d, v_d, out.u, out.v_cmd, b)
+    }
+}
+
+/// One sample period of the truth: t_k, h, the noise η_k, the realization on the RK4 grid and
+/// (sin θ, cos θ) at t_k.
+struct Period<'a> {
+    t: f64,
+    h: f64,
+    eta: [f64; 2],
+    grid: &'a [[f64; 6]],
+    sc0: (f64, f64),
+}
+
+/// From t_k to t_k + h: observer step on y_k = x_k + η_k, the controller's estimate, the
+/// heading/speed enclosure, the truth, FBTC's nominal model. Returns whether a heading/speed
+/// intersection was empty (assumptions contradicted).
+fn advance<H: HeadingFormulas>(
+    setup: &RunSetup<'_>,
+    st: &mut LoopState,
+    p: &Period<'_>,
+    out: &ControlOutput,
+    lb: &LumpedBounds,
+) -> Result<bool, SimError> {
+    let s = setup.s;
+    let h_iv = from_rational(&s.h);
+    let y = [st.x[0] + p.eta[0], st.x[1] + p.eta[1]];
+    st.observers.step(y, out.v_cmd, [lb.delta_x, lb.delta_y])?;
+    st.est.advance(s, y, out, p.h);
+    st.observers.bounds(&mut st.lo, &mut st.hi);
+    let (next, empty) = H::next(st.hs, out.u, h_iv, st.velocity_box(), &s.bounds);
+    st.hs = next;
+    st.x = truth_step(&st.x, out.u, p.h, p.grid, p.sc0);
+    if setup.controller == ControllerKind::Fbtc {
+        // Nominal model (8) without slip: FBTC's internal state (E10).
+        st.x_nom = rk4_step(&st.x_nom, out.u, p.t, p.h, |_| SlipDisturbance::ZERO);
+    }
+    Ok(empty)
 }
