@@ -283,7 +283,7 @@ fn erratum_e2_z_box_fails_for_constant_noise() {
         o.step(&mut st, &[0.1], &[0.0], &delta).unwrap();
     }
     // Z̄₁ → −0.4 < 0 = Z₁: the upper bound is below the true value.
-    assert!(st.hi[0] < -0.3, "{st:?}");
+    assert!(st.z[0][1] < -0.3, "{st:?}");
 }
 
 /// Builds a random observable single-output plant of size n with a certified design.

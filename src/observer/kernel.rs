@@ -135,8 +135,8 @@ pub(crate) struct Compiled {
     gl: SparseMat,
     /// [Φ | Γ₀GL | Γ₀ | Γ₁].
     fused: SparseMat,
-    /// [η], one interval per output.
-    noise: Vec<Interval>,
+    /// The ends of [η], one pair per output.
+    noise_ends: Vec<(f64, f64)>,
     /// The noise term as printed, per Z row: (Γ₀GLη̲, Γ₀GLη̄) at the enclosures' midpoints.
     printed: Vec<(f64, f64)>,
     /// Upper end of the enclosure of h (the period's time interval is [0, h] ⊆ [0, h_sup]).
@@ -181,7 +181,7 @@ impl Compiled {
             gb: compile(&ex(&t.gb))?,
             gl: compile(&ex(&t.gl))?,
             fused: compile(&hcat(&[&sd.phi, &g0gl, &sd.gamma0, &sd.gamma1]))?,
-            noise,
+            noise_ends: noise.iter().map(|x| (x.inf(), x.sup())).collect(),
             printed,
             h_sup: from_rational(h).sup(),
         })
@@ -245,14 +245,16 @@ fn copy<T: Copy>(dst: &mut [T], src: &[T]) {
     }
 }
 
-/// The sampled-data step (module docs) in arithmetic `T`, on the Z bounds `lo`, `hi`. No
-/// allocation. With [`Formulas::CERTIFIED`] and an enclosing `T`: if Z(t_k) ∈ [lo, hi], Δ(t) ∈
+/// The sampled-data step (module docs) in arithmetic `T`, on the Z bounds `z` ([lo, hi] per
+/// coordinate). No allocation. With [`Formulas::CERTIFIED`] and an enclosing `T`: if Z(t_k) ∈ z,
+/// Δ(t) ∈
 /// `delta` on the period and η_k ∈ [η], the new bounds contain Z(t_k + h).
+#[inline(always)]
 pub(crate) fn sampled_step<T: Arith>(
     k: &Compiled,
     f: Formulas,
     ws: &mut Workspace<T>,
-    (lo, hi): (&mut [f64], &mut [f64]),
+    z: &mut [[f64; 2]],
     (y, v, delta): (&[f64], &[f64], &[Interval]),
 ) -> StepEnd {
     let (n, p) = (k.n, k.p);
@@ -260,14 +262,20 @@ pub(crate) fn sampled_step<T: Arith>(
     let (wz, rest) = ws.w.split_at_mut(n);
     let (wy, rest) = rest.split_at_mut(p);
     let (wgbu, _) = rest.split_at_mut(n);
-    for ((e, l), h) in wz.iter_mut().zip(lo.iter()).zip(hi.iter()) {
-        *e = T::from_ends(*l, *h);
+    for (e, &[l, h]) in wz.iter_mut().zip(z.iter()) {
+        *e = T::from_ends(l, h);
     }
-    for ((ym, yi), eta) in wy.iter_mut().zip(y).zip(&k.noise) {
-        *ym = match f.noise {
-            NoiseTerm::Sound => T::point(*yi) - T::of(*eta),
-            NoiseTerm::AsPrinted => T::point(*yi),
-        };
+    match f.noise {
+        NoiseTerm::Sound => {
+            for ((ym, yi), &(el, eh)) in wy.iter_mut().zip(y).zip(&k.noise_ends) {
+                *ym = T::point(*yi) - T::from_ends(el, eh);
+            }
+        }
+        NoiseTerm::AsPrinted => {
+            for (ym, yi) in wy.iter_mut().zip(y) {
+                *ym = T::point(*yi);
+            }
+        }
     }
     for ((u, vi), d) in ws.u.iter_mut().zip(v).zip(delta) {
         *u = T::point(*vi) + T::of(*d);
@@ -294,13 +302,13 @@ pub(crate) fn sampled_step<T: Arith>(
     if T::NEEDS_FINITE && !ws.znew.iter().all(|e| e.is_finite()) {
         return StepEnd::Fallback;
     }
-    for (i, e) in ws.znew.iter().enumerate() {
-        (lo[i], hi[i]) = (e.lo(), e.hi());
+    for (zi, e) in z.iter_mut().zip(&ws.znew) {
+        *zi = [e.lo(), e.hi()];
     }
     if f.noise == NoiseTerm::AsPrinted {
-        for ((l, h), (dl, dh)) in lo.iter_mut().zip(hi.iter_mut()).zip(&k.printed) {
-            *l += dl;
-            *h += dh;
+        for (zi, (dl, dh)) in z.iter_mut().zip(&k.printed) {
+            zi[0] += dl;
+            zi[1] += dh;
         }
     }
     StepEnd::Done
@@ -312,6 +320,7 @@ pub(crate) fn sampled_step<T: Arith>(
 /// solution of σ̇ = Aσ + Bu(t), u(t) ∈ U, from any σ(t_k) ∈ S_k cannot leave S on the period (a
 /// first exit time would contradict σ(t) ∈ S_k + (t − t_k)·(A S + BU) ⊆ X ⊆ S by convexity of
 /// boxes), hence stays in X. `false` when 12 inflations do not verify.
+#[inline(always)]
 fn apriori<T: Arith>(k: &Compiled, how: Apriori, ws: &mut Workspace<T>) -> bool {
     let n = k.n;
     let h = k.h_sup;
@@ -361,27 +370,30 @@ fn apriori<T: Arith>(k: &Compiled, how: Apriori, ws: &mut Workspace<T>) -> bool 
 /// `T` needs finite ends and an end is not finite.
 pub(crate) fn sigma_bounds<T: Arith>(
     k: &Compiled,
-    (zlo, zhi): (&[f64], &[f64]),
+    z: &[[f64; 2]],
     out_lo: &mut [f64],
     out_hi: &mut [f64],
 ) -> bool {
     const SMALL: usize = 8;
-    let n = zlo.len();
+    let n = z.len();
     if n > SMALL {
         return false;
     }
     let mut ze = [T::point(0.0); SMALL];
     let mut out = [T::point(0.0); SMALL];
-    for ((e, l), h) in ze.iter_mut().zip(zlo).zip(zhi) {
-        *e = T::from_ends(*l, *h);
+    for (e, &[l, h]) in ze.iter_mut().zip(z) {
+        *e = T::from_ends(l, h);
         if T::NEEDS_FINITE && !e.is_finite() {
             return false;
         }
     }
     k.r.mul_vec_into(&ze[..n], &mut out[..n]);
-    for (i, e) in out[..n].iter().enumerate() {
-        out_lo[i] = e.lo();
-        out_hi[i] = e.hi();
+    for ((e, l), h) in out[..n]
+        .iter()
+        .zip(out_lo.iter_mut())
+        .zip(out_hi.iter_mut())
+    {
+        (*l, *h) = (e.lo(), e.hi());
     }
     true
 }
@@ -426,7 +438,7 @@ impl PaperRk4 {
     /// One period of (32)–(33) as printed, y and v held.
     pub(crate) fn step(
         &mut self,
-        (lo, hi): (&mut [f64], &mut [f64]),
+        z: &mut [[f64; 2]],
         (y, v, delta): (&[f64], &[f64], &[Interval]),
     ) {
         for i in 0..self.n {
@@ -450,59 +462,74 @@ impl PaperRk4 {
             self.c_hi[i] = common + dhi + nhi;
             self.c_lo[i] = common + dlo + nlo;
         }
-        rk4_affine(&self.e, &self.c_hi, hi, self.h, &mut self.k, &mut self.tmp);
-        rk4_affine(&self.e, &self.c_lo, lo, self.h, &mut self.k, &mut self.tmp);
+        rk4_affine(
+            &self.e,
+            &self.c_hi,
+            (z, 1),
+            self.h,
+            &mut self.k,
+            &mut self.tmp,
+        );
+        rk4_affine(
+            &self.e,
+            &self.c_lo,
+            (z, 0),
+            self.h,
+            &mut self.k,
+            &mut self.tmp,
+        );
     }
 }
 
-/// One RK4 step of ż = E z + c (c constant) in place.
+/// out = E x + c, with x given by its entries (the right-hand side of the paper's bound
+/// dynamics).
+#[inline(always)]
+fn affine_rhs(e: &[Vec<f64>], c: &[f64], x: impl Fn(usize) -> f64, out: &mut [f64]) {
+    let n = out.len();
+    for i in 0..n {
+        out[i] = c[i] + (0..n).map(|j| e[i][j] * x(j)).sum::<f64>();
+    }
+}
+
+/// One RK4 step of ż = E z + c (c constant) in place, on the bound `end` (0 lower, 1 upper) of
+/// each coordinate of `z`: each bound evolves on its own.
 fn rk4_affine(
     e: &[Vec<f64>],
     c: &[f64],
-    z: &mut [f64],
+    (z, end): (&mut [[f64; 2]], usize),
     h: f64,
     k: &mut [Vec<f64>; 4],
     tmp: &mut [f64],
 ) {
     let n = z.len();
-    let f = |x: &[f64], out: &mut [f64]| {
-        for i in 0..n {
-            out[i] = c[i] + (0..n).map(|j| e[i][j] * x[j]).sum::<f64>();
-        }
-    };
     let [k1, k2, k3, k4] = k;
-    f(z, k1);
+    affine_rhs(e, c, |j| z[j][end], k1);
     for i in 0..n {
-        tmp[i] = z[i] + 0.5 * h * k1[i];
+        tmp[i] = z[i][end] + 0.5 * h * k1[i];
     }
-    f(tmp, k2);
+    affine_rhs(e, c, |j| tmp[j], k2);
     for i in 0..n {
-        tmp[i] = z[i] + 0.5 * h * k2[i];
+        tmp[i] = z[i][end] + 0.5 * h * k2[i];
     }
-    f(tmp, k3);
+    affine_rhs(e, c, |j| tmp[j], k3);
     for i in 0..n {
-        tmp[i] = z[i] + h * k3[i];
+        tmp[i] = z[i][end] + h * k3[i];
     }
-    f(tmp, k4);
+    affine_rhs(e, c, |j| tmp[j], k4);
     for i in 0..n {
-        z[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        z[i][end] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
 }
 
 /// The paper's sign-split bounds M⁺x̲ − M⁻x̄, M⁺x̄ − M⁻x̲ in binary64 (the output map (34) with
 /// erratum E1, and the initial box (32)); not rounded outward.
-pub(crate) fn sign_split_bounds(
-    m: &[Vec<f64>],
-    (x_lo, x_hi): (&[f64], &[f64]),
-    lo: &mut [f64],
-    hi: &mut [f64],
-) {
+pub(crate) fn sign_split_bounds(m: &[Vec<f64>], x: &[[f64; 2]], lo: &mut [f64], hi: &mut [f64]) {
     for i in 0..lo.len() {
         let (mut l, mut h) = (0.0, 0.0);
-        for j in 0..x_lo.len() {
+        for (j, &[x_lo, x_hi]) in x.iter().enumerate() {
             let mij = m[i][j];
-            h += mij.max(0.0) * x_hi[j] - (-mij).max(0.0) * x_lo[j];
-            l += mij.max(0.0) * x_lo[j] - (-mij).max(0.0) * x_hi[j];
+            h += mij.max(0.0) * x_hi - (-mij).max(0.0) * x_lo;
+            l += mij.max(0.0) * x_lo - (-mij).max(0.0) * x_hi;
         }
         lo[i] = l;
         hi[i] = h;

@@ -53,23 +53,20 @@ pub enum ObserverError {
     NoAprioriEnclosure,
 }
 
-/// The observer's state: the bounds [Z̲_k, Z̄_k] per coordinate. For the certified formulas
-/// they are the ends of an enclosure of Z(t_k) (lo ≤ hi); the paper's bounds may cross.
+/// The observer's state: the bounds [Z̲_k,i, Z̄_k,i] of each coordinate i. For the certified
+/// formulas they are the ends of an enclosure of Z(t_k) (lo ≤ hi); the paper's bounds may cross.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObserverState {
-    /// Z̲ (length n).
-    pub lo: Vec<f64>,
-    /// Z̄ (length n).
-    pub hi: Vec<f64>,
+    /// [lower, upper] per coordinate (length n).
+    pub z: Vec<[f64; 2]>,
 }
 
 impl ObserverState {
     /// The Z box as intervals (`ENTIRE` for a coordinate whose bounds cross).
     pub fn z_box(&self) -> Vec<Interval> {
-        self.lo
+        self.z
             .iter()
-            .zip(&self.hi)
-            .map(|(l, h)| Interval::try_from((*l, *h)).unwrap_or(Interval::ENTIRE))
+            .map(|&[l, h]| Interval::try_from((l, h)).unwrap_or(Interval::ENTIRE))
             .collect()
     }
 }
@@ -223,8 +220,11 @@ impl Observer {
             let lo0: Vec<f64> = sigma0.lower.iter().map(|q| q.to_f64()).collect();
             let hi0: Vec<f64> = sigma0.upper.iter().map(|q| q.to_f64()).collect();
             let (mut lo, mut hi) = (vec![0.0; self.n], vec![0.0; self.n]);
-            sign_split_bounds(&self.g_f64, (&lo0, &hi0), &mut lo, &mut hi);
-            return ObserverState { lo, hi };
+            let s0: Vec<[f64; 2]> = lo0.iter().zip(&hi0).map(|(l, h)| [*l, *h]).collect();
+            sign_split_bounds(&self.g_f64, &s0, &mut lo, &mut hi);
+            return ObserverState {
+                z: lo.iter().zip(&hi).map(|(l, h)| [*l, *h]).collect(),
+            };
         }
         let s: Vec<Interval> = sigma0
             .lower
@@ -234,8 +234,7 @@ impl Observer {
             .collect();
         let z = IMat::from_exact(&self.transform.g).mul_vec(&s);
         ObserverState {
-            lo: z.iter().map(|x| x.inf()).collect(),
-            hi: z.iter().map(|x| x.sup()).collect(),
+            z: z.iter().map(|x| [x.inf(), x.sup()]).collect(),
         }
     }
 
@@ -263,7 +262,7 @@ impl Observer {
     /// Lower and upper σ bounds (for the certified formulas outward-rounded ends of the
     /// envelope of [`Observer::sigma_envelope`]). No allocation for n ≤ 8.
     fn bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
-        let z = (&state.lo[..], &state.hi[..]);
+        let z = &state.z[..];
         let compiled = match &self.stepper {
             Stepper::Sampled { compiled, .. } if self.formulas.noise == NoiseTerm::Sound => {
                 compiled
@@ -296,8 +295,7 @@ impl Observer {
             y.len() == self.p
                 && v.len() == self.m
                 && delta.len() == self.m
-                && state.lo.len() == self.n
-                && state.hi.len() == self.n,
+                && state.z.len() == self.n,
             "Observer::step: shape"
         );
     }
@@ -315,7 +313,7 @@ impl Observer {
     ) -> Result<(), ObserverError> {
         self.check_shapes(state, y, v, delta);
         let f = self.formulas;
-        let z = (&mut state.lo[..], &mut state.hi[..]);
+        let z = &mut state.z[..];
         let end = match &mut self.stepper {
             Stepper::PaperRk4(rk4) => {
                 rk4.step(z, (y, v, delta));
@@ -349,7 +347,7 @@ impl Observer {
     ) -> Result<(), ObserverError> {
         self.check_shapes(state, y, v, delta);
         let f = self.formulas;
-        let z = (&mut state.lo[..], &mut state.hi[..]);
+        let z = &mut state.z[..];
         match &mut self.stepper {
             Stepper::PaperRk4(rk4) => {
                 rk4.step(z, (y, v, delta));

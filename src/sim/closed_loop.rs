@@ -1033,6 +1033,7 @@ fn run_loop<H: HeadingFormulas>(
         let period = Period {
             t,
             h,
+            h_iv,
             eta,
             grid: &grid,
             sc0,
@@ -1089,11 +1090,12 @@ fn delta_bounds<H: HeadingFormulas>(
     }
 }
 
-/// One sample period of the truth: t_k, h, the noise η_k, the realization on the RK4 grid and
+/// One sample period of the truth: t_k, h (and its enclosure), the noise η_k, the realization on the RK4 grid and
 /// (sin θ, cos θ) at t_k.
 struct Period<'a> {
     t: f64,
     h: f64,
+    h_iv: Interval,
     eta: [f64; 2],
     grid: &'a [[f64; 6]],
     sc0: (f64, f64),
@@ -1110,12 +1112,11 @@ fn advance<H: HeadingFormulas>(
     lb: &LumpedBounds,
 ) -> Result<bool, SimError> {
     let s = setup.s;
-    let h_iv = from_rational(&s.h);
     let y = [st.x[0] + p.eta[0], st.x[1] + p.eta[1]];
     st.observers.step(y, out.v_cmd, [lb.delta_x, lb.delta_y])?;
     st.est.advance(s, y, out, p.h);
     st.observers.bounds(&mut st.lo, &mut st.hi);
-    let (next, empty) = H::next(st.hs, out.u, h_iv, st.velocity_box(), &s.bounds);
+    let (next, empty) = H::next(st.hs, out.u, p.h_iv, st.velocity_box(), &s.bounds);
     st.hs = next;
     st.x = truth_step(&st.x, out.u, p.h, p.grid, p.sc0);
     if setup.controller == ControllerKind::Fbtc {
