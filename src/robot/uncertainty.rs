@@ -482,192 +482,202 @@ pub fn check_admissible(
     if *h <= 0 {
         return Err(AdmissibilityError::NonPositiveStep { h: h.to_string() });
     }
-    let iv = bounds.intervals();
-    let h_iv = from_rational(h);
-    // Tight enclosures of the exact box ends, computed once (not per sample).
-    let d_lo_iv: [Interval; 6] = std::array::from_fn(|i| from_rational(&bounds.d_lower[i]));
-    let d_hi_iv: [Interval; 6] = std::array::from_fn(|i| from_rational(&bounds.d_upper[i]));
-    let eta_lo_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_lower[i]));
-    let eta_hi_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_upper[i]));
-    // Slope limits per step h, loop invariants: γᵢh (i = 4, 5, 6) and h·[d̲ᵢ, d̄ᵢ] (i = 4, 5, 6).
-    let sym_slope: [Interval; 3] = std::array::from_fn(|k| iv.gamma[3 + k] * h_iv);
-    let box_allowed: [Interval; 3] = std::array::from_fn(|k| iv.d[3 + k] * h_iv);
-    let box_lo: [Interval; 3] = std::array::from_fn(|k| d_lo_iv[3 + k] * h_iv);
-    let box_hi: [Interval; 3] = std::array::from_fn(|k| d_hi_iv[3 + k] * h_iv);
-    // The same enclosures as ends, converted once.
-    let gamma_e: [Ends; 6] = iv.gamma.map(Ends::of);
-    let (d_lo_e, d_hi_e) = (d_lo_iv.map(Ends::of), d_hi_iv.map(Ends::of));
-    let (eta_lo_e, eta_hi_e) = (eta_lo_iv.map(Ends::of), eta_hi_iv.map(Ends::of));
-    let sym_slope_e = sym_slope.map(Ends::of);
-    let (box_lo_e, box_hi_e) = (box_lo.map(Ends::of), box_hi.map(Ends::of));
+    let lim = Limits::new(bounds, h);
     let mut dec = Decider { exact_decisions: 0 };
     let n = slip.len();
     for i in 0..n {
-        let s = &slip[i];
-        let v = speed[i];
-        // Amplitudes: symmetric slip bounds scaled by |v| (22).
-        let abs_v = v.abs();
-        let scaled = [
-            (Quantity::SlipForward, s.v_t, 0),
-            (Quantity::SlipLateral, s.v_s, 1),
-        ];
-        for (q, val, gi) in scaled {
-            let bound = gamma_e[gi] * Ends::point(abs_v);
-            let ok = dec.within(Ends::point(val), -bound, bound, || {
-                match (exact_f64(val), exact_f64(abs_v)) {
-                    (Some(x), Some(a)) => {
-                        let b = Rational::from(&bounds.gamma[gi] * &a);
-                        x.abs() <= b
-                    }
-                    _ => false,
-                }
+        let checked = lim
+            .amplitudes(&mut dec, i, &slip[i], speed[i], noise[i])
+            .and_then(|()| match slip.get(i + 1) {
+                Some(next) => lim.slopes(&mut dec, i, &slip[i], next),
+                None => Ok(()),
             });
-            if !ok {
-                return Ok(Verdict::Refuted(violation(
-                    q,
-                    ViolationKind::Amplitude,
-                    i,
-                    val,
-                    bound.to_interval(),
-                )));
-            }
-        }
-        // Symmetric constant bounds: w_s (γ₃), v̇_t (γ₄), v̇_s (γ₅), ẇ_s (γ₆).
-        let sym = [
-            (Quantity::SlipAngular, s.w_s, 2),
-            (Quantity::SlipForwardRate, s.dv_t, 3),
-            (Quantity::SlipLateralRate, s.dv_s, 4),
-            (Quantity::SlipAngularRate, s.dw_s, 5),
-        ];
-        for (q, val, gi) in sym {
-            let g = gamma_e[gi];
-            let ok = dec.within(Ends::point(val), -g, g, || {
-                exact_f64(val).is_some_and(|x| x.abs() <= bounds.gamma[gi])
-            });
-            if !ok {
-                return Ok(Verdict::Refuted(violation(
-                    q,
-                    ViolationKind::Amplitude,
-                    i,
-                    val,
-                    g.to_interval(),
-                )));
-            }
-        }
-        // Boxes (24), (25) and the noise boxes.
-        let boxed = [
-            (Quantity::DisturbanceX, s.d_x, 0),
-            (Quantity::DisturbanceY, s.d_y, 1),
-            (Quantity::DisturbanceTheta, s.d_theta, 2),
-            (Quantity::DisturbanceXRate, s.dd_x, 3),
-            (Quantity::DisturbanceYRate, s.dd_y, 4),
-            (Quantity::DisturbanceThetaRate, s.dd_theta, 5),
-        ];
-        for (q, val, di) in boxed {
-            let ok = in_box(
-                &mut dec,
-                val,
-                &bounds.d_lower[di],
-                &bounds.d_upper[di],
-                d_lo_e[di],
-                d_hi_e[di],
-            );
-            if !ok {
-                return Ok(Verdict::Refuted(violation(
-                    q,
-                    ViolationKind::Amplitude,
-                    i,
-                    val,
-                    iv.d[di],
-                )));
-            }
-        }
-        for (axis, q) in [(0, Quantity::NoiseX), (1, Quantity::NoiseY)] {
-            let val = noise[i][axis];
-            let ok = in_box(
-                &mut dec,
-                val,
-                &bounds.eta_lower[axis],
-                &bounds.eta_upper[axis],
-                eta_lo_e[axis],
-                eta_hi_e[axis],
-            );
-            if !ok {
-                return Ok(Verdict::Refuted(violation(
-                    q,
-                    ViolationKind::Amplitude,
-                    i,
-                    val,
-                    iv.eta[axis],
-                )));
-            }
-        }
-        // Slopes to the next sample.
-        if i + 1 < n {
-            let t = &slip[i + 1];
-            let sym_slopes = [
-                (Quantity::SlipForward, s.v_t, t.v_t, 3),
-                (Quantity::SlipLateral, s.v_s, t.v_s, 4),
-                (Quantity::SlipAngular, s.w_s, t.w_s, 5),
-            ];
-            for (q, a, b, gi) in sym_slopes {
-                let diff = Ends::point(b) - Ends::point(a);
-                let bound = sym_slope[gi - 3];
-                let ok = dec.within(diff, -sym_slope_e[gi - 3], sym_slope_e[gi - 3], || {
-                    match (exact_f64(a), exact_f64(b)) {
-                        (Some(a), Some(b)) => {
-                            let d = Rational::from(&b - &a);
-                            let lim = Rational::from(&bounds.gamma[gi] * h);
-                            d.abs() <= lim
-                        }
-                        _ => false,
-                    }
-                });
-                if !ok {
-                    return Ok(Verdict::Refuted(violation(
-                        q,
-                        ViolationKind::Slope,
-                        i,
-                        b - a,
-                        bound,
-                    )));
-                }
-            }
-            let box_slopes = [
-                (Quantity::DisturbanceX, s.d_x, t.d_x, 3),
-                (Quantity::DisturbanceY, s.d_y, t.d_y, 4),
-                (Quantity::DisturbanceTheta, s.d_theta, t.d_theta, 5),
-            ];
-            for (q, a, b, di) in box_slopes {
-                let diff = Ends::point(b) - Ends::point(a);
-                let allowed = box_allowed[di - 3];
-                let ok = dec.within(diff, box_lo_e[di - 3], box_hi_e[di - 3], || {
-                    match (exact_f64(a), exact_f64(b)) {
-                        (Some(a), Some(b)) => {
-                            let d = Rational::from(&b - &a);
-                            let lo = Rational::from(&bounds.d_lower[di] * h);
-                            let hi = Rational::from(&bounds.d_upper[di] * h);
-                            lo <= d && d <= hi
-                        }
-                        _ => false,
-                    }
-                });
-                if !ok {
-                    return Ok(Verdict::Refuted(violation(
-                        q,
-                        ViolationKind::Slope,
-                        i,
-                        b - a,
-                        allowed,
-                    )));
-                }
-            }
+        if let Err(v) = checked {
+            return Ok(Verdict::Refuted(v));
         }
     }
     Ok(Verdict::Certified(AdmissibleCertificate {
         samples: n,
         exact_decisions: dec.exact_decisions,
     }))
+}
+
+/// The limits of [`check_admissible`] as tight enclosures of the exact bounds, computed once
+/// (not per sample), beside the exact bounds that decide the close cases.
+struct Limits<'a> {
+    bounds: &'a UncertaintyBounds,
+    h: &'a Rational,
+    /// Enclosures of the bounds' derived intervals (γ, d, η).
+    iv: &'a DerivedIntervals,
+    gamma_e: [Ends; 6],
+    d_lo_e: [Ends; 6],
+    d_hi_e: [Ends; 6],
+    eta_lo_e: [Ends; 2],
+    eta_hi_e: [Ends; 2],
+    /// γᵢh (i = 4, 5, 6): the symmetric slope limits per step.
+    sym_slope: [Interval; 3],
+    sym_slope_e: [Ends; 3],
+    /// h·[d̲ᵢ, d̄ᵢ] (i = 4, 5, 6): the box slope limits per step.
+    box_allowed: [Interval; 3],
+    box_lo_e: [Ends; 3],
+    box_hi_e: [Ends; 3],
+}
+
+impl<'a> Limits<'a> {
+    fn new(bounds: &'a UncertaintyBounds, h: &'a Rational) -> Self {
+        let iv = bounds.intervals();
+        let h_iv = from_rational(h);
+        let d_lo_iv: [Interval; 6] = std::array::from_fn(|i| from_rational(&bounds.d_lower[i]));
+        let d_hi_iv: [Interval; 6] = std::array::from_fn(|i| from_rational(&bounds.d_upper[i]));
+        let eta_lo_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_lower[i]));
+        let eta_hi_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_upper[i]));
+        let sym_slope: [Interval; 3] = std::array::from_fn(|k| iv.gamma[3 + k] * h_iv);
+        let box_allowed: [Interval; 3] = std::array::from_fn(|k| iv.d[3 + k] * h_iv);
+        let box_lo: [Interval; 3] = std::array::from_fn(|k| d_lo_iv[3 + k] * h_iv);
+        let box_hi: [Interval; 3] = std::array::from_fn(|k| d_hi_iv[3 + k] * h_iv);
+        Limits {
+            bounds,
+            h,
+            iv,
+            gamma_e: iv.gamma.map(Ends::of),
+            d_lo_e: d_lo_iv.map(Ends::of),
+            d_hi_e: d_hi_iv.map(Ends::of),
+            eta_lo_e: eta_lo_iv.map(Ends::of),
+            eta_hi_e: eta_hi_iv.map(Ends::of),
+            sym_slope,
+            sym_slope_e: sym_slope.map(Ends::of),
+            box_allowed,
+            box_lo_e: box_lo.map(Ends::of),
+            box_hi_e: box_hi.map(Ends::of),
+        }
+    }
+
+    /// The amplitude bounds at sample i, in [`Quantity`] order.
+    fn amplitudes(
+        &self,
+        dec: &mut Decider,
+        i: usize,
+        s: &SlipDisturbance,
+        v: f64,
+        eta: [f64; 2],
+    ) -> Result<(), AdmissibilityViolation> {
+        let bounds = self.bounds;
+        let amplitude = |q, val, allowed| violation(q, ViolationKind::Amplitude, i, val, allowed);
+        // Symmetric slip bounds scaled by |v| (22).
+        let abs_v = v.abs();
+        for (q, val, gi) in [
+            (Quantity::SlipForward, s.v_t, 0),
+            (Quantity::SlipLateral, s.v_s, 1),
+        ] {
+            let bound = self.gamma_e[gi] * Ends::point(abs_v);
+            let ok = dec.within(Ends::point(val), -bound, bound, || {
+                match (exact_f64(val), exact_f64(abs_v)) {
+                    (Some(x), Some(a)) => x.abs() <= Rational::from(&bounds.gamma[gi] * &a),
+                    _ => false,
+                }
+            });
+            if !ok {
+                return Err(amplitude(q, val, bound.to_interval()));
+            }
+        }
+        // Symmetric constant bounds: w_s (γ₃), v̇_t (γ₄), v̇_s (γ₅), ẇ_s (γ₆).
+        for (q, val, gi) in [
+            (Quantity::SlipAngular, s.w_s, 2),
+            (Quantity::SlipForwardRate, s.dv_t, 3),
+            (Quantity::SlipLateralRate, s.dv_s, 4),
+            (Quantity::SlipAngularRate, s.dw_s, 5),
+        ] {
+            let g = self.gamma_e[gi];
+            let ok = dec.within(Ends::point(val), -g, g, || {
+                exact_f64(val).is_some_and(|x| x.abs() <= bounds.gamma[gi])
+            });
+            if !ok {
+                return Err(amplitude(q, val, g.to_interval()));
+            }
+        }
+        // Boxes (24), (25) and the noise boxes.
+        for (q, val, di) in [
+            (Quantity::DisturbanceX, s.d_x, 0),
+            (Quantity::DisturbanceY, s.d_y, 1),
+            (Quantity::DisturbanceTheta, s.d_theta, 2),
+            (Quantity::DisturbanceXRate, s.dd_x, 3),
+            (Quantity::DisturbanceYRate, s.dd_y, 4),
+            (Quantity::DisturbanceThetaRate, s.dd_theta, 5),
+        ] {
+            let (lo, hi) = (&bounds.d_lower[di], &bounds.d_upper[di]);
+            if !in_box(dec, val, lo, hi, self.d_lo_e[di], self.d_hi_e[di]) {
+                return Err(amplitude(q, val, self.iv.d[di]));
+            }
+        }
+        for (axis, q) in [(0, Quantity::NoiseX), (1, Quantity::NoiseY)] {
+            let (lo, hi) = (&bounds.eta_lower[axis], &bounds.eta_upper[axis]);
+            let (lo_e, hi_e) = (self.eta_lo_e[axis], self.eta_hi_e[axis]);
+            if !in_box(dec, eta[axis], lo, hi, lo_e, hi_e) {
+                return Err(amplitude(q, eta[axis], self.iv.eta[axis]));
+            }
+        }
+        Ok(())
+    }
+
+    /// The slope limits from sample i (values `s`) to sample i + 1 (values `t`).
+    fn slopes(
+        &self,
+        dec: &mut Decider,
+        i: usize,
+        s: &SlipDisturbance,
+        t: &SlipDisturbance,
+    ) -> Result<(), AdmissibilityViolation> {
+        let (bounds, h) = (self.bounds, self.h);
+        let exact_diff = |a: f64, b: f64| match (exact_f64(a), exact_f64(b)) {
+            (Some(a), Some(b)) => Some(Rational::from(&b - &a)),
+            _ => None,
+        };
+        for (q, a, b, k) in [
+            (Quantity::SlipForward, s.v_t, t.v_t, 0),
+            (Quantity::SlipLateral, s.v_s, t.v_s, 1),
+            (Quantity::SlipAngular, s.w_s, t.w_s, 2),
+        ] {
+            let diff = Ends::point(b) - Ends::point(a);
+            let lim = self.sym_slope_e[k];
+            let ok = dec.within(diff, -lim, lim, || {
+                exact_diff(a, b)
+                    .is_some_and(|d| d.abs() <= Rational::from(&bounds.gamma[3 + k] * h))
+            });
+            if !ok {
+                return Err(violation(
+                    q,
+                    ViolationKind::Slope,
+                    i,
+                    b - a,
+                    self.sym_slope[k],
+                ));
+            }
+        }
+        for (q, a, b, k) in [
+            (Quantity::DisturbanceX, s.d_x, t.d_x, 0),
+            (Quantity::DisturbanceY, s.d_y, t.d_y, 1),
+            (Quantity::DisturbanceTheta, s.d_theta, t.d_theta, 2),
+        ] {
+            let diff = Ends::point(b) - Ends::point(a);
+            let ok = dec.within(diff, self.box_lo_e[k], self.box_hi_e[k], || {
+                exact_diff(a, b).is_some_and(|d| {
+                    let lo = Rational::from(&bounds.d_lower[3 + k] * h);
+                    let hi = Rational::from(&bounds.d_upper[3 + k] * h);
+                    lo <= d && d <= hi
+                })
+            });
+            if !ok {
+                return Err(violation(
+                    q,
+                    ViolationKind::Slope,
+                    i,
+                    b - a,
+                    self.box_allowed[k],
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 fn in_box(

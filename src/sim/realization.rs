@@ -114,6 +114,73 @@ pub struct Realization {
     pub noise_switch: u32,
 }
 
+/// (magnitude bound, rate bound) per channel v_t, v_s, w_s, d_x, d_y, d_θ, planned inside
+/// `bounds` with a 2 % safety margin (slip magnitudes at [`PLANNING_SPEED`]; box channels
+/// within the smaller side of their box, so both signs are admissible).
+fn planned_limits(bounds: &UncertaintyBounds) -> [(f64, f64); 6] {
+    let g = |i: usize| bounds.gamma(i).to_f64();
+    let lo = |i: usize| bounds.d_lower(i).to_f64();
+    let hi = |i: usize| bounds.d_upper(i).to_f64();
+    let m = 0.98;
+    let side = |i: usize| lo(i).abs().min(hi(i).abs());
+    [
+        (m * g(1) * PLANNING_SPEED, m * g(4)),
+        (m * g(2) * PLANNING_SPEED, m * g(5)),
+        (m * g(3), m * g(6)),
+        (m * side(1), m * side(4)),
+        (m * side(2), m * side(5)),
+        (m * side(3), m * side(6)),
+    ]
+}
+
+impl Channel {
+    /// A channel of `kind` with magnitude bound `mag`, drawn from `rng` (sign, phase, then the
+    /// family's parameters, in that order).
+    fn draw(kind: RealizationKind, rng: &mut SplitMix64, mag: f64) -> Channel {
+        let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+        let phase = rng.uniform(0.0, std::f64::consts::TAU);
+        match kind {
+            RealizationKind::Smooth => {
+                let total = mag * rng.uniform(0.3, 1.0);
+                let split = rng.unit();
+                Channel {
+                    centre: sign * total * split,
+                    amplitude: total * (1.0 - split),
+                    omega: rng.uniform(0.5, 12.0),
+                    phase,
+                    sat_gain: 0.0,
+                }
+            }
+            RealizationKind::BangBang => Channel {
+                centre: 0.0,
+                amplitude: mag,
+                omega: rng.uniform(0.5, 6.0),
+                phase,
+                sat_gain: 4.0,
+            },
+            RealizationKind::Adversarial => Channel {
+                centre: sign * mag,
+                amplitude: 0.0,
+                omega: 1.0,
+                phase: 0.0,
+                sat_gain: 0.0,
+            },
+        }
+    }
+
+    /// Enforces the rate bound `rate` with ramp `tr`: slows the shape down, then scales it.
+    fn limit_rate(&mut self, rate: f64, tr: f64) {
+        while self.rate_bound(tr) > rate && self.omega > 1e-3 {
+            self.omega *= 0.8;
+        }
+        if self.rate_bound(tr) > rate {
+            let scale = rate / self.rate_bound(tr);
+            self.centre *= scale;
+            self.amplitude *= scale;
+        }
+    }
+}
+
 /// Largest slip angle rate etc. are planned against this speed (m/s): slip bounds scale with
 /// |v|, and the reference speed stays in [√2, 1.75] after the initial transient.
 pub const PLANNING_SPEED: f64 = 0.7;
@@ -122,28 +189,6 @@ impl Realization {
     /// Draws a realization of `kind` from `seed`, planned inside `bounds`.
     pub fn draw(kind: RealizationKind, seed: u64, bounds: &UncertaintyBounds) -> Self {
         let mut rng = SplitMix64::new(seed ^ 0xA5A5_5A5A_0F0F_F0F0);
-        let g = |i: usize| bounds.gamma(i).to_f64();
-        let lo = |i: usize| bounds.d_lower(i).to_f64();
-        let hi = |i: usize| bounds.d_upper(i).to_f64();
-        // (magnitude bound, rate bound) per channel, with a 2% safety margin.
-        let m = 0.98;
-        let limits = [
-            (m * g(1) * PLANNING_SPEED, m * g(4)),
-            (m * g(2) * PLANNING_SPEED, m * g(5)),
-            (m * g(3), m * g(6)),
-            (
-                m * lo(1).abs().min(hi(1).abs()),
-                m * lo(4).abs().min(hi(4).abs()),
-            ),
-            (
-                m * lo(2).abs().min(hi(2).abs()),
-                m * lo(5).abs().min(hi(5).abs()),
-            ),
-            (
-                m * lo(3).abs().min(hi(3).abs()),
-                m * lo(6).abs().min(hi(6).abs()),
-            ),
-        ];
         let ramp = 1.0 + 2.0 * rng.unit();
         let mut channels = [Channel {
             centre: 0.0,
@@ -152,46 +197,9 @@ impl Realization {
             phase: 0.0,
             sat_gain: 0.0,
         }; 6];
-        for (ch, (mag, rate)) in channels.iter_mut().zip(limits) {
-            let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
-            let phase = rng.uniform(0.0, std::f64::consts::TAU);
-            *ch = match kind {
-                RealizationKind::Smooth => {
-                    let total = mag * rng.uniform(0.3, 1.0);
-                    let split = rng.unit();
-                    Channel {
-                        centre: sign * total * split,
-                        amplitude: total * (1.0 - split),
-                        omega: rng.uniform(0.5, 12.0),
-                        phase,
-                        sat_gain: 0.0,
-                    }
-                }
-                RealizationKind::BangBang => Channel {
-                    centre: 0.0,
-                    amplitude: mag,
-                    omega: rng.uniform(0.5, 6.0),
-                    phase,
-                    sat_gain: 4.0,
-                },
-                RealizationKind::Adversarial => Channel {
-                    centre: sign * mag,
-                    amplitude: 0.0,
-                    omega: 1.0,
-                    phase: 0.0,
-                    sat_gain: 0.0,
-                },
-            };
-            // Enforce the rate bound: slow the shape down, then lengthen the ramp if needed.
-            let tr = ramp;
-            while ch.rate_bound(tr) > rate && ch.omega > 1e-3 {
-                ch.omega *= 0.8;
-            }
-            if ch.rate_bound(tr) > rate {
-                let scale = rate / ch.rate_bound(tr);
-                ch.centre *= scale;
-                ch.amplitude *= scale;
-            }
+        for (ch, (mag, rate)) in channels.iter_mut().zip(planned_limits(bounds)) {
+            *ch = Channel::draw(kind, &mut rng, mag);
+            ch.limit_rate(rate, ramp);
         }
         let (noise_hold, noise_switch) = match kind {
             RealizationKind::Smooth => (1 + rng.below(200) as u32, 0),
