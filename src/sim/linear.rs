@@ -96,26 +96,47 @@ impl LinearPlant {
     }
 }
 
-/// How disturbance and noise evolve inside their boxes (all realizations are admissible by
-/// construction: every value is clamped into its box).
-#[derive(Clone, Debug, PartialEq)]
+/// How a disturbance, noise or input signal evolves inside its box (all realizations are
+/// admissible by construction: every value lies in the inward-rounded box).
+///
+/// Serialized in snake case, as the falsifier's witnesses store it: `{"random_hold":
+/// {"max_hold": h}}`, `{"bang_bang": {"high": a, "low": b}}`, `"upper"`, `"lower"`, `"zero"`.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum Pattern {
     /// Random values held for a random number of steps (1..=`max_hold`).
     RandomHold {
-        /// Longest hold, in steps.
+        /// Longest hold, in steps (≥ 1 for a valid pattern; 0 runs as 1).
         max_hold: u32,
     },
     /// Switch between the two bounds: upper for `high` steps, lower for `low` steps, repeated.
     BangBang {
         /// Steps at the upper bound.
         high: u32,
-        /// Steps at the lower bound.
+        /// Steps at the lower bound (`high + low ≥ 1` for a valid pattern; a period of 0 runs
+        /// as 1).
         low: u32,
     },
     /// Constant at the upper bound.
     Upper,
+    /// Constant at the lower bound (the values of `BangBang { high: 0, low: 1 }`).
+    Lower,
     /// Constant at zero (clamped into the box).
     Zero,
+}
+
+impl Pattern {
+    /// Whether the pattern is well formed: a hold of at least one step, a bang-bang period of
+    /// at least one step. [`BoxSignal`] runs any pattern; the falsifier rejects ill-formed ones
+    /// read from a witness as inadmissible.
+    pub fn is_valid(&self) -> bool {
+        match *self {
+            Pattern::RandomHold { max_hold } => max_hold >= 1,
+            Pattern::BangBang { high, low } => u64::from(high) + u64::from(low) >= 1,
+            Pattern::Upper | Pattern::Lower | Pattern::Zero => true,
+        }
+    }
 }
 
 /// A generator of values inside a box following a [`Pattern`].
@@ -169,7 +190,8 @@ impl BoxSignal {
                     self.value[i]
                 }
                 Pattern::BangBang { high, low } => {
-                    let period = u64::from(high + low).max(1);
+                    // The sum in u64: two u32 step counts cannot overflow it.
+                    let period = (u64::from(*high) + u64::from(*low)).max(1);
                     if k % period < u64::from(*high) {
                         hi
                     } else {
@@ -177,6 +199,7 @@ impl BoxSignal {
                     }
                 }
                 Pattern::Upper => hi,
+                Pattern::Lower => lo,
                 Pattern::Zero => 0.0f64.clamp(lo, hi),
             };
         }
