@@ -20,7 +20,8 @@ use crate::reference::Reference;
 use crate::robot::{
     b_apply, check_admissible, flat_velocity, flat_velocity_values, intersect_with_velocity,
     lumped_nearest, lumped_uncertainty, paper_heading_speed, rhs_values, rk4_step, step_hull,
-    update, CutOutcome, HeadingSpeed, SlipDisturbance, UncertaintyBounds, V_MIN,
+    update, AdmissibilityViolation, CutOutcome, HeadingSpeed, SlipDisturbance, UncertaintyBounds,
+    V_MIN,
 };
 use crate::verdict::Verdict;
 
@@ -220,6 +221,10 @@ pub struct RunSummary {
     pub inconsistent: usize,
     /// The realization's admissibility verdict: `None` = admissible, `Some(reason)` otherwise.
     pub inadmissible: Option<String>,
+    /// The refutation behind `inadmissible` when a sample violates (22)–(25) or the noise
+    /// bounds (`None` for any other reason), typed for the falsifier; not serialized.
+    #[serde(skip)]
+    pub violation: Option<AdmissibilityViolation>,
     /// The arithmetic of the observer and Δ bounds; only [`Arithmetic::Outward`] envelopes are
     /// enclosures, so a `Nearest` run certifies nothing whatever its mode.
     pub arithmetic: Arithmetic,
@@ -467,8 +472,8 @@ fn flat_ref(reference: &Reference, t: f64, tf: f64) -> FlatReference {
 }
 
 /// The admissibility verdict of the samples from `checked − 1` on (the overlap carries the
-/// slope limit between windows): `None` if admissible, else the reason, with sample indices of
-/// the whole run.
+/// slope limit between windows): `None` if admissible, else the reason (and the typed
+/// violation when there is one), with sample indices of the whole run.
 fn check_window(
     slips: &[SlipDisturbance],
     speeds: &[f64],
@@ -476,18 +481,18 @@ fn check_window(
     checked: usize,
     bounds: &UncertaintyBounds,
     h: &Rational,
-) -> Option<String> {
+) -> (Option<String>, Option<AdmissibilityViolation>) {
     let a = checked.saturating_sub(1);
     match check_admissible(bounds, &slips[a..], &speeds[a..], &etas[a..], h) {
-        Ok(Verdict::Certified(_)) => None,
+        Ok(Verdict::Certified(_)) => (None, None),
         Ok(Verdict::Refuted(mut v)) => {
             v.index += a;
-            Some(v.to_string())
+            (Some(v.to_string()), Some(v))
         }
         Ok(Verdict::Inconclusive { reason }) => {
-            Some(format!("admissibility not decided: {reason}"))
+            (Some(format!("admissibility not decided: {reason}")), None)
         }
-        Err(e) => Some(e.to_string()),
+        Err(e) => (Some(e.to_string()), None),
     }
 }
 
@@ -646,6 +651,7 @@ pub fn run_with(
         saturations: 0,
         inconsistent: 0,
         inadmissible: None,
+        violation: None,
         arithmetic: opts.arithmetic,
         stopped_at: None,
     };
@@ -707,7 +713,8 @@ pub fn run_with(
         etas.push(eta);
         samples = k + 1;
         if sum.inadmissible.is_none() && (samples - checked >= ADMISSIBILITY_WINDOW || k == steps) {
-            sum.inadmissible = check_window(&slips, &speeds, &etas, checked, bounds, &s.h);
+            (sum.inadmissible, sum.violation) =
+                check_window(&slips, &speeds, &etas, checked, bounds, &s.h);
             checked = samples;
             if sum.inadmissible.is_some() && opts.stop_when_inadmissible {
                 sum.stopped_at = Some(t);
