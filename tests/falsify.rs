@@ -2,12 +2,15 @@
 //! campaigns, determinism across thread counts, shard merging, admissibility.
 
 use gtrack::falsify::{
-    evaluate, merge, replay, run_campaign, CampaignConfig, CampaignResult, Candidate, Class,
-    LtiRealization, MergeError, PatternSpec, Shard, SignalSpec, Strategy, Witness,
+    evaluate, merge, replay, replay_robot, run_campaign, CampaignConfig, CampaignResult, Candidate,
+    Class, FalsifyError, LtiRealization, MergeError, Shard, SignalSpec, Strategy, TargetKind,
+    Witness,
 };
 use gtrack::observer::ObserverSpec;
 use gtrack::reference::{design, DesignOptions, ReferenceSpec};
-use gtrack::sim::{ControllerKind, Mode, Realization, RealizationKind, Scenario};
+use gtrack::sim::{
+    BoxSignal, ControllerKind, Mode, Pattern, Realization, RealizationKind, Scenario,
+};
 use proptest::prelude::*;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -51,20 +54,26 @@ fn json_without_timing(r: &CampaignResult) -> String {
 
 /// Counts are consistent whatever the campaign found.
 fn check_counts(r: &CampaignResult) {
-    assert!(r.complete);
-    assert_eq!(r.runs, r.planned);
-    assert_eq!(r.runs, r.admissible + r.inadmissible + r.failed);
-    assert_eq!(r.inadmissible, r.inadmissible_reasons.values().sum::<u64>());
-    assert_eq!(r.failed, r.failures.values().sum::<u64>());
-    assert!(r.escapes <= r.admissible);
-    assert!(r.escapes <= r.sigma_escapes + r.theta_v_escapes);
-    assert!(r.witnesses.len() as u64 == r.escapes.min(20));
-    assert!(r.witnesses.iter().all(|w| w.escape));
+    assert!(r.tally.complete);
+    assert_eq!(r.tally.runs, r.tally.planned);
+    assert_eq!(
+        r.tally.runs,
+        r.tally.admissible + r.tally.inadmissible + r.tally.failed
+    );
+    assert_eq!(
+        r.tally.inadmissible,
+        r.tally.inadmissible_reasons.values().sum::<u64>()
+    );
+    assert_eq!(r.tally.failed, r.tally.failures.values().sum::<u64>());
+    assert!(r.tally.escapes <= r.tally.admissible);
+    assert!(r.tally.escapes <= r.tally.sigma_escapes + r.tally.theta_v_escapes);
+    assert!(r.tally.witnesses.len() as u64 == r.tally.escapes.min(20));
+    assert!(r.tally.witnesses.iter().all(|w| w.escape));
     // Witnesses are sorted by margin, and none is below the worst margin.
-    for p in r.witnesses.windows(2) {
+    for p in r.tally.witnesses.windows(2) {
         assert!(p[0].margin <= p[1].margin);
     }
-    if let (Some(wm), Some(first)) = (r.worst_margin, r.witnesses.first()) {
+    if let (Some(wm), Some(first)) = (r.tally.worst_margin, r.tally.witnesses.first()) {
         assert!(wm <= first.margin);
     }
 }
@@ -75,18 +84,21 @@ fn lti_paper_mode_finds_the_e2_escape_and_its_witness_replays() {
     check_counts(&r);
     println!(
         "LTI paper: {} runs, {} escapes, worst margin {:?}",
-        r.runs, r.escapes, r.worst_margin
+        r.tally.runs, r.tally.escapes, r.tally.worst_margin
     );
-    assert_eq!(r.admissible, r.runs, "LTI realizations are admissible");
-    assert!(r.sigma_escapes > 0, "{r:#?}");
-    assert!(r.worst_margin.unwrap() < -0.01);
+    assert_eq!(
+        r.tally.admissible, r.tally.runs,
+        "LTI realizations are admissible"
+    );
+    assert!(r.tally.sigma_escapes > 0, "{r:#?}");
+    assert!(r.tally.worst_margin.unwrap() < -0.01);
     // The worst witness, through JSON, replays bit for bit.
-    let w = Witness::from_json(&r.witnesses[0].to_json()).unwrap();
-    assert_eq!(w, r.witnesses[0]);
+    let w = Witness::from_json(&r.tally.witnesses[0].to_json()).unwrap();
+    assert_eq!(w, r.tally.witnesses[0]);
     let rep = replay(&w).unwrap();
     assert!(rep.reproduced && rep.escape, "{rep:?}");
     assert_eq!(rep.margin.to_bits(), w.margin.to_bits());
-    assert_eq!(rep.margin, r.worst_margin.unwrap());
+    assert_eq!(rep.margin, r.tally.worst_margin.unwrap());
     // The same realization against the certified observer is contained.
     let mut sound = w.clone();
     sound.mode = Mode::Certified;
@@ -108,13 +120,13 @@ fn lti_certified_mode_has_no_escape() {
     check_counts(&r);
     println!(
         "LTI certified: {} runs, worst margin {:?}, search {:?}",
-        r.runs, r.worst_margin, r.search
+        r.tally.runs, r.tally.worst_margin, r.tally.search
     );
-    assert_eq!(r.runs, 240);
-    assert_eq!(r.admissible, 240);
-    assert_eq!(r.escapes, 0, "{:#?}", r.witnesses);
-    assert!(r.worst_margin.unwrap() >= 0.0);
-    assert!(r.search.chains > 0 && r.search.moves > 0);
+    assert_eq!(r.tally.runs, 240);
+    assert_eq!(r.tally.admissible, 240);
+    assert_eq!(r.tally.escapes, 0, "{:#?}", r.tally.witnesses);
+    assert!(r.tally.worst_margin.unwrap() >= 0.0);
+    assert!(r.tally.search.chains > 0 && r.tally.search.moves > 0);
     assert_eq!(r.exit_code(), 0);
 }
 
@@ -124,11 +136,11 @@ fn robot_certified_small_campaign_has_no_escape() {
     check_counts(&r);
     println!(
         "robot sim 1 certified: {} runs, {} admissible, reasons {:?}, worst {:?}",
-        r.runs, r.admissible, r.inadmissible_reasons, r.worst_margin
+        r.tally.runs, r.tally.admissible, r.tally.inadmissible_reasons, r.tally.worst_margin
     );
-    assert!(r.admissible >= 10, "{r:#?}");
-    assert_eq!(r.escapes, 0, "{:#?}", r.witnesses);
-    assert!(r.worst_margin.unwrap() >= 0.0);
+    assert!(r.tally.admissible >= 10, "{r:#?}");
+    assert_eq!(r.tally.escapes, 0, "{:#?}", r.tally.witnesses);
+    assert!(r.tally.worst_margin.unwrap() >= 0.0);
 }
 
 /// Erratum E2 alone in the robot loop (`paper-noise`): the same campaign as the certified one
@@ -140,9 +152,12 @@ fn robot_paper_noise_mode_shrinks_the_margin() {
     let cert = go(&robot(1, Mode::Certified, 40, 3));
     let pn = go(&robot(1, Mode::PaperNoise, 40, 3));
     check_counts(&pn);
-    let (wc, wp) = (cert.worst_margin.unwrap(), pn.worst_margin.unwrap());
+    let (wc, wp) = (
+        cert.tally.worst_margin.unwrap(),
+        pn.tally.worst_margin.unwrap(),
+    );
     println!("robot sim 1: worst margin certified {wc:.4}, paper-noise {wp:.4}");
-    assert!(pn.admissible >= 10, "{pn:#?}");
+    assert!(pn.tally.admissible >= 10, "{pn:#?}");
     assert!(wp < wc - 0.1, "paper-noise {wp} vs certified {wc}");
 }
 
@@ -152,11 +167,15 @@ fn robot_paper_mode_escapes_through_theta_v_and_replays() {
     check_counts(&r);
     println!(
         "robot sim 1 paper: {} runs, {} admissible, {} θ/v escapes, {} σ escapes, worst {:?}",
-        r.runs, r.admissible, r.theta_v_escapes, r.sigma_escapes, r.worst_margin
+        r.tally.runs,
+        r.tally.admissible,
+        r.tally.theta_v_escapes,
+        r.tally.sigma_escapes,
+        r.tally.worst_margin
     );
-    assert!(r.theta_v_escapes > 0, "{r:#?}");
+    assert!(r.tally.theta_v_escapes > 0, "{r:#?}");
     assert_eq!(r.exit_code(), 1);
-    let w = Witness::from_json(&r.witnesses[0].to_json()).unwrap();
+    let w = Witness::from_json(&r.tally.witnesses[0].to_json()).unwrap();
     assert!(w.theta_v_violations > 0);
     let rep = replay(&w).unwrap();
     assert!(rep.reproduced && rep.escape, "{rep:?}");
@@ -214,7 +233,7 @@ fn merged_shards_equal_the_unsharded_campaign() {
     );
     let whole = go(&cfg);
     assert!(
-        whole.escapes > 20,
+        whole.tally.escapes > 20,
         "needs enough escapes to test the witness cap"
     );
     let shards: Vec<CampaignResult> = (0..3)
@@ -223,8 +242,11 @@ fn merged_shards_equal_the_unsharded_campaign() {
             go(&cfg)
         })
         .collect();
-    assert_eq!(shards.iter().map(|s| s.runs).sum::<u64>(), whole.runs);
-    assert!(shards.iter().all(|s| s.runs < whole.runs));
+    assert_eq!(
+        shards.iter().map(|s| s.tally.runs).sum::<u64>(),
+        whole.tally.runs
+    );
+    assert!(shards.iter().all(|s| s.tally.runs < whole.tally.runs));
     // Merge through JSON, in a shuffled order.
     let read: Vec<CampaignResult> = [2, 0, 1]
         .iter()
@@ -319,7 +341,13 @@ fn inadmissible_candidates_never_count_as_escapes() {
     );
     assert!(full.inadmissible.as_deref().unwrap().starts_with("d_x "));
     // The falsifier stops such a run as soon as it is known to be inadmissible; it never counts.
-    assert!(bad.inadmissible.as_deref().unwrap().starts_with("d_x "));
+    let reason = bad.inadmissible.as_ref().unwrap();
+    assert!(reason.to_string().starts_with("d_x "), "{reason}");
+    // Its histogram key is the quantity and kind, the head of the message.
+    assert!(reason.key().starts_with("d_x "), "{}", reason.key());
+    assert!(reason
+        .to_string()
+        .starts_with(&format!("{} at sample ", reason.key())));
     assert_eq!(bad.classify(1e-9), Class::Inadmissible);
     // The same through a witness replay.
     let w = Witness {
@@ -334,18 +362,18 @@ fn inadmissible_candidates_never_count_as_escapes() {
     let mut cand = LtiRealization {
         sigma0: vec![1.0, 2.0],
         disturbance: SignalSpec {
-            pattern: PatternSpec::Upper,
+            pattern: Pattern::Upper,
             seed: 0,
         },
         noise: SignalSpec {
-            pattern: PatternSpec::BangBang {
+            pattern: Pattern::BangBang {
                 high: 978,
                 low: 289,
             },
             seed: 0,
         },
         input: SignalSpec {
-            pattern: PatternSpec::Zero,
+            pattern: Pattern::Zero,
             seed: 0,
         },
     };
@@ -354,6 +382,153 @@ fn inadmissible_candidates_never_count_as_escapes() {
     cand.sigma0[1] = 4.2 + 1e-9;
     let outside = evaluate(&lcfg, &Candidate::Lti(cand)).unwrap();
     assert_eq!(outside.classify(1e-9), Class::Inadmissible, "{outside:?}");
+}
+
+/// An LTI candidate whose paper-mode run escapes (the E2 noise pattern).
+fn lti_candidate() -> LtiRealization {
+    LtiRealization {
+        sigma0: vec![1.0, 2.0],
+        disturbance: SignalSpec {
+            pattern: Pattern::Upper,
+            seed: 0,
+        },
+        noise: SignalSpec {
+            pattern: Pattern::BangBang {
+                high: 978,
+                low: 289,
+            },
+            seed: 0,
+        },
+        input: SignalSpec {
+            pattern: Pattern::Zero,
+            seed: 0,
+        },
+    }
+}
+
+/// Witnesses spell patterns as they always have (snake case; `lower` a variant of its own), and
+/// `Lower` produces the values of `BangBang { high: 0, low: 1 }`, which it stood for before.
+#[test]
+fn patterns_keep_their_json_spelling_and_values() {
+    let cases = [
+        (
+            Pattern::RandomHold { max_hold: 7 },
+            r#"{"random_hold":{"max_hold":7}}"#,
+        ),
+        (
+            Pattern::BangBang {
+                high: 1515,
+                low: 1514,
+            },
+            r#"{"bang_bang":{"high":1515,"low":1514}}"#,
+        ),
+        (Pattern::Upper, r#""upper""#),
+        (Pattern::Lower, r#""lower""#),
+        (Pattern::Zero, r#""zero""#),
+    ];
+    for (p, text) in cases {
+        assert_eq!(serde_json::to_string(&p).unwrap(), text);
+        assert_eq!(serde_json::from_str::<Pattern>(text).unwrap(), p);
+    }
+    let b = spec().noise;
+    let mut lower = BoxSignal::new(&b, Pattern::Lower, 3);
+    let mut bang = BoxSignal::new(&b, Pattern::BangBang { high: 0, low: 1 }, 3);
+    let mut upper = BoxSignal::new(&b, Pattern::Upper, 3);
+    for _ in 0..50 {
+        let l = lower.advance().to_vec();
+        assert_eq!(l, bang.advance());
+        assert!(l[0] < upper.advance()[0]);
+    }
+}
+
+/// A candidate of the other kind than its target is a typed error where it comes in, never a
+/// run.
+#[test]
+fn a_candidate_of_the_other_kind_is_rejected_at_the_door() {
+    let lcfg = lti(Mode::Paper, 1, 0, Strategy::MonteCarlo);
+    let w = witness_template(&lcfg);
+    let wrong = |e| {
+        matches!(
+            e,
+            Err(FalsifyError::WrongTarget {
+                expected: TargetKind::Lti,
+                found: TargetKind::Robot,
+            })
+        )
+    };
+    assert!(wrong(replay(&w).map(|_| ())));
+    assert!(wrong(evaluate(&lcfg, &w.candidate).map(|_| ())));
+    assert!(matches!(
+        replay_robot(&w, &mut Vec::new()),
+        Err(FalsifyError::NotRobot)
+    ));
+    let rcfg = robot(1, Mode::Paper, 1, 0);
+    assert!(matches!(
+        evaluate(&rcfg, &Candidate::Lti(lti_candidate())),
+        Err(FalsifyError::WrongTarget {
+            expected: TargetKind::Robot,
+            found: TargetKind::Lti,
+        })
+    ));
+}
+
+/// Ill-formed LTI candidates (as an edited witness may hold) are inadmissible, each under its
+/// own histogram key.
+#[test]
+fn ill_formed_lti_candidates_are_inadmissible_with_their_key() {
+    let lcfg = lti(Mode::Paper, 1, 0, Strategy::MonteCarlo);
+    let key = |c: LtiRealization| {
+        let out = evaluate(&lcfg, &Candidate::Lti(c)).unwrap();
+        assert_eq!(out.classify(1e-9), Class::Inadmissible, "{out:?}");
+        out.inadmissible.unwrap().key()
+    };
+    let mut c = lti_candidate();
+    c.noise.pattern = Pattern::RandomHold { max_hold: 0 };
+    assert_eq!(key(c), "noise pattern invalid");
+    let mut c = lti_candidate();
+    c.input.pattern = Pattern::BangBang { high: 0, low: 0 };
+    assert_eq!(key(c), "input pattern invalid");
+    let mut c = lti_candidate();
+    c.sigma0.push(0.0);
+    assert_eq!(key(c), "sigma0 has 3 entries, n = 2");
+    let mut c = lti_candidate();
+    c.sigma0[0] = f64::NAN;
+    assert_eq!(key(c), "σ(0) outside the initial box");
+}
+
+/// The result's JSON lists the tally's fields between `shard` and `timing`, in this order.
+#[test]
+fn result_json_lists_its_fields_in_order() {
+    let json = go(&lti(Mode::Paper, 4, 3, Strategy::MonteCarlo)).to_json();
+    let top: Vec<&str> = json
+        .lines()
+        .filter_map(|l| l.strip_prefix("  \""))
+        .filter_map(|l| l.split('"').next())
+        .collect();
+    assert_eq!(
+        top,
+        [
+            "format",
+            "config",
+            "shard",
+            "complete",
+            "planned",
+            "runs",
+            "admissible",
+            "inadmissible",
+            "inadmissible_reasons",
+            "failed",
+            "failures",
+            "escapes",
+            "sigma_escapes",
+            "theta_v_escapes",
+            "worst_margin",
+            "worst",
+            "witnesses",
+            "search",
+            "timing",
+        ]
+    );
 }
 
 fn witness_template(cfg: &CampaignConfig) -> Witness {
@@ -378,8 +553,8 @@ fn stop_flag_and_progress() {
     let cfg = lti(Mode::Paper, 50, 10, Strategy::MonteCarlo);
     let stop = AtomicBool::new(true);
     let r = run_campaign(&cfg, |_| {}, &stop).unwrap();
-    assert!(!r.complete);
-    assert_eq!((r.runs, r.planned), (0, 50));
+    assert!(!r.tally.complete);
+    assert_eq!((r.tally.runs, r.tally.planned), (0, 50));
     // Stopped from the progress callback after some runs (Ctrl-C mid-campaign).
     let stop = AtomicBool::new(false);
     let calls = AtomicU64::new(0);
@@ -397,8 +572,8 @@ fn stop_flag_and_progress() {
         )
         .unwrap()
     });
-    assert!(!r.complete);
-    assert!(r.runs >= 10 && r.runs < 50, "{}", r.runs);
+    assert!(!r.tally.complete);
+    assert!(r.tally.runs >= 10 && r.tally.runs < 50, "{}", r.tally.runs);
     assert!(calls.load(Ordering::Relaxed) >= 10);
     // Complete campaigns report the full count at the end.
     let last = AtomicU64::new(0);
@@ -408,7 +583,7 @@ fn stop_flag_and_progress() {
         &AtomicBool::new(false),
     )
     .unwrap();
-    assert!(r.complete);
+    assert!(r.tally.complete);
     assert_eq!(last.load(Ordering::Relaxed), 50);
 }
 

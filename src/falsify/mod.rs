@@ -19,23 +19,28 @@
 //! search (random restarts, then local moves over the realization parameters, a move accepted
 //! only when the new realization is admissible and does not increase the worst σ margin).
 
+mod campaign;
 mod float;
-pub mod target;
-pub mod witness;
+mod lti;
+mod robot;
+mod tally;
+mod target;
+mod witness;
 
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::path::Path;
 use std::str::FromStr;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Mutex;
-use std::time::Instant;
-
-use rayon::prelude::*;
+use std::sync::atomic::AtomicBool;
 
 use crate::observer::ObserverSpec;
-use crate::sim::{ControllerKind, Mode, SplitMix64};
-use target::Prepared;
-pub use target::{Candidate, Class, LtiRealization, Outcome, PatternSpec, SignalSpec};
+use crate::sim::{ControllerKind, Mode};
+use lti::LtiTarget;
+use robot::RobotTarget;
+use target::{CampaignTarget, Evaluation, RunSettings};
+
+pub use lti::{LtiRealization, SignalSpec};
+pub use tally::Tally;
+pub use target::{Candidate, Class, Inadmissible, Outcome, Signal, TargetKind};
 pub use witness::{replay, replay_robot, Replay, Witness};
 
 /// Format tag of results and witnesses.
@@ -95,12 +100,23 @@ pub enum FalsifyError {
     /// A JSON document did not parse.
     #[error("JSON: {0}")]
     Json(String),
-    /// A witness's candidate does not fit its target.
-    #[error("{0}")]
-    WrongTarget(String),
+    /// A witness's candidate is of another kind than its target (checked when the witness is
+    /// replayed, before anything runs).
+    #[error("the witness's candidate is a {found} realization, its target needs a {expected} one")]
+    WrongTarget {
+        /// The target's kind.
+        expected: TargetKind,
+        /// The candidate's kind.
+        found: TargetKind,
+    },
+    /// A robot log was asked of a witness whose target is not the robot.
+    #[error("not a robot witness (an LTI witness has no robot log)")]
+    NotRobot,
 }
 
-/// What a campaign attacks.
+/// What a campaign attacks. Each kind is prepared once into a target of the campaign loop (the
+/// loop is generic over it; this enum is matched only where a campaign or a single run
+/// starts).
 #[derive(Clone, Debug)]
 #[non_exhaustive]
 pub enum Target {
@@ -116,6 +132,33 @@ pub enum Target {
         /// Horizon in sample periods.
         steps: usize,
     },
+}
+
+impl Target {
+    /// The target as recorded in results and witnesses.
+    pub fn summary(&self) -> TargetSummary {
+        match self {
+            Target::Robot { sim } => TargetSummary::Robot { sim: *sim },
+            Target::Lti { spec, steps } => TargetSummary::Lti {
+                spec: crate::observer::spec::to_toml(spec),
+                steps: *steps,
+            },
+        }
+    }
+
+    /// The target a result or witness records (an LTI spec's text is parsed again).
+    pub fn from_summary(s: &TargetSummary) -> Result<Self, FalsifyError> {
+        Ok(match s {
+            TargetSummary::Robot { sim } => Target::Robot { sim: *sim },
+            TargetSummary::Lti { spec, steps } => Target::Lti {
+                spec: Box::new(
+                    ObserverSpec::from_toml(spec, Path::new("<witness>"))
+                        .map_err(|e| FalsifyError::Spec(e.to_string()))?,
+                ),
+                steps: *steps,
+            },
+        })
+    }
 }
 
 /// A shard `index/count` of a campaign: the tasks whose index is ≡ `index` (mod `count`).
@@ -272,18 +315,21 @@ impl CampaignConfig {
     /// The serializable description (everything but the shard).
     pub fn summary(&self) -> ConfigSummary {
         ConfigSummary {
-            target: match &self.target {
-                Target::Robot { sim } => TargetSummary::Robot { sim: *sim },
-                Target::Lti { spec, steps } => TargetSummary::Lti {
-                    spec: crate::observer::spec::to_toml(spec),
-                    steps: *steps,
-                },
-            },
+            target: self.target.summary(),
             mode: self.mode,
             controller: self.controller,
             runs: self.runs,
             seed: self.seed,
             strategy: self.strategy,
+            tolerance: self.tolerance,
+        }
+    }
+
+    /// What each run of the campaign needs besides its candidate.
+    fn settings(&self) -> RunSettings {
+        RunSettings {
+            mode: self.mode,
+            controller: self.controller,
             tolerance: self.tolerance,
         }
     }
@@ -364,7 +410,23 @@ pub struct Timing {
     pub threads: u64,
 }
 
-/// The result of a campaign or of a merge of shards (JSON via serde).
+impl Timing {
+    /// The figures of `runs` runs in `wall_seconds` on `threads` threads.
+    fn new(runs: u64, wall_seconds: f64, threads: u64) -> Self {
+        Timing {
+            wall_seconds,
+            runs_per_second: if wall_seconds > 0.0 {
+                runs as f64 / wall_seconds
+            } else {
+                0.0
+            },
+            threads,
+        }
+    }
+}
+
+/// The result of a campaign or of a merge of shards (JSON via serde; the tally's fields stand
+/// between `shard` and `timing`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CampaignResult {
     /// Format tag (`gtrack-falsify/1`).
@@ -373,38 +435,9 @@ pub struct CampaignResult {
     pub config: ConfigSummary,
     /// The shard (0/1 for a whole or merged campaign).
     pub shard: Shard,
-    /// Every planned run of the shard was done (false after a stop, e.g. Ctrl-C).
-    pub complete: bool,
-    /// Runs planned in this shard.
-    pub planned: u64,
-    /// Runs done.
-    pub runs: u64,
-    /// Admissible runs (the only ones that count).
-    pub admissible: u64,
-    /// Inadmissible runs.
-    pub inadmissible: u64,
-    /// Inadmissible runs by reason (`quantity value`, `quantity change to the next sample`,
-    /// `σ(0) outside the initial box`, …).
-    pub inadmissible_reasons: BTreeMap<String, u64>,
-    /// Runs that failed (observer error), neither admissible nor escapes.
-    pub failed: u64,
-    /// Failures by reason.
-    pub failures: BTreeMap<String, u64>,
-    /// Admissible runs that escaped (σ or θ/v).
-    pub escapes: u64,
-    /// Admissible runs whose σ margin is below −tolerance.
-    pub sigma_escapes: u64,
-    /// Admissible runs where θ or v left its enclosure.
-    pub theta_v_escapes: u64,
-    /// Smallest σ margin over the admissible runs (`None` if there were none).
-    #[serde(with = "float::option")]
-    pub worst_margin: Option<f64>,
-    /// The admissible run with the smallest margin (ties: smallest index).
-    pub worst: Option<Witness>,
-    /// Escapes with the smallest margins (ties: smallest index), at most [`MAX_WITNESSES`].
-    pub witnesses: Vec<Witness>,
-    /// Adversarial search counters.
-    pub search: SearchStats,
+    /// Counts, histograms, the worst run and the witnesses.
+    #[serde(flatten)]
+    pub tally: Tally,
     /// Wall-clock figures.
     pub timing: Timing,
 }
@@ -412,7 +445,7 @@ pub struct CampaignResult {
 impl CampaignResult {
     /// `true` when an escape was found.
     pub fn has_escape(&self) -> bool {
-        self.escapes > 0
+        self.tally.escapes > 0
     }
 
     /// The CLI exit code: 0 no escape, 1 escape found (bad input, 2, is the CLI's).
@@ -422,7 +455,10 @@ impl CampaignResult {
 
     /// Pretty JSON.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+        serde_json::to_string_pretty(self)
+            // serde_json fails only on a map with non-string keys or a failing `Serialize`
+            // impl; the histograms have string keys and margins are encoded by `float`.
+            .expect("a campaign result always serializes to JSON")
     }
 
     /// Reads a result.
@@ -455,327 +491,31 @@ pub struct Progress {
     pub runs_per_s: f64,
 }
 
-/// Order of runs: smaller margin first, then smaller index (a total order).
-fn rank(margin: f64, run: u64) -> (TotalF64, u64) {
-    (TotalF64(margin), run)
-}
-
-#[derive(Clone, Copy, PartialEq)]
-struct TotalF64(f64);
-impl Eq for TotalF64 {}
-impl PartialOrd for TotalF64 {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for TotalF64 {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&o.0)
-    }
-}
-
-/// The order-independent reduction of runs.
-#[derive(Clone, Debug, Default)]
-struct Tally {
-    complete: bool,
-    planned: u64,
-    runs: u64,
-    admissible: u64,
-    inadmissible: u64,
-    inadmissible_reasons: BTreeMap<String, u64>,
-    failed: u64,
-    failures: BTreeMap<String, u64>,
-    escapes: u64,
-    sigma_escapes: u64,
-    theta_v_escapes: u64,
-    worst: Option<Witness>,
-    witnesses: Vec<Witness>,
-    search: SearchStats,
-}
-
-/// Histogram key of a reason: the quantity and kind, without the sample index and values.
-fn reason_key(reason: &str) -> String {
-    if let Some((head, _)) = reason.split_once(" at sample ") {
-        head.to_owned()
-    } else if let Some((head, _)) = reason.split_once(": ") {
-        head.to_owned()
-    } else {
-        reason.to_owned()
-    }
-}
-
-impl Tally {
-    fn empty() -> Self {
-        Tally {
-            complete: true,
-            ..Tally::default()
-        }
-    }
-
-    fn record(&mut self, cfg: &ConfigSummary, run: u64, cand: &Candidate, out: &Outcome) -> Class {
-        self.runs += 1;
-        let class = out.classify(cfg.tolerance);
-        match class {
-            Class::Failed => {
-                self.failed += 1;
-                let key = reason_key(out.failure.as_deref().unwrap_or(""));
-                *self.failures.entry(key).or_default() += 1;
-            }
-            Class::Inadmissible => {
-                self.inadmissible += 1;
-                let key = reason_key(out.inadmissible.as_deref().unwrap_or(""));
-                *self.inadmissible_reasons.entry(key).or_default() += 1;
-            }
-            Class::Contained | Class::Escape => {
-                self.admissible += 1;
-                let better = self
-                    .worst
-                    .as_ref()
-                    .is_none_or(|w| rank(out.margin, run) < rank(w.margin, w.run));
-                if better {
-                    self.worst = Some(Witness::new(cfg, run, cand, out));
-                }
-                if class == Class::Escape {
-                    self.escapes += 1;
-                    self.sigma_escapes += u64::from(out.sigma_escape(cfg.tolerance));
-                    self.theta_v_escapes += u64::from(out.theta_v_violations > 0);
-                    let w = Witness::new(cfg, run, cand, out);
-                    self.push_witness(w);
-                }
-            }
-        }
-        class
-    }
-
-    fn push_witness(&mut self, w: Witness) {
-        let key = rank(w.margin, w.run);
-        if self.witnesses.len() >= MAX_WITNESSES
-            && self
-                .witnesses
-                .last()
-                .is_some_and(|l| rank(l.margin, l.run) <= key)
-        {
-            return;
-        }
-        let pos = self
-            .witnesses
-            .partition_point(|x| rank(x.margin, x.run) < key);
-        self.witnesses.insert(pos, w);
-        self.witnesses.truncate(MAX_WITNESSES);
-    }
-
-    fn absorb(&mut self, o: Tally) {
-        self.complete &= o.complete;
-        self.planned += o.planned;
-        self.runs += o.runs;
-        self.admissible += o.admissible;
-        self.inadmissible += o.inadmissible;
-        self.failed += o.failed;
-        self.escapes += o.escapes;
-        self.sigma_escapes += o.sigma_escapes;
-        self.theta_v_escapes += o.theta_v_escapes;
-        for (k, v) in o.inadmissible_reasons {
-            *self.inadmissible_reasons.entry(k).or_default() += v;
-        }
-        for (k, v) in o.failures {
-            *self.failures.entry(k).or_default() += v;
-        }
-        self.search.add(&o.search);
-        if let Some(w) = o.worst {
-            let better = self
-                .worst
-                .as_ref()
-                .is_none_or(|x| rank(w.margin, w.run) < rank(x.margin, x.run));
-            if better {
-                self.worst = Some(w);
-            }
-        }
-        for w in o.witnesses {
-            self.push_witness(w);
-        }
-    }
-
-    fn into_result(self, config: ConfigSummary, shard: Shard, timing: Timing) -> CampaignResult {
-        CampaignResult {
-            format: FORMAT.into(),
-            config,
-            shard,
-            complete: self.complete,
-            planned: self.planned,
-            runs: self.runs,
-            admissible: self.admissible,
-            inadmissible: self.inadmissible,
-            inadmissible_reasons: self.inadmissible_reasons,
-            failed: self.failed,
-            failures: self.failures,
-            escapes: self.escapes,
-            sigma_escapes: self.sigma_escapes,
-            theta_v_escapes: self.theta_v_escapes,
-            worst_margin: self.worst.as_ref().map(|w| w.margin),
-            worst: self.worst,
-            witnesses: self.witnesses,
-            search: self.search,
-            timing,
-        }
-    }
-
-    fn from_result(r: &CampaignResult) -> Self {
-        Tally {
-            complete: r.complete,
-            planned: r.planned,
-            runs: r.runs,
-            admissible: r.admissible,
-            inadmissible: r.inadmissible,
-            inadmissible_reasons: r.inadmissible_reasons.clone(),
-            failed: r.failed,
-            failures: r.failures.clone(),
-            escapes: r.escapes,
-            sigma_escapes: r.sigma_escapes,
-            theta_v_escapes: r.theta_v_escapes,
-            worst: r.worst.clone(),
-            witnesses: r.witnesses.clone(),
-            search: r.search,
-        }
-    }
-}
-
-/// The generator of run `run`: a function of (seed, run) only.
-fn run_rng(seed: u64, run: u64) -> SplitMix64 {
-    let base = SplitMix64::new(seed ^ 0x6A09_E667_F3BC_C908).next_u64();
-    let mut g = SplitMix64::new(base ^ run.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    g.next_u64();
-    g
-}
-
-/// Shared state of the progress reports.
-struct Live<'a, F> {
-    done: AtomicU64,
-    escapes: AtomicU64,
-    worst: Mutex<f64>,
-    total: u64,
-    every: u64,
-    start: Instant,
-    progress: &'a F,
-}
-
-impl<F: Fn(Progress) + Sync> Live<'_, F> {
-    fn note(&self, class: Class, margin: f64) {
-        if class == Class::Escape {
-            self.escapes.fetch_add(1, Ordering::Relaxed);
-        }
-        if matches!(class, Class::Escape | Class::Contained) {
-            if let Ok(mut w) = self.worst.lock() {
-                if margin < *w || margin.is_nan() {
-                    *w = margin;
-                }
-            }
-        }
-        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        if done % self.every == 0 || done == self.total {
-            self.report(done);
-        }
-    }
-
-    fn report(&self, done: u64) {
-        let secs = self.start.elapsed().as_secs_f64();
-        (self.progress)(Progress {
-            done,
-            total: self.total,
-            escapes: self.escapes.load(Ordering::Relaxed),
-            worst_margin: self.worst.lock().map(|w| *w).unwrap_or(f64::NAN),
-            runs_per_s: if secs > 0.0 { done as f64 / secs } else { 0.0 },
-        });
-    }
-}
-
-/// Runs one task (a Monte Carlo block or an adversarial chain) over runs `first..end`.
-#[allow(clippy::too_many_arguments)]
-fn task<F: Fn(Progress) + Sync>(
-    p: &Prepared,
-    cfg: &CampaignConfig,
-    summary: &ConfigSummary,
-    first: u64,
-    end: u64,
-    chain: Option<u32>,
-    stop: &AtomicBool,
-    live: &Live<'_, F>,
-) -> Tally {
-    let mut t = Tally::empty();
-    t.planned = end - first;
-    let eval = |c: &Candidate| p.evaluate(c, cfg.mode, cfg.controller, cfg.tolerance);
-    let Some(restarts) = chain else {
-        for run in first..end {
-            if stop.load(Ordering::Relaxed) {
-                t.complete = false;
-                break;
-            }
-            let cand = p.draw(&mut run_rng(cfg.seed, run));
-            let out = eval(&cand);
-            let class = t.record(summary, run, &cand, &out);
-            live.note(class, out.margin);
-        }
-        return t;
-    };
-    t.search.chains = 1;
-    // The current point of the chain: its candidate, admissibility and margin.
-    let mut cur: Option<(Candidate, bool, f64)> = None;
-    for (j, run) in (first..end).enumerate() {
-        if stop.load(Ordering::Relaxed) {
-            t.complete = false;
-            break;
-        }
-        let mut rng = run_rng(cfg.seed, run);
-        let restart = (j as u64) < u64::from(restarts);
-        let cand = match (&cur, restart) {
-            (Some((c, _, _)), false) => p.perturb(c, &mut rng),
-            _ => p.draw(&mut rng),
-        };
-        let out = eval(&cand);
-        let class = t.record(summary, run, &cand, &out);
-        live.note(class, out.margin);
-        let ok = matches!(class, Class::Contained | Class::Escape);
-        let improves = match &cur {
-            None => true,
-            Some((_, cur_ok, cur_m)) => ok && (!cur_ok || TotalF64(out.margin) <= TotalF64(*cur_m)),
-        };
-        if !restart {
-            t.search.moves += 1;
-            if improves {
-                t.search.accepted += 1;
-            } else if class == Class::Inadmissible {
-                t.search.rejected_inadmissible += 1;
-            } else {
-                t.search.rejected_worse += 1;
-            }
-        }
-        // Restarts keep the best draw (strictly better only); moves also accept ties.
-        let take = match &cur {
-            None => true,
-            Some((_, cur_ok, cur_m)) if restart => {
-                ok && (!cur_ok || TotalF64(out.margin) < TotalF64(*cur_m))
-            }
-            Some(_) => improves,
-        };
-        if take {
-            cur = Some((cand, ok, out.margin));
-        }
-    }
-    t
-}
-
-fn prepare(cfg: &CampaignConfig) -> Result<Prepared, FalsifyError> {
-    match &cfg.target {
-        Target::Robot { sim } => Prepared::robot(*sim),
-        Target::Lti { spec, steps } => Prepared::lti(spec, *steps),
-    }
-}
-
 /// Runs one candidate exactly as a campaign with `cfg` would (same target, mode, controller
 /// and tolerance) and returns its outcome; classify it with [`Outcome::classify`]. The target is
-/// prepared on every call (the reference design for the robot), so this is for single runs.
+/// prepared on every call (the reference design for the robot), so this is for single runs. A
+/// candidate of the other kind than the target is [`FalsifyError::WrongTarget`].
 pub fn evaluate(cfg: &CampaignConfig, cand: &Candidate) -> Result<Outcome, FalsifyError> {
-    let p = prepare(cfg)?;
-    Ok(p.evaluate(cand, cfg.mode, cfg.controller, cfg.tolerance))
+    Ok(evaluate_target(&cfg.target, cand, cfg.settings())?.outcome)
+}
+
+/// Prepares `target` and runs one candidate on it (a single run: [`evaluate`], [`replay`]).
+fn evaluate_target(
+    target: &Target,
+    cand: &Candidate,
+    how: RunSettings,
+) -> Result<Evaluation, FalsifyError> {
+    fn on<T: CampaignTarget>(
+        t: &T,
+        cand: &Candidate,
+        how: RunSettings,
+    ) -> Result<Evaluation, FalsifyError> {
+        Ok(t.evaluate(T::candidate_of(cand)?, how))
+    }
+    match target {
+        Target::Robot { sim } => on(&RobotTarget::prepare(*sim)?, cand, how),
+        Target::Lti { spec, steps } => on(&LtiTarget::prepare(spec, *steps)?, cand, how),
+    }
 }
 
 /// Runs a campaign (or one shard of it) on the current rayon pool.
@@ -794,57 +534,16 @@ pub fn run_campaign(
     if !(cfg.tolerance.is_finite() && cfg.tolerance >= 0.0) {
         return Err(FalsifyError::BadTolerance(cfg.tolerance));
     }
-    let prepared = prepare(cfg)?;
-    let summary = cfg.summary();
-    let per = strategy.per_task();
-    let tasks = cfg.runs.div_ceil(per);
-    let mine: Vec<u64> = (shard.index..tasks).step_by(shard.count as usize).collect();
-    let span = |t: u64| (t * per, ((t + 1) * per).min(cfg.runs));
-    let total: u64 = mine
-        .iter()
-        .map(|&t| {
-            let (a, b) = span(t);
-            b - a
-        })
-        .sum();
-    let start = Instant::now();
-    let live = Live {
-        done: AtomicU64::new(0),
-        escapes: AtomicU64::new(0),
-        worst: Mutex::new(f64::INFINITY),
-        total,
-        every: (total / 500).max(1),
-        start,
-        progress: &progress,
-    };
-    let tallies: Vec<Tally> = mine
-        .par_iter()
-        .map(|&t| {
-            let (a, b) = span(t);
-            let chain = match strategy {
-                Strategy::MonteCarlo => None,
-                Strategy::Adversarial { restarts, .. } => Some(restarts),
-                Strategy::Mixed { restarts, .. } => (t % 2 == 1).then_some(restarts),
-            };
-            task(&prepared, cfg, &summary, a, b, chain, stop, &live)
-        })
-        .collect();
-    let mut all = Tally::empty();
-    for t in tallies {
-        all.absorb(t);
-    }
-    let wall = start.elapsed().as_secs_f64();
-    live.report(all.runs);
-    let timing = Timing {
-        wall_seconds: wall,
-        runs_per_second: if wall > 0.0 {
-            all.runs as f64 / wall
-        } else {
-            0.0
-        },
-        threads: rayon::current_num_threads() as u64,
-    };
-    Ok(all.into_result(summary, shard, timing))
+    Ok(match &cfg.target {
+        Target::Robot { sim } => {
+            let t = RobotTarget::prepare(*sim)?;
+            campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
+        }
+        Target::Lti { spec, steps } => {
+            let t = LtiTarget::prepare(spec, *steps)?;
+            campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
+        }
+    })
 }
 
 /// Why shards could not be merged.
@@ -941,16 +640,18 @@ pub fn merge(results: &[CampaignResult]) -> Result<CampaignResult, MergeError> {
         });
     }
     let mut all = Tally::empty();
-    let mut timing = Timing::default();
+    let (mut wall, mut threads) = (0.0, 0);
     for r in results {
-        all.absorb(Tally::from_result(r));
-        timing.wall_seconds += r.timing.wall_seconds;
-        timing.threads = timing.threads.max(r.timing.threads);
+        all.absorb(r.tally.clone());
+        wall += r.timing.wall_seconds;
+        threads = threads.max(r.timing.threads);
     }
-    timing.runs_per_second = if timing.wall_seconds > 0.0 {
-        all.runs as f64 / timing.wall_seconds
-    } else {
-        0.0
-    };
-    Ok(all.into_result(first.config.clone(), Shard::ALL, timing))
+    let timing = Timing::new(all.runs, wall, threads);
+    Ok(CampaignResult {
+        format: FORMAT.into(),
+        config: first.config.clone(),
+        shard: Shard::ALL,
+        tally: all,
+        timing,
+    })
 }

@@ -1,11 +1,10 @@
 //! Replayable witnesses: everything needed to re-run one campaign run bit for bit.
 
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
-use super::target::{scenario, Candidate, Class, Outcome, Prepared};
-use super::{float, ConfigSummary, FalsifyError, TargetSummary, FORMAT};
-use crate::observer::ObserverSpec;
+use super::robot::RobotTarget;
+use super::target::{CampaignTarget, Candidate, Class, Inadmissible, Outcome};
+use super::{float, ConfigSummary, FalsifyError, Target, TargetSummary, FORMAT};
 use crate::sim::{ControllerKind, Mode, RunSummary, Sample};
 
 /// One run of a campaign, self-contained: the campaign it came from (without the shard, which
@@ -43,7 +42,7 @@ impl Witness {
     pub(crate) fn new(
         config: &ConfigSummary,
         run: u64,
-        candidate: &Candidate,
+        candidate: Candidate,
         out: &Outcome,
     ) -> Self {
         Witness {
@@ -52,7 +51,7 @@ impl Witness {
             run,
             mode: config.mode,
             controller: config.controller,
-            candidate: candidate.clone(),
+            candidate,
             margin: out.margin,
             sigma_violations: out.sigma_violations,
             theta_v_violations: out.theta_v_violations,
@@ -62,7 +61,10 @@ impl Witness {
 
     /// Pretty JSON.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+        serde_json::to_string_pretty(self)
+            // serde_json fails only on a map with non-string keys or a failing `Serialize` impl;
+            // a witness has neither (non-finite margins are encoded as strings by `float`).
+            .expect("a witness always serializes to JSON")
     }
 
     /// Reads a witness from JSON.
@@ -82,7 +84,7 @@ pub struct Replay {
     /// θ/v violations (robot only).
     pub theta_v_violations: u64,
     /// `None` = admissible.
-    pub inadmissible: Option<String>,
+    pub inadmissible: Option<Inadmissible>,
     /// The replayed run is an escape under the witness's tolerance.
     pub escape: bool,
     /// The full summary of a robot run.
@@ -91,49 +93,23 @@ pub struct Replay {
     pub reproduced: bool,
 }
 
-fn prepare(w: &Witness) -> Result<Prepared, FalsifyError> {
-    match &w.config.target {
-        TargetSummary::Robot { sim } => Prepared::robot(*sim),
-        TargetSummary::Lti { spec, steps } => {
-            let spec = ObserverSpec::from_toml(spec, Path::new("<witness>"))
-                .map_err(|e| FalsifyError::Spec(e.to_string()))?;
-            Prepared::lti(&spec, *steps)
-        }
-    }
-}
-
 /// Re-runs a witness (DESIGN.md §7): same target, realization, mode and controller, hence the
 /// same margin bit for bit. `reproduced` says whether it matched what the campaign recorded.
+/// A candidate of the other kind than the witness's target is [`FalsifyError::WrongTarget`];
+/// a run that cannot be completed is [`FalsifyError::Observer`].
 pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
-    let p = prepare(w)?;
-    let tol = w.config.tolerance;
-    let (out, summary) = match (&p, &w.candidate) {
-        (Prepared::Robot(t), Candidate::Robot(r)) => {
-            let s = t
-                .run(r, w.mode, w.controller, None)
-                .map_err(|e| FalsifyError::Observer(e.to_string()))?;
-            let o = Outcome {
-                margin: s.min_margin,
-                sigma_violations: s.violations as u64,
-                theta_v_violations: s.theta_v_violations as u64,
-                inadmissible: s.inadmissible.clone(),
-                failure: None,
-            };
-            (o, Some(s))
-        }
-        (Prepared::Lti(_), Candidate::Lti(_)) => {
-            (p.evaluate(&w.candidate, w.mode, w.controller, tol), None)
-        }
-        _ => {
-            return Err(FalsifyError::WrongTarget(
-                "the witness's candidate does not match its target".into(),
-            ))
-        }
+    let how = super::target::RunSettings {
+        mode: w.mode,
+        controller: w.controller,
+        tolerance: w.config.tolerance,
     };
+    let target = Target::from_summary(&w.config.target)?;
+    let eval = super::evaluate_target(&target, &w.candidate, how)?;
+    let out = eval.outcome;
     if let Some(f) = out.failure {
         return Err(FalsifyError::Observer(f));
     }
-    let escape = out.classify(tol) == Class::Escape;
+    let escape = out.classify(how.tolerance) == Class::Escape;
     let reproduced = out.margin.to_bits() == w.margin.to_bits()
         && out.sigma_violations == w.sigma_violations
         && out.theta_v_violations == w.theta_v_violations
@@ -144,25 +120,19 @@ pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
         theta_v_violations: out.theta_v_violations,
         inadmissible: out.inadmissible,
         escape,
-        summary,
+        summary: eval.summary,
         reproduced,
     })
 }
 
-/// Re-runs a robot witness with a per-sample log (for `gtrack simulate --replay` figures).
+/// Re-runs a robot witness to the end with a per-sample log (for `gtrack simulate --replay`
+/// figures).
 pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<RunSummary, FalsifyError> {
     let TargetSummary::Robot { sim } = w.config.target else {
-        return Err(FalsifyError::WrongTarget(
-            "not a robot witness (an LTI witness has no robot log)".into(),
-        ));
+        return Err(FalsifyError::NotRobot);
     };
-    let Candidate::Robot(r) = &w.candidate else {
-        return Err(FalsifyError::WrongTarget(
-            "the witness's candidate is not a robot realization".into(),
-        ));
-    };
-    let s = scenario(sim)?;
-    let reference = super::target::paper_reference()?;
-    crate::sim::run(&s, &reference, r, w.mode, w.controller, Some(log))
+    let r = RobotTarget::candidate_of(&w.candidate)?;
+    RobotTarget::prepare(sim)?
+        .run(r, w.mode, w.controller, Some(log))
         .map_err(|e| FalsifyError::Observer(e.to_string()))
 }

@@ -1,0 +1,432 @@
+//! An LTI observer spec as a campaign target (the observer issue's containment case): the
+//! true σ(0) inside the initial box and disturbance, noise and input signals inside their boxes
+//! ([`Pattern`], [`BoxSignal`]), run through [`run_containment`] against the observer of the
+//! campaign's mode (DESIGN.md §7). Every value a signal produces lies in its inward-rounded box,
+//! so admissibility reduces to σ(0) ∈ initial box, decided exactly, and well-formed patterns.
+
+use serde::{Deserialize, Serialize};
+
+use super::target::{
+    normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, Outcome, RunSettings,
+    Signal, TargetKind,
+};
+use super::FalsifyError;
+use crate::exact::Rational;
+use crate::interval::{from_rational, Interval};
+use crate::observer::{
+    certify, Design, IntervalObserver, ObserverError, ObserverMatrices, ObserverSpec,
+    PaperNoiseObserver, PaperObserver, RBox, SampledObserver,
+};
+use crate::sim::{run_containment, BoxSignal, Containment, LinearPlant, Mode, Pattern, SplitMix64};
+
+/// One signal of an LTI realization: a pattern and the seed of its random values.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SignalSpec {
+    /// The pattern.
+    pub pattern: Pattern,
+    /// Seed of [`Pattern::RandomHold`]'s values (unused by the other patterns).
+    pub seed: u64,
+}
+
+/// A realization of the LTI case: the true σ(0) and the disturbance, noise and input signals.
+/// Every value the signals produce lies in its (inward-rounded) box, so admissibility reduces
+/// to σ(0) ∈ initial box, decided exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LtiRealization {
+    /// The true initial state σ(0) (length n).
+    pub sigma0: Vec<f64>,
+    /// Δ_k inside the spec's disturbance box.
+    pub disturbance: SignalSpec,
+    /// η_k inside the spec's noise box.
+    pub noise: SignalSpec,
+    /// v_k inside the spec's input box (v ≡ 0 when the spec has none).
+    pub input: SignalSpec,
+}
+
+/// An LTI spec, prepared: its certified observers, the discretized plant and the boxes.
+pub(crate) struct LtiTarget {
+    n: usize,
+    plant: LinearPlant,
+    observers: LtiObservers,
+    initial: RBox,
+    init_lo: Vec<f64>,
+    init_hi: Vec<f64>,
+    disturbance: RBox,
+    noise: RBox,
+    input: Option<RBox>,
+    delta_box: Vec<Interval>,
+    steps: usize,
+}
+
+impl LtiTarget {
+    /// Certifies the spec's design (G, E Metzler and Hurwitz), builds its observers and
+    /// discretizes the plant, for runs of `steps` sample periods.
+    pub(crate) fn prepare(spec: &ObserverSpec, steps: usize) -> Result<Self, FalsifyError> {
+        let design = certified_design(spec)?;
+        let observers = LtiObservers::new(spec, &design)?;
+        let n = spec.n();
+        let plant = LinearPlant::new(
+            &spec.a,
+            &spec.b,
+            &spec.c,
+            &spec.sample_period,
+            &vec![0.0; n],
+        )
+        .map_err(|e| FalsifyError::Observer(e.to_string()))?;
+        let inward = |b: &RBox| -> (Vec<f64>, Vec<f64>) {
+            let lo = b.lower.iter().map(|q| from_rational(q).sup()).collect();
+            let hi = b.upper.iter().map(|q| from_rational(q).inf()).collect();
+            (lo, hi)
+        };
+        let (init_lo, init_hi) = inward(&spec.initial);
+        Ok(LtiTarget {
+            n,
+            plant,
+            observers,
+            initial: spec.initial.clone(),
+            init_lo,
+            init_hi,
+            disturbance: spec.disturbance.clone(),
+            noise: spec.noise.clone(),
+            input: spec.input.clone(),
+            delta_box: box_intervals(&spec.disturbance),
+            steps,
+        })
+    }
+
+    /// Admissibility: σ(0) of length n in the initial box (decided exactly) and well-formed
+    /// patterns.
+    fn admissible(&self, r: &LtiRealization) -> Result<(), Inadmissible> {
+        if r.sigma0.len() != self.n {
+            return Err(Inadmissible::Sigma0Length {
+                found: r.sigma0.len(),
+                n: self.n,
+            });
+        }
+        let inside = r
+            .sigma0
+            .iter()
+            .zip(self.initial.lower.iter().zip(&self.initial.upper))
+            .all(|(x, (l, u))| Rational::from_f64(*x).is_some_and(|q| q >= *l && q <= *u));
+        if !inside {
+            return Err(Inadmissible::Sigma0Outside);
+        }
+        for (signal, spec) in [
+            (Signal::Noise, &r.noise),
+            (Signal::Disturbance, &r.disturbance),
+            (Signal::Input, &r.input),
+        ] {
+            if !spec.pattern.is_valid() {
+                return Err(Inadmissible::InvalidPattern {
+                    signal,
+                    pattern: spec.pattern.clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// One local move of `r` (see [`CampaignTarget::perturb`]).
+    fn perturb_once(&self, r: &mut LtiRealization, rng: &mut SplitMix64) {
+        let s = scale(rng);
+        match rng.below(4) {
+            0 if self.n > 0 => {
+                let i = rng.below(self.n as u64) as usize;
+                let (lo, hi) = (self.init_lo[i], self.init_hi[i].max(self.init_lo[i]));
+                r.sigma0[i] = (r.sigma0[i] + s * (hi - lo) * normal(rng)).clamp(lo, hi);
+            }
+            1 => move_signal(&mut r.noise, rng, s),
+            2 => move_signal(&mut r.disturbance, rng, s),
+            _ => {
+                if self.input.is_some() {
+                    move_signal(&mut r.input, rng, s)
+                } else {
+                    move_signal(&mut r.noise, rng, s)
+                }
+            }
+        }
+    }
+
+    /// The truth and the signals of one run of an admissible realization.
+    fn truth(&self, r: &LtiRealization) -> Truth {
+        let mut plant = self.plant.clone();
+        plant.state.copy_from_slice(&r.sigma0);
+        Truth {
+            plant,
+            disturbance: BoxSignal::new(
+                &self.disturbance,
+                r.disturbance.pattern.clone(),
+                r.disturbance.seed,
+            ),
+            noise: BoxSignal::new(&self.noise, r.noise.pattern.clone(), r.noise.seed),
+            input: self
+                .input
+                .as_ref()
+                .map(|b| BoxSignal::new(b, r.input.pattern.clone(), r.input.seed)),
+        }
+    }
+}
+
+impl CampaignTarget for LtiTarget {
+    type Candidate = LtiRealization;
+
+    fn draw(&self, rng: &mut SplitMix64) -> LtiRealization {
+        let corner = rng.unit() < 0.3;
+        let sigma0 = (0..self.n)
+            .map(|i| {
+                let (lo, hi) = (self.init_lo[i], self.init_hi[i]);
+                if corner {
+                    if rng.unit() < 0.5 {
+                        lo
+                    } else {
+                        hi
+                    }
+                } else {
+                    rng.uniform(lo, hi.max(lo))
+                }
+            })
+            .collect();
+        let noise = SignalSpec {
+            pattern: random_pattern(rng, [0.2, 0.5, 0.75, 0.875]),
+            seed: rng.next_u64(),
+        };
+        let disturbance = SignalSpec {
+            pattern: random_pattern(rng, [0.2, 0.4, 0.6, 0.8]),
+            seed: rng.next_u64(),
+        };
+        let input = SignalSpec {
+            pattern: if self.input.is_some() {
+                random_pattern(rng, [0.2, 0.4, 0.6, 0.8])
+            } else {
+                Pattern::Zero
+            },
+            seed: rng.next_u64(),
+        };
+        LtiRealization {
+            sigma0,
+            disturbance,
+            noise,
+            input,
+        }
+    }
+
+    fn perturb(&self, cand: &LtiRealization, rng: &mut SplitMix64) -> LtiRealization {
+        let mut r = cand.clone();
+        let k = 1 + rng.below(2);
+        for _ in 0..k {
+            self.perturb_once(&mut r, rng);
+        }
+        r
+    }
+
+    fn evaluate(&self, r: &LtiRealization, how: RunSettings) -> Evaluation {
+        // An inadmissible candidate is not run: it carries no information about soundness.
+        let outcome = match self.admissible(r) {
+            Err(reason) => Outcome::not_run(reason),
+            Ok(()) => match self
+                .observers
+                .run(how.mode, self, self.truth(r), how.tolerance)
+            {
+                Ok(c) => Outcome {
+                    margin: c.worst_margin,
+                    sigma_violations: c.violations as u64,
+                    theta_v_violations: 0,
+                    inadmissible: None,
+                    failure: None,
+                },
+                Err(e) => Outcome::failed(e.to_string()),
+            },
+        };
+        Evaluation {
+            outcome,
+            summary: None,
+        }
+    }
+
+    const KIND: TargetKind = TargetKind::Lti;
+
+    fn witness_candidate(r: &LtiRealization) -> Candidate {
+        Candidate::Lti(r.clone())
+    }
+
+    fn own_candidate(cand: &Candidate) -> Option<&LtiRealization> {
+        match cand {
+            Candidate::Lti(r) => Some(r),
+            Candidate::Robot(_) => None,
+        }
+    }
+}
+
+/// The certified design of `spec`, or the claims that failed.
+fn certified_design(spec: &ObserverSpec) -> Result<Design, FalsifyError> {
+    let cert = certify(spec);
+    cert.design.ok_or_else(|| {
+        let failed: Vec<String> = cert
+            .claims
+            .iter()
+            .filter(|c| !matches!(c.verdict, crate::VerdictLabel::Certified))
+            .map(|c| format!("{}: {}", c.name, c.detail))
+            .collect();
+        FalsifyError::Design(failed.join("; "))
+    })
+}
+
+/// The observers of the three modes, built once per campaign. Their construction and the
+/// per-mode dispatch are here and nowhere else.
+struct LtiObservers {
+    certified: SampledObserver,
+    paper: PaperObserver,
+    paper_noise: PaperNoiseObserver,
+}
+
+impl LtiObservers {
+    fn new(spec: &ObserverSpec, design: &Design) -> Result<Self, FalsifyError> {
+        let obs = |e: ObserverError| FalsifyError::Observer(e.to_string());
+        let certified = SampledObserver::new(&ObserverMatrices {
+            a: &spec.a,
+            b: &spec.b,
+            c: &spec.c,
+            l: &design.l,
+            g: &design.g,
+            h: &spec.sample_period,
+            noise: &spec.noise,
+        })
+        .map_err(obs)?;
+        let paper = PaperObserver::new(
+            &spec.a,
+            &spec.b,
+            &spec.c,
+            &design.l,
+            &design.g,
+            spec.sample_period.to_f64(),
+            &spec.noise,
+        )
+        .map_err(obs)?;
+        let paper_noise = PaperNoiseObserver::new(
+            &spec.a,
+            &spec.b,
+            &spec.c,
+            &design.l,
+            &design.g,
+            &spec.sample_period,
+            &spec.noise,
+        )
+        .map_err(obs)?;
+        Ok(LtiObservers {
+            certified,
+            paper,
+            paper_noise,
+        })
+    }
+
+    /// Runs the truth against a fresh copy of the observer of `mode`.
+    fn run(
+        &self,
+        mode: Mode,
+        target: &LtiTarget,
+        truth: Truth,
+        tolerance: f64,
+    ) -> Result<Containment, ObserverError> {
+        match mode {
+            Mode::Certified => truth.contain(self.certified.clone(), target, tolerance),
+            Mode::Paper => truth.contain(self.paper.clone(), target, tolerance),
+            Mode::PaperNoise => truth.contain(self.paper_noise.clone(), target, tolerance),
+        }
+    }
+}
+
+/// The true plant and the signals of one run.
+struct Truth {
+    plant: LinearPlant,
+    disturbance: BoxSignal,
+    noise: BoxSignal,
+    /// `None` when the spec has no input (v ≡ 0).
+    input: Option<BoxSignal>,
+}
+
+impl Truth {
+    /// [`run_containment`] of `obs` over the target's horizon.
+    fn contain<O: IntervalObserver>(
+        mut self,
+        mut obs: O,
+        target: &LtiTarget,
+        tolerance: f64,
+    ) -> Result<Containment, ObserverError> {
+        let input_sig = &mut self.input;
+        let input = |_k: usize, _y: &[f64], v: &mut [f64]| match input_sig.as_mut() {
+            Some(sig) => v.copy_from_slice(sig.advance()),
+            None => v.iter_mut().for_each(|x| *x = 0.0),
+        };
+        run_containment(
+            &mut obs,
+            &mut self.plant,
+            &target.initial,
+            &target.delta_box,
+            &mut self.disturbance,
+            &mut self.noise,
+            target.steps,
+            input,
+            tolerance,
+        )
+    }
+}
+
+/// A random pattern; `cuts` are the cumulative probabilities of zero, bang-bang, random hold
+/// and upper (the rest is lower).
+fn random_pattern(rng: &mut SplitMix64, cuts: [f64; 4]) -> Pattern {
+    let u = rng.unit();
+    if u < cuts[0] {
+        Pattern::Zero
+    } else if u < cuts[1] {
+        Pattern::BangBang {
+            high: 1 + rng.below(1000) as u32,
+            low: 1 + rng.below(1000) as u32,
+        }
+    } else if u < cuts[2] {
+        Pattern::RandomHold {
+            max_hold: 1 + rng.below(200) as u32,
+        }
+    } else if u < cuts[3] {
+        Pattern::Upper
+    } else {
+        Pattern::Lower
+    }
+}
+
+/// A local move of one signal: stretch a bang-bang phase or a hold length, draw new random
+/// values, or switch to a random pattern.
+fn move_signal(sig: &mut SignalSpec, rng: &mut SplitMix64, s: f64) {
+    let stretch = |x: u32, rng: &mut SplitMix64| {
+        ((f64::from(x.max(1)) * (2.0 * s * normal(rng)).exp()).round() as u32).clamp(1, 5000)
+    };
+    match (sig.pattern.clone(), rng.below(4)) {
+        (Pattern::BangBang { high, low }, 0 | 1) => {
+            sig.pattern = Pattern::BangBang {
+                high: stretch(high, rng),
+                low,
+            }
+        }
+        (Pattern::BangBang { high, low }, 2) => {
+            sig.pattern = Pattern::BangBang {
+                high,
+                low: stretch(low, rng),
+            }
+        }
+        (Pattern::RandomHold { max_hold }, 0 | 1) => {
+            sig.pattern = Pattern::RandomHold {
+                max_hold: stretch(max_hold, rng),
+            }
+        }
+        (Pattern::RandomHold { .. }, 2) => sig.seed = rng.next_u64(),
+        _ => sig.pattern = random_pattern(rng, [0.1, 0.6, 0.75, 0.9]),
+    }
+}
+
+/// Intervals of an exact box (outward).
+fn box_intervals(b: &RBox) -> Vec<Interval> {
+    b.lower
+        .iter()
+        .zip(&b.upper)
+        .map(|(l, u)| from_rational(l).convex_hull(from_rational(u)))
+        .collect()
+}

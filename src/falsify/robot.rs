@@ -1,0 +1,297 @@
+//! The robot closed loop of section VII as a campaign target: realizations of slip,
+//! disturbance and noise inside (22)–(25), drawn by the generators of src/sim/realization.rs,
+//! moved within the amplitude and slope limits, and run through [`run_with`] against the
+//! reference (63)–(64) (DESIGN.md §7).
+
+use super::target::{
+    normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, Outcome, RunSettings,
+    TargetKind,
+};
+use super::FalsifyError;
+use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
+use crate::robot::UncertaintyBounds;
+use crate::sim::{
+    run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, RunSummary, Sample,
+    Scenario, SimError, SplitMix64,
+};
+
+/// Robot simulation 1 or 2, prepared: its scenario, the certified reference and the limits of
+/// the local moves.
+pub(crate) struct RobotTarget {
+    scenario: Scenario,
+    reference: Reference,
+    limits: [ChannelLimit; 6],
+}
+
+impl RobotTarget {
+    /// The scenario of simulation `sim` (1 or 2) and the paper's reference (63)–(64),
+    /// designed and certified once.
+    pub(crate) fn prepare(sim: u32) -> Result<Self, FalsifyError> {
+        let scenario = match sim {
+            1 | 2 => Scenario::paper(sim),
+            other => return Err(FalsifyError::BadSimulation(other)),
+        };
+        let reference = design(&ReferenceSpec::paper(), &DesignOptions::default())
+            .map(|d| d.reference)
+            .map_err(|e| FalsifyError::Reference(e.to_string()))?;
+        let limits = channel_limits(&scenario.bounds);
+        Ok(RobotTarget {
+            scenario,
+            reference,
+            limits,
+        })
+    }
+
+    /// One closed-loop run. Without a log it stops as soon as the realization is known to be
+    /// inadmissible (such a run never counts); a logged run (a replay) always goes to the end,
+    /// as [`crate::sim::run`] does.
+    pub(crate) fn run(
+        &self,
+        r: &Realization,
+        mode: Mode,
+        controller: ControllerKind,
+        log: Option<&mut Vec<Sample>>,
+    ) -> Result<RunSummary, SimError> {
+        let opts = RunOptions {
+            stop_when_inadmissible: log.is_none(),
+            ..RunOptions::default()
+        };
+        run_with(
+            &self.scenario,
+            &self.reference,
+            r,
+            mode,
+            controller,
+            log,
+            opts,
+        )
+    }
+
+    /// One local move of `r` (see [`CampaignTarget::perturb`]).
+    fn perturb_once(&self, r: &mut Realization, rng: &mut SplitMix64) {
+        let s = scale(rng);
+        match rng.below(11) {
+            // Switch a speed-proportional slip channel (v_t or v_s) off.
+            10 => {
+                let ch = &mut r.channels[rng.below(2) as usize];
+                ch.centre = 0.0;
+                ch.amplitude = 0.0;
+            }
+            // Channel parameters (most moves).
+            0..=6 => {
+                let j = rng.below(6) as usize;
+                let lim = self.limits[j];
+                let span = lim.hi - lim.lo;
+                let ch = &mut r.channels[j];
+                match rng.below(5) {
+                    0 => ch.centre += s * span * normal(rng),
+                    1 => ch.amplitude = (ch.amplitude + s * span * normal(rng)).abs(),
+                    2 => ch.omega = (ch.omega * (2.0 * s * normal(rng)).exp()).clamp(1e-3, 50.0),
+                    3 => ch.phase += s * std::f64::consts::TAU * normal(rng),
+                    _ => {
+                        ch.sat_gain = if ch.sat_gain > 0.0 && rng.unit() < 0.5 {
+                            0.0
+                        } else {
+                            (ch.sat_gain.max(1.0) * (s * normal(rng)).exp()).clamp(1.0, 20.0)
+                        }
+                    }
+                }
+                project(ch, lim, r.ramp);
+            }
+            7 => {
+                r.ramp = (r.ramp * (s * normal(rng)).exp()).clamp(0.5, 4.5);
+                for (ch, lim) in r.channels.iter_mut().zip(self.limits) {
+                    project(ch, lim, r.ramp);
+                }
+            }
+            8 => {
+                // Noise: flip a level, or change the hold/switch period.
+                match rng.below(3) {
+                    0 => {
+                        let i = rng.below(2) as usize;
+                        r.noise_level[i] = -r.noise_level[i];
+                    }
+                    1 => {
+                        let f = (2.0 * s * normal(rng)).exp();
+                        if r.noise_switch > 0 {
+                            r.noise_switch =
+                                ((f64::from(r.noise_switch) * f).round() as u32).clamp(1, 5000);
+                        } else {
+                            r.noise_hold =
+                                ((f64::from(r.noise_hold) * f).round() as u32).clamp(0, 5000);
+                        }
+                    }
+                    _ => {
+                        // Switch between constant, held-random and bang-bang noise.
+                        match rng.below(3) {
+                            0 => (r.noise_hold, r.noise_switch) = (0, 0),
+                            1 => (r.noise_hold, r.noise_switch) = (1 + rng.below(200) as u32, 0),
+                            _ => (r.noise_hold, r.noise_switch) = (0, 1 + rng.below(1000) as u32),
+                        }
+                    }
+                }
+            }
+            _ => {
+                // New random noise values (held-random noise draws from the seed).
+                r.seed = rng.next_u64();
+            }
+        }
+    }
+}
+
+impl CampaignTarget for RobotTarget {
+    type Candidate = Realization;
+
+    fn draw(&self, rng: &mut SplitMix64) -> Realization {
+        let u = rng.unit();
+        let kind = if u < 0.4 {
+            RealizationKind::Smooth
+        } else if u < 0.8 {
+            RealizationKind::BangBang
+        } else {
+            RealizationKind::Adversarial
+        };
+        let mut r = Realization::draw(kind, rng.next_u64(), &self.scenario.bounds);
+        // (22) bounds v_t, v_s by γ|v|: a run whose true speed passes through zero (the
+        // paper-mode loop reverses) is admissible only if these two channels vanish there. A
+        // third of the draws therefore switch them off; w_s, d and η stay.
+        if rng.unit() < SPEED_SLIP_OFF {
+            for ch in &mut r.channels[..2] {
+                ch.centre = 0.0;
+                ch.amplitude = 0.0;
+            }
+        }
+        r
+    }
+
+    fn perturb(&self, cand: &Realization, rng: &mut SplitMix64) -> Realization {
+        let mut r = cand.clone();
+        let k = 1 + rng.below(3);
+        for _ in 0..k {
+            self.perturb_once(&mut r, rng);
+        }
+        r
+    }
+
+    fn evaluate(&self, r: &Realization, how: RunSettings) -> Evaluation {
+        match self.run(r, how.mode, how.controller, None) {
+            Ok(s) => Evaluation {
+                outcome: outcome(&s),
+                summary: Some(s),
+            },
+            Err(e) => Evaluation {
+                outcome: Outcome::failed(e.to_string()),
+                summary: None,
+            },
+        }
+    }
+
+    const KIND: TargetKind = TargetKind::Robot;
+
+    fn witness_candidate(r: &Realization) -> Candidate {
+        Candidate::Robot(r.clone())
+    }
+
+    fn own_candidate(cand: &Candidate) -> Option<&Realization> {
+        match cand {
+            Candidate::Robot(r) => Some(r),
+            Candidate::Lti(_) => None,
+        }
+    }
+}
+
+/// The outcome of a completed run: its margins, and the closed loop's admissibility verdict
+/// with the typed violation when there is one.
+fn outcome(s: &RunSummary) -> Outcome {
+    let inadmissible = match (&s.violation, &s.inadmissible) {
+        (Some(v), _) => Some(Inadmissible::Violation(*v)),
+        (None, Some(reason)) => Some(Inadmissible::ClosedLoop(reason.clone())),
+        (None, None) => None,
+    };
+    Outcome {
+        margin: s.min_margin,
+        sigma_violations: s.violations as u64,
+        theta_v_violations: s.theta_v_violations as u64,
+        inadmissible,
+        failure: None,
+    }
+}
+
+/// Magnitude and rate limits of one channel, as used by the moves.
+#[derive(Clone, Copy, Debug)]
+struct ChannelLimit {
+    /// Range of the shape c ± a (the ramp multiplies by [0, 1], and 0 is in the range).
+    lo: f64,
+    hi: f64,
+    /// Bound on |q̇|.
+    rate: f64,
+}
+
+/// Fraction of robot draws with the speed-proportional slip channels v_t, v_s switched off.
+const SPEED_SLIP_OFF: f64 = 1.0 / 3.0;
+
+/// Slip amplitude caps use this speed (m/s): above the planning speed of the generators, so
+/// moves can push slip toward γ|v|; whether it stays below γ|v| is decided by the run.
+const MOVE_SPEED_CAP: f64 = 1.5;
+
+/// Safety factor keeping projected values strictly inside the bounds despite rounding.
+const INSIDE: f64 = 0.999;
+
+fn channel_limits(b: &UncertaintyBounds) -> [ChannelLimit; 6] {
+    let g = |i: usize| b.gamma(i).to_f64();
+    let lo = |i: usize| b.d_lower(i).to_f64().min(0.0);
+    let hi = |i: usize| b.d_upper(i).to_f64().max(0.0);
+    let sym = |m: f64, rate: f64| ChannelLimit {
+        lo: -INSIDE * m,
+        hi: INSIDE * m,
+        rate: INSIDE * rate,
+    };
+    let rate = |i: usize| lo(i).abs().min(hi(i).abs());
+    [
+        sym(g(1) * MOVE_SPEED_CAP, g(4)),
+        sym(g(2) * MOVE_SPEED_CAP, g(5)),
+        sym(g(3), g(6)),
+        ChannelLimit {
+            lo: INSIDE * lo(1),
+            hi: INSIDE * hi(1),
+            rate: INSIDE * rate(4),
+        },
+        ChannelLimit {
+            lo: INSIDE * lo(2),
+            hi: INSIDE * hi(2),
+            rate: INSIDE * rate(5),
+        },
+        ChannelLimit {
+            lo: INSIDE * lo(3),
+            hi: INSIDE * hi(3),
+            rate: INSIDE * rate(6),
+        },
+    ]
+}
+
+/// Scales the channel so that c ± a stays in the limit range and the rate bound
+/// 1.5/T_r·(|c| + a) + a·ω·max(K, 1) (the one of src/sim/realization.rs) stays below the limit.
+fn project(ch: &mut crate::sim::realization::Channel, lim: ChannelLimit, ramp: f64) {
+    ch.amplitude = ch.amplitude.abs();
+    if !ch.centre.is_finite() || !ch.amplitude.is_finite() {
+        ch.centre = 0.0;
+        ch.amplitude = 0.0;
+    }
+    if !ch.phase.is_finite() {
+        ch.phase = 0.0;
+    }
+    ch.phase = ch.phase.rem_euclid(std::f64::consts::TAU);
+    // Range: c + a ≤ hi and c − a ≥ lo, by shrinking the amplitude first, then the centre.
+    let half = 0.5 * (lim.hi - lim.lo);
+    ch.amplitude = ch.amplitude.min(half);
+    ch.centre = ch
+        .centre
+        .clamp(lim.lo + ch.amplitude, lim.hi - ch.amplitude);
+    let rate = 1.5 / ramp * (ch.centre.abs() + ch.amplitude)
+        + ch.amplitude * ch.omega * ch.sat_gain.max(1.0);
+    if rate > lim.rate && rate > 0.0 {
+        let f = lim.rate / rate;
+        ch.centre *= f;
+        ch.amplitude *= f;
+    }
+}
