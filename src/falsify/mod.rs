@@ -147,7 +147,7 @@ impl Target {
     }
 
     /// The target a result or witness records (an LTI spec's text is parsed again).
-    pub fn from_summary(s: &TargetSummary) -> Result<Self, FalsifyError> {
+    pub(crate) fn from_summary(s: &TargetSummary) -> Result<Self, FalsifyError> {
         Ok(match s {
             TargetSummary::Robot { sim } => Target::Robot { sim: *sim },
             TargetSummary::Lti { spec, steps } => Target::Lti {
