@@ -19,7 +19,8 @@ use crate::reference::Reference;
 use crate::robot::{
     b_apply, check_admissible, flat_velocity, flat_velocity_values, intersect_with_velocity,
     lumped_nearest, lumped_uncertainty, paper_heading_speed, rhs_values, rk4_step, step_hull,
-    update, CutOutcome, HeadingSpeed, LumpedBounds, SlipDisturbance, UncertaintyBounds, V_MIN,
+    update, AdmissibilityViolation, CutOutcome, HeadingSpeed, LumpedBounds, SlipDisturbance,
+    UncertaintyBounds, V_MIN,
 };
 use crate::verdict::Verdict;
 
@@ -228,6 +229,10 @@ pub struct RunSummary {
     pub inconsistent: usize,
     /// The realization's admissibility verdict: `None` = admissible, `Some(reason)` otherwise.
     pub inadmissible: Option<String>,
+    /// The refutation behind `inadmissible` when a sample violates (22)–(25) or the noise
+    /// bounds (`None` for any other reason), typed for the falsifier; not serialized.
+    #[serde(skip)]
+    pub violation: Option<AdmissibilityViolation>,
     /// The arithmetic of the observer and Δ bounds; only [`Arithmetic::Outward`] envelopes are
     /// enclosures, so a `Nearest` run certifies nothing whatever its mode.
     pub arithmetic: Arithmetic,
@@ -452,8 +457,8 @@ fn flat_ref(reference: &Reference, t: f64, tf: f64) -> FlatReference {
 }
 
 /// The admissibility verdict of the samples from `checked − 1` on (the overlap carries the
-/// slope limit between windows): `None` if admissible, else the reason, with sample indices of
-/// the whole run.
+/// slope limit between windows): `None` if admissible, else the reason (and the typed
+/// violation when there is one), with sample indices of the whole run.
 fn check_window(
     slips: &[SlipDisturbance],
     speeds: &[f64],
@@ -461,18 +466,18 @@ fn check_window(
     checked: usize,
     bounds: &UncertaintyBounds,
     h: &Rational,
-) -> Option<String> {
+) -> (Option<String>, Option<AdmissibilityViolation>) {
     let a = checked.saturating_sub(1);
     match check_admissible(bounds, &slips[a..], &speeds[a..], &etas[a..], h) {
-        Ok(Verdict::Certified(_)) => None,
+        Ok(Verdict::Certified(_)) => (None, None),
         Ok(Verdict::Refuted(mut v)) => {
             v.index += a;
-            Some(v.to_string())
+            (Some(v.to_string()), Some(v))
         }
         Ok(Verdict::Inconclusive { reason }) => {
-            Some(format!("admissibility not decided: {reason}"))
+            (Some(format!("admissibility not decided: {reason}")), None)
         }
-        Err(e) => Some(e.to_string()),
+        Err(e) => (Some(e.to_string()), None),
     }
 }
 
@@ -774,7 +779,7 @@ impl Admissibility {
     }
 
     /// Records one sample; at the end of a window (or of the run) checks it and returns the
-    /// verdict (`Some(None)` admissible so far, `Some(Some(reason))` not), else `None`.
+    /// verdict (reason and typed violation, both `None` when admissible so far), else `None`.
     fn record(
         &mut self,
         slip: SlipDisturbance,
@@ -782,7 +787,7 @@ impl Admissibility {
         eta: [f64; 2],
         last: bool,
         s: &Scenario,
-    ) -> Option<Option<String>> {
+    ) -> Option<(Option<String>, Option<AdmissibilityViolation>)> {
         self.slips.push(slip);
         self.speeds.push(speed);
         self.etas.push(eta);
@@ -831,6 +836,7 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
         saturations: 0,
         inconsistent: 0,
         inadmissible: None,
+        violation: None,
         arithmetic: setup.opts.arithmetic,
         stopped_at: None,
     }
@@ -1013,7 +1019,7 @@ fn run_loop<H: HeadingFormulas>(
         samples = k + 1;
         if sum.inadmissible.is_none() {
             if let Some(verdict) = adm.record(slip, st.x[2], eta, k == steps, s) {
-                sum.inadmissible = verdict;
+                (sum.inadmissible, sum.violation) = verdict;
                 if sum.inadmissible.is_some() && setup.opts.stop_when_inadmissible {
                     sum.stopped_at = Some(t);
                     break;
