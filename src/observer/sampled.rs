@@ -93,16 +93,20 @@ pub struct ObserverMatrices<'a> {
 /// How each step of an [`Observer`] is computed.
 #[derive(Clone, Debug)]
 enum Stepper {
-    /// The sampled-data step in the fast arithmetic, inari as the fallback. `nearest` replaces
-    /// the fast outward arithmetic by round-to-nearest ([`Observer::with_nearest_rounding`]).
-    Sampled {
-        compiled: Box<Compiled>,
-        fast: Workspace<Ends>,
-        inari: Workspace<Interval>,
-        nearest: Option<Workspace<NearestEnds>>,
-    },
+    /// The sampled-data step in the fast arithmetic, inari as the fallback.
+    Sampled(Box<Sampled>),
     /// The paper's continuous-time bound dynamics.
     PaperRk4(Box<PaperRk4>),
+}
+
+/// The compiled sampled-data step and its buffers in each arithmetic. `nearest` replaces the
+/// fast outward arithmetic by round-to-nearest ([`Observer::with_nearest_rounding`]).
+#[derive(Clone, Debug)]
+struct Sampled {
+    compiled: Compiled,
+    fast: Workspace<Ends>,
+    inari: Workspace<Interval>,
+    nearest: Option<Workspace<NearestEnds>>,
 }
 
 /// An interval observer for one LTI plant; see the module docs.
@@ -148,12 +152,12 @@ impl Observer {
         let stepper = match formulas.integration {
             Integration::SampledData => {
                 let compiled = Compiled::new(&t, mx.h, mx.noise)?;
-                Stepper::Sampled {
+                Stepper::Sampled(Box::new(Sampled {
                     fast: Workspace::new(&compiled),
                     inari: Workspace::new(&compiled),
                     nearest: None,
-                    compiled: Box::new(compiled),
-                }
+                    compiled,
+                }))
             }
             Integration::PaperRk4 => {
                 Stepper::PaperRk4(Box::new(PaperRk4::new(&t, mx.h.to_f64(), mx.noise)))
@@ -176,11 +180,8 @@ impl Observer {
     /// formulas of [`Observer::step`] without outward rounding. **Its boxes are not
     /// enclosures**; it exists to measure what rigor costs (the `plain f64` benchmark).
     pub fn with_nearest_rounding(mut self) -> Self {
-        if let Stepper::Sampled {
-            compiled, nearest, ..
-        } = &mut self.stepper
-        {
-            *nearest = Some(Workspace::new(compiled));
+        if let Stepper::Sampled(sd) = &mut self.stepper {
+            sd.nearest = Some(Workspace::new(&sd.compiled));
         }
         self
     }
@@ -193,13 +194,7 @@ impl Observer {
     /// Its boxes are enclosures: certified formulas in outward-rounded arithmetic.
     pub fn is_certified(&self) -> bool {
         self.formulas.is_certified()
-            && !matches!(
-                self.stepper,
-                Stepper::Sampled {
-                    nearest: Some(_),
-                    ..
-                }
-            )
+            && !matches!(&self.stepper, Stepper::Sampled(sd) if sd.nearest.is_some())
     }
 
     /// The exact matrices it was built from.
@@ -263,17 +258,13 @@ impl Observer {
     /// envelope of [`Observer::sigma_envelope`]). No allocation for n ≤ 8.
     fn bounds(&self, state: &ObserverState, lo: &mut [f64], hi: &mut [f64]) {
         let z = &state.z[..];
-        let compiled = match &self.stepper {
-            Stepper::Sampled { compiled, .. } if self.formulas.noise == NoiseTerm::Sound => {
-                compiled
-            }
+        let sd = match &self.stepper {
+            Stepper::Sampled(sd) if self.formulas.noise == NoiseTerm::Sound => sd,
             _ => return sign_split_bounds(&self.r_f64, z, lo, hi),
         };
-        let done = match &self.stepper {
-            Stepper::Sampled {
-                nearest: Some(_), ..
-            } => sigma_bounds::<NearestEnds>(compiled, z, lo, hi),
-            _ => sigma_bounds::<Ends>(compiled, z, lo, hi),
+        let done = match sd.nearest {
+            Some(_) => sigma_bounds::<NearestEnds>(&sd.compiled, z, lo, hi),
+            None => sigma_bounds::<Ends>(&sd.compiled, z, lo, hi),
         };
         if !done {
             let zb = state.z_box();
@@ -319,14 +310,10 @@ impl Observer {
                 rk4.step(z, (y, v, delta));
                 StepEnd::Done
             }
-            Stepper::Sampled {
-                compiled,
-                nearest: Some(ws),
-                ..
-            } => sampled_step::<NearestEnds>(compiled, f, ws, z, (y, v, delta)),
-            Stepper::Sampled { compiled, fast, .. } => {
-                sampled_step::<Ends>(compiled, f, fast, z, (y, v, delta))
-            }
+            Stepper::Sampled(sd) => match &mut sd.nearest {
+                Some(ws) => sampled_step::<NearestEnds>(&sd.compiled, f, ws, z, (y, v, delta)),
+                None => sampled_step::<Ends>(&sd.compiled, f, &mut sd.fast, z, (y, v, delta)),
+            },
         };
         match end {
             StepEnd::Done => Ok(()),
@@ -353,12 +340,14 @@ impl Observer {
                 rk4.step(z, (y, v, delta));
                 Ok(())
             }
-            Stepper::Sampled {
-                compiled, inari, ..
-            } => match sampled_step::<Interval>(compiled, f, inari, z, (y, v, delta)) {
-                StepEnd::Done => Ok(()),
-                StepEnd::Fallback | StepEnd::NoApriori => Err(ObserverError::NoAprioriEnclosure),
-            },
+            Stepper::Sampled(sd) => {
+                match sampled_step::<Interval>(&sd.compiled, f, &mut sd.inari, z, (y, v, delta)) {
+                    StepEnd::Done => Ok(()),
+                    StepEnd::Fallback | StepEnd::NoApriori => {
+                        Err(ObserverError::NoAprioriEnclosure)
+                    }
+                }
+            }
         }
     }
 
