@@ -8,7 +8,7 @@
 
 use crate::exact::{
     char_poly, check_hurwitz_witness, metzler, parse_rational, rational_to_decimal,
-    rational_to_string, routh_hurwitz, Poly, RMat, Rational,
+    rational_to_string, routh_hurwitz_poly, Poly, RMat, Rational,
 };
 use crate::observer::design::{
     initial_z_box, observability_matrix, rank, width_input, Certification, Design,
@@ -504,7 +504,7 @@ fn check_witnesses(
         },
     );
     let routh = char_poly(&h)
-        .map(|p| routh_hurwitz(&p).is_certified())
+        .map(|p| routh_hurwitz_poly(&p).is_certified())
         .unwrap_or(false);
     rep.push(
         "A_minus_LC_hurwitz",

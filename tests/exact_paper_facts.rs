@@ -3,7 +3,8 @@
 //! counterexample to the corner formulas (44)–(45).
 
 use gtrack::exact::{
-    char_poly, check_hurwitz_witness, hurwitz_routh, metzler, metzler_hurwitz, Poly, RMat, Rational,
+    char_poly, check_hurwitz_witness, metzler, metzler_hurwitz, routh_hurwitz_matrix, Poly, RMat,
+    Rational,
 };
 use gtrack::interval::{atan2_box, contains_rational, hypot_box, point, to_degrees, Interval};
 
@@ -47,7 +48,7 @@ fn observer_error_matrix_has_poles_minus_10_and_minus_15() {
     assert_eq!(cp.coeffs, vec![q(150, 1), q(25, 1), q(1, 1)]);
     assert_eq!(cp.eval(&q(-10, 1)), 0);
     assert_eq!(cp.eval(&q(-15, 1)), 0);
-    assert!(hurwitz_routh(&f).unwrap().is_certified());
+    assert!(routh_hurwitz_matrix(&f).unwrap().is_certified());
 }
 
 #[test]

@@ -2,9 +2,9 @@
 //! random rational inputs, and every predicate is compared with an independent construction.
 
 use gtrack::exact::{
-    char_poly, check_hurwitz_witness, hurwitz_routh, metzler, metzler_hurwitz, parse_rational,
-    positive_definite, quadratic_form, rational_to_string, routh_hurwitz, ExactError, Poly, RMat,
-    Rational,
+    char_poly, check_hurwitz_witness, metzler, metzler_hurwitz, parse_rational, positive_definite,
+    quadratic_form, rational_to_string, routh_hurwitz_matrix, routh_hurwitz_poly, ExactError, Poly,
+    RMat, Rational,
 };
 use gtrack::Verdict;
 use proptest::prelude::*;
@@ -194,8 +194,8 @@ proptest! {
         // to be read as "the zero polynomial").
         let mut padded = p.clone();
         padded.coeffs.extend([Rational::new(), Rational::new()]);
-        prop_assert_eq!(routh_hurwitz(&padded).label(), routh_hurwitz(&p).label());
-        let v = routh_hurwitz(&p);
+        prop_assert_eq!(routh_hurwitz_poly(&padded).label(), routh_hurwitz_poly(&p).label());
+        let v = routh_hurwitz_poly(&p);
         prop_assert_eq!(v.is_certified(), stable, "{:?} roots {:?}", v, roots);
         prop_assert_eq!(v.is_refuted(), !stable);
         if let Verdict::Certified(c) = &v {
@@ -228,7 +228,7 @@ proptest! {
             p = poly_mul(&p, &quad);
         }
         let stable = real.iter().all(|r| *r < 0) && pairs.iter().all(|(a, _)| *a > 0);
-        let v = routh_hurwitz(&p);
+        let v = routh_hurwitz_poly(&p);
         prop_assert_eq!(v.is_certified(), stable, "{:?}", v);
         prop_assert_eq!(v.is_refuted(), !stable);
     }
@@ -251,7 +251,7 @@ proptest! {
             }
         }
         prop_assert!(metzler(&e).unwrap().is_certified());
-        let routh = hurwitz_routh(&e).unwrap();
+        let routh = routh_hurwitz_matrix(&e).unwrap();
         let mh = metzler_hurwitz(&e).unwrap();
         prop_assert!(!matches!(mh, Verdict::Inconclusive { .. }), "{:?}", mh);
         prop_assert_eq!(mh.is_certified(), routh.is_certified(), "{:?} vs {:?}", mh, routh);

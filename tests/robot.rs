@@ -794,7 +794,7 @@ fn paper_gains_and_error_matrix() {
     assert_eq!(h[(0, 1)], Rational::from(1));
     // ξ = 1: a double root at −Γ, so the characteristic polynomial is (s + 5)².
     let p = gtrack::exact::char_poly(&h).unwrap();
-    assert!(gtrack::exact::routh_hurwitz(&p).is_certified());
+    assert!(gtrack::exact::routh_hurwitz_poly(&p).is_certified());
 }
 
 fn circle_reference(t: f64) -> FlatReference {

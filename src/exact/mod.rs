@@ -14,7 +14,9 @@ pub use parse::{
     parse_rational, rational_from_f64, rational_to_decimal, rational_to_string, ParseError,
     MAX_EXPONENT,
 };
-pub use poly::{char_poly, hurwitz_routh, routh_hurwitz, Poly, RouthCertificate, RouthRefutation};
+pub use poly::{
+    char_poly, routh_hurwitz_matrix, routh_hurwitz_poly, Poly, RouthCertificate, RouthRefutation,
+};
 pub use predicates::{
     check_hurwitz_witness, first_negative, metzler, metzler_hurwitz, positive_definite,
     quadratic_form, HurwitzWitness, Ldlt, MetzlerCertificate, NegativeOffDiagonal, NotHurwitz,

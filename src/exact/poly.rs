@@ -94,7 +94,8 @@ pub struct RouthRefutation {
     pub first_column: Vec<Rational>,
 }
 
-/// Exact Routh–Hurwitz test: all roots of `p` in the open left half-plane?
+/// Exact Routh–Hurwitz test of a **polynomial**: all roots of `p` in the open left half-plane?
+/// (For a matrix, [`routh_hurwitz_matrix`] runs this test on its characteristic polynomial.)
 ///
 /// Trailing zero coefficients are ignored (the degree is that of the last non-zero one).
 ///
@@ -104,7 +105,7 @@ pub struct RouthRefutation {
 ///
 /// ## Reference
 /// F. R. Gantmacher, *The Theory of Matrices*, vol. II, ch. XV §6 (Routh's algorithm).
-pub fn routh_hurwitz(p: &Poly) -> Verdict<RouthCertificate, RouthRefutation> {
+pub fn routh_hurwitz_poly(p: &Poly) -> Verdict<RouthCertificate, RouthRefutation> {
     // The degree is that of the last non-zero coefficient: explicit trailing zeros (a
     // "leading coefficient" 0) must not be mistaken for the zero polynomial.
     let Some(n) = p.coeffs.iter().rposition(|c| *c != 0) else {
@@ -128,7 +129,7 @@ pub fn routh_hurwitz(p: &Poly) -> Verdict<RouthCertificate, RouthRefutation> {
     let mut cur: Vec<Rational> = a.iter().skip(1).step_by(2).cloned().collect();
     let mut first_column = vec![prev[0].clone()];
     for row in 1..=n {
-        let head = cur.first().cloned().unwrap_or_default();
+        let head = routh_entry(&cur, 0);
         first_column.push(head.clone());
         if head <= 0 {
             return Verdict::Refuted(RouthRefutation {
@@ -143,8 +144,8 @@ pub fn routh_hurwitz(p: &Poly) -> Verdict<RouthCertificate, RouthRefutation> {
             .max(cur.len().saturating_sub(1));
         let next: Vec<Rational> = (0..width)
             .map(|j| {
-                let p1 = prev.get(j + 1).cloned().unwrap_or_default();
-                let c1 = cur.get(j + 1).cloned().unwrap_or_default();
+                let p1 = routh_entry(&prev, j + 1);
+                let c1 = routh_entry(&cur, j + 1);
                 (Rational::from(&head * &p1) - Rational::from(&prev[0] * &c1)) / &head
             })
             .collect();
@@ -154,9 +155,21 @@ pub fn routh_hurwitz(p: &Poly) -> Verdict<RouthCertificate, RouthRefutation> {
     Verdict::Certified(RouthCertificate { first_column })
 }
 
-/// Hurwitz test for a general square matrix: Routh–Hurwitz on det(sI − A).
-pub fn hurwitz_routh(a: &RMat) -> Result<Verdict<RouthCertificate, RouthRefutation>, ExactError> {
-    Ok(routh_hurwitz(&char_poly(a)?))
+/// Entry `j` of a Routh array row. A row is stored up to its last computed entry; by the
+/// array's definition every entry beyond it is exactly zero (the coefficients of degree below
+/// zero), so that is what is returned there, not a fallback.
+fn routh_entry(row: &[Rational], j: usize) -> Rational {
+    match row.get(j) {
+        Some(x) => x.clone(),
+        None => Rational::new(),
+    }
+}
+
+/// Exact Hurwitz test of a general square **matrix**: [`routh_hurwitz_poly`] on det(sI − A).
+pub fn routh_hurwitz_matrix(
+    a: &RMat,
+) -> Result<Verdict<RouthCertificate, RouthRefutation>, ExactError> {
+    Ok(routh_hurwitz_poly(&char_poly(a)?))
 }
 
 #[cfg(test)]
@@ -187,24 +200,26 @@ mod tests {
 
     #[test]
     fn routh_decides() {
-        assert!(routh_hurwitz(&Poly::from_roots(&[q(-1), q(-2), q(-3), q(-4)])).is_certified());
+        assert!(
+            routh_hurwitz_poly(&Poly::from_roots(&[q(-1), q(-2), q(-3), q(-4)])).is_certified()
+        );
         // One root at +1 among stable ones.
-        let r = routh_hurwitz(&Poly::from_roots(&[q(-1), q(-2), q(1)]));
+        let r = routh_hurwitz_poly(&Poly::from_roots(&[q(-1), q(-2), q(1)]));
         assert!(r.is_refuted(), "{r:?}");
         // s² + 1: roots on the imaginary axis → zero in the first column.
         let p = Poly {
             coeffs: vec![q(1), q(0), q(1)],
         };
-        assert!(routh_hurwitz(&p).is_refuted());
+        assert!(routh_hurwitz_poly(&p).is_refuted());
         // s³ + s² + 2s + 8: all coefficients positive, yet unstable.
         let p = Poly {
             coeffs: vec![q(8), q(2), q(1), q(1)],
         };
-        assert!(routh_hurwitz(&p).is_refuted());
+        assert!(routh_hurwitz_poly(&p).is_refuted());
         // Negative leading coefficient is normalized.
         let p = Poly {
             coeffs: vec![q(-2), q(-3), q(-1)],
         };
-        assert!(routh_hurwitz(&p).is_certified());
+        assert!(routh_hurwitz_poly(&p).is_certified());
     }
 }

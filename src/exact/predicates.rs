@@ -84,7 +84,7 @@ pub enum NotHurwitz {
 /// For Metzler E: E is Hurwitz ⇔ −E is a non-singular M-matrix ⇔ (−E)⁻¹ ≥ 0 ⇔ there is v > 0
 /// with Ev < 0 (`proofs/metzler-hurwitz.md`). So v > 0 (then Ev = −1 < 0) certifies, and −E
 /// singular or v with an entry ≤ 0 refutes. A non-Metzler input is `Inconclusive` (use
-/// [`super::hurwitz_routh`]).
+/// [`super::routh_hurwitz_matrix`]).
 ///
 /// ## Reference
 /// A. Berman, R. J. Plemmons, *Nonnegative Matrices in the Mathematical Sciences*, SIAM 1994,

@@ -7,8 +7,8 @@
 
 use super::spec::{ObserverSpec, RBox};
 use crate::exact::{
-    char_poly, hurwitz_routh, metzler, metzler_hurwitz, rational_to_decimal, ExactError, Poly,
-    RMat, Rational,
+    char_poly, metzler, metzler_hurwitz, rational_to_decimal, routh_hurwitz_matrix, ExactError,
+    Poly, RMat, Rational,
 };
 use crate::interval::{from_rational, point, sampled_data_matrices, IMat, Interval};
 use crate::verdict::{Verdict, VerdictLabel};
@@ -463,7 +463,7 @@ fn certify_into(spec: &ObserverSpec, claims: &mut Vec<Claim>) -> Option<Design> 
             ),
         ));
     }
-    let routh = hurwitz_routh(&h).ok()?;
+    let routh = routh_hurwitz_matrix(&h).ok()?;
     claims.push(Claim::new(
         "A_minus_LC_hurwitz",
         routh.label(),
