@@ -8,13 +8,17 @@
 
 use crate::exact::{
     char_poly, check_hurwitz_witness, metzler, parse_rational, rational_to_decimal,
-    rational_to_string, routh_hurwitz_poly, Poly, RMat, Rational,
+    rational_to_string, routh_hurwitz_poly, ExactError, Poly, RMat, Rational,
 };
+use crate::lmi::{derived_gamma, infeasible_for_every_p, verify_exact, LmiClaim};
 use crate::observer::design::{
     initial_z_box, observability_matrix, rank, width_input, Certification, Design,
 };
+use crate::observer::lmi_claims::lmi_problem;
+use crate::observer::spec::StructureChoice;
 use crate::observer::{certify, GammaChoice, LmiSection, ObserverSpec, RBox};
 use crate::verdict::{Verdict, VerdictLabel};
+use serde::Serialize;
 use serde_json::{json, Map, Value};
 use sha2::{Digest, Sha256};
 
@@ -35,21 +39,124 @@ pub enum CertificateError {
     Unsupported(String),
 }
 
+/// The top-level verdict of a certificate document (`"verdict"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum DocumentVerdict {
+    /// `certified`: every claim of the document is certified.
+    Certified,
+    /// `not_certified`: some claim is not.
+    NotCertified,
+}
+
+impl DocumentVerdict {
+    /// `Certified` exactly when `all_certified`.
+    pub fn of(all_certified: bool) -> Self {
+        if all_certified {
+            DocumentVerdict::Certified
+        } else {
+            DocumentVerdict::NotCertified
+        }
+    }
+
+    /// The name as written in certificates.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DocumentVerdict::Certified => "certified",
+            DocumentVerdict::NotCertified => "not_certified",
+        }
+    }
+
+    /// The verdict of a name; `None` for anything but `certified` and `not_certified`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "certified" => Some(DocumentVerdict::Certified),
+            "not_certified" => Some(DocumentVerdict::NotCertified),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for DocumentVerdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+/// Whether one re-verification check passed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum CheckOutcome {
+    /// The stored number or verdict is the re-derived one.
+    Passed,
+    /// It is not (or a stored witness does not fit the identity it must satisfy).
+    Failed,
+}
+
+/// One check of a re-verification: what was checked, whether it passed, and what was compared.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Check {
+    /// What was checked, e.g. `input_sha256`, `E_hurwitz`, `claims`.
+    pub name: &'static str,
+    /// Passed or failed.
+    pub outcome: CheckOutcome,
+    /// What was compared (the identity, or the stored and re-derived values).
+    pub detail: String,
+}
+
+impl Check {
+    /// `true` when the check passed.
+    pub fn passed(&self) -> bool {
+        self.outcome == CheckOutcome::Passed
+    }
+}
+
+/// What a re-verification concludes about a document.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Conclusion {
+    /// Every check passed and the document states `certified`.
+    Verified,
+    /// Every check passed, and the document (consistently) states `not_certified`.
+    ConsistentNotCertified,
+    /// Some check failed.
+    Rejected,
+}
+
 /// The outcome of re-verifying a certificate.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct VerifyReport {
-    /// One line per check: (what, passed, detail).
-    pub checks: Vec<(String, bool, String)>,
+    /// One line per check, in the order they ran.
+    pub checks: Vec<Check>,
+    /// The document's top-level verdict as stated, when it is a known one.
+    pub stated: Option<DocumentVerdict>,
 }
 
 impl VerifyReport {
     /// `true` when every check passed.
     pub fn ok(&self) -> bool {
-        !self.checks.is_empty() && self.checks.iter().all(|c| c.1)
+        !self.checks.is_empty() && self.checks.iter().all(Check::passed)
     }
 
-    fn push(&mut self, what: &str, ok: bool, detail: impl Into<String>) {
-        self.checks.push((what.to_owned(), ok, detail.into()));
+    /// Verified, consistent but not certified, or rejected.
+    pub fn conclusion(&self) -> Conclusion {
+        match (self.ok(), self.stated) {
+            (true, Some(DocumentVerdict::Certified)) => Conclusion::Verified,
+            (true, _) => Conclusion::ConsistentNotCertified,
+            (false, _) => Conclusion::Rejected,
+        }
+    }
+
+    fn push(&mut self, name: &'static str, passed: bool, detail: impl Into<String>) {
+        self.checks.push(Check {
+            name,
+            outcome: if passed {
+                CheckOutcome::Passed
+            } else {
+                CheckOutcome::Failed
+            },
+            detail: detail.into(),
+        });
     }
 }
 
@@ -63,6 +170,23 @@ fn vec_json(v: &[Rational]) -> Value {
 
 fn box_json(b: &RBox) -> Value {
     json!({ "lower": vec_json(&b.lower), "upper": vec_json(&b.upper) })
+}
+
+/// The sampled-data width bound as written in certificates (`{:e}` of each f64), or null.
+fn sampled_json(w: Option<&Vec<f64>>) -> Value {
+    match w {
+        Some(w) => json!(w.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>()),
+        None => Value::Null,
+    }
+}
+
+/// `serde_json::to_value` of a certificate part built only from strings, integers, sequences,
+/// structs and unit enums (an [`LmiClaim`], a reference certificate).
+fn part_json<T: Serialize>(part: &T) -> Value {
+    serde_json::to_value(part).expect(
+        "serde_json::to_value fails only on non-string map keys or a failing custom Serialize; \
+         certificate parts have neither",
+    )
 }
 
 /// The canonical input object of a spec (sorted keys, exact strings).
@@ -96,33 +220,38 @@ pub fn inputs_json(spec: &ObserverSpec) -> Value {
     );
     o.insert("bounds".into(), Value::Object(bounds));
     if let Some(l) = &spec.lmi {
-        let mut m = Map::new();
-        if let Some(d) = &l.delta {
-            m.insert("delta".into(), json!(rational_to_string(d)));
-        }
-        m.insert(
-            "gamma".into(),
-            match &l.gamma {
-                GammaChoice::Derived => json!("derived"),
-                GammaChoice::Given(g) => json!(rational_to_string(g)),
-            },
-        );
-        if let Some(q) = &l.q {
-            m.insert("Q".into(), mat_json(q));
-        }
-        if let Some(p) = &l.p {
-            m.insert("P".into(), mat_json(p));
-        }
-        m.insert("structure".into(), json!(l.structure));
-        o.insert("lmi".into(), Value::Object(m));
+        o.insert("lmi".into(), lmi_inputs_json(l));
     }
     Value::Object(o)
 }
 
-/// SHA-256 (hex) of the canonical serialization of `inputs`.
+/// The `[lmi]` table of the inputs.
+fn lmi_inputs_json(l: &LmiSection) -> Value {
+    let mut m = Map::new();
+    if let Some(d) = &l.delta {
+        m.insert("delta".into(), json!(rational_to_string(d)));
+    }
+    m.insert(
+        "gamma".into(),
+        match &l.gamma {
+            GammaChoice::Derived => json!("derived"),
+            GammaChoice::Given(g) => json!(rational_to_string(g)),
+        },
+    );
+    if let Some(q) = &l.q {
+        m.insert("Q".into(), mat_json(q));
+    }
+    if let Some(p) = &l.p {
+        m.insert("P".into(), mat_json(p));
+    }
+    m.insert("structure".into(), json!(l.structure.as_str()));
+    Value::Object(m)
+}
+
+/// SHA-256 (hex) of the canonical serialization of `inputs` (compact JSON, sorted keys).
 pub fn input_hash(inputs: &Value) -> String {
-    let text = serde_json::to_string(inputs).unwrap_or_default();
-    let digest = Sha256::digest(text.as_bytes());
+    // `Value`'s `Display` is its compact serialization, which cannot fail.
+    let digest = Sha256::digest(inputs.to_string().as_bytes());
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
@@ -130,7 +259,11 @@ fn claims_json(c: &Certification) -> Value {
     json!(c
         .claims
         .iter()
-        .map(|c| json!({ "name": c.name, "verdict": c.verdict.to_string(), "detail": c.detail }))
+        .map(|c| json!({
+            "name": c.name.as_str(),
+            "verdict": c.verdict.to_string(),
+            "detail": c.detail.to_string(),
+        }))
         .collect::<Vec<_>>())
 }
 
@@ -147,7 +280,7 @@ fn witnesses_json(d: &Design) -> Value {
         "Z0": box_json(&d.z0),
         "width_Z": vec_json(&d.width_z),
         "width_sigma": vec_json(&d.width_sigma),
-        "sampled_width_sigma": d.sampled_width_sigma.as_ref().map(|w| json!(w.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>())),
+        "sampled_width_sigma": sampled_json(d.sampled_width_sigma.as_ref()),
     })
 }
 
@@ -168,8 +301,8 @@ pub fn observer_certificate(spec: &ObserverSpec, cert: &Certification) -> Value 
             json!({
                 "Z": vec_json(&d.width_z),
                 "sigma": vec_json(&d.width_sigma),
-                "sigma_decimal": d.width_sigma.iter().map(|q| rational_to_decimal(q, 12)).collect::<Vec<_>>(),
-                "sampled_sigma_upper": d.sampled_width_sigma.as_ref().map(|w| json!(w.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>())),
+                "sigma_decimal": sigma_decimals(&d.width_sigma),
+                "sampled_sigma_upper": sampled_json(d.sampled_width_sigma.as_ref()),
             }),
         );
     }
@@ -178,19 +311,23 @@ pub fn observer_certificate(spec: &ObserverSpec, cert: &Certification) -> Value 
             "lmi".into(),
             json!({
                 "gamma": rational_to_string(&rec.gamma),
-                "claim": rec.witness.as_ref().map(|w| serde_json::to_value(w).unwrap_or(Value::Null)),
+                "claim": rec.witness.as_ref().map(part_json),
             }),
         );
     }
     doc.insert(
         "verdict".into(),
-        json!(if cert.all_certified() {
-            "certified"
-        } else {
-            "not_certified"
-        }),
+        json!(DocumentVerdict::of(cert.all_certified()).as_str()),
     );
     Value::Object(doc)
+}
+
+/// The σ widths as 12-digit decimals (the human-readable summary of the exact widths).
+fn sigma_decimals(w: &[Rational]) -> Value {
+    json!(w
+        .iter()
+        .map(|q| rational_to_decimal(q, 12))
+        .collect::<Vec<_>>())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -199,6 +336,27 @@ pub fn observer_certificate(spec: &ObserverSpec, cert: &Certification) -> Value 
 fn get<'a>(v: &'a Value, key: &str) -> Result<&'a Value, CertificateError> {
     v.get(key)
         .ok_or_else(|| CertificateError::Malformed(format!("missing `{key}`")))
+}
+
+/// A string field (missing or not a string is malformed).
+fn get_str<'a>(v: &'a Value, key: &str) -> Result<&'a str, CertificateError> {
+    get(v, key)?
+        .as_str()
+        .ok_or_else(|| CertificateError::Malformed(format!("`{key}`: expected a string")))
+}
+
+/// An optional field: absent and `null` both mean "none".
+fn opt<'a>(v: &'a Value, key: &str) -> Option<&'a Value> {
+    match v.get(key) {
+        None | Some(Value::Null) => None,
+        Some(x) => Some(x),
+    }
+}
+
+/// A field that may be absent: absent is read as `null` (no value), like an explicit null.
+fn field_or_null<'a>(v: &'a Value, key: &str) -> &'a Value {
+    static NULL: Value = Value::Null;
+    v.get(key).unwrap_or(&NULL)
 }
 
 fn rat(v: &Value, what: &str) -> Result<Rational, CertificateError> {
@@ -237,30 +395,22 @@ fn rbox(v: &Value, what: &str) -> Result<RBox, CertificateError> {
     })
 }
 
+/// An exact-layer error while re-deriving from stored numbers: the document does not fit.
+fn malformed(e: ExactError) -> CertificateError {
+    CertificateError::Malformed(e.to_string())
+}
+
 /// Rebuilds the spec from a certificate's `inputs`.
 pub fn spec_from_inputs(inputs: &Value) -> Result<ObserverSpec, CertificateError> {
     let bounds = get(inputs, "bounds")?;
-    let opt_box = |k: &str| -> Result<Option<RBox>, CertificateError> {
-        match bounds.get(k) {
-            None | Some(Value::Null) => Ok(None),
-            Some(v) => rbox(v, k).map(Some),
-        }
-    };
-    let opt_mat = |k: &str| -> Result<Option<RMat>, CertificateError> {
-        match inputs.get(k) {
-            None | Some(Value::Null) => Ok(None),
-            Some(v) => rmat(v, k).map(Some),
-        }
-    };
+    let opt_box = |k: &str| opt(bounds, k).map(|v| rbox(v, k)).transpose();
+    let opt_mat = |k: &str| opt(inputs, k).map(|v| rmat(v, k)).transpose();
     Ok(ObserverSpec {
         a: rmat(get(inputs, "A")?, "A")?,
         b: rmat(get(inputs, "B")?, "B")?,
         c: rmat(get(inputs, "C")?, "C")?,
         l: opt_mat("L")?,
-        poles: match inputs.get("poles") {
-            None | Some(Value::Null) => None,
-            Some(v) => Some(rvec(v, "poles")?),
-        },
+        poles: opt(inputs, "poles").map(|v| rvec(v, "poles")).transpose()?,
         g: opt_mat("G")?,
         sample_period: rat(get(inputs, "sample_period")?, "sample_period")?,
         disturbance: rbox(get(bounds, "disturbance")?, "disturbance")?,
@@ -268,37 +418,35 @@ pub fn spec_from_inputs(inputs: &Value) -> Result<ObserverSpec, CertificateError
         initial: rbox(get(bounds, "initial")?, "initial")?,
         input: opt_box("input")?,
         rate: opt_box("rate")?,
-        lmi: match inputs.get("lmi") {
-            None | Some(Value::Null) => None,
-            Some(l) => Some(LmiSection {
-                delta: match l.get("delta") {
-                    None | Some(Value::Null) => None,
-                    Some(d) => Some(rat(d, "lmi.delta")?),
-                },
-                gamma: match l.get("gamma") {
-                    Some(Value::String(g)) if g == "derived" => GammaChoice::Derived,
-                    Some(g) => GammaChoice::Given(rat(g, "lmi.gamma")?),
-                    None => GammaChoice::Derived,
-                },
-                q: match l.get("Q") {
-                    None | Some(Value::Null) => None,
-                    Some(q) => Some(rmat(q, "lmi.Q")?),
-                },
-                p: match l.get("P") {
-                    None | Some(Value::Null) => None,
-                    Some(p) => Some(rmat(p, "lmi.P")?),
-                },
-                structure: l
-                    .get("structure")
-                    .and_then(Value::as_str)
-                    .unwrap_or("diagonal")
-                    .to_owned(),
-            }),
-        },
+        lmi: opt(inputs, "lmi").map(lmi_from_inputs).transpose()?,
     })
 }
 
-/// Re-verifies an observer certificate from its inputs and witnesses alone.
+/// The `[lmi]` table of the inputs (γ and the structure are always written).
+fn lmi_from_inputs(l: &Value) -> Result<LmiSection, CertificateError> {
+    let delta = opt(l, "delta").map(|d| rat(d, "lmi.delta")).transpose()?;
+    let gamma = match get(l, "gamma")? {
+        Value::String(g) if g == "derived" => GammaChoice::Derived,
+        g => GammaChoice::Given(rat(g, "lmi.gamma")?),
+    };
+    let q = opt(l, "Q").map(|q| rmat(q, "lmi.Q")).transpose()?;
+    let p = opt(l, "P").map(|p| rmat(p, "lmi.P")).transpose()?;
+    let name = get_str(l, "structure")?;
+    let structure = StructureChoice::from_name(name).ok_or_else(|| {
+        CertificateError::Malformed(format!(
+            "lmi.structure: \"{name}\" is not full, block or diagonal"
+        ))
+    })?;
+    Ok(LmiSection {
+        delta,
+        gamma,
+        q,
+        p,
+        structure,
+    })
+}
+
+/// Re-verifies a certificate (observer or reference) from its inputs and witnesses alone.
 ///
 /// Every stored witness is checked against the defining identity in exact arithmetic
 /// (G·R = I, E = G(A − LC)R, E Metzler, v > 0 with Ev < 0, (−E)·W_Z = |GB|w_Δ + |GL|w_η,
@@ -306,7 +454,6 @@ pub fn spec_from_inputs(inputs: &Value) -> Result<ObserverSpec, CertificateError
 /// verdict must equal "all claims certified". A malformed document is an error; a wrong number
 /// is a failed check.
 pub fn verify(doc: &Value) -> Result<VerifyReport, CertificateError> {
-    let mut rep = VerifyReport { checks: Vec::new() };
     if doc.get("format").and_then(Value::as_str) != Some(FORMAT) {
         return Err(CertificateError::Unsupported(
             "format is not gtrack.certificate".into(),
@@ -318,10 +465,16 @@ pub fn verify(doc: &Value) -> Result<VerifyReport, CertificateError> {
         )));
     }
     if doc.get("kind").and_then(Value::as_str) == Some("reference") {
-        return verify_reference(doc, rep);
+        verify_reference(doc)
+    } else {
+        verify_observer(doc)
     }
+}
+
+fn verify_observer(doc: &Value) -> Result<VerifyReport, CertificateError> {
+    let mut rep = VerifyReport::default();
     let inputs = get(doc, "inputs")?;
-    let stored_hash = get(doc, "input_sha256")?.as_str().unwrap_or_default();
+    let stored_hash = get_str(doc, "input_sha256")?;
     let hash = input_hash(inputs);
     rep.push(
         "input_sha256",
@@ -330,100 +483,146 @@ pub fn verify(doc: &Value) -> Result<VerifyReport, CertificateError> {
     );
     let spec = spec_from_inputs(inputs)?;
     // Claims: the stored verdicts must be exactly those re-derived from the inputs. The LMI is
-    // re-derived from its stored exact claim below, never by calling the solver again.
+    // re-derived from its stored exact claim, never by calling the solver again.
     let mut spec_no_lmi = spec.clone();
     spec_no_lmi.lmi = None;
-    let mut recert = certify(&spec_no_lmi);
-    if let (Some(sec), Some(d)) = (&spec.lmi, &recert.design) {
-        let label = recheck_lmi(doc, sec, d, &spec, &mut rep)?;
-        recert.claims.push(crate::observer::Claim {
-            name: "lmi".into(),
-            verdict: label,
-            detail: String::new(),
-        });
-    }
-    let stored_claims = get(doc, "claims")?
-        .as_array()
-        .ok_or_else(|| CertificateError::Malformed("claims: expected an array".into()))?;
-    let stored: Vec<(String, String)> = stored_claims
-        .iter()
-        .map(|c| {
-            (
-                c.get("name")
-                    .and_then(Value::as_str)
-                    .unwrap_or("?")
-                    .to_owned(),
-                c.get("verdict")
-                    .and_then(Value::as_str)
-                    .unwrap_or("?")
-                    .to_owned(),
-            )
-        })
-        .collect();
-    let derived: Vec<(String, String)> = recert
+    let recert = certify(&spec_no_lmi);
+    let mut derived: Vec<(String, String)> = recert
         .claims
         .iter()
-        .map(|c| (c.name.clone(), c.verdict.to_string()))
+        .map(|c| (c.name.as_str().to_owned(), c.verdict.to_string()))
         .collect();
+    let mut all_certified = recert.all_certified();
+    if let (Some(sec), Some(d)) = (&spec.lmi, &recert.design) {
+        let label = recheck_lmi(doc, sec, d, &spec, &mut rep)?;
+        derived.push(("lmi".to_owned(), label.to_string()));
+        all_certified &= label == VerdictLabel::Certified;
+    }
+    claims_check(doc, &derived, &mut rep)?;
+    verdict_check(doc, DocumentVerdict::of(all_certified), &mut rep)?;
+    match doc.get("witnesses") {
+        Some(w) => witness_section_checks(doc, &spec, w, recert.design.as_ref(), &mut rep)?,
+        None => rep.push(
+            "witnesses",
+            !all_certified,
+            "no witnesses: acceptable only for a not-certified document",
+        ),
+    }
+    Ok(rep)
+}
+
+/// The stored (name, verdict) list must equal the re-derived one.
+fn claims_check(
+    doc: &Value,
+    derived: &[(String, String)],
+    rep: &mut VerifyReport,
+) -> Result<(), CertificateError> {
+    let stored = get(doc, "claims")?
+        .as_array()
+        .ok_or_else(|| CertificateError::Malformed("claims: expected an array".into()))?
+        .iter()
+        .map(|c| {
+            Ok((
+                get_str(c, "name")?.to_owned(),
+                get_str(c, "verdict")?.to_owned(),
+            ))
+        })
+        .collect::<Result<Vec<_>, CertificateError>>()?;
+    let same = stored == derived;
     rep.push(
         "claims",
-        stored == derived,
-        if stored == derived {
+        same,
+        if same {
             "every stored verdict re-derived".to_string()
         } else {
             format!("stored {stored:?}, re-derived {derived:?}")
         },
     );
-    let top = get(doc, "verdict")?.as_str().unwrap_or("?");
-    let want = if recert.all_certified() {
-        "certified"
-    } else {
-        "not_certified"
-    };
+    Ok(())
+}
+
+/// The stored top-level verdict must be the re-derived one (recorded in the report as stated).
+fn verdict_check(
+    doc: &Value,
+    want: DocumentVerdict,
+    rep: &mut VerifyReport,
+) -> Result<(), CertificateError> {
+    let top = get_str(doc, "verdict")?;
+    rep.stated = DocumentVerdict::from_name(top);
     rep.push(
         "verdict",
-        top == want,
+        top == want.as_str(),
         format!("stored {top}, re-derived {want}"),
     );
-    if let Some(w) = doc.get("witnesses") {
-        check_witnesses(&spec, w, &mut rep)?;
-        if let Some(u) = doc.get("ultimate_width") {
-            let decimals = rvec(get(w, "width_sigma")?, "witnesses.width_sigma")?
-                .iter()
-                .map(|q| json!(rational_to_decimal(q, 12)))
-                .collect::<Vec<_>>();
-            rep.push(
-                "ultimate_width",
-                u.get("Z") == w.get("width_Z")
-                    && u.get("sigma") == w.get("width_sigma")
-                    && u.get("sigma_decimal") == Some(&Value::Array(decimals))
-                    && u.get("sampled_sigma_upper").unwrap_or(&Value::Null)
-                        == w.get("sampled_width_sigma").unwrap_or(&Value::Null),
-                "summary widths equal the witnesses",
-            );
-        }
-        // The sampled-data bound is an interval-layer computation: recompute and compare.
-        if let Some(d) = &recert.design {
-            let stored = w.get("sampled_width_sigma").cloned().unwrap_or(Value::Null);
-            let again = d
-                .sampled_width_sigma
-                .as_ref()
-                .map(|w| json!(w.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>()))
-                .unwrap_or(Value::Null);
-            rep.push(
-                "sampled_width_sigma",
-                stored == again,
-                "re-derived in the interval layer",
-            );
-        }
-    } else {
+    Ok(())
+}
+
+/// The witnesses, the summary widths and the sampled-data bound.
+fn witness_section_checks(
+    doc: &Value,
+    spec: &ObserverSpec,
+    w: &Value,
+    design: Option<&Design>,
+    rep: &mut VerifyReport,
+) -> Result<(), CertificateError> {
+    check_witnesses(spec, w, rep)?;
+    if let Some(u) = doc.get("ultimate_width") {
+        let decimals = sigma_decimals(&rvec(get(w, "width_sigma")?, "witnesses.width_sigma")?);
         rep.push(
-            "witnesses",
-            !recert.all_certified(),
-            "no witnesses: acceptable only for a not-certified document",
+            "ultimate_width",
+            u.get("Z") == w.get("width_Z")
+                && u.get("sigma") == w.get("width_sigma")
+                && u.get("sigma_decimal") == Some(&decimals)
+                && field_or_null(u, "sampled_sigma_upper")
+                    == field_or_null(w, "sampled_width_sigma"),
+            "summary widths equal the witnesses",
         );
     }
-    Ok(rep)
+    // The sampled-data bound is an interval-layer computation: recompute and compare.
+    if let Some(d) = design {
+        rep.push(
+            "sampled_width_sigma",
+            *field_or_null(w, "sampled_width_sigma")
+                == sampled_json(d.sampled_width_sigma.as_ref()),
+            "re-derived in the interval layer",
+        );
+    }
+    Ok(())
+}
+
+/// The stored witnesses of an observer certificate, parsed.
+struct Witnesses {
+    l: RMat,
+    g: RMat,
+    r: RMat,
+    e: RMat,
+    gl: RMat,
+    gb: RMat,
+    v: Vec<Rational>,
+    z0: RBox,
+    width_z: Vec<Rational>,
+    width_sigma: Vec<Rational>,
+}
+
+fn read_witnesses(w: &Value) -> Result<Witnesses, CertificateError> {
+    Ok(Witnesses {
+        l: rmat(get(w, "L")?, "witnesses.L")?,
+        g: rmat(get(w, "G")?, "witnesses.G")?,
+        r: rmat(get(w, "R")?, "witnesses.R")?,
+        e: rmat(get(w, "E")?, "witnesses.E")?,
+        gl: rmat(get(w, "GL")?, "witnesses.GL")?,
+        gb: rmat(get(w, "GB")?, "witnesses.GB")?,
+        v: rvec(get(w, "hurwitz_v")?, "witnesses.hurwitz_v")?,
+        z0: rbox(get(w, "Z0")?, "witnesses.Z0")?,
+        width_z: rvec(get(w, "width_Z")?, "witnesses.width_Z")?,
+        width_sigma: rvec(get(w, "width_sigma")?, "witnesses.width_sigma")?,
+    })
+}
+
+/// Whether an identity between stored numbers holds. A stored witness whose shape does not fit
+/// the identity (an exact-layer error) fails it: it is a wrong number, not a malformed file.
+fn holds(identity: Result<bool, ExactError>) -> bool {
+    matches!(identity, Ok(true))
 }
 
 fn check_witnesses(
@@ -431,30 +630,42 @@ fn check_witnesses(
     w: &Value,
     rep: &mut VerifyReport,
 ) -> Result<(), CertificateError> {
-    let n = spec.n();
-    let l = rmat(get(w, "L")?, "witnesses.L")?;
-    let g = rmat(get(w, "G")?, "witnesses.G")?;
-    let r = rmat(get(w, "R")?, "witnesses.R")?;
-    let e = rmat(get(w, "E")?, "witnesses.E")?;
-    let gl = rmat(get(w, "GL")?, "witnesses.GL")?;
-    let gb = rmat(get(w, "GB")?, "witnesses.GB")?;
-    let v = rvec(get(w, "hurwitz_v")?, "witnesses.hurwitz_v")?;
-    let z0 = rbox(get(w, "Z0")?, "witnesses.Z0")?;
-    let wz = rvec(get(w, "width_Z")?, "witnesses.width_Z")?;
-    let ws = rvec(get(w, "width_sigma")?, "witnesses.width_sigma")?;
-    let eq =
-        |a: Result<RMat, crate::exact::ExactError>, b: &RMat| a.map(|a| a == *b).unwrap_or(false);
-    // L: equal to the given one, or placing the given poles exactly.
+    let wt = read_witnesses(w)?;
+    gain_and_transform_checks(spec, &wt, rep);
+    let h = spec
+        .a
+        .sub(&wt.l.mul(&spec.c).map_err(malformed)?)
+        .map_err(malformed)?;
+    rep.push(
+        "E",
+        holds(wt.g.mul(&h).and_then(|x| x.mul(&wt.r)).map(|x| x == wt.e)),
+        "E = G(A − LC)R exactly",
+    );
+    rep.push(
+        "GL",
+        holds(wt.g.mul(&wt.l).map(|x| x == wt.gl)),
+        "GL exactly",
+    );
+    rep.push(
+        "GB",
+        holds(wt.g.mul(&spec.b).map(|x| x == wt.gb)),
+        "GB exactly",
+    );
+    stability_checks(spec, &wt, &h, rep)?;
+    width_checks(spec, &wt, rep)
+}
+
+/// L (given, or placing the given poles exactly), G (given) and R = G⁻¹.
+fn gain_and_transform_checks(spec: &ObserverSpec, wt: &Witnesses, rep: &mut VerifyReport) {
     let l_ok = match (&spec.l, &spec.poles) {
-        (Some(given), _) => *given == l,
-        (None, Some(poles)) => {
-            spec.a
-                .sub(&l.mul(&spec.c).unwrap_or_else(|_| RMat::zeros(0, 0)))
-                .ok()
-                .and_then(|h| char_poly(&h).ok())
-                == Some(Poly::from_roots(poles))
-        }
-        _ => false,
+        (Some(given), _) => *given == wt.l,
+        (None, Some(poles)) => holds(
+            wt.l.mul(&spec.c)
+                .and_then(|lc| spec.a.sub(&lc))
+                .and_then(|h| char_poly(&h))
+                .map(|p| p == Poly::from_roots(poles)),
+        ),
+        (None, None) => false,
     };
     rep.push(
         "L",
@@ -462,38 +673,36 @@ fn check_witnesses(
         "given, or det(sI − (A − LC)) = ∏(s − pᵢ) exactly",
     );
     if let Some(given) = &spec.g {
-        rep.push("G", *given == g, "equals the given G");
+        rep.push("G", *given == wt.g, "equals the given G");
     }
-    let id = RMat::identity(n);
+    let id = RMat::identity(spec.n());
     rep.push(
         "R",
-        eq(g.mul(&r), &id) && eq(r.mul(&g), &id),
+        holds(wt.g.mul(&wt.r).map(|x| x == id)) && holds(wt.r.mul(&wt.g).map(|x| x == id)),
         "G·R = R·G = I exactly",
     );
-    let h = spec
-        .a
-        .sub(
-            &l.mul(&spec.c)
-                .map_err(|e| CertificateError::Malformed(e.to_string()))?,
-        )
-        .map_err(|e| CertificateError::Malformed(e.to_string()))?;
+}
+
+/// E Metzler, the canonical Hurwitz witness, Routh–Hurwitz on A − LC, observability.
+fn stability_checks(
+    spec: &ObserverSpec,
+    wt: &Witnesses,
+    h: &RMat,
+    rep: &mut VerifyReport,
+) -> Result<(), CertificateError> {
+    let e = &wt.e;
     rep.push(
-        "E",
-        eq(g.mul(&h).and_then(|x| x.mul(&r)), &e),
-        "E = G(A − LC)R exactly",
+        "E_metzler",
+        holds(metzler(e).map(|v| v.is_certified())),
+        "off-diagonals of E ≥ 0",
     );
-    rep.push("GL", eq(g.mul(&l), &gl), "GL exactly");
-    rep.push("GB", eq(g.mul(&spec.b), &gb), "GB exactly");
-    let metz = metzler(&e).map(|v| v.is_certified()).unwrap_or(false);
-    rep.push("E_metzler", metz, "off-diagonals of E ≥ 0");
-    let hw =
-        check_hurwitz_witness(&e, &v).map_err(|e| CertificateError::Malformed(e.to_string()))?;
+    let hw = check_hurwitz_witness(e, &wt.v).map_err(malformed)?;
     // The canonical witness is v = (−E)⁻¹·1: any other number is a tampered certificate even if
     // it happens to be another valid witness.
-    let canonical = e
-        .mul(&RMat::column(v.clone()))
-        .map(|ev| ev.as_slice().iter().all(|x| *x == -1))
-        .unwrap_or(false);
+    let canonical = holds(
+        e.mul(&RMat::column(wt.v.clone()))
+            .map(|ev| ev.as_slice().iter().all(|x| *x == -1)),
+    );
     rep.push(
         "E_hurwitz",
         hw.is_ok() && canonical,
@@ -503,41 +712,49 @@ fn check_witnesses(
             Ok(()) => "v = (−E)⁻¹·1 > 0 and E·v = −1 < 0 exactly".into(),
         },
     );
-    let routh = char_poly(&h)
-        .map(|p| routh_hurwitz_poly(&p).is_certified())
-        .unwrap_or(false);
     rep.push(
         "A_minus_LC_hurwitz",
-        routh,
+        holds(char_poly(h).map(|p| routh_hurwitz_poly(&p).is_certified())),
         "Routh–Hurwitz on det(sI − (A − LC))",
     );
     rep.push(
         "observable",
-        observability_matrix(&spec.a, &spec.c)
-            .map(|o| rank(&o) == n)
-            .unwrap_or(false),
+        holds(observability_matrix(&spec.a, &spec.c).map(|o| rank(&o) == spec.n())),
         "rank of the observability matrix = n",
     );
+    Ok(())
+}
+
+/// The initial Z box and the exact widths.
+fn width_checks(
+    spec: &ObserverSpec,
+    wt: &Witnesses,
+    rep: &mut VerifyReport,
+) -> Result<(), CertificateError> {
     rep.push(
         "Z0",
-        initial_z_box(&g, &spec.initial)
-            .map(|b| b == z0)
-            .unwrap_or(false),
+        holds(initial_z_box(&wt.g, &spec.initial).map(|b| b == wt.z0)),
         "Z(0) box = [G⁺σ̲ − G⁻σ̄, G⁺σ̄ − G⁻σ̲]",
     );
-    let c = width_input(&gb, &gl, &spec.disturbance.widths(), &spec.noise.widths())
-        .map_err(|e| CertificateError::Malformed(e.to_string()))?;
-    let wz_ok = wz.len() == n
-        && e.neg()
-            .mul(&RMat::column(wz.clone()))
-            .map(|x| x.as_slice() == c.as_slice())
-            .unwrap_or(false);
+    let c = width_input(
+        &wt.gb,
+        &wt.gl,
+        &spec.disturbance.widths(),
+        &spec.noise.widths(),
+    )
+    .map_err(malformed)?;
+    let wz_ok = wt.width_z.len() == spec.n()
+        && holds(
+            wt.e.neg()
+                .mul(&RMat::column(wt.width_z.clone()))
+                .map(|x| x.as_slice() == c.as_slice()),
+        );
     rep.push("width_Z", wz_ok, "(−E)·W_Z = |GB|w_Δ + |GL|w_η exactly");
-    let ws_ok = r
-        .abs()
-        .mul(&RMat::column(wz))
-        .map(|x| x.as_slice() == ws.as_slice())
-        .unwrap_or(false);
+    let ws_ok = holds(
+        wt.r.abs()
+            .mul(&RMat::column(wt.width_z.clone()))
+            .map(|x| x.as_slice() == wt.width_sigma.as_slice()),
+    );
     rep.push("width_sigma", ws_ok, "W_σ = |R|·W_Z exactly");
     Ok(())
 }
@@ -551,15 +768,13 @@ fn recheck_lmi(
     spec: &ObserverSpec,
     rep: &mut VerifyReport,
 ) -> Result<VerdictLabel, CertificateError> {
-    use crate::lmi::{derived_gamma, infeasible_for_every_p, verify_exact, LmiClaim, LmiProblem};
-    use crate::observer::lmi_claims::structure_of;
     let c = width_input(
         &d.gb,
         &d.gl,
         &spec.disturbance.widths(),
         &spec.noise.widths(),
     )
-    .map_err(|e| CertificateError::Malformed(e.to_string()))?;
+    .map_err(malformed)?;
     let gamma = match &sec.gamma {
         GammaChoice::Given(g) => g.clone(),
         GammaChoice::Derived => derived_gamma(&c),
@@ -571,80 +786,87 @@ fn recheck_lmi(
         stored_gamma == gamma,
         "γ equals the given value or 2‖|GB|w_Δ + |GL|w_η‖² exactly",
     );
-    match lmi.get("claim") {
-        Some(Value::Null) | None => {
-            // Not certified: re-derive a refutation exactly when one exists.
-            let delta = sec.delta.clone().unwrap_or_else(|| Rational::from(1));
-            let pb = LmiProblem::new(d.e.clone(), delta, gamma)
-                .and_then(|p| match &sec.q {
-                    Some(q) => p.with_q(q.clone()),
-                    None => Ok(p),
-                })
-                .map(|p| p.with_structure(structure_of(&sec.structure)));
-            let refuted = match (&pb, &sec.p) {
-                (Ok(pb), Some(p)) => verify_exact(pb, p).map(|v| v.is_refuted()).unwrap_or(false),
-                (Ok(pb), None) => matches!(infeasible_for_every_p(pb), Ok(Some(_))),
-                _ => false,
-            };
-            Ok(if refuted {
-                VerdictLabel::Refuted
-            } else {
-                VerdictLabel::Inconclusive
-            })
-        }
-        Some(w) => {
-            let claim: LmiClaim = serde_json::from_value(w.clone())
-                .map_err(|e| CertificateError::Malformed(format!("lmi.claim: {e}")))?;
-            let problem = claim
-                .problem()
-                .map_err(|e| CertificateError::Malformed(format!("lmi.claim: {e}")))?;
-            let consistent = *problem.e() == d.e
-                && *problem.gamma() == gamma
-                && sec.delta.as_ref().is_none_or(|dl| dl == problem.delta())
-                && *problem.q()
-                    == sec
-                        .q
-                        .clone()
-                        .unwrap_or_else(|| RMat::identity(2 * d.e.rows()))
-                && problem.structure() == structure_of(&sec.structure)
-                && sec.p.as_ref().is_none_or(|p| claim.p == p.to_strings());
-            rep.push(
-                "lmi_inputs",
-                consistent,
-                "the claim's E, γ, δ, Q, structure and P match the inputs",
-            );
-            let ok = matches!(claim.recheck(), Ok(Verdict::Certified(_)));
-            rep.push(
-                "lmi_claim",
-                ok,
-                "P ≻ 0, N ≻ 0 and the margin re-proved by exact LDLᵀ, pivots equal",
-            );
-            Ok(if ok && consistent {
-                VerdictLabel::Certified
-            } else {
-                VerdictLabel::Refuted
-            })
-        }
+    match opt(lmi, "claim") {
+        None => Ok(rederive_refutation(sec, d, &gamma)),
+        Some(w) => recheck_stored_claim(w, sec, d, &gamma, rep),
     }
+}
+
+/// A not-certified LMI: refuted when the exact layer refutes it again (the given P fails, or
+/// (41) is infeasible for every P), else inconclusive.
+fn rederive_refutation(sec: &LmiSection, d: &Design, gamma: &Rational) -> VerdictLabel {
+    let refuted = match (lmi_problem(&d.e, sec, gamma), &sec.p) {
+        (Ok(pb), Some(p)) => matches!(verify_exact(&pb, p), Ok(Verdict::Refuted(_))),
+        (Ok(pb), None) => matches!(infeasible_for_every_p(&pb), Ok(Some(_))),
+        // The inputs do not make a problem: nothing is refuted.
+        (Err(_), _) => false,
+    };
+    if refuted {
+        VerdictLabel::Refuted
+    } else {
+        VerdictLabel::Inconclusive
+    }
+}
+
+/// A certified LMI: the stored claim must be about the inputs' problem and re-check exactly.
+fn recheck_stored_claim(
+    w: &Value,
+    sec: &LmiSection,
+    d: &Design,
+    gamma: &Rational,
+    rep: &mut VerifyReport,
+) -> Result<VerdictLabel, CertificateError> {
+    let claim: LmiClaim = serde_json::from_value(w.clone())
+        .map_err(|e| CertificateError::Malformed(format!("lmi.claim: {e}")))?;
+    let problem = claim
+        .problem()
+        .map_err(|e| CertificateError::Malformed(format!("lmi.claim: {e}")))?;
+    let q_ok = match &sec.q {
+        Some(q) => problem.q() == q,
+        None => *problem.q() == RMat::identity(2 * d.e.rows()),
+    };
+    let consistent = *problem.e() == d.e
+        && problem.gamma() == gamma
+        && sec.delta.as_ref().is_none_or(|dl| dl == problem.delta())
+        && q_ok
+        && problem.structure() == sec.structure.p_structure()
+        && sec.p.as_ref().is_none_or(|p| claim.p == p.to_strings());
+    rep.push(
+        "lmi_inputs",
+        consistent,
+        "the claim's E, γ, δ, Q, structure and P match the inputs",
+    );
+    let ok = matches!(claim.recheck(), Ok(Verdict::Certified(_)));
+    rep.push(
+        "lmi_claim",
+        ok,
+        "P ≻ 0, N ≻ 0 and the margin re-proved by exact LDLᵀ, pivots equal",
+    );
+    Ok(if ok && consistent {
+        VerdictLabel::Certified
+    } else {
+        VerdictLabel::Refuted
+    })
 }
 
 /// Wraps a reference-trajectory certificate (Bézier (63)–(64), constraints (62)) in the common
 /// versioned envelope.
 pub fn reference_certificate(rc: &crate::reference::ReferenceCertificate) -> Value {
-    let body = serde_json::to_value(rc).unwrap_or(Value::Null);
+    let body = part_json(rc);
     json!({
         "format": FORMAT,
         "version": VERSION,
         "kind": "reference",
         "input_sha256": input_hash(&body),
         "certificate": body,
-        "verdict": if rc.all_certified() { "certified" } else { "not_certified" },
+        "verdict": DocumentVerdict::of(rc.all_certified()).as_str(),
     })
 }
 
-fn verify_reference(doc: &Value, mut rep: VerifyReport) -> Result<VerifyReport, CertificateError> {
+fn verify_reference(doc: &Value) -> Result<VerifyReport, CertificateError> {
+    let mut rep = VerifyReport::default();
     let body = get(doc, "certificate")?;
-    let stored_hash = get(doc, "input_sha256")?.as_str().unwrap_or_default();
+    let stored_hash = get_str(doc, "input_sha256")?;
     rep.push(
         "input_sha256",
         input_hash(body) == stored_hash,
@@ -663,16 +885,6 @@ fn verify_reference(doc: &Value, mut rep: VerifyReport) -> Result<VerifyReport, 
         ),
         Err(e) => rep.push("reference", false, e.to_string()),
     }
-    let want = if rc.all_certified() {
-        "certified"
-    } else {
-        "not_certified"
-    };
-    let top = get(doc, "verdict")?.as_str().unwrap_or("?");
-    rep.push(
-        "verdict",
-        top == want,
-        format!("stored {top}, re-derived {want}"),
-    );
+    verdict_check(doc, DocumentVerdict::of(rc.all_certified()), &mut rep)?;
     Ok(rep)
 }

@@ -3,15 +3,19 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use gtrack::certificate::{observer_certificate, verify};
-use gtrack::exact::rational_to_decimal;
+use gtrack::certificate::{observer_certificate, verify, Conclusion};
+use gtrack::exact::{rational_to_decimal, rational_to_string};
+use gtrack::falsify::{merge as merge_results, run_campaign, CampaignConfig, CampaignResult};
 use gtrack::observer::{
     certify, optimize, Certification, ObserverSpec, OptimizeSettings, SpecError,
 };
 use gtrack::report::write_atomic;
+use gtrack::sim::{ControllerKind, Mode, RealizationKind, RunSummary, Sample};
 use gtrack::VerdictLabel;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// gtrack — verified numerics for the guaranteed tracking of a wheeled mobile robot.
 ///
@@ -160,12 +164,7 @@ enum Command {
 }
 
 /// Writes one run's log.csv, xy.svg, xy.png and summary.json into `dir` (atomically).
-fn write_run_outputs(
-    dir: &Path,
-    title: &str,
-    log: &[gtrack::sim::Sample],
-    sum: &gtrack::sim::RunSummary,
-) -> Result<()> {
+fn write_run_outputs(dir: &Path, title: &str, log: &[Sample], sum: &RunSummary) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| BadInput(format!("{}: {e}", dir.display())))?;
     gtrack::paper::write_log(&dir.join("log.csv"), log)?;
     let svg = gtrack::paper::xy_figure(title, log, log).to_svg()?;
@@ -186,11 +185,11 @@ fn write_run_outputs(
 }
 
 /// `--mode`: certified, paper or paper-noise.
-fn parse_mode(s: &str) -> Result<gtrack::sim::Mode> {
+fn parse_mode(s: &str) -> Result<Mode> {
     match s {
-        "certified" => Ok(gtrack::sim::Mode::Certified),
-        "paper" => Ok(gtrack::sim::Mode::Paper),
-        "paper-noise" => Ok(gtrack::sim::Mode::PaperNoise),
+        "certified" => Ok(Mode::Certified),
+        "paper" => Ok(Mode::Paper),
+        "paper-noise" => Ok(Mode::PaperNoise),
         other => Err(BadInput(format!(
             "--mode must be certified, paper or paper-noise, got {other}"
         ))
@@ -199,12 +198,45 @@ fn parse_mode(s: &str) -> Result<gtrack::sim::Mode> {
 }
 
 /// `--controller`: gfbtc or fbtc.
-fn parse_controller(s: &str) -> Result<gtrack::sim::ControllerKind> {
+fn parse_controller(s: &str) -> Result<ControllerKind> {
     match s {
-        "gfbtc" => Ok(gtrack::sim::ControllerKind::Gfbtc),
-        "fbtc" => Ok(gtrack::sim::ControllerKind::Fbtc),
+        "gfbtc" => Ok(ControllerKind::Gfbtc),
+        "fbtc" => Ok(ControllerKind::Fbtc),
         other => Err(BadInput(format!("--controller must be gfbtc or fbtc, got {other}")).into()),
     }
+}
+
+/// `--realization`: smooth, bangbang or adversarial.
+fn parse_realization(s: &str) -> Result<RealizationKind> {
+    match s {
+        "smooth" => Ok(RealizationKind::Smooth),
+        "bangbang" => Ok(RealizationKind::BangBang),
+        "adversarial" => Ok(RealizationKind::Adversarial),
+        other => Err(BadInput(format!(
+            "--realization must be smooth, bangbang or adversarial, got {other}"
+        ))
+        .into()),
+    }
+}
+
+/// `--sim`: 1 or 2.
+fn check_sim(sim: u32) -> Result<()> {
+    if sim != 1 && sim != 2 {
+        return Err(BadInput(format!("--sim must be 1 or 2, got {sim}")).into());
+    }
+    Ok(())
+}
+
+/// A progress bar of `len` steps in the style of every long subcommand.
+fn progress_bar(len: u64) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}",
+        )
+        .expect("the template is a fixed literal using only indicatif's documented keys"),
+    );
+    bar
 }
 
 fn mark(v: VerdictLabel) -> &'static str {
@@ -238,13 +270,7 @@ fn print_summary(title: &str, c: &Certification) {
         let w: Vec<String> = d
             .width_sigma
             .iter()
-            .map(|q| {
-                format!(
-                    "{} ≈ {}",
-                    gtrack::exact::rational_to_string(q),
-                    rational_to_decimal(q, 6)
-                )
-            })
+            .map(|q| format!("{} ≈ {}", rational_to_string(q), rational_to_decimal(q, 6)))
             .collect();
         println!("ultimate envelope width (σ): [{}]", w.join(", "));
         if let Some(s) = &d.sampled_width_sigma {
@@ -258,52 +284,32 @@ enum Outcome {
     NotCertified,
 }
 
+impl Outcome {
+    /// `Ok` exactly when `ok`.
+    fn of(ok: bool) -> Self {
+        if ok {
+            Outcome::Ok
+        } else {
+            Outcome::NotCertified
+        }
+    }
+}
+
 fn load_spec(path: &Path) -> std::result::Result<ObserverSpec, SpecError> {
     ObserverSpec::from_file(path)
 }
 
+/// Writes a certificate document (pretty JSON) atomically.
+fn write_certificate(path: &Path, doc: &serde_json::Value) -> Result<()> {
+    write_atomic(path, serde_json::to_string_pretty(doc)?.as_bytes())?;
+    println!("certificate: {}", path.display());
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<Outcome> {
     match cli.command {
-        Command::Certify { spec, out } => {
-            let s = load_spec(&spec).map_err(BadInput::from)?;
-            let c = certify(&s);
-            print_summary(&format!("gtrack certify {}", spec.display()), &c);
-            if let Some(out) = out {
-                let doc = observer_certificate(&s, &c);
-                write_atomic(&out, serde_json::to_string_pretty(&doc)?.as_bytes())?;
-                println!("certificate: {}", out.display());
-            }
-            Ok(if c.all_certified() {
-                Outcome::Ok
-            } else {
-                Outcome::NotCertified
-            })
-        }
-        Command::Verify { cert } => {
-            let text = std::fs::read_to_string(&cert)
-                .map_err(|e| BadInput(format!("{}: cannot read: {e}", cert.display())))?;
-            let doc: serde_json::Value = serde_json::from_str(&text)
-                .map_err(|e| BadInput(format!("{}: not JSON: {e}", cert.display())))?;
-            let rep = verify(&doc).map_err(|e| BadInput(format!("{}: {e}", cert.display())))?;
-            println!("gtrack verify {}", cert.display());
-            for (what, ok, detail) in &rep.checks {
-                println!("  {} {:<22} {}", if *ok { "✓" } else { "✗" }, what, detail);
-            }
-            let certified = doc.get("verdict").and_then(|v| v.as_str()) == Some("certified");
-            println!(
-                "result: {}",
-                match (rep.ok(), certified) {
-                    (true, true) => "verified: every claim re-derived, certificate is certified",
-                    (true, false) => "consistent, but the certificate itself is not_certified",
-                    _ => "REJECTED: some check failed",
-                }
-            );
-            Ok(if rep.ok() && certified {
-                Outcome::Ok
-            } else {
-                Outcome::NotCertified
-            })
-        }
+        Command::Certify { spec, out } => certify_command(&spec, out.as_deref()),
+        Command::Verify { cert } => verify_command(&cert),
         Command::Design {
             spec,
             optimize: opt,
@@ -318,131 +324,9 @@ fn run(cli: Cli) -> Result<Outcome> {
                 )
                 .into());
             }
-            let s = load_spec(&spec).map_err(BadInput::from)?;
-            let step = gtrack::exact::parse_rational(&max_pole_step)
-                .map_err(|e| BadInput(format!("--max-pole-step: {e}")))?;
-            let settings = OptimizeSettings {
-                component,
-                max_pole_step: step,
-                ..OptimizeSettings::default()
-            };
-            let given = certify(&s);
-            let given_w = given
-                .design
-                .as_ref()
-                .and_then(|d| d.width_sigma.get(component).cloned());
-            let res = optimize(&s, &settings).map_err(|e| BadInput(e.to_string()))?;
-            println!(
-                "gtrack design --optimize {} ({} candidates certified)",
-                spec.display(),
-                res.evaluated
-            );
-            match &given_w {
-                Some(w) => println!(
-                    "  given gains:     width σ[{component}] = {} ≈ {}",
-                    gtrack::exact::rational_to_string(w),
-                    rational_to_decimal(w, 8)
-                ),
-                None => println!("  given gains:     not certified"),
-            }
-            let poles: Vec<String> = res
-                .spec
-                .poles
-                .iter()
-                .flatten()
-                .map(|q| rational_to_decimal(q, 8))
-                .collect();
-            println!(
-                "  optimized gains: width σ[{component}] = {} ≈ {} (poles {})",
-                gtrack::exact::rational_to_string(&res.width),
-                rational_to_decimal(&res.width, 8),
-                poles.join(", ")
-            );
-            if let Some(d) = &res.certification.design {
-                println!("  L = {}", d.l);
-            }
-            if let Some(path) = out_spec {
-                write_atomic(&path, gtrack::observer::spec::to_toml(&res.spec).as_bytes())?;
-                println!("optimized spec: {}", path.display());
-            }
-            if let Some(path) = out {
-                let doc = observer_certificate(&res.spec, &res.certification);
-                write_atomic(&path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
-                println!("certificate: {}", path.display());
-            }
-            Ok(Outcome::Ok)
+            design_command(&spec, component, &max_pole_step, out_spec, out)
         }
-        Command::Paper { out, seed } => {
-            let bar = indicatif::ProgressBar::new(14);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            let t0 = std::time::Instant::now();
-            let res = gtrack::paper::run_paper(&out, seed, &|done, total, what| {
-                bar.set_length(total);
-                bar.set_position(done);
-                bar.set_message(what.to_string());
-            });
-            bar.finish_and_clear();
-            let res = res?;
-            println!(
-                "gtrack paper --out {} --seed {seed}  ({:.1} s)",
-                out.display(),
-                t0.elapsed().as_secs_f64()
-            );
-            println!(
-                "{:<4} {:<5} {:<10} {:<6} {:>10} {:>10} {:>9} {:>9} {:>10} {:>6} {:>6}  admissible",
-                "sim",
-                "seed",
-                "mode",
-                "ctl",
-                "final (m)",
-                "max (m)",
-                "wid x",
-                "wid y",
-                "margin",
-                "σ viol",
-                "θv viol"
-            );
-            for r in &res.rows {
-                let s = &r.summary;
-                println!(
-                    "{:<4} {:<5} {:<10} {:<6} {:>10.3} {:>10.3} {:>9.3} {:>9.3} {:>10.3} {:>6} {:>6}  {}",
-                    r.sim,
-                    s.seed,
-                    format!("{:?}", s.mode).to_lowercase(),
-                    format!("{:?}", s.controller).to_uppercase(),
-                    s.final_error,
-                    s.max_error,
-                    s.end_widths[0],
-                    s.end_widths[2],
-                    s.min_margin,
-                    s.violations,
-                    s.theta_v_violations,
-                    s.inadmissible.as_deref().unwrap_or("yes")
-                );
-            }
-            for (f, v) in &res.certificates {
-                println!("certificate {f}: {v}");
-            }
-            println!("report: {}", out.join("report.html").display());
-            // The job succeeds when every certified-mode run contained the truth and every
-            // certificate that should verify did.
-            let ok = res
-                .rows
-                .iter()
-                .filter(|r| r.summary.mode == gtrack::sim::Mode::Certified)
-                .all(|r| r.summary.contained())
-                && res.certificates.iter().all(|(_, v)| !v.contains("FAILED"));
-            Ok(if ok {
-                Outcome::Ok
-            } else {
-                Outcome::NotCertified
-            })
-        }
+        Command::Paper { out, seed } => paper_command(&out, seed),
         Command::Falsify {
             sim,
             spec,
@@ -455,113 +339,28 @@ fn run(cli: Cli) -> Result<Outcome> {
             merge,
             out,
         } => {
-            use gtrack::falsify::{
-                merge as merge_results, run_campaign, CampaignConfig, CampaignResult,
-            };
-            let result = if !merge.is_empty() {
-                let mut parts = Vec::new();
-                for p in &merge {
-                    let text = std::fs::read_to_string(p)
-                        .map_err(|e| BadInput(format!("{}: cannot read: {e}", p.display())))?;
-                    parts.push(
-                        CampaignResult::from_json(&text)
-                            .map_err(|e| BadInput(format!("{}: {e}", p.display())))?,
-                    );
-                }
-                merge_results(&parts).map_err(|e| BadInput(format!("--merge: {e}")))?
-            } else {
-                let mode = parse_mode(&mode)?;
-                let mut cfg = match &spec {
-                    Some(p) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
-                    None => {
-                        if sim != 1 && sim != 2 {
-                            return Err(BadInput(format!("--sim must be 1 or 2, got {sim}")).into());
-                        }
-                        CampaignConfig::robot(sim, mode)
-                    }
+            let result = if merge.is_empty() {
+                let args = CampaignArgs {
+                    sim,
+                    spec,
+                    mode,
+                    controller,
+                    runs,
+                    seed,
+                    shard,
+                    strategy,
                 };
-                cfg.controller = parse_controller(&controller)?;
-                cfg.runs = runs;
-                cfg.seed = seed;
-                cfg.shard = shard
-                    .parse()
-                    .map_err(|e| BadInput(format!("--shard {shard}: {e}")))?;
-                cfg.strategy = strategy
-                    .parse()
-                    .map_err(|e| BadInput(format!("--strategy {strategy}: {e}")))?;
-                let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-                {
-                    let stop = stop.clone();
-                    // Ctrl-C stops the campaign between runs; the partial result is written.
-                    let _ = ctrlc::set_handler(move || {
-                        stop.store(true, std::sync::atomic::Ordering::SeqCst)
-                    });
-                }
-                let bar = indicatif::ProgressBar::new(runs);
-                bar.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}",
-                    )
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                );
-                let res = run_campaign(
-                    &cfg,
-                    |p| {
-                        bar.set_length(p.total);
-                        bar.set_position(p.done);
-                        bar.set_message(format!(
-                            "{:.0} runs/s, escapes {}, worst margin {:.4}",
-                            p.runs_per_s, p.escapes, p.worst_margin
-                        ));
-                    },
-                    &stop,
-                );
-                bar.finish_and_clear();
-                res.map_err(|e| BadInput(e.to_string()))?
-            };
-            let json = result.to_json();
-            let v: serde_json::Value = serde_json::from_str(&json)?;
-            let pick = |k: &str| v.get(k).map(|x| x.to_string()).unwrap_or_default();
-            println!(
-                "runs {}, admissible {}, escapes {}, worst margin {}, complete {}",
-                pick("runs"),
-                pick("admissible"),
-                pick("escapes"),
-                pick("worst_margin"),
-                pick("complete")
-            );
-            if let Some(path) = out {
-                write_atomic(&path, json.as_bytes())?;
-                println!("result: {}", path.display());
-            }
-            Ok(if result.exit_code() == 0 {
-                Outcome::Ok
+                campaign(&campaign_config(&args)?)?
             } else {
-                Outcome::NotCertified
-            })
+                merged(&merge)?
+            };
+            report_falsify(&result, out.as_deref())
         }
         Command::Simulate {
             replay: Some(wpath),
             out,
             ..
-        } => {
-            let text = std::fs::read_to_string(&wpath)
-                .map_err(|e| BadInput(format!("{}: cannot read: {e}", wpath.display())))?;
-            let w = gtrack::falsify::Witness::from_json(&text)
-                .map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
-            let mut log = Vec::new();
-            let sum = gtrack::falsify::replay_robot(&w, &mut log)
-                .map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
-            println!("{}", serde_json::to_string_pretty(&sum)?);
-            if let Some(dir) = out {
-                write_run_outputs(&dir, "Replayed witness", &log, &sum)?;
-            }
-            Ok(if sum.contained() {
-                Outcome::Ok
-            } else {
-                Outcome::NotCertified
-            })
-        }
+        } => replay_command(&wpath, out.as_deref()),
         Command::Simulate {
             sim,
             mode,
@@ -570,52 +369,312 @@ fn run(cli: Cli) -> Result<Outcome> {
             kind,
             out,
             replay: None,
-        } => {
-            if sim != 1 && sim != 2 {
-                return Err(BadInput(format!("--sim must be 1 or 2, got {sim}")).into());
-            }
-            let mode = parse_mode(&mode)?;
-            let controller = parse_controller(&controller)?;
-            let kind = match kind.as_str() {
-                "smooth" => gtrack::sim::RealizationKind::Smooth,
-                "bangbang" => gtrack::sim::RealizationKind::BangBang,
-                "adversarial" => gtrack::sim::RealizationKind::Adversarial,
-                other => {
-                    return Err(BadInput(format!(
-                        "--realization must be smooth, bangbang or adversarial, got {other}"
-                    ))
-                    .into())
-                }
-            };
-            let reference = gtrack::reference::design(
-                &gtrack::reference::ReferenceSpec::paper(),
-                &gtrack::reference::DesignOptions::default(),
-            )
-            .map_err(|e| anyhow::anyhow!("reference: {e}"))?
-            .reference;
-            let s = gtrack::sim::Scenario::paper(sim);
-            let r = gtrack::sim::Realization::draw(kind, seed, &s.bounds);
-            let mut log = Vec::new();
-            let sum = gtrack::sim::run(&s, &reference, &r, mode, controller, Some(&mut log))?;
-            println!("{}", serde_json::to_string_pretty(&sum)?);
-            if let Some(dir) = out {
-                let title = format!("Simulation {sim}, {mode:?}, {controller:?}, seed {seed}");
-                write_run_outputs(&dir, &title, &log, &sum)?;
-            }
-            let admissible = sum.inadmissible.is_none();
-            if !admissible {
-                eprintln!(
-                    "note: this realization is not admissible: {}",
-                    sum.inadmissible.as_deref().unwrap_or("")
-                );
-            }
-            Ok(if sum.contained() {
-                Outcome::Ok
-            } else {
-                Outcome::NotCertified
-            })
-        }
+        } => simulate_command(sim, &mode, &controller, seed, &kind, out.as_deref()),
     }
+}
+
+/// `gtrack certify`.
+fn certify_command(spec: &Path, out: Option<&Path>) -> Result<Outcome> {
+    let s = load_spec(spec).map_err(BadInput::from)?;
+    let c = certify(&s);
+    print_summary(&format!("gtrack certify {}", spec.display()), &c);
+    if let Some(out) = out {
+        write_certificate(out, &observer_certificate(&s, &c))?;
+    }
+    Ok(Outcome::of(c.all_certified()))
+}
+
+/// `gtrack verify`.
+fn verify_command(cert: &Path) -> Result<Outcome> {
+    let text = std::fs::read_to_string(cert)
+        .map_err(|e| BadInput(format!("{}: cannot read: {e}", cert.display())))?;
+    let doc: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| BadInput(format!("{}: not JSON: {e}", cert.display())))?;
+    let rep = verify(&doc).map_err(|e| BadInput(format!("{}: {e}", cert.display())))?;
+    println!("gtrack verify {}", cert.display());
+    for c in &rep.checks {
+        let mark = if c.passed() { "✓" } else { "✗" };
+        println!("  {} {:<22} {}", mark, c.name, c.detail);
+    }
+    let conclusion = rep.conclusion();
+    println!(
+        "result: {}",
+        match conclusion {
+            Conclusion::Verified => "verified: every claim re-derived, certificate is certified",
+            Conclusion::ConsistentNotCertified => {
+                "consistent, but the certificate itself is not_certified"
+            }
+            _ => "REJECTED: some check failed",
+        }
+    );
+    Ok(Outcome::of(conclusion == Conclusion::Verified))
+}
+
+/// `gtrack design --optimize`.
+fn design_command(
+    spec: &Path,
+    component: usize,
+    max_pole_step: &str,
+    out_spec: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> Result<Outcome> {
+    let s = load_spec(spec).map_err(BadInput::from)?;
+    let step = gtrack::exact::parse_rational(max_pole_step)
+        .map_err(|e| BadInput(format!("--max-pole-step: {e}")))?;
+    let settings = OptimizeSettings {
+        component,
+        max_pole_step: step,
+        ..OptimizeSettings::default()
+    };
+    let given = certify(&s);
+    let given_w = given
+        .design
+        .as_ref()
+        .and_then(|d| d.width_sigma.get(component));
+    let res = optimize(&s, &settings).map_err(|e| BadInput(e.to_string()))?;
+    println!(
+        "gtrack design --optimize {} ({} candidates certified)",
+        spec.display(),
+        res.evaluated
+    );
+    match given_w {
+        Some(w) => println!(
+            "  given gains:     width σ[{component}] = {} ≈ {}",
+            rational_to_string(w),
+            rational_to_decimal(w, 8)
+        ),
+        None => println!("  given gains:     not certified"),
+    }
+    let poles: Vec<String> = res
+        .spec
+        .poles
+        .iter()
+        .flatten()
+        .map(|q| rational_to_decimal(q, 8))
+        .collect();
+    println!(
+        "  optimized gains: width σ[{component}] = {} ≈ {} (poles {})",
+        rational_to_string(&res.width),
+        rational_to_decimal(&res.width, 8),
+        poles.join(", ")
+    );
+    if let Some(d) = &res.certification.design {
+        println!("  L = {}", d.l);
+    }
+    if let Some(path) = out_spec {
+        write_atomic(&path, gtrack::observer::spec::to_toml(&res.spec).as_bytes())?;
+        println!("optimized spec: {}", path.display());
+    }
+    if let Some(path) = out {
+        write_certificate(&path, &observer_certificate(&res.spec, &res.certification))?;
+    }
+    Ok(Outcome::Ok)
+}
+
+/// `gtrack paper`.
+fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
+    let bar = progress_bar(14);
+    let t0 = std::time::Instant::now();
+    let res = gtrack::paper::run_paper(out, seed, &|done, total, what| {
+        bar.set_length(total);
+        bar.set_position(done);
+        bar.set_message(what.to_string());
+    });
+    bar.finish_and_clear();
+    let res = res?;
+    println!(
+        "gtrack paper --out {} --seed {seed}  ({:.1} s)",
+        out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    println!(
+        "{:<4} {:<5} {:<10} {:<6} {:>10} {:>10} {:>9} {:>9} {:>10} {:>6} {:>6}  admissible",
+        "sim",
+        "seed",
+        "mode",
+        "ctl",
+        "final (m)",
+        "max (m)",
+        "wid x",
+        "wid y",
+        "margin",
+        "σ viol",
+        "θv viol"
+    );
+    for r in &res.rows {
+        let s = &r.summary;
+        println!(
+            "{:<4} {:<5} {:<10} {:<6} {:>10.3} {:>10.3} {:>9.3} {:>9.3} {:>10.3} {:>6} {:>6}  {}",
+            r.sim,
+            s.seed,
+            format!("{:?}", s.mode).to_lowercase(),
+            format!("{:?}", s.controller).to_uppercase(),
+            s.final_error,
+            s.max_error,
+            s.end_widths[0],
+            s.end_widths[2],
+            s.min_margin,
+            s.violations,
+            s.theta_v_violations,
+            s.inadmissible.as_deref().unwrap_or("yes")
+        );
+    }
+    for c in &res.certificates {
+        println!("certificate {}: {c}", c.file);
+    }
+    println!("report: {}", out.join("report.html").display());
+    Ok(Outcome::of(res.succeeded()))
+}
+
+/// The options of a falsification campaign, as given on the command line.
+struct CampaignArgs {
+    sim: u32,
+    spec: Option<PathBuf>,
+    mode: String,
+    controller: String,
+    runs: u64,
+    seed: u64,
+    shard: String,
+    strategy: String,
+}
+
+/// The campaign of the command line, validated.
+fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
+    let mode = parse_mode(&a.mode)?;
+    let mut cfg = match &a.spec {
+        Some(p) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
+        None => {
+            check_sim(a.sim)?;
+            CampaignConfig::robot(a.sim, mode)
+        }
+    };
+    cfg.controller = parse_controller(&a.controller)?;
+    cfg.runs = a.runs;
+    cfg.seed = a.seed;
+    cfg.shard = a
+        .shard
+        .parse()
+        .map_err(|e| BadInput(format!("--shard {}: {e}", a.shard)))?;
+    cfg.strategy = a
+        .strategy
+        .parse()
+        .map_err(|e| BadInput(format!("--strategy {}: {e}", a.strategy)))?;
+    Ok(cfg)
+}
+
+/// Runs a campaign with a progress bar; Ctrl-C stops it between runs (the partial result is
+/// still reported and written).
+fn campaign(cfg: &CampaignConfig) -> Result<CampaignResult> {
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // Without a handler (one is already installed) Ctrl-C simply ends the process.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let bar = progress_bar(cfg.runs);
+    let res = run_campaign(
+        cfg,
+        |p| {
+            bar.set_length(p.total);
+            bar.set_position(p.done);
+            bar.set_message(format!(
+                "{:.0} runs/s, escapes {}, worst margin {:.4}",
+                p.runs_per_s, p.escapes, p.worst_margin
+            ));
+        },
+        &stop,
+    );
+    bar.finish_and_clear();
+    Ok(res.map_err(|e| BadInput(e.to_string()))?)
+}
+
+/// Reads and merges shard results.
+fn merged(paths: &[PathBuf]) -> Result<CampaignResult> {
+    let mut parts = Vec::new();
+    for p in paths {
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| BadInput(format!("{}: cannot read: {e}", p.display())))?;
+        parts.push(
+            CampaignResult::from_json(&text)
+                .map_err(|e| BadInput(format!("{}: {e}", p.display())))?,
+        );
+    }
+    Ok(merge_results(&parts).map_err(|e| BadInput(format!("--merge: {e}")))?)
+}
+
+/// Prints a campaign's counts, writes its JSON; `NotCertified` when an escape was found.
+fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome> {
+    let json = result.to_json();
+    let v: serde_json::Value = serde_json::from_str(&json)?;
+    // The counts as the result JSON writes them (its own number format).
+    let pick = |k: &str| {
+        v.get(k)
+            .map(|x| x.to_string())
+            .ok_or_else(|| anyhow::anyhow!("the campaign result has no `{k}`"))
+    };
+    println!(
+        "runs {}, admissible {}, escapes {}, worst margin {}, complete {}",
+        pick("runs")?,
+        pick("admissible")?,
+        pick("escapes")?,
+        pick("worst_margin")?,
+        pick("complete")?
+    );
+    if let Some(path) = out {
+        write_atomic(path, json.as_bytes())?;
+        println!("result: {}", path.display());
+    }
+    Ok(Outcome::of(result.exit_code() == 0))
+}
+
+/// `gtrack simulate --replay`.
+fn replay_command(wpath: &Path, out: Option<&Path>) -> Result<Outcome> {
+    let text = std::fs::read_to_string(wpath)
+        .map_err(|e| BadInput(format!("{}: cannot read: {e}", wpath.display())))?;
+    let w = gtrack::falsify::Witness::from_json(&text)
+        .map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
+    let mut log = Vec::new();
+    let sum = gtrack::falsify::replay_robot(&w, &mut log)
+        .map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
+    println!("{}", serde_json::to_string_pretty(&sum)?);
+    if let Some(dir) = out {
+        write_run_outputs(dir, "Replayed witness", &log, &sum)?;
+    }
+    Ok(Outcome::of(sum.contained()))
+}
+
+/// `gtrack simulate`.
+fn simulate_command(
+    sim: u32,
+    mode: &str,
+    controller: &str,
+    seed: u64,
+    kind: &str,
+    out: Option<&Path>,
+) -> Result<Outcome> {
+    check_sim(sim)?;
+    let mode = parse_mode(mode)?;
+    let controller = parse_controller(controller)?;
+    let kind = parse_realization(kind)?;
+    let reference = gtrack::reference::design(
+        &gtrack::reference::ReferenceSpec::paper(),
+        &gtrack::reference::DesignOptions::default(),
+    )
+    .map_err(|e| anyhow::Error::new(e).context("reference"))?
+    .reference;
+    let s = gtrack::sim::Scenario::paper(sim);
+    let r = gtrack::sim::Realization::draw(kind, seed, &s.bounds);
+    let mut log = Vec::new();
+    let sum = gtrack::sim::run(&s, &reference, &r, mode, controller, Some(&mut log))?;
+    println!("{}", serde_json::to_string_pretty(&sum)?);
+    if let Some(dir) = out {
+        let title = format!("Simulation {sim}, {mode:?}, {controller:?}, seed {seed}");
+        write_run_outputs(dir, &title, &log, &sum)?;
+    }
+    if let Some(why) = &sum.inadmissible {
+        eprintln!("note: this realization is not admissible: {why}");
+    }
+    Ok(Outcome::of(sum.contained()))
 }
 
 /// A bad-input error: exit code 2.
@@ -636,19 +695,30 @@ impl From<SpecError> for BadInput {
     }
 }
 
+/// An error and its causes, each printed once: a cause whose text the message already shows
+/// (an error that formats its source into its own message) is not repeated.
+fn describe(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if text.is_empty() {
+            text = part;
+        } else if !text.contains(&part) {
+            text.push_str(": ");
+            text.push_str(&part);
+        }
+    }
+    text
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(Outcome::Ok) => ExitCode::SUCCESS,
         Ok(Outcome::NotCertified) => ExitCode::from(1),
         Err(e) => {
-            if let Some(b) = e.downcast_ref::<BadInput>() {
-                eprintln!("error: {b}");
-                ExitCode::from(2)
-            } else {
-                eprintln!("error: {e:#}");
-                ExitCode::from(2)
-            }
+            eprintln!("error: {}", describe(&e));
+            ExitCode::from(2)
         }
     }
 }

@@ -2,10 +2,16 @@
 //! paper mode with FBTC and GFBTC, the certificates they rest on (observer, LMI (41)–(42),
 //! reference (62)), figures, CSV logs, `summary.json` and a self-contained `report.html`.
 
-use crate::certificate::{observer_certificate, reference_certificate, verify};
-use crate::exact::rational_to_decimal;
-use crate::observer::{certify, optimize, ObserverSpec, OptimizeSettings};
-use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
+use crate::certificate::{
+    observer_certificate, reference_certificate, verify, CertificateError, DocumentVerdict,
+};
+use crate::exact::{rational_to_decimal, RMat, Rational};
+use crate::observer::spec::StructureChoice;
+use crate::observer::{
+    certify, optimize, GammaChoice, LmiSection, ObserverSpec, OptimizeError, OptimizeSettings,
+    Optimized, RBox,
+};
+use crate::reference::{design, DesignOptions, Reference, ReferenceError, ReferenceSpec};
 use crate::report::csv::Csv;
 use crate::report::html::{Badge, Cell, HtmlReport, Table};
 use crate::report::plot::{Color, Figure, Grid, LegendPos, Style};
@@ -13,9 +19,10 @@ use crate::report::png::svg_to_png;
 use crate::report::{write_atomic, ReportError};
 use crate::sim::{
     first_admissible_seed, run, ControllerKind, Mode, Realization, RealizationKind, RunSummary,
-    Sample, Scenario,
+    Sample, Scenario, SimError,
 };
-use serde_json::json;
+use serde_json::{json, Value};
+use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// Why the job failed (nothing is left half-written: every file is written atomically).
@@ -26,14 +33,11 @@ pub enum PaperError {
     #[error(transparent)]
     Report(#[from] ReportError),
     /// The reference could not be designed and certified.
-    #[error("reference: {0}")]
-    Reference(String),
+    #[error("reference")]
+    Reference(#[source] ReferenceError),
     /// A simulation failed.
-    #[error("simulation: {0}")]
-    Sim(String),
-    /// A built-in spec did not parse (a bug).
-    #[error("spec: {0}")]
-    Spec(String),
+    #[error("simulation")]
+    Sim(#[source] SimError),
 }
 
 /// One simulation/mode/controller row of the summary.
@@ -45,40 +49,163 @@ pub struct Row {
     pub summary: RunSummary,
 }
 
+/// How a written certificate fared when re-verified by [`verify`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Reverification {
+    /// Not re-verified here (the reference certificate, re-checked by its own design step).
+    NotRun,
+    /// Every check passed.
+    Passed,
+    /// Some check failed.
+    Failed,
+    /// The document could not be read back.
+    Unreadable(CertificateError),
+}
+
+/// One certificate file of the job, its stated verdict and its re-verification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CertificateOutcome {
+    /// File name inside `certificates/`.
+    pub file: String,
+    /// The document's top-level verdict.
+    pub verdict: DocumentVerdict,
+    /// Its re-verification.
+    pub reverification: Reverification,
+}
+
+impl CertificateOutcome {
+    /// `true` unless re-verification failed or the document could not be read back.
+    pub fn verifies(&self) -> bool {
+        matches!(
+            self.reverification,
+            Reverification::NotRun | Reverification::Passed
+        )
+    }
+
+    /// The report's badge: fail when re-verification failed, pass when certified.
+    fn badge(&self) -> Badge {
+        match (self.verifies(), self.verdict) {
+            (false, _) => Badge::Fail,
+            (true, DocumentVerdict::Certified) => Badge::Pass,
+            (true, _) => Badge::Inconclusive,
+        }
+    }
+}
+
+impl fmt::Display for CertificateOutcome {
+    /// The verdict, with ` (verify FAILED)` when re-verification failed.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.verdict.as_str())?;
+        if !self.verifies() {
+            f.write_str(" (verify FAILED)")?;
+        }
+        Ok(())
+    }
+}
+
+impl serde::Serialize for CertificateOutcome {
+    /// `[file, verdict text]`, as in `summary.json`.
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        (&self.file, self.to_string()).serialize(s)
+    }
+}
+
 /// What `gtrack paper` produced.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PaperOutput {
     /// All rows.
     pub rows: Vec<Row>,
-    /// Certificate file → verdict.
-    pub certificates: Vec<(String, String)>,
+    /// Every certificate written, with its verdict.
+    pub certificates: Vec<CertificateOutcome>,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
 
-/// The built-in observer spec of one axis of one simulation, with the paper's P for (41).
-/// The disturbance box is a stand-in (|Δ| ≤ 1 m/s²): in the closed loop Δ is bounded at
-/// every step from (22)–(25) instead (DESIGN.md §5).
-pub fn axis_spec(sim: u32, axis: usize, gamma: &str) -> String {
+impl PaperOutput {
+    /// The job's success: every certified-mode run contained the truth and every certificate
+    /// that is re-verified did verify.
+    pub fn succeeded(&self) -> bool {
+        self.rows
+            .iter()
+            .filter(|r| r.summary.mode == Mode::Certified)
+            .all(|r| r.summary.contained())
+            && self.certificates.iter().all(CertificateOutcome::verifies)
+    }
+}
+
+/// An exact rational p/q (a literal of the built-in specs).
+fn q(p: i64, den: u64) -> Rational {
+    Rational::from((p, den))
+}
+
+/// An exact matrix from fixed-size rows (cannot be ragged).
+fn mat<const R: usize, const C: usize>(rows: [[Rational; C]; R]) -> RMat {
+    let mut m = RMat::zeros(R, C);
+    for (i, row) in rows.into_iter().enumerate() {
+        for (j, x) in row.into_iter().enumerate() {
+            m[(i, j)] = x;
+        }
+    }
+    m
+}
+
+/// The box [lower, upper] of fixed-size ends, every lower ≤ upper by construction here.
+fn rbox<const N: usize>(lower: [Rational; N], upper: [Rational; N]) -> RBox {
+    RBox {
+        lower: lower.to_vec(),
+        upper: upper.to_vec(),
+    }
+}
+
+/// The built-in observer spec of one axis (0 = x, 1 = y) of one simulation: the double
+/// integrator (26)–(27), L = [25, 150]ᵀ, G = [[−2, 0.2], [3, −0.2]], h = 1 ms, the paper's
+/// noise bounds and, for a given γ, the paper's diagonal P for (41) with δ = 1 (for the derived
+/// γ, P and δ are searched). The disturbance box is a stand-in (|Δ| ≤ 1 m/s²): in the closed
+/// loop Δ is bounded at every step from (22)–(25) instead (DESIGN.md §5).
+pub fn axis_spec(sim: u32, axis: usize, gamma: &GammaChoice) -> ObserverSpec {
     let eta = match (sim, axis) {
-        (1, 0) => "0.1",
-        (1, _) => "0.2",
-        (_, 0) => "0.5",
-        _ => "0.4",
+        (1, 0) => q(1, 10),
+        (1, _) => q(1, 5),
+        (_, 0) => q(1, 2),
+        _ => q(2, 5),
     };
-    let vel_hi = if axis == 0 { "4.2" } else { "7.47" };
-    let p_line = if gamma == "derived" {
-        String::new()
-    } else {
-        "P = [[\"0.1650\", \"0\", \"0\", \"0\"], [\"0\", \"0.1076\", \"0\", \"0\"], [\"0\", \"0\", \"0.1650\", \"0\"], [\"0\", \"0\", \"0\", \"0.1076\"]]\ndelta = \"1\"\n".to_string()
+    let vel_hi = if axis == 0 { q(21, 5) } else { q(747, 100) };
+    let (delta, p) = match gamma {
+        GammaChoice::Given(_) => {
+            let (p1, p2) = (q(33, 200), q(269, 2500));
+            let z = || q(0, 1);
+            let p = mat([
+                [p1.clone(), z(), z(), z()],
+                [z(), p2.clone(), z(), z()],
+                [z(), z(), p1, z()],
+                [z(), z(), z(), p2],
+            ]);
+            (Some(q(1, 1)), Some(p))
+        }
+        GammaChoice::Derived => (None, None),
     };
-    format!(
-        "[plant]\nA = [[\"0\", \"1\"], [\"0\", \"0\"]]\nB = [[\"0\"], [\"1\"]]\nC = [[\"1\", \"0\"]]\n\
-         [observer]\nL = [[\"25\"], [\"150\"]]\nG = [[\"-2\", \"0.2\"], [\"3\", \"-0.2\"]]\nsample_period = \"0.001\"\n\
-         [bounds]\ndisturbance = {{ lower = [\"-1\"], upper = [\"1\"] }}\nnoise = {{ lower = [\"-{eta}\"], upper = [\"{eta}\"] }}\n\
-         initial = {{ lower = [\"-2\", \"0.2\"], upper = [\"4\", \"{vel_hi}\"] }}\nrate = {{ lower = [\"-15\", \"-60\"], upper = [\"15\", \"60\"] }}\n\
-         [lmi]\ngamma = \"{gamma}\"\nstructure = \"diagonal\"\n{p_line}"
-    )
+    ObserverSpec {
+        a: mat([[q(0, 1), q(1, 1)], [q(0, 1), q(0, 1)]]),
+        b: mat([[q(0, 1)], [q(1, 1)]]),
+        c: mat([[q(1, 1), q(0, 1)]]),
+        l: Some(mat([[q(25, 1)], [q(150, 1)]])),
+        poles: None,
+        g: Some(mat([[q(-2, 1), q(1, 5)], [q(3, 1), q(-1, 5)]])),
+        sample_period: q(1, 1000),
+        disturbance: rbox([q(-1, 1)], [q(1, 1)]),
+        noise: rbox([-eta.clone()], [eta]),
+        initial: rbox([q(-2, 1), q(1, 5)], [q(4, 1), vel_hi]),
+        input: None,
+        rate: Some(rbox([q(-15, 1), q(-60, 1)], [q(15, 1), q(60, 1)])),
+        lmi: Some(LmiSection {
+            delta,
+            gamma: gamma.clone(),
+            q: None,
+            p,
+            structure: StructureChoice::Diagonal,
+        }),
+    }
 }
 
 fn col(log: &[Sample], f: impl Fn(&Sample) -> f64) -> Vec<f64> {
@@ -245,102 +372,227 @@ fn time_panel(
         )
 }
 
+/// Progress of the job: `report(done, total, what)` after each of its [`Progress::TOTAL`] steps.
+struct Progress<'a> {
+    done: u64,
+    report: &'a dyn Fn(u64, u64, &str),
+}
+
+impl Progress<'_> {
+    /// Steps of the job: the reference, two simulations' certificates, eight runs, the report.
+    const TOTAL: u64 = 14;
+
+    fn tick(&mut self, what: &str) {
+        self.done += 1;
+        (self.report)(self.done, Self::TOTAL, what);
+    }
+}
+
+/// The output directories and every file written so far.
+struct Outputs {
+    certificates: PathBuf,
+    figures: PathBuf,
+    logs: PathBuf,
+    files: Vec<PathBuf>,
+}
+
+impl Outputs {
+    fn create(out: &Path) -> Result<Self, PaperError> {
+        let o = Outputs {
+            certificates: out.join("certificates"),
+            figures: out.join("figures"),
+            logs: out.join("logs"),
+            files: Vec::new(),
+        };
+        for d in [&o.certificates, &o.figures, &o.logs] {
+            std::fs::create_dir_all(d).map_err(|source| ReportError::Io {
+                path: d.to_path_buf(),
+                source,
+            })?;
+        }
+        Ok(o)
+    }
+
+    /// Writes a JSON document (pretty-printed) atomically and records it.
+    fn write_json(&mut self, path: PathBuf, doc: &Value) -> Result<(), PaperError> {
+        write_atomic(&path, pretty(doc).as_bytes())?;
+        self.files.push(path);
+        Ok(())
+    }
+}
+
+/// The pretty-printed JSON text (two-space indent) of a document; `Value`'s alternate
+/// `Display` is exactly `serde_json::to_string_pretty`, and cannot fail.
+fn pretty(doc: &Value) -> String {
+    format!("{doc:#}")
+}
+
 /// Runs the whole job into `out`. `progress(done, total, what)` is called as it goes.
 pub fn run_paper(
     out: &Path,
     seed: u64,
     progress: &dyn Fn(u64, u64, &str),
 ) -> Result<PaperOutput, PaperError> {
-    let total = 14u64;
-    let mut step = 0u64;
-    let mut tick = |what: &str| {
-        step += 1;
-        progress(step, total, what);
+    let mut progress = Progress {
+        done: 0,
+        report: progress,
     };
-    let mut files = Vec::new();
-    let mut certs = Vec::new();
-    let cert_dir = out.join("certificates");
-    let fig_dir = out.join("figures");
-    let log_dir = out.join("logs");
-    for d in [&cert_dir, &fig_dir, &log_dir] {
-        std::fs::create_dir_all(d).map_err(|source| ReportError::Io {
-            path: d.to_path_buf(),
-            source,
-        })?;
-    }
+    let mut o = Outputs::create(out)?;
     // 1. Reference (63)–(64) with (62) certified.
-    let d = design(&ReferenceSpec::paper(), &DesignOptions::default())
-        .map_err(|e| PaperError::Reference(e.to_string()))?;
-    let reference: Reference = d.reference.clone();
-    let rc = reference_certificate(&d.certificate);
-    let path = cert_dir.join("reference.cert.json");
-    write_atomic(
-        &path,
-        serde_json::to_string_pretty(&rc)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
-    certs.push((
-        "reference.cert.json".to_string(),
-        rc["verdict"].as_str().unwrap_or("?").to_string(),
-    ));
-    files.push(path);
-    tick("reference certified");
+    let (reference, reference_cert) = reference_step(&mut o)?;
+    progress.tick("reference certified");
+    let mut certs = vec![reference_cert];
     // 2. Observer + LMI certificates per simulation and axis, with γ = 2 (the paper) and derived.
     let mut widths = Vec::new();
     for sim in [1u32, 2] {
-        for (axis, name) in [(0usize, "x"), (1, "y")] {
-            for gamma in ["2", "derived"] {
-                let text = axis_spec(sim, axis, gamma);
-                let spec = ObserverSpec::from_toml(&text, Path::new("<built-in>"))
-                    .map_err(|e| PaperError::Spec(e.to_string()))?;
-                let c = certify(&spec);
-                let doc = observer_certificate(&spec, &c);
-                let ok = verify(&doc).map(|r| r.ok()).unwrap_or(false);
-                let file = format!("sim{sim}-{name}-gamma-{gamma}.cert.json");
-                let path = cert_dir.join(&file);
-                write_atomic(
-                    &path,
-                    serde_json::to_string_pretty(&doc)
-                        .unwrap_or_default()
-                        .as_bytes(),
-                )?;
-                files.push(path);
-                certs.push((
-                    file,
-                    format!(
-                        "{}{}",
-                        doc["verdict"].as_str().unwrap_or("?"),
-                        if ok { "" } else { " (verify FAILED)" }
-                    ),
-                ));
-                if gamma == "2" {
-                    let paper_w = c.design.as_ref().map(|d| d.width_sigma[0].clone());
-                    let opt = optimize(&spec, &OptimizeSettings::default()).ok();
-                    widths.push(json!({
-                        "sim": sim, "axis": name,
-                        "paper_gains_position_width": paper_w.as_ref().map(|w| rational_to_decimal(w, 8)),
-                        "optimized_position_width": opt.as_ref().map(|o| rational_to_decimal(&o.width, 8)),
-                        "optimized_poles": opt.as_ref().and_then(|o| o.spec.poles.as_ref()).map(|p| p.iter().map(|q| rational_to_decimal(q, 8)).collect::<Vec<_>>()),
-                    }));
-                }
-            }
-        }
-        tick(&format!("simulation {sim} certificates"));
+        observer_certificates(sim, &mut o, &mut certs, &mut widths)?;
+        progress.tick(&format!("simulation {sim} certificates"));
     }
     // 3. Simulations.
-    let mut rows = Vec::new();
     let mut report = HtmlReport::new(
         "gtrack — guaranteed tracking of a wheeled mobile robot, reproduced soundly",
     );
-    report.paragraph(format!(
+    report.paragraph(introduction(seed));
+    let mut table = runs_table();
+    let mut rows = Vec::new();
+    let mut seeds = Vec::new();
+    for sim in [1u32, 2] {
+        let runs = simulate(sim, seed, &reference, &mut o, &mut table, &mut progress)?;
+        seeds.push(json!({ "sim": sim, "seed": runs.seed }));
+        simulation_section(sim, &runs, &mut o, &mut report)?;
+        rows.extend(runs.rows);
+    }
+    // 4. Summary tables, summary.json and the report.
+    report.section("Summary");
+    report.table(table);
+    report.table(certificates_table(&certs)?);
+    report.paragraph(
+        "The γ = derived certificates are expected to be not_certified: with γ_z derived rigorously from the noise \
+         bounds (erratum E5) the LMI (41) is infeasible for every P and δ, while the envelope itself stays bounded \
+         (its ultimate width is certified exactly, erratum E6).",
+    );
+    report.table(widths_table(&widths)?);
+    let summary = json!({
+        "seed": seed,
+        "realization_seeds": seeds,
+        "rows": rows,
+        "certificates": certs,
+        "observer_widths": widths.iter().map(AxisWidths::to_json).collect::<Vec<_>>(),
+    });
+    report.details("summary.json", pretty(&summary));
+    o.write_json(out.join("summary.json"), &summary)?;
+    let hp = out.join("report.html");
+    report.write(&hp)?;
+    o.files.push(hp);
+    progress.tick("report written");
+    Ok(PaperOutput {
+        rows,
+        certificates: certs,
+        files: o.files,
+    })
+}
+
+/// Designs and certifies the reference and writes its certificate.
+fn reference_step(o: &mut Outputs) -> Result<(Reference, CertificateOutcome), PaperError> {
+    let d = design(&ReferenceSpec::paper(), &DesignOptions::default())
+        .map_err(PaperError::Reference)?;
+    let doc = reference_certificate(&d.certificate);
+    let file = "reference.cert.json".to_string();
+    o.write_json(o.certificates.join(&file), &doc)?;
+    let outcome = CertificateOutcome {
+        file,
+        verdict: DocumentVerdict::of(d.certificate.all_certified()),
+        reverification: Reverification::NotRun,
+    };
+    Ok((d.reference, outcome))
+}
+
+/// The certified ultimate position width of one axis with the paper's gains and with the gain
+/// optimizer's (γ = 2 spec; the LMI does not enter the width).
+struct AxisWidths {
+    sim: u32,
+    axis: &'static str,
+    paper_gains: Option<Rational>,
+    optimized: Result<Optimized, OptimizeError>,
+}
+
+impl AxisWidths {
+    fn optimized_width(&self) -> Option<String> {
+        self.optimized
+            .as_ref()
+            .ok()
+            .map(|o| rational_to_decimal(&o.width, 8))
+    }
+
+    fn optimized_poles(&self) -> Option<Vec<String>> {
+        let poles = self.optimized.as_ref().ok()?.spec.poles.as_ref()?;
+        Some(poles.iter().map(|q| rational_to_decimal(q, 8)).collect())
+    }
+
+    /// The entry of `summary.json` (`null` where there is no certified width).
+    fn to_json(&self) -> Value {
+        json!({
+            "sim": self.sim, "axis": self.axis,
+            "paper_gains_position_width": self.paper_gains.as_ref().map(|w| rational_to_decimal(w, 8)),
+            "optimized_position_width": self.optimized_width(),
+            "optimized_poles": self.optimized_poles(),
+        })
+    }
+}
+
+/// Certifies, writes and re-verifies the four observer certificates of one simulation
+/// (x and y axes, γ = 2 and γ derived), and records the axes' widths.
+fn observer_certificates(
+    sim: u32,
+    o: &mut Outputs,
+    certs: &mut Vec<CertificateOutcome>,
+    widths: &mut Vec<AxisWidths>,
+) -> Result<(), PaperError> {
+    for (axis, name) in [(0usize, "x"), (1, "y")] {
+        for (gamma, label) in [
+            (GammaChoice::Given(q(2, 1)), "2"),
+            (GammaChoice::Derived, "derived"),
+        ] {
+            let spec = axis_spec(sim, axis, &gamma);
+            let c = certify(&spec);
+            let doc = observer_certificate(&spec, &c);
+            let reverification = match verify(&doc) {
+                Ok(r) if r.ok() => Reverification::Passed,
+                Ok(_) => Reverification::Failed,
+                Err(e) => Reverification::Unreadable(e),
+            };
+            let file = format!("sim{sim}-{name}-gamma-{label}.cert.json");
+            o.write_json(o.certificates.join(&file), &doc)?;
+            certs.push(CertificateOutcome {
+                file,
+                verdict: DocumentVerdict::of(c.all_certified()),
+                reverification,
+            });
+            if let GammaChoice::Given(_) = gamma {
+                widths.push(AxisWidths {
+                    sim,
+                    axis: name,
+                    paper_gains: c.design.as_ref().map(|d| d.width_sigma[0].clone()),
+                    optimized: optimize(&spec, &OptimizeSettings::default()),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn introduction(seed: u64) -> String {
+    format!(
         "Both simulations of section VII, in certified mode (sound sampled-data observer, slip-aware heading/speed \
          enclosures, Δ bounded at every step from (22)–(25)) and in paper mode (the formulas as printed), with FBTC \
          and GFBTC. Realization: smooth random slip/disturbance/noise, the first seed from {seed} on whose \
          certified GFBTC run is admissible (chosen by admissibility alone; the seed of each simulation is in the \
          table and in summary.json). Every certificate listed was re-verified by `gtrack verify`."
-    ));
-    let mut table = Table::new(&[
+    )
+}
+
+fn runs_table() -> Table {
+    Table::new(&[
         "sim",
         "seed",
         "mode",
@@ -355,250 +607,276 @@ pub fn run_paper(
         "θ/v violations",
         "admissible",
     ])
-    .caption("Tracking error, envelope widths at t = 5 s, and containment of the true state");
-    let mut seeds = Vec::new();
-    for sim in [1u32, 2] {
-        let s = Scenario::paper(sim);
-        let used = first_admissible_seed(&s, &reference, RealizationKind::Smooth, seed, 100)
-            .map_err(|e| PaperError::Sim(e.to_string()))?
-            .unwrap_or(seed);
-        seeds.push(json!({ "sim": sim, "seed": used }));
-        let r = Realization::draw(RealizationKind::Smooth, used, &s.bounds);
-        let mut logs: Vec<((Mode, ControllerKind), Vec<Sample>)> = Vec::new();
-        for mode in [Mode::Certified, Mode::Paper] {
-            for ctl in [ControllerKind::Gfbtc, ControllerKind::Fbtc] {
-                let mut log = Vec::new();
-                let sum = run(&s, &reference, &r, mode, ctl, Some(&mut log))
-                    .map_err(|e| PaperError::Sim(e.to_string()))?;
-                let name = format!(
-                    "sim{sim}-{}-{}.csv",
-                    format!("{mode:?}").to_lowercase(),
-                    format!("{ctl:?}").to_lowercase()
-                );
-                let path = log_dir.join(&name);
-                write_log(&path, &log)?;
-                files.push(path);
-                table.row(vec![
-                    Cell::int(i64::from(sim)),
-                    Cell::int(used as i64),
-                    Cell::text(format!("{mode:?}").to_lowercase()),
-                    Cell::text(format!("{ctl:?}").to_uppercase()),
-                    Cell::num(sum.final_error, 3),
-                    Cell::num(sum.max_error, 3),
-                    Cell::num(sum.rms_error, 3),
-                    Cell::num(sum.end_widths[0], 3),
-                    Cell::num(sum.end_widths[2], 3),
-                    Cell::num(sum.min_margin, 3),
-                    Cell::badge(
-                        if sum.violations == 0 {
-                            Badge::Pass
-                        } else {
-                            Badge::Fail
-                        },
-                        sum.violations.to_string(),
-                    ),
-                    Cell::badge(
-                        if sum.theta_v_violations == 0 {
-                            Badge::Pass
-                        } else {
-                            Badge::Fail
-                        },
-                        sum.theta_v_violations.to_string(),
-                    ),
-                    Cell::badge(
-                        if sum.inadmissible.is_none() {
-                            Badge::Pass
-                        } else {
-                            Badge::Inconclusive
-                        },
-                        sum.inadmissible.clone().unwrap_or_else(|| "yes".into()),
-                    ),
-                ])?;
-                rows.push(Row { sim, summary: sum });
-                logs.push(((mode, ctl), log));
-                tick(&format!("simulation {sim} {mode:?} {ctl:?}"));
-            }
-        }
-        let get = |m: Mode, c: ControllerKind| {
-            logs.iter()
-                .find(|(k, _)| *k == (m, c))
-                .map(|(_, l)| l.as_slice())
-                .unwrap_or(&[])
-        };
-        let cg = get(Mode::Certified, ControllerKind::Gfbtc);
-        let cf = get(Mode::Certified, ControllerKind::Fbtc);
-        let pg = get(Mode::Paper, ControllerKind::Gfbtc);
-        let xy = xy_figure(
-            &format!("Simulation {sim}: x–y plane (certified mode)"),
-            cg,
-            cf,
+    .caption("Tracking error, envelope widths at t = 5 s, and containment of the true state")
+}
+
+/// The four runs of one simulation (one realization).
+struct SimRuns {
+    /// The realization seed used.
+    seed: u64,
+    /// Certified mode, GFBTC.
+    certified_gfbtc: Vec<Sample>,
+    /// Certified mode, FBTC.
+    certified_fbtc: Vec<Sample>,
+    /// Paper mode, GFBTC.
+    paper_gfbtc: Vec<Sample>,
+    /// The summary rows, in run order.
+    rows: Vec<Row>,
+}
+
+/// Runs simulation `sim` in certified and paper mode with GFBTC and FBTC on the first
+/// admissible realization from `seed` on (or `seed` itself when none of the next 100 is: its
+/// rows then say it is not admissible), writing each log and table row.
+fn simulate(
+    sim: u32,
+    seed: u64,
+    reference: &Reference,
+    o: &mut Outputs,
+    table: &mut Table,
+    progress: &mut Progress<'_>,
+) -> Result<SimRuns, PaperError> {
+    let s = Scenario::paper(sim);
+    let used = first_admissible_seed(&s, reference, RealizationKind::Smooth, seed, 100)
+        .map_err(PaperError::Sim)?
+        .unwrap_or(seed);
+    let r = Realization::draw(RealizationKind::Smooth, used, &s.bounds);
+    let mut rows = Vec::new();
+    let mut one = |mode: Mode, ctl: ControllerKind| -> Result<Vec<Sample>, PaperError> {
+        let mut log = Vec::new();
+        let sum = run(&s, reference, &r, mode, ctl, Some(&mut log)).map_err(PaperError::Sim)?;
+        let name = format!(
+            "sim{sim}-{}-{}.csv",
+            format!("{mode:?}").to_lowercase(),
+            format!("{ctl:?}").to_lowercase()
         );
-        let svg = xy.to_svg()?;
-        save_figure(&fig_dir, &format!("sim{sim}-xy"), &svg, &mut files)?;
-        let grid = Grid::new(2, 2)
-            .title(format!("Simulation {sim}: GFBTC, certified envelopes"))
-            .push(time_panel("x(t)", cg, 0, |s| s.truth[0], "x (m)"))
-            .push(time_panel("y(t)", cg, 2, |s| s.truth[1], "y (m)"))
-            .push(time_panel("ẋ(t)", cg, 1, |s| s.truth_vel[0], "ẋ (m/s)"))
-            .push(time_panel("ẏ(t)", cg, 3, |s| s.truth_vel[1], "ẏ (m/s)"));
-        let gsvg = grid.to_svg()?;
-        save_figure(&fig_dir, &format!("sim{sim}-states"), &gsvg, &mut files)?;
-        let t = col(cg, |s| s.t);
-        let widths_fig = Figure::new(format!(
-            "Simulation {sim}: position envelope width, certified vs paper mode (GFBTC)"
-        ))
+        let path = o.logs.join(&name);
+        write_log(&path, &log)?;
+        o.files.push(path);
+        table.row(run_cells(sim, used, mode, ctl, &sum))?;
+        rows.push(Row { sim, summary: sum });
+        progress.tick(&format!("simulation {sim} {mode:?} {ctl:?}"));
+        Ok(log)
+    };
+    let certified_gfbtc = one(Mode::Certified, ControllerKind::Gfbtc)?;
+    let certified_fbtc = one(Mode::Certified, ControllerKind::Fbtc)?;
+    let paper_gfbtc = one(Mode::Paper, ControllerKind::Gfbtc)?;
+    one(Mode::Paper, ControllerKind::Fbtc)?;
+    Ok(SimRuns {
+        seed: used,
+        certified_gfbtc,
+        certified_fbtc,
+        paper_gfbtc,
+        rows,
+    })
+}
+
+/// A pass badge for zero, a fail badge otherwise.
+fn count_badge(n: usize) -> Cell {
+    Cell::badge(
+        if n == 0 { Badge::Pass } else { Badge::Fail },
+        n.to_string(),
+    )
+}
+
+/// One row of the runs table.
+fn run_cells(sim: u32, seed: u64, mode: Mode, ctl: ControllerKind, sum: &RunSummary) -> Vec<Cell> {
+    vec![
+        Cell::int(i64::from(sim)),
+        Cell::int(seed as i64),
+        Cell::text(format!("{mode:?}").to_lowercase()),
+        Cell::text(format!("{ctl:?}").to_uppercase()),
+        Cell::num(sum.final_error, 3),
+        Cell::num(sum.max_error, 3),
+        Cell::num(sum.rms_error, 3),
+        Cell::num(sum.end_widths[0], 3),
+        Cell::num(sum.end_widths[2], 3),
+        Cell::num(sum.min_margin, 3),
+        count_badge(sum.violations),
+        count_badge(sum.theta_v_violations),
+        match &sum.inadmissible {
+            None => Cell::badge(Badge::Pass, "yes"),
+            Some(why) => Cell::badge(Badge::Inconclusive, why.clone()),
+        },
+    ]
+}
+
+/// The four figures of one simulation, written as SVG and PNG and added to the report.
+fn simulation_section(
+    sim: u32,
+    runs: &SimRuns,
+    o: &mut Outputs,
+    report: &mut HtmlReport,
+) -> Result<(), PaperError> {
+    let (cg, cf, pg) = (
+        &runs.certified_gfbtc,
+        &runs.certified_fbtc,
+        &runs.paper_gfbtc,
+    );
+    let xy = xy_figure(
+        &format!("Simulation {sim}: x–y plane (certified mode)"),
+        cg,
+        cf,
+    );
+    save_figure(
+        &o.figures,
+        &format!("sim{sim}-xy"),
+        &xy.to_svg()?,
+        &mut o.files,
+    )?;
+    let states = states_grid(sim, cg);
+    save_figure(
+        &o.figures,
+        &format!("sim{sim}-states"),
+        &states.to_svg()?,
+        &mut o.files,
+    )?;
+    let widths = widths_figure(sim, cg, pg);
+    save_figure(
+        &o.figures,
+        &format!("sim{sim}-widths"),
+        &widths.to_svg()?,
+        &mut o.files,
+    )?;
+    let heading = heading_grid(sim, cg, pg);
+    save_figure(
+        &o.figures,
+        &format!("sim{sim}-heading"),
+        &heading.to_svg()?,
+        &mut o.files,
+    )?;
+    report.section(format!("Simulation {sim}"));
+    report.figure(&xy, format!("Simulation {sim}: reference, GFBTC and FBTC paths, and the certified position envelope of the GFBTC run (boxes every 0.25 s from t = 0.5 s)."))?;
+    report.figure(
+        &states,
+        "Certified envelopes of x, y, ẋ, ẏ around the true state (GFBTC).",
+    )?;
+    report.figure(&widths, "Envelope widths: certified mode is wider — it accounts for every admissible slip, disturbance and noise — and sound.")?;
+    report.figure(
+        &heading,
+        "Heading: the certified arc contains the true θ modulo 2π; the paper's (44) does not.",
+    )?;
+    Ok(())
+}
+
+/// x, y, ẋ, ẏ with their certified envelopes (GFBTC, certified mode).
+fn states_grid(sim: u32, cg: &[Sample]) -> Grid {
+    Grid::new(2, 2)
+        .title(format!("Simulation {sim}: GFBTC, certified envelopes"))
+        .push(time_panel("x(t)", cg, 0, |s| s.truth[0], "x (m)"))
+        .push(time_panel("y(t)", cg, 2, |s| s.truth[1], "y (m)"))
+        .push(time_panel("ẋ(t)", cg, 1, |s| s.truth_vel[0], "ẋ (m/s)"))
+        .push(time_panel("ẏ(t)", cg, 3, |s| s.truth_vel[1], "ẏ (m/s)"))
+}
+
+/// Position envelope widths, certified vs paper mode (GFBTC).
+fn widths_figure(sim: u32, cg: &[Sample], pg: &[Sample]) -> Figure {
+    let t = col(cg, |s| s.t);
+    Figure::new(format!(
+        "Simulation {sim}: position envelope width, certified vs paper mode (GFBTC)"
+    ))
+    .x_label("t (s)")
+    .y_label("width (m)")
+    .y_limits(0.0, 10.0)
+    .line(
+        "x, certified",
+        &t,
+        &col(cg, |s| s.env_hi[0] - s.env_lo[0]),
+        Style::auto().color(Color::palette(4)),
+    )
+    .line(
+        "y, certified",
+        &t,
+        &col(cg, |s| s.env_hi[2] - s.env_lo[2]),
+        Style::auto().color(Color::palette(1)),
+    )
+    .line(
+        "x, paper",
+        &t,
+        &col(pg, |s| s.env_hi[0] - s.env_lo[0]),
+        Style::auto().color(Color::palette(5)).dashed(),
+    )
+    .line(
+        "y, paper",
+        &t,
+        &col(pg, |s| s.env_hi[2] - s.env_lo[2]),
+        Style::auto().color(Color::palette(0)).dashed(),
+    )
+}
+
+/// The certified heading arc and the paper's (44), with the true θ (GFBTC).
+fn heading_grid(sim: u32, cg: &[Sample], pg: &[Sample]) -> Grid {
+    let t = col(cg, |s| s.t);
+    let certified = Figure::new("θ, certified (unwrapped arc)")
         .x_label("t (s)")
-        .y_label("width (m)")
-        .y_limits(0.0, 10.0)
-        .line(
-            "x, certified",
+        .y_label("θ (rad)")
+        .y_limits(-7.0, 14.0)
+        .band(
+            "[θ]",
             &t,
-            &col(cg, |s| s.env_hi[0] - s.env_lo[0]),
+            &col(cg, |s| s.theta[0]),
+            &col(cg, |s| s.theta[1]),
+            Style::auto().color(Color::palette(1)).opacity(0.25),
+        )
+        .line(
+            "true θ",
+            &t,
+            &col(cg, |s| s.truth[3]),
             Style::auto().color(Color::palette(4)),
-        )
-        .line(
-            "y, certified",
-            &t,
-            &col(cg, |s| s.env_hi[2] - s.env_lo[2]),
-            Style::auto().color(Color::palette(1)),
-        )
-        .line(
-            "x, paper",
-            &t,
-            &col(pg, |s| s.env_hi[0] - s.env_lo[0]),
-            Style::auto().color(Color::palette(5)).dashed(),
-        )
-        .line(
-            "y, paper",
-            &t,
-            &col(pg, |s| s.env_hi[2] - s.env_lo[2]),
-            Style::auto().color(Color::palette(0)).dashed(),
         );
-        let wsvg = widths_fig.to_svg()?;
-        save_figure(&fig_dir, &format!("sim{sim}-widths"), &wsvg, &mut files)?;
-        let th = Grid::new(1, 2)
-            .title(format!(
-                "Simulation {sim}: heading and speed enclosures (GFBTC)"
-            ))
-            .push(
-                Figure::new("θ, certified (unwrapped arc)")
-                    .x_label("t (s)")
-                    .y_label("θ (rad)")
-                    .y_limits(-7.0, 14.0)
-                    .band(
-                        "[θ]",
-                        &t,
-                        &col(cg, |s| s.theta[0]),
-                        &col(cg, |s| s.theta[1]),
-                        Style::auto().color(Color::palette(1)).opacity(0.25),
-                    )
-                    .line(
-                        "true θ",
-                        &t,
-                        &col(cg, |s| s.truth[3]),
-                        Style::auto().color(Color::palette(4)),
-                    ),
-            )
-            .push(
-                Figure::new("θ, paper (44) — escapes")
-                    .x_label("t (s)")
-                    .y_label("θ (rad)")
-                    .band(
-                        "(44)",
-                        &col(pg, |s| s.t),
-                        &col(pg, |s| s.theta[0]),
-                        &col(pg, |s| s.theta[1]),
-                        Style::auto().color(Color::palette(5)).opacity(0.25),
-                    )
-                    .line(
-                        "true θ",
-                        &col(pg, |s| s.t),
-                        &col(pg, |s| s.truth[3]),
-                        Style::auto().color(Color::palette(4)),
-                    ),
-            );
-        let tsvg = th.to_svg()?;
-        save_figure(&fig_dir, &format!("sim{sim}-heading"), &tsvg, &mut files)?;
-        report.section(format!("Simulation {sim}"));
-        report.figure(&xy, format!("Simulation {sim}: reference, GFBTC and FBTC paths, and the certified position envelope of the GFBTC run (boxes every 0.25 s from t = 0.5 s)."))?;
-        report.figure(
-            &grid,
-            "Certified envelopes of x, y, ẋ, ẏ around the true state (GFBTC).",
-        )?;
-        report.figure(&widths_fig, "Envelope widths: certified mode is wider — it accounts for every admissible slip, disturbance and noise — and sound.")?;
-        report.figure(
-            &th,
-            "Heading: the certified arc contains the true θ modulo 2π; the paper's (44) does not.",
-        )?;
-    }
-    report.section("Summary");
-    report.table(table);
+    let tp = col(pg, |s| s.t);
+    let paper = Figure::new("θ, paper (44) — escapes")
+        .x_label("t (s)")
+        .y_label("θ (rad)")
+        .band(
+            "(44)",
+            &tp,
+            &col(pg, |s| s.theta[0]),
+            &col(pg, |s| s.theta[1]),
+            Style::auto().color(Color::palette(5)).opacity(0.25),
+        )
+        .line(
+            "true θ",
+            &tp,
+            &col(pg, |s| s.truth[3]),
+            Style::auto().color(Color::palette(4)),
+        );
+    Grid::new(1, 2)
+        .title(format!(
+            "Simulation {sim}: heading and speed enclosures (GFBTC)"
+        ))
+        .push(certified)
+        .push(paper)
+}
+
+/// Every certificate with its verdict.
+fn certificates_table(certs: &[CertificateOutcome]) -> Result<Table, PaperError> {
     let mut ct =
         Table::new(&["certificate", "verdict"]).caption("Certificates (each re-verified exactly)");
-    for (f, v) in &certs {
-        let badge = if v.starts_with("certified") {
-            Badge::Pass
-        } else if v.contains("FAILED") {
-            Badge::Fail
-        } else {
-            Badge::Inconclusive
-        };
-        ct.row(vec![Cell::text(f.clone()), Cell::badge(badge, v.clone())])?;
-    }
-    report.table(ct);
-    report.paragraph(
-        "The γ = derived certificates are expected to be not_certified: with γ_z derived rigorously from the noise \
-         bounds (erratum E5) the LMI (41) is infeasible for every P and δ, while the envelope itself stays bounded \
-         (its ultimate width is certified exactly, erratum E6).",
-    );
-    let mut wt = Table::new(&["sim", "axis", "position width, paper gains (m)", "optimized (m)", "optimized poles"])
-        .caption("Certified ultimate position width (|Δ| ≤ 1 stand-in) with the paper's gains and with the gain optimizer's");
-    for w in &widths {
-        wt.row(vec![
-            Cell::text(w["sim"].to_string()),
-            Cell::text(w["axis"].as_str().unwrap_or("").to_string()),
-            Cell::text(
-                w["paper_gains_position_width"]
-                    .as_str()
-                    .unwrap_or("—")
-                    .to_string(),
-            ),
-            Cell::text(
-                w["optimized_position_width"]
-                    .as_str()
-                    .unwrap_or("—")
-                    .to_string(),
-            ),
-            Cell::text(w["optimized_poles"].to_string()),
+    for c in certs {
+        ct.row(vec![
+            Cell::text(c.file.clone()),
+            Cell::badge(c.badge(), c.to_string()),
         ])?;
     }
-    report.table(wt);
-    let summary = json!({
-        "seed": seed,
-        "realization_seeds": seeds,
-        "rows": rows,
-        "certificates": certs,
-        "observer_widths": widths,
-    });
-    report.details(
-        "summary.json",
-        serde_json::to_string_pretty(&summary).unwrap_or_default(),
-    );
-    let sp = out.join("summary.json");
-    write_atomic(
-        &sp,
-        serde_json::to_string_pretty(&summary)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
-    files.push(sp);
-    let hp = out.join("report.html");
-    report.write(&hp)?;
-    files.push(hp);
-    tick("report written");
-    Ok(PaperOutput {
-        rows,
-        certificates: certs,
-        files,
-    })
+    Ok(ct)
+}
+
+/// The certified ultimate position widths, paper gains vs optimized.
+fn widths_table(widths: &[AxisWidths]) -> Result<Table, PaperError> {
+    let mut wt = Table::new(&["sim", "axis", "position width, paper gains (m)", "optimized (m)", "optimized poles"])
+        .caption("Certified ultimate position width (|Δ| ≤ 1 stand-in) with the paper's gains and with the gain optimizer's");
+    let or_dash = |w: Option<String>| w.unwrap_or_else(|| "—".to_string());
+    for w in widths {
+        wt.row(vec![
+            Cell::text(w.sim.to_string()),
+            Cell::text(w.axis.to_string()),
+            Cell::text(or_dash(
+                w.paper_gains.as_ref().map(|q| rational_to_decimal(q, 8)),
+            )),
+            Cell::text(or_dash(w.optimized_width())),
+            // As in summary.json: the JSON array of the poles, or `null`.
+            Cell::text(json!(w.optimized_poles()).to_string()),
+        ])?;
+    }
+    Ok(wt)
 }

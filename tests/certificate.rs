@@ -72,8 +72,8 @@ fn tampered_input_with_a_fixed_hash_is_still_rejected() {
     let failed: Vec<&str> = rep
         .checks
         .iter()
-        .filter(|c| !c.1)
-        .map(|c| c.0.as_str())
+        .filter(|c| !c.passed())
+        .map(|c| c.name)
         .collect();
     assert!(failed.contains(&"L"), "{failed:?}");
 }

@@ -19,7 +19,10 @@ fn golden_certificates_verify() {
             rep.ok(),
             "{}: {:#?}",
             path.display(),
-            rep.checks.iter().filter(|c| !c.1).collect::<Vec<_>>()
+            rep.checks
+                .iter()
+                .filter(|c| !c.passed())
+                .collect::<Vec<_>>()
         );
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let want = if name.contains("derived") {
@@ -34,4 +37,30 @@ fn golden_certificates_verify() {
         n, 9,
         "expected the reference and eight observer certificates"
     );
+}
+
+/// The built-in specs of `gtrack paper` are those the golden certificates were made from: the
+/// canonical inputs (and so their hash) of every observer certificate are re-derived from
+/// `paper::axis_spec` alone.
+#[test]
+fn built_in_axis_specs_are_the_golden_inputs() {
+    use gtrack::certificate::{input_hash, inputs_json};
+    use gtrack::exact::Rational;
+    use gtrack::observer::GammaChoice;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/proofs/certificates");
+    for sim in [1u32, 2] {
+        for (axis, name) in [(0usize, "x"), (1, "y")] {
+            for (gamma, label) in [
+                (GammaChoice::Given(Rational::from(2)), "2"),
+                (GammaChoice::Derived, "derived"),
+            ] {
+                let file = format!("{dir}/sim{sim}-{name}-gamma-{label}.cert.json");
+                let doc: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+                let inputs = inputs_json(&gtrack::paper::axis_spec(sim, axis, &gamma));
+                assert_eq!(inputs, doc["inputs"], "{file}");
+                assert_eq!(input_hash(&inputs), doc["input_sha256"], "{file}");
+            }
+        }
+    }
 }

@@ -118,7 +118,7 @@ fn refusals_name_the_claim() {
         let cl = claim(&c, name);
         assert_eq!(cl.verdict, verdict, "{cl:?}");
         if name == "transform" {
-            assert!(cl.detail.contains("complex"), "{}", cl.detail);
+            assert!(cl.detail.to_string().contains("complex"), "{}", cl.detail);
         }
     }
 }

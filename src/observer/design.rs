@@ -4,35 +4,23 @@
 //! Everything reported as certified here is decided in the exact layer. Floating point (faer)
 //! is used only to *propose* a transformation G when none is given, and the proposal is then
 //! verified exactly like a user-supplied one.
+//!
+//! Every check records a typed [`Claim`]; a check that cannot be carried out (an exact-layer
+//! error, a refused proposal) records why instead of being skipped, and the design is returned
+//! only when every structural claim holds.
+
+mod claim;
+
+pub use claim::{Claim, ClaimDetail, ClaimName};
 
 use super::spec::{ObserverSpec, RBox};
+use super::transform::{Transform, TransformError};
 use crate::exact::{
-    char_poly, metzler, metzler_hurwitz, rational_to_decimal, routh_hurwitz_matrix, ExactError,
-    Poly, RMat, Rational,
+    char_poly, metzler, metzler_hurwitz, routh_hurwitz_poly, ExactError, Poly, RMat, Rational,
 };
-use crate::interval::{from_rational, point, sampled_data_matrices, IMat, Interval};
-use crate::verdict::{Verdict, VerdictLabel};
-
-/// One claim of a certificate: a name, its verdict, and a human-readable detail with numbers.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Claim {
-    /// Stable machine name, e.g. `E_metzler`.
-    pub name: String,
-    /// The verdict.
-    pub verdict: VerdictLabel,
-    /// What was checked and the numbers.
-    pub detail: String,
-}
-
-impl Claim {
-    fn new(name: &str, verdict: VerdictLabel, detail: impl Into<String>) -> Self {
-        Claim {
-            name: name.to_owned(),
-            verdict,
-            detail: detail.into(),
-        }
-    }
-}
+use crate::interval::{from_rational, point, sampled_data_matrices, ExpmError, IMat, Interval};
+use crate::verdict::VerdictLabel;
+use thiserror::Error;
 
 /// Where the transformation G came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,14 +97,6 @@ impl Certification {
     }
 }
 
-fn dec(q: &Rational) -> String {
-    rational_to_decimal(q, 10)
-}
-
-fn dec_vec(v: &[Rational]) -> String {
-    format!("[{}]", v.iter().map(dec).collect::<Vec<_>>().join(", "))
-}
-
 /// Exact rank by Gaussian elimination.
 pub fn rank(m: &RMat) -> usize {
     let (rows, cols) = m.shape();
@@ -159,6 +139,36 @@ pub fn observability_matrix(a: &RMat, c: &RMat) -> Result<RMat, ExactError> {
     RMat::from_rows(rows)
 }
 
+/// Why exact pole placement failed.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum PlaceError {
+    /// Ackermann's formula needs a single output.
+    #[error("pole placement needs a single output (p = 1), C has {rows} rows")]
+    NotSingleOutput {
+        /// Rows of C.
+        rows: usize,
+    },
+    /// The number of poles is not n.
+    #[error("need {n} poles, got {got}")]
+    PoleCount {
+        /// The state dimension.
+        n: usize,
+        /// Poles given.
+        got: usize,
+    },
+    /// The observability matrix is singular.
+    #[error("(A, C) is not observable: O is singular")]
+    NotObservable {
+        /// The exact layer's reason.
+        #[source]
+        source: ExactError,
+    },
+    /// A shape that does not fit (the exact layer says which).
+    #[error(transparent)]
+    Exact(#[from] ExactError),
+}
+
 /// Exact pole placement for a single-output pair (A, C) by Ackermann's formula for observers:
 /// L = p(A)·O⁻¹·e_n with p(s) = ∏(s − pᵢ) and O the observability matrix. Then
 /// det(sI − (A − LC)) = p(s) exactly (checked by the caller's claim).
@@ -166,34 +176,32 @@ pub fn observability_matrix(a: &RMat, c: &RMat) -> Result<RMat, ExactError> {
 /// ## Reference
 /// J. Ackermann, "Der Entwurf linearer Regelungssysteme im Zustandsraum", *Regelungstechnik* 20
 /// (1972) 297–300; the observer form is the dual of the state-feedback formula.
-pub fn place_poles(a: &RMat, c: &RMat, poles: &[Rational]) -> Result<RMat, String> {
+pub fn place_poles(a: &RMat, c: &RMat, poles: &[Rational]) -> Result<RMat, PlaceError> {
     let n = a.rows();
     if c.rows() != 1 {
-        return Err(format!(
-            "pole placement needs a single output (p = 1), C has {} rows",
-            c.rows()
-        ));
+        return Err(PlaceError::NotSingleOutput { rows: c.rows() });
     }
     if poles.len() != n {
-        return Err(format!("need {n} poles, got {}", poles.len()));
+        return Err(PlaceError::PoleCount {
+            n,
+            got: poles.len(),
+        });
     }
-    let o = observability_matrix(a, c).map_err(|e| e.to_string())?;
+    let o = observability_matrix(a, c)?;
     let oinv = o
         .inverse()
-        .map_err(|_| "(A, C) is not observable: O is singular".to_string())?;
+        .map_err(|source| PlaceError::NotObservable { source })?;
     let p = Poly::from_roots(poles);
     // p(A) = Σ c_k A^k
     let mut pa = RMat::zeros(n, n);
     let mut ak = RMat::identity(n);
     for ck in &p.coeffs {
-        pa = pa.add(&ak.scale(ck)).map_err(|e| e.to_string())?;
-        ak = ak.mul(a).map_err(|e| e.to_string())?;
+        pa = pa.add(&ak.scale(ck))?;
+        ak = ak.mul(a)?;
     }
     let mut en = RMat::zeros(n, 1);
     en[(n - 1, 0)] = Rational::from(1);
-    pa.mul(&oinv)
-        .and_then(|m| m.mul(&en))
-        .map_err(|e| e.to_string())
+    Ok(pa.mul(&oinv)?.mul(&en)?)
 }
 
 /// The rational number with the smallest denominator ≤ `max_den` nearest to `x` among the
@@ -262,19 +270,62 @@ fn null_vector(m: &RMat) -> Option<Vec<Rational>> {
     Some(v)
 }
 
-/// A proposal for G (untrusted until verified by the claims).
-enum GProposal {
-    Found(RMat, GSource),
-    Refused(String),
+/// Why no transformation G was proposed (the spec gives none).
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum GRefusal {
+    /// faer's eigenvalue decomposition failed.
+    #[error("the eigenvalue solver failed on A − LC")]
+    EigenSolverFailed,
+    /// A − LC has a complex spectrum (floating estimate, (re, im) pairs).
+    #[error("{}", complex_spectrum(.values))]
+    ComplexSpectrum {
+        /// The eigenvalue estimates.
+        values: Vec<(f64, f64)>,
+    },
+    /// An exact rational eigenvalue without an exact eigenvector (rank defect ≠ 1).
+    #[error("no exact eigenvector for eigenvalue {eigenvalue}")]
+    NoExactEigenvector {
+        /// The eigenvalue.
+        eigenvalue: Rational,
+    },
+    /// The floating eigenvector matrix could not be inverted.
+    #[error("eigenvector matrix is singular: repeated eigenvalues?")]
+    SingularEigenvectors,
+    /// An entry of the inverted eigenvector matrix is not finite.
+    #[error("eigenvector entry {value} is not finite")]
+    NonFiniteEntry {
+        /// The entry.
+        value: f64,
+    },
+    /// A shape that does not fit (the exact layer says which).
+    #[error(transparent)]
+    Exact(#[from] ExactError),
 }
 
-fn propose_g(h: &RMat, p: &Poly) -> GProposal {
+/// The message of [`GRefusal::ComplexSpectrum`]: for n = 2 no constant G exists at all.
+fn complex_spectrum(values: &[(f64, f64)]) -> String {
+    if values.len() == 2 {
+        format!(
+            "A − LC has a complex spectrum {values:?}: every 2×2 Metzler matrix has a real \
+             spectrum, so no constant G makes E Metzler; choose real poles"
+        )
+    } else {
+        format!(
+            "A − LC has a complex spectrum {values:?}: no transform proposed; a Metzler E \
+             with this spectrum may exist for n ≥ 3, so supply G to have it verified"
+        )
+    }
+}
+
+/// Proposes G (untrusted until verified by the claims): exact left eigenvectors when every
+/// eigenvalue of H = A − LC is a rational root of `p` = det(sI − H), else faer's eigenvectors
+/// inverted and rounded to 12 significant digits.
+fn propose_g(h: &RMat, p: &Poly) -> Result<(RMat, GSource), GRefusal> {
     let n = h.rows();
     let f = h.to_f64_rows();
     let m = faer::Mat::<f64>::from_fn(n, n, |i, j| f[i][j]);
-    let Ok(eig) = m.eigen() else {
-        return GProposal::Refused("the eigenvalue solver failed on A − LC".into());
-    };
+    let eig = m.eigen().map_err(|_| GRefusal::EigenSolverFailed)?;
     let s = eig.S().column_vector();
     let values: Vec<(f64, f64)> = (0..n).map(|i| (s[i].re, s[i].im)).collect();
     let scale = values
@@ -282,88 +333,71 @@ fn propose_g(h: &RMat, p: &Poly) -> GProposal {
         .map(|(r, i)| r.abs().max(i.abs()))
         .fold(1.0, f64::max);
     if values.iter().any(|(_, im)| im.abs() > 1e-9 * scale) {
-        return GProposal::Refused(if n == 2 {
-            format!(
-                "A − LC has a complex spectrum {values:?}: every 2×2 Metzler matrix has a real \
-                 spectrum, so no constant G makes E Metzler; choose real poles"
-            )
-        } else {
-            format!(
-                "A − LC has a complex spectrum {values:?}: no transform proposed; a Metzler E \
-                 with this spectrum may exist for n ≥ 3, so supply G to have it verified"
-            )
-        });
+        return Err(GRefusal::ComplexSpectrum { values });
     }
-    // Exact route: every eigenvalue is a rational root of the characteristic polynomial.
+    if let Some(g) = exact_eigenvector_g(h, p, &values)? {
+        return Ok((g, GSource::ExactEigenvectors));
+    }
+    let u = eig.U();
+    let v = faer::Mat::<f64>::from_fn(n, n, |i, j| u[(i, j)].re);
+    Ok((snapped_inverse(&v)?, GSource::SnappedEigenvectors))
+}
+
+/// The exact route: when the rounded eigenvalue estimates are n distinct exact roots of `p`,
+/// the rows of G are exact left eigenvectors (null vectors of (H − λI)ᵀ), so E is exactly
+/// diagonal. `None` when the estimates are not exact roots (the float route is tried then).
+fn exact_eigenvector_g(
+    h: &RMat,
+    p: &Poly,
+    values: &[(f64, f64)],
+) -> Result<Option<RMat>, GRefusal> {
+    let n = h.rows();
     let guesses: Option<Vec<Rational>> = values
         .iter()
         .map(|(re, _)| rational_guess(*re, 1_000_000))
         .collect();
-    if let Some(mut roots) = guesses {
-        roots.sort();
-        roots.dedup();
-        if roots.len() == n && roots.iter().all(|q| p.eval(q) == 0) {
-            // Left eigenvectors: null vectors of (H − λI)ᵀ; rows of G.
-            let mut rows = Vec::with_capacity(n);
-            for q in &roots {
-                let shifted = h.sub(&RMat::identity(n).scale(q)).map(|m| m.transpose());
-                match shifted.ok().and_then(|m| null_vector(&m)) {
-                    Some(v) => rows.push(v),
-                    None => {
-                        return GProposal::Refused(format!(
-                            "no exact eigenvector for eigenvalue {q}"
-                        ))
-                    }
-                }
-            }
-            if let Ok(g) = RMat::from_rows(rows) {
-                return GProposal::Found(g, GSource::ExactEigenvectors);
-            }
-        }
-    }
-    // Float route: G = V⁻¹ from faer, rounded to 12 significant digits.
-    let u = eig.U();
-    let v = faer::Mat::<f64>::from_fn(n, n, |i, j| u[(i, j)].re);
-    use faer::linalg::solvers::DenseSolveCore;
-    let Ok(vinv) = v.partial_piv_lu().inverse().try_into_f64() else {
-        return GProposal::Refused("eigenvector matrix is singular: repeated eigenvalues?".into());
+    let Some(mut roots) = guesses else {
+        return Ok(None);
     };
+    roots.sort();
+    roots.dedup();
+    if roots.len() != n || roots.iter().any(|q| p.eval(q) != 0) {
+        return Ok(None);
+    }
     let mut rows = Vec::with_capacity(n);
-    for i in 0..n {
-        let mut row = Vec::with_capacity(n);
-        for j in 0..n {
-            let x: f64 = vinv[i][j];
-            let txt = format!("{x:.11e}");
-            match crate::exact::parse_rational(&txt) {
-                Ok(q) => row.push(q),
-                Err(_) => {
-                    return GProposal::Refused(format!("eigenvector entry {x} is not finite"))
-                }
-            }
-        }
-        rows.push(row);
-    }
-    match RMat::from_rows(rows) {
-        Ok(g) => GProposal::Found(g, GSource::SnappedEigenvectors),
-        Err(e) => GProposal::Refused(e.to_string()),
-    }
-}
-
-trait TryIntoF64 {
-    fn try_into_f64(self) -> Result<Vec<Vec<f64>>, ()>;
-}
-
-impl TryIntoF64 for faer::Mat<f64> {
-    fn try_into_f64(self) -> Result<Vec<Vec<f64>>, ()> {
-        let rows: Vec<Vec<f64>> = (0..self.nrows())
-            .map(|i| (0..self.ncols()).map(|j| self[(i, j)]).collect())
-            .collect();
-        if rows.iter().flatten().all(|x| x.is_finite()) {
-            Ok(rows)
-        } else {
-            Err(())
+    for q in roots {
+        let shifted = h.sub(&RMat::identity(n).scale(&q))?.transpose();
+        match null_vector(&shifted) {
+            Some(v) => rows.push(v),
+            None => return Err(GRefusal::NoExactEigenvector { eigenvalue: q }),
         }
     }
+    Ok(Some(RMat::from_rows(rows)?))
+}
+
+/// The float route: G = V⁻¹ for faer's eigenvector matrix V, each entry rounded to 12
+/// significant decimal digits and read as an exact rational.
+fn snapped_inverse(v: &faer::Mat<f64>) -> Result<RMat, GRefusal> {
+    use faer::linalg::solvers::DenseSolveCore;
+    let inv = v.partial_piv_lu().inverse();
+    let vinv: Vec<Vec<f64>> = (0..inv.nrows())
+        .map(|i| (0..inv.ncols()).map(|j| inv[(i, j)]).collect())
+        .collect();
+    if !vinv.iter().flatten().all(|x| x.is_finite()) {
+        return Err(GRefusal::SingularEigenvectors);
+    }
+    let mut rows = Vec::with_capacity(vinv.len());
+    for row in &vinv {
+        let snapped = row
+            .iter()
+            .map(|&x| {
+                crate::exact::parse_rational(&format!("{x:.11e}"))
+                    .map_err(|_| GRefusal::NonFiniteEntry { value: x })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        rows.push(snapped);
+    }
+    Ok(RMat::from_rows(rows)?)
 }
 
 /// The exact input of the width dynamics, c = |GB| w_Δ + |GL| w_η (DESIGN.md §6).
@@ -395,19 +429,15 @@ pub fn initial_z_box(g: &RMat, sigma0: &RBox) -> Result<RBox, ExactError> {
 /// Runs every design claim of DESIGN.md §6 on a validated spec.
 pub fn certify(spec: &ObserverSpec) -> Certification {
     let mut claims = Vec::new();
-    let design = certify_into(spec, &mut claims);
-    let lmi = match (&spec.lmi, &design) {
-        (Some(sec), Some(d)) => {
-            let c = width_input(
-                &d.gb,
-                &d.gl,
-                &spec.disturbance.widths(),
-                &spec.noise.widths(),
-            )
-            .ok();
-            c.map(|c| super::lmi_claims::lmi_record(&d.e, sec, &c))
+    let (design, lmi) = match design_claims(spec, &mut Record(&mut claims)) {
+        Ok((design, input)) => {
+            let lmi = spec
+                .lmi
+                .as_ref()
+                .map(|sec| super::lmi_claims::lmi_record(&design.e, sec, &input));
+            (Some(design), lmi)
         }
-        _ => None,
+        Err(Stopped) => (None, None),
     };
     if let Some(rec) = &lmi {
         claims.push(rec.claim.clone());
@@ -419,204 +449,237 @@ pub fn certify(spec: &ObserverSpec) -> Certification {
     }
 }
 
-fn certify_into(spec: &ObserverSpec, claims: &mut Vec<Claim>) -> Option<Design> {
-    use VerdictLabel::*;
-    let n = spec.n();
-    let (a, b, c) = (&spec.a, &spec.b, &spec.c);
-    // A1: observability.
-    let o = observability_matrix(a, c).ok()?;
-    let rk = rank(&o);
-    claims.push(Claim::new(
-        "observable",
-        if rk == n { Certified } else { Refuted },
-        format!("rank of the observability matrix [C; CA; …] is {rk} (n = {n}), exactly"),
-    ));
-    // Gain.
-    let (l, l_source) = match (&spec.l, &spec.poles) {
-        (Some(l), _) => (l.clone(), LSource::Given),
-        (None, Some(poles)) => match place_poles(a, c, poles) {
-            Ok(l) => (l, LSource::Placed(poles.clone())),
-            Err(why) => {
-                claims.push(Claim::new("gain", Refuted, why));
-                return None;
-            }
-        },
-        (None, None) => {
-            claims.push(Claim::new(
-                "gain",
-                Inconclusive,
-                "neither L nor poles given",
-            ));
-            return None;
-        }
-    };
-    let h = a.sub(&l.mul(c).ok()?).ok()?;
-    let p = char_poly(&h).ok()?;
-    if let LSource::Placed(poles) = &l_source {
-        let ok = p == Poly::from_roots(poles);
-        claims.push(Claim::new(
-            "gain",
-            if ok { Certified } else { Refuted },
-            format!(
-                "L = {l} places the poles of A − LC exactly at {}",
-                dec_vec(poles)
-            ),
-        ));
+/// The design stopped before every structural claim held; the recorded claims say why.
+struct Stopped;
+
+/// The claims of one certification, in the order they are checked.
+struct Record<'a>(&'a mut Vec<Claim>);
+
+impl Record<'_> {
+    /// Records the claim of `detail`.
+    fn push(&mut self, detail: ClaimDetail) {
+        self.0.push(Claim::new(detail));
     }
-    let routh = routh_hurwitz_matrix(&h).ok()?;
-    claims.push(Claim::new(
-        "A_minus_LC_hurwitz",
-        routh.label(),
-        match &routh {
-            Verdict::Certified(w) => format!(
-                "det(sI − (A − LC)) has coefficients {} (constant first); Routh first column {} > 0",
-                dec_vec(&p.coeffs),
-                dec_vec(&w.first_column)
-            ),
-            Verdict::Refuted(r) => format!(
-                "Routh array row {} has first-column entry {} ≤ 0: A − LC has an eigenvalue with Re ≥ 0",
-                r.row,
-                dec(&r.value)
-            ),
-            Verdict::Inconclusive { reason } => reason.clone(),
-        },
-    ));
-    // Transformation G.
+
+    /// Records the claim that stops the design.
+    fn stop(&mut self, detail: ClaimDetail) -> Stopped {
+        self.push(detail);
+        Stopped
+    }
+
+    /// The value, or a recorded `claim` that could not be computed and why.
+    fn exact<T>(&mut self, claim: ClaimName, r: Result<T, ExactError>) -> Result<T, Stopped> {
+        r.map_err(|error| self.stop(ClaimDetail::NotComputed { claim, error }))
+    }
+}
+
+/// Every structural claim in order; the design and the width input c = |GB|w_Δ + |GL|w_η
+/// when all of them hold.
+fn design_claims(
+    spec: &ObserverSpec,
+    rec: &mut Record<'_>,
+) -> Result<(Design, Vec<Rational>), Stopped> {
+    observability_claim(spec, rec)?;
+    let (l, l_source) = gain(spec, rec)?;
+    let (h, p) = error_dynamics_claims(spec, &l, &l_source, rec)?;
     let (g, g_source) = match &spec.g {
         Some(g) => (g.clone(), GSource::Given),
-        None => match propose_g(&h, &p) {
-            GProposal::Found(g, src) => (g, src),
-            GProposal::Refused(why) => {
-                claims.push(Claim::new(
-                    "transform",
-                    Inconclusive,
-                    format!("not certified: {why}"),
-                ));
-                return None;
-            }
-        },
-    };
-    let r = match g.inverse() {
-        Ok(r) => r,
-        Err(_) => {
-            claims.push(Claim::new(
-                "transform_invertible",
-                Refuted,
-                format!("G = {g} is singular (det G = 0 exactly)"),
-            ));
-            return None;
+        None => {
+            propose_g(&h, &p).map_err(|why| rec.stop(ClaimDetail::TransformNotProposed(why)))?
         }
     };
-    claims.push(Claim::new(
-        "transform_invertible",
-        Certified,
-        format!("G = {g} ({g_source:?}); R = G⁻¹ = {r}; G·R = I exactly"),
-    ));
-    let e = g.mul(&h).ok()?.mul(&r).ok()?;
-    let metz = metzler(&e).ok()?;
-    claims.push(Claim::new(
-        "E_metzler",
-        metz.label(),
-        match &metz {
-            Verdict::Refuted(neg) => format!(
-                "E = G(A − LC)G⁻¹ = {e}: off-diagonal E[{}][{}] = {} < 0",
-                neg.row,
-                neg.col,
-                dec(&neg.value)
-            ),
-            _ => format!("E = G(A − LC)G⁻¹ = {e}: every off-diagonal entry ≥ 0"),
-        },
-    ));
-    let hur = metzler_hurwitz(&e).ok()?;
-    claims.push(Claim::new(
-        "E_hurwitz",
-        hur.label(),
-        match &hur {
-            Verdict::Certified(w) => format!(
-                "witness v = (−E)⁻¹·1 = {} > 0 with E·v = {} < 0",
-                dec_vec(&w.v),
-                dec_vec(&w.ev)
-            ),
-            Verdict::Refuted(why) => format!("E is not Hurwitz: {why:?}"),
-            Verdict::Inconclusive { reason } => reason.clone(),
-        },
-    ));
-    let (Verdict::Certified(_), Verdict::Certified(hw)) = (&metz, &hur) else {
-        return None;
-    };
-    let gl = g.mul(&l).ok()?;
-    let gb = g.mul(b).ok()?;
-    let z0 = initial_z_box(&g, &spec.initial).ok()?;
-    claims.push(Claim::new(
-        "initial_Z_box",
-        Certified,
-        format!(
-            "Z(0) ∈ [{}, {}] (image of the σ(0) box under G)",
-            dec_vec(&z0.lower),
-            dec_vec(&z0.upper)
-        ),
-    ));
-    let cw = width_input(&gb, &gl, &spec.disturbance.widths(), &spec.noise.widths()).ok()?;
-    let width_z = e
-        .neg()
-        .solve(&RMat::column(cw.clone()))
-        .ok()?
-        .as_slice()
-        .to_vec();
-    let width_sigma = r
-        .abs()
-        .mul(&RMat::column(width_z.clone()))
-        .ok()?
-        .as_slice()
-        .to_vec();
-    claims.push(Claim::new(
-        "ultimate_width",
-        Certified,
-        format!(
-            "continuous-time: W_Z∞ = (−E)⁻¹(|GB|w_Δ + |GL|w_η) = {}, W_σ∞ = |R|·W_Z∞ = {}",
-            dec_vec(&width_z),
-            dec_vec(&width_sigma)
-        ),
-    ));
-    let sampled_width_sigma = match &spec.rate {
-        None => None,
-        Some(rate) => {
-            let res = sampled_width(spec, &e, &r, &gl, &cw, rate);
-            match res {
-                Ok(w) => {
-                    claims.push(Claim::new(
-                        "sampled_ultimate_width",
-                        Certified,
-                        format!(
-                            "h = {}: every Z-box width sequence of the sampled-data observer is ultimately ≤ Ŵ_Z, σ widths ≤ {:?} (interval-verified invariant)",
-                            dec(&spec.sample_period),
-                            w
-                        ),
-                    ));
-                    Some(w)
-                }
-                Err(why) => {
-                    claims.push(Claim::new("sampled_ultimate_width", Inconclusive, why));
-                    None
-                }
-            }
-        }
-    };
-    Some(Design {
+    let t = transform_claim(spec, &l, &g, g_source, rec)?;
+    let hurwitz_v = cooperative_claims(&t, rec)?;
+    let z0 = rec.exact(ClaimName::InitialZBox, initial_z_box(&t.g, &spec.initial))?;
+    rec.push(ClaimDetail::InitialZBox(z0.clone()));
+    let w = width_claims(spec, &t, rec)?;
+    let sampled_width_sigma = sampled_claim(spec, &t, &w.input, rec);
+    let design = Design {
         l,
         l_source,
-        g,
+        g: t.g,
         g_source,
-        r,
-        e,
-        gl,
-        gb,
-        hurwitz_v: hw.v.clone(),
+        r: t.r,
+        e: t.e,
+        gl: t.gl,
+        gb: t.gb,
+        hurwitz_v,
         z0,
-        width_z,
-        width_sigma,
+        width_z: w.z,
+        width_sigma: w.sigma,
         sampled_width_sigma,
-    })
+    };
+    Ok((design, w.input))
+}
+
+/// A1: the exact rank of the observability matrix (the design goes on either way).
+fn observability_claim(spec: &ObserverSpec, rec: &mut Record<'_>) -> Result<(), Stopped> {
+    let o = rec.exact(
+        ClaimName::Observable,
+        observability_matrix(&spec.a, &spec.c),
+    )?;
+    rec.push(ClaimDetail::Observable {
+        rank: rank(&o),
+        n: spec.n(),
+    });
+    Ok(())
+}
+
+/// The gain: given, or placed exactly at the spec's poles.
+fn gain(spec: &ObserverSpec, rec: &mut Record<'_>) -> Result<(RMat, LSource), Stopped> {
+    match (&spec.l, &spec.poles) {
+        (Some(l), _) => Ok((l.clone(), LSource::Given)),
+        (None, Some(poles)) => match place_poles(&spec.a, &spec.c, poles) {
+            Ok(l) => Ok((l, LSource::Placed(poles.clone()))),
+            Err(why) => Err(rec.stop(ClaimDetail::GainNotPlaced(why))),
+        },
+        (None, None) => Err(rec.stop(ClaimDetail::GainMissing)),
+    }
+}
+
+/// H = A − LC and p = det(sI − H); the placed-gain claim (when placed) and Routh–Hurwitz on p
+/// (the design goes on either way: the Metzler–Hurwitz claims on E decide).
+fn error_dynamics_claims(
+    spec: &ObserverSpec,
+    l: &RMat,
+    l_source: &LSource,
+    rec: &mut Record<'_>,
+) -> Result<(RMat, Poly), Stopped> {
+    let name = ClaimName::AMinusLcHurwitz;
+    let lc = rec.exact(name, l.mul(&spec.c))?;
+    let h = rec.exact(name, spec.a.sub(&lc))?;
+    let p = rec.exact(name, char_poly(&h))?;
+    if let LSource::Placed(poles) = l_source {
+        rec.push(ClaimDetail::GainPlaced {
+            l: l.clone(),
+            poles: poles.clone(),
+            char_poly: p.clone(),
+        });
+    }
+    rec.push(ClaimDetail::AMinusLcHurwitz {
+        routh: routh_hurwitz_poly(&p),
+        char_poly: p.clone(),
+    });
+    Ok((h, p))
+}
+
+/// R = G⁻¹, E = G(A − LC)R, GL, GB derived once ([`Transform::derive`]); a singular G is
+/// refuted.
+fn transform_claim(
+    spec: &ObserverSpec,
+    l: &RMat,
+    g: &RMat,
+    source: GSource,
+    rec: &mut Record<'_>,
+) -> Result<Transform, Stopped> {
+    match Transform::derive(&spec.a, &spec.b, &spec.c, l, g) {
+        Ok(t) => {
+            rec.push(ClaimDetail::TransformInvertible {
+                g: t.g.clone(),
+                source,
+                r: t.r.clone(),
+            });
+            Ok(t)
+        }
+        Err(TransformError::SingularG { g }) => Err(rec.stop(ClaimDetail::TransformSingular { g })),
+        Err(TransformError::Shape(error)) => Err(rec.stop(ClaimDetail::NotComputed {
+            claim: ClaimName::TransformInvertible,
+            error,
+        })),
+    }
+}
+
+/// E Metzler and E Hurwitz; the Hurwitz witness v when both are certified.
+fn cooperative_claims(t: &Transform, rec: &mut Record<'_>) -> Result<Vec<Rational>, Stopped> {
+    let metz = rec.exact(ClaimName::EMetzler, metzler(&t.e))?;
+    let is_metzler = metz.is_certified();
+    rec.push(ClaimDetail::EMetzler {
+        e: t.e.clone(),
+        verdict: metz,
+    });
+    let hur = rec.exact(ClaimName::EHurwitz, metzler_hurwitz(&t.e))?;
+    let witness = hur.certificate().map(|w| w.v.clone());
+    rec.push(ClaimDetail::EHurwitz(hur));
+    match (is_metzler, witness) {
+        (true, Some(v)) => Ok(v),
+        _ => Err(Stopped),
+    }
+}
+
+/// The exact continuous-time widths.
+struct Widths {
+    /// c = |GB|w_Δ + |GL|w_η.
+    input: Vec<Rational>,
+    /// W_Z∞ = (−E)⁻¹c.
+    z: Vec<Rational>,
+    /// W_σ∞ = |R|·W_Z∞.
+    sigma: Vec<Rational>,
+}
+
+/// The ultimate-width claim (E is Metzler and Hurwitz here, so −E is invertible).
+fn width_claims(
+    spec: &ObserverSpec,
+    t: &Transform,
+    rec: &mut Record<'_>,
+) -> Result<Widths, Stopped> {
+    let name = ClaimName::UltimateWidth;
+    let (w_delta, w_eta) = (spec.disturbance.widths(), spec.noise.widths());
+    let input = rec.exact(name, width_input(&t.gb, &t.gl, &w_delta, &w_eta))?;
+    let z = rec.exact(name, t.e.neg().solve(&RMat::column(input.clone())))?;
+    let z = z.as_slice().to_vec();
+    let sigma = rec.exact(name, t.r.abs().mul(&RMat::column(z.clone())))?;
+    let sigma = sigma.as_slice().to_vec();
+    rec.push(ClaimDetail::UltimateWidth {
+        width_z: z.clone(),
+        width_sigma: sigma.clone(),
+    });
+    Ok(Widths { input, z, sigma })
+}
+
+/// The sampled-data width claim, made only when the spec gives `bounds.rate`.
+fn sampled_claim(
+    spec: &ObserverSpec,
+    t: &Transform,
+    input: &[Rational],
+    rec: &mut Record<'_>,
+) -> Option<Vec<f64>> {
+    let rate = spec.rate.as_ref()?;
+    match sampled_width(spec, t, input, rate) {
+        Ok(w) => {
+            rec.push(ClaimDetail::SampledUltimateWidth {
+                h: spec.sample_period.clone(),
+                width_sigma: w.clone(),
+            });
+            Some(w)
+        }
+        Err(why) => {
+            rec.push(ClaimDetail::SampledWidthNotFound(why));
+            None
+        }
+    }
+}
+
+/// Why the sampled-data width bound could not be established.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SampledWidthError {
+    /// The interval enclosures of Φ, Γ₀, Γ₁ failed.
+    #[error(transparent)]
+    Expm(#[from] ExpmError),
+    /// h‖A‖∞ ≥ 1/2: the a-priori enclosure's Neumann bound does not apply.
+    #[error("h·‖A‖∞ = {norm} ≥ 1/2: the sample period is too long for the a-priori enclosure")]
+    StepTooLong {
+        /// An upper bound of h‖A‖∞.
+        norm: f64,
+    },
+    /// No Ŵ with M Ŵ + d ≤ Ŵ (and M Ŵ < Ŵ) was found.
+    #[error("no invariant width bound found: M·Ŵ + d = {check:?} exceeds Ŵ = {candidate:?}")]
+    NoInvariant {
+        /// Upper bounds of M Ŵ + d.
+        check: Vec<f64>,
+        /// The candidate Ŵ.
+        candidate: Vec<f64>,
+    },
 }
 
 /// Certified bound of the sampled-data ultimate width (σ coordinates).
@@ -628,59 +691,27 @@ fn certify_into(spec: &ObserverSpec, claims: &mut Vec<Claim>) -> Option<Design> 
 /// width sequence: W_k ≤ M^k W_0 + Ŵ, and M^k → 0 because M Ŵ < Ŵ strictly.
 fn sampled_width(
     spec: &ObserverSpec,
-    e: &RMat,
-    r: &RMat,
-    gl: &RMat,
+    t: &Transform,
     cw: &[Rational],
     rate: &RBox,
-) -> Result<Vec<f64>, String> {
-    let n = spec.n();
-    let h = &spec.sample_period;
-    let m = sampled_data_matrices(e, h).map_err(|e| e.to_string())?;
-    let hi = from_rational(h);
-    let abs_a = IMat::from_exact(&spec.a.abs());
-    // (I − h|A|)⁻¹ ≤ Σ_k (h|A|)^k: bound by the Neumann series with ‖h|A|‖∞ < 1/2.
-    let ha = abs_a.scale(hi);
-    let q = ha.norm_inf_upper();
-    if q >= 0.5 {
-        return Err(format!(
-            "h·‖A‖∞ = {q} ≥ 1/2: the sample period is too long for the a-priori enclosure"
-        ));
-    }
-    // Upper bound of (I − h|A|)⁻¹: I + h|A|·(I + 2h|A|) entrywise, since Σ_{k≥1}(h|A|)^k
-    // ≤ h|A|·Σ_{j≥0}(h|A|)^j ≤ h|A|·(I + (h|A|)/(1 − q)) ≤ h|A|(I + 2h|A|) when q < 1/2.
-    let mut inv_bound = identity(n).add(&ha.mul(&identity(n).add(&ha.scale(point(2.0)))));
-    for x in 0..n * n {
-        let (i, j) = (x / n, x % n);
-        inv_bound[(i, j)] = point(inv_bound[(i, j)].sup());
-    }
-    let abs_r = IMat::from_exact(&r.abs());
-    let abs_gl = IMat::from_exact(&gl.abs());
-    let abs_ca = IMat::from_exact(&spec.c.mul(&spec.a).map_err(|e| e.to_string())?.abs());
-    let abs_cb = IMat::from_exact(&spec.c.mul(&spec.b).map_err(|e| e.to_string())?.abs());
-    let abs_b = IMat::from_exact(&spec.b.abs());
+) -> Result<Vec<f64>, SampledWidthError> {
+    let m = sampled_data_matrices(&t.e, &spec.sample_period)?;
+    let hi = from_rational(&spec.sample_period);
+    let inv_bound = apriori_inverse_bound(&IMat::from_exact(&t.a.abs()), hi)?;
     let wd: Vec<Interval> = spec
         .disturbance
         .widths()
         .iter()
         .map(from_rational)
         .collect();
-    let rate_hi: Vec<Interval> = rate
-        .upper
-        .iter()
-        .zip(&rate.lower)
-        .map(|(u, l)| {
-            let mag = if u.clone().abs() > l.clone().abs() {
-                u.clone().abs()
-            } else {
-                l.clone().abs()
-            };
-            from_rational(&mag)
-        })
-        .collect();
+    let abs_r = IMat::from_exact(&t.r.abs());
+    let abs_gl = IMat::from_exact(&t.gl.abs());
+    let abs_ca = IMat::from_exact(&t.ca.abs());
+    let abs_cb = IMat::from_exact(&t.cb.abs());
+    let abs_b = IMat::from_exact(&t.b.abs());
     // S-width affine part: K_s·W + s0, with K_s = inv_bound·|R|, s0 = inv_bound·h(r + |B|w_Δ).
     let bwd = abs_b.mul_vec(&wd);
-    let s_in: Vec<Interval> = rate_hi
+    let s_in: Vec<Interval> = rate_magnitudes(rate)
         .iter()
         .zip(&bwd)
         .map(|(x, y)| hi * (*x + *y))
@@ -703,14 +734,56 @@ fn sampled_width(
         .zip(g1gl.mul_vec(&inner))
         .map(|(a, b)| *a + b)
         .collect();
-    // Candidate: iterate W ← sup(M W + d) from 0 in floats-with-intervals, then inflate.
-    let mut w: Vec<f64> = vec![0.0; n];
+    let ci = invariant_width(&mm, &d)?;
+    Ok(abs_r.mul_vec(&ci).iter().map(|x| x.sup()).collect())
+}
+
+/// An entrywise upper bound (as point intervals) of (I − h|A|)⁻¹, given |A| and h.
+///
+/// With q = ‖h|A|‖∞ < 1/2: Σ_{k≥1}(h|A|)^k ≤ h|A|·Σ_{j≥0}(h|A|)^j ≤ h|A|·(I + (h|A|)/(1 − q))
+/// ≤ h|A|(I + 2h|A|), so (I − h|A|)⁻¹ ≤ I + h|A|(I + 2h|A|) entrywise.
+fn apriori_inverse_bound(abs_a: &IMat, hi: Interval) -> Result<IMat, SampledWidthError> {
+    let n = abs_a.rows();
+    let ha = abs_a.scale(hi);
+    let norm = ha.norm_inf_upper();
+    if norm >= 0.5 {
+        return Err(SampledWidthError::StepTooLong { norm });
+    }
+    let mut inv_bound = identity(n).add(&ha.mul(&identity(n).add(&ha.scale(point(2.0)))));
+    for x in 0..n * n {
+        let (i, j) = (x / n, x % n);
+        inv_bound[(i, j)] = point(inv_bound[(i, j)].sup());
+    }
+    Ok(inv_bound)
+}
+
+/// max(|r̲ᵢ|, |r̄ᵢ|) of the rate box, as point intervals.
+fn rate_magnitudes(rate: &RBox) -> Vec<Interval> {
+    rate.upper
+        .iter()
+        .zip(&rate.lower)
+        .map(|(u, l)| {
+            let mag = if u.clone().abs() > l.clone().abs() {
+                u.clone().abs()
+            } else {
+                l.clone().abs()
+            };
+            from_rational(&mag)
+        })
+        .collect()
+}
+
+/// A vector Ŵ (as point intervals) with M Ŵ + d ≤ Ŵ and M Ŵ < Ŵ, checked in interval
+/// arithmetic. The candidate is the floating fixed point of W ← sup(M W + d) from 0, inflated
+/// by a relative 10⁻⁹; it only proposes, the interval check decides.
+fn invariant_width(mm: &IMat, d: &[Interval]) -> Result<Vec<Interval>, SampledWidthError> {
+    let mut w: Vec<f64> = vec![0.0; d.len()];
     for _ in 0..200_000 {
         let wi: Vec<Interval> = w.iter().map(|&x| point(x)).collect();
         let next: Vec<f64> = mm
             .mul_vec(&wi)
             .iter()
-            .zip(&d)
+            .zip(d)
             .map(|(a, b)| (*a + *b).sup())
             .collect();
         let done = next
@@ -722,22 +795,23 @@ fn sampled_width(
             break;
         }
     }
-    let cand: Vec<f64> = w.iter().map(|x| x * (1.0 + 1e-9) + 1e-300).collect();
-    let ci: Vec<Interval> = cand.iter().map(|&x| point(x)).collect();
+    let candidate: Vec<f64> = w.iter().map(|x| x * (1.0 + 1e-9) + 1e-300).collect();
+    let ci: Vec<Interval> = candidate.iter().map(|&x| point(x)).collect();
     let check: Vec<f64> = mm
         .mul_vec(&ci)
         .iter()
-        .zip(&d)
+        .zip(d)
         .map(|(a, b)| (*a + *b).sup())
         .collect();
-    let strict = mm.mul_vec(&ci).iter().zip(&cand).all(|(a, c)| a.sup() < *c);
-    if !(check.iter().zip(&cand).all(|(a, c)| a <= c) && strict) {
-        return Err(format!(
-            "no invariant width bound found: M·Ŵ + d = {check:?} exceeds Ŵ = {cand:?}"
-        ));
+    let strict = mm
+        .mul_vec(&ci)
+        .iter()
+        .zip(&candidate)
+        .all(|(a, c)| a.sup() < *c);
+    if !(check.iter().zip(&candidate).all(|(a, c)| a <= c) && strict) {
+        return Err(SampledWidthError::NoInvariant { check, candidate });
     }
-    let sigma: Vec<f64> = abs_r.mul_vec(&ci).iter().map(|x| x.sup()).collect();
-    Ok(sigma)
+    Ok(ci)
 }
 
 fn identity(n: usize) -> IMat {
@@ -746,4 +820,78 @@ fn identity(n: usize) -> IMat {
         m[(i, i)] = point(1.0);
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn paper_x() -> ObserverSpec {
+        let text = include_str!("../../examples/specs/paper-x.toml");
+        ObserverSpec::from_toml(text, Path::new("paper-x.toml")).expect("shipped example")
+    }
+
+    #[test]
+    fn a_shape_that_does_not_fit_is_a_recorded_claim_not_a_silent_stop() {
+        let mut spec = paper_x();
+        spec.b = RMat::zeros(3, 1);
+        let c = certify(&spec);
+        let last = c.claims.last().expect("claims up to the failure");
+        assert_eq!(last.name, ClaimName::TransformInvertible);
+        assert_eq!(last.verdict, VerdictLabel::Inconclusive);
+        assert!(
+            matches!(
+                last.detail,
+                ClaimDetail::NotComputed {
+                    error: ExactError::Dimension { .. },
+                    ..
+                }
+            ),
+            "{last:?}"
+        );
+        assert!(last
+            .detail
+            .to_string()
+            .starts_with("not computed: dimension mismatch"));
+        assert!(c.design.is_none() && c.lmi.is_none() && !c.all_certified());
+    }
+
+    #[test]
+    fn name_and_verdict_are_derived_from_the_data() {
+        let placed = Claim::new(ClaimDetail::GainPlaced {
+            l: RMat::zeros(2, 1),
+            poles: vec![Rational::from(-1), Rational::from(-2)],
+            char_poly: Poly::from_roots(&[Rational::from(-1), Rational::from(-3)]),
+        });
+        assert_eq!(
+            (placed.name, placed.verdict),
+            (ClaimName::Gain, VerdictLabel::Refuted)
+        );
+        let observable = Claim::new(ClaimDetail::Observable { rank: 2, n: 2 });
+        assert_eq!(observable.verdict, VerdictLabel::Certified);
+        assert_eq!(
+            observable.detail.to_string(),
+            "rank of the observability matrix [C; CA; …] is 2 (n = 2), exactly"
+        );
+        // The name honours padding, as the summary's aligned columns need.
+        assert_eq!(format!("[{:<8}]", ClaimName::Lmi), "[lmi     ]");
+        assert!(ClaimName::EMetzler == "E_metzler");
+    }
+
+    #[test]
+    fn a_singular_g_is_refuted_with_the_matrix() {
+        let mut spec = paper_x();
+        spec.g = Some(RMat::parse(&[&["1", "2"], &["2", "4"]]).expect("literal"));
+        let c = certify(&spec);
+        let last = c.claims.last().expect("claims");
+        assert_eq!(
+            (last.name, last.verdict),
+            (ClaimName::TransformInvertible, VerdictLabel::Refuted)
+        );
+        assert_eq!(
+            last.detail.to_string(),
+            "G = [[1, 2], [2, 4]] is singular (det G = 0 exactly)"
+        );
+    }
 }

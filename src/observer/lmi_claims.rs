@@ -7,23 +7,16 @@
 //! γ_z = 2‖c‖², c = |GB|w_Δ + |GL|w_η (`proofs/lmi.md`): it is always evaluated too, and its
 //! verdict is reported beside the requested one (E5).
 
-use super::design::Claim;
+use super::design::{Claim, ClaimDetail};
 use super::spec::{GammaChoice, LmiSection};
 use crate::exact::{rational_to_decimal, RMat, Rational};
 use crate::lmi::{
     certify, derived_gamma, infeasible_for_every_p, search_delta, verify_exact, CertifySettings,
-    DeltaSearchSettings, LmiClaim, LmiProblem, LmiRefutation, PStructure,
+    ClaimError, DeltaSearch, DeltaSearchSettings, LmiCertificate, LmiClaim, LmiError, LmiProblem,
+    LmiRefutation,
 };
 use crate::verdict::{Verdict, VerdictLabel};
-
-/// The structure named in the spec.
-pub fn structure_of(name: &str) -> PStructure {
-    match name {
-        "full" => PStructure::Full,
-        "block" => PStructure::BlockDiagonalShared,
-        _ => PStructure::Diagonal,
-    }
-}
+use std::fmt;
 
 /// The LMI outcome stored in a certificate: the claim (exact witnesses) when certified.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,156 +29,272 @@ pub struct LmiRecord {
     pub witness: Option<LmiClaim>,
 }
 
-fn describe_refutation(r: &LmiRefutation) -> String {
-    match r {
-        LmiRefutation::PNotPositiveDefinite { value, .. } => {
-            format!(
-                "P is not positive definite: xᵀPx = {} ≤ 0 for an exact x",
-                rational_to_decimal(value, 6)
-            )
+/// What deciding (41) for one γ gave.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum LmiDecision {
+    /// (41) holds for `problem` (with the δ that was given or found).
+    Certified {
+        /// The problem decided, with its δ.
+        problem: Box<LmiProblem>,
+        /// The exact (or interval) certificate.
+        certificate: Box<LmiCertificate>,
+    },
+    /// (41) is false (for the given P, or for every P).
+    Refuted(LmiRefutation),
+    /// Not decided; the reason says why.
+    Inconclusive {
+        /// Why.
+        reason: String,
+    },
+}
+
+impl LmiDecision {
+    fn inconclusive(err: impl fmt::Display) -> Self {
+        LmiDecision::Inconclusive {
+            reason: err.to_string(),
         }
-        LmiRefutation::NNotPositiveDefinite { value, .. } => format!(
-            "the LMI fails for this P: xᵀNx = {} ≤ 0 for an exact x",
-            rational_to_decimal(value, 6)
-        ),
-        LmiRefutation::InfeasibleForEveryP {
-            value, every_delta, ..
-        } => format!(
-            "infeasible for every P{}: xᵀ(E_zᵀE_z − γI − δQ)x = {} ≤ 0",
-            if *every_delta {
-                " and every δ > 0"
-            } else {
-                ""
-            },
-            rational_to_decimal(value, 6)
-        ),
     }
+
+    /// The decision of a verdict on `problem`.
+    fn of_verdict(v: Verdict<LmiCertificate, LmiRefutation>, problem: LmiProblem) -> Self {
+        match v {
+            Verdict::Certified(certificate) => LmiDecision::Certified {
+                problem: Box::new(problem),
+                certificate: Box::new(certificate),
+            },
+            Verdict::Refuted(r) => LmiDecision::Refuted(r),
+            Verdict::Inconclusive { reason } => LmiDecision::Inconclusive { reason },
+        }
+    }
+
+    /// The verdict's kind.
+    pub fn label(&self) -> VerdictLabel {
+        match self {
+            LmiDecision::Certified { .. } => VerdictLabel::Certified,
+            LmiDecision::Refuted(_) => VerdictLabel::Refuted,
+            LmiDecision::Inconclusive { .. } => VerdictLabel::Inconclusive,
+        }
+    }
+}
+
+/// The γ_z derived from the bounds and its decision, reported beside a given γ (E5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DerivedGammaNote {
+    /// γ_z = 2‖|GB|w_Δ + |GL|w_η‖².
+    pub gamma: Rational,
+    /// (41) decided with it (P searched, never the given one).
+    pub decision: LmiDecision,
+}
+
+/// The data of the `lmi` claim: the requested γ and its decision, the derived-γ note, and why
+/// a certified decision could not be stored as an exact claim (then it is not reported as
+/// certified).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LmiDetail {
+    /// The γ decided (given or derived).
+    pub gamma: Rational,
+    /// Its decision.
+    pub decision: LmiDecision,
+    /// When γ is given: the derived γ_z and its decision.
+    pub derived: Option<DerivedGammaNote>,
+    /// Why a certified decision has no exact, re-checkable claim.
+    pub not_storable: Option<ClaimError>,
+}
+
+impl LmiDetail {
+    /// The claim's verdict: a certified decision without an exact, re-checkable claim is not
+    /// reported as certified.
+    pub fn verdict(&self) -> VerdictLabel {
+        match (&self.decision, &self.not_storable) {
+            (LmiDecision::Certified { .. }, Some(_)) => VerdictLabel::Inconclusive,
+            (d, _) => d.label(),
+        }
+    }
+}
+
+fn dec(q: &Rational, digits: u32) -> String {
+    rational_to_decimal(q, digits)
+}
+
+impl fmt::Display for LmiDetail {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let gamma = dec(&self.gamma, 8);
+        match &self.decision {
+            LmiDecision::Certified {
+                problem,
+                certificate,
+            } => write!(
+                f,
+                "(41) in Schur form holds exactly with γ = {gamma}, δ = {}: P ≻ 0 (min pivot {}), \
+                 N − cI ≻ 0 with margin c = {}",
+                dec(problem.delta(), 8),
+                // The interval path has no pivots (and its claim is not stored: inconclusive).
+                match certificate.min_pivot_p() {
+                    Some(q) => dec(q, 6),
+                    None => String::new(),
+                },
+                dec(&certificate.margin, 6)
+            )?,
+            LmiDecision::Refuted(r) => write!(f, "γ = {gamma}: {}", RefutationText(r))?,
+            LmiDecision::Inconclusive { reason } => {
+                write!(f, "γ = {gamma}: not certified: {reason}")?
+            }
+        }
+        if let Some(note) = &self.derived {
+            write!(
+                f,
+                "; with γ_z derived from the bounds (2‖|GB|w_Δ + |GL|w_η‖² = {}): ",
+                dec(&note.gamma, 8)
+            )?;
+            match &note.decision {
+                LmiDecision::Certified { .. } => f.write_str("certified")?,
+                LmiDecision::Refuted(r) => write!(f, "refuted — {}", RefutationText(r))?,
+                LmiDecision::Inconclusive { reason } => write!(f, "inconclusive — {reason}")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The human-readable text of a refutation of (41).
+struct RefutationText<'a>(&'a LmiRefutation);
+
+impl fmt::Display for RefutationText<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            LmiRefutation::PNotPositiveDefinite { value, .. } => write!(
+                f,
+                "P is not positive definite: xᵀPx = {} ≤ 0 for an exact x",
+                dec(value, 6)
+            ),
+            LmiRefutation::NNotPositiveDefinite { value, .. } => write!(
+                f,
+                "the LMI fails for this P: xᵀNx = {} ≤ 0 for an exact x",
+                dec(value, 6)
+            ),
+            LmiRefutation::InfeasibleForEveryP {
+                value, every_delta, ..
+            } => write!(
+                f,
+                "infeasible for every P{}: xᵀ(E_zᵀE_z − γI − δQ)x = {} ≤ 0",
+                if *every_delta {
+                    " and every δ > 0"
+                } else {
+                    ""
+                },
+                dec(value, 6)
+            ),
+        }
+    }
+}
+
+/// The problem (41) the spec's `[lmi]` table asks for with `gamma`: E, δ (the given one; 1 as
+/// the starting problem of the δ search when none is given), Q (default I) and the structure.
+pub fn lmi_problem(e: &RMat, sec: &LmiSection, gamma: &Rational) -> Result<LmiProblem, LmiError> {
+    let delta = match &sec.delta {
+        Some(d) => d.clone(),
+        None => Rational::from(1),
+    };
+    let base = LmiProblem::new(e.clone(), delta, gamma.clone())?;
+    let base = match &sec.q {
+        Some(q) => base.with_q(q.clone())?,
+        None => base,
+    };
+    Ok(base.with_structure(sec.structure.p_structure()))
 }
 
 /// Decides (41) for one γ. With a given P it is verified exactly; otherwise clarabel proposes
 /// (with δ searched when not given) and the exact layer verifies.
-fn decide(
-    e: &RMat,
-    sec: &LmiSection,
-    gamma: &Rational,
-) -> (
-    Verdict<crate::lmi::LmiCertificate, LmiRefutation>,
-    Option<LmiProblem>,
-) {
-    let delta = sec.delta.clone().unwrap_or_else(|| Rational::from(1));
-    let base = match LmiProblem::new(e.clone(), delta, gamma.clone()) {
+fn decide(e: &RMat, sec: &LmiSection, gamma: &Rational) -> LmiDecision {
+    let base = match lmi_problem(e, sec, gamma) {
         Ok(p) => p,
-        Err(err) => {
-            return (
-                Verdict::Inconclusive {
-                    reason: err.to_string(),
-                },
-                None,
-            )
-        }
+        Err(err) => return LmiDecision::inconclusive(err),
     };
-    let base = match &sec.q {
-        Some(q) => match base.with_q(q.clone()) {
-            Ok(p) => p,
-            Err(err) => {
-                return (
-                    Verdict::Inconclusive {
-                        reason: err.to_string(),
-                    },
-                    None,
-                )
-            }
-        },
-        None => base,
-    }
-    .with_structure(structure_of(&sec.structure));
     if let Some(p) = &sec.p {
-        let v = verify_exact(&base, p).unwrap_or_else(|e| Verdict::Inconclusive {
-            reason: e.to_string(),
-        });
-        return (v, Some(base));
+        return match verify_exact(&base, p) {
+            Ok(v) => LmiDecision::of_verdict(v, base),
+            Err(err) => LmiDecision::inconclusive(err),
+        };
     }
     if sec.delta.is_some() {
-        match certify(&base, &CertifySettings::default()) {
-            Ok(out) => {
-                let v = match out.verdict {
-                    Verdict::Inconclusive { reason } => match infeasible_for_every_p(&base) {
-                        Ok(Some(r)) => Verdict::Refuted(r),
-                        _ => Verdict::Inconclusive { reason },
-                    },
-                    other => other,
-                };
-                (v, Some(base))
-            }
-            Err(err) => (
-                Verdict::Inconclusive {
-                    reason: err.to_string(),
-                },
-                None,
-            ),
-        }
+        decide_at_delta(base)
     } else {
         match search_delta(&base, &DeltaSearchSettings::default()) {
-            Ok(s) => (s.verdict, s.best_problem),
-            Err(err) => (
-                Verdict::Inconclusive {
-                    reason: err.to_string(),
-                },
-                None,
-            ),
+            Ok(s) => of_search(s),
+            Err(err) => LmiDecision::inconclusive(err),
         }
     }
 }
 
-/// The claims `lmi` (the spec's γ) and, when γ is given, `lmi_derived_gamma_note` folded into
-/// the detail (the derived-γ verdict, reported honestly but not a requested claim).
+/// The solver proposes P at the given δ; an undecided answer is refuted when (41) is
+/// infeasible for every P.
+fn decide_at_delta(base: LmiProblem) -> LmiDecision {
+    match certify(&base, &CertifySettings::default()) {
+        Ok(out) => match out.verdict {
+            Verdict::Inconclusive { reason } => match infeasible_for_every_p(&base) {
+                Ok(Some(r)) => LmiDecision::Refuted(r),
+                // No every-P refutation (or it could not be computed): the solver's reason stands.
+                _ => LmiDecision::Inconclusive { reason },
+            },
+            other => LmiDecision::of_verdict(other, base),
+        },
+        Err(err) => LmiDecision::inconclusive(err),
+    }
+}
+
+/// The decision of a δ search: certified with the winning δ's problem.
+fn of_search(s: DeltaSearch) -> LmiDecision {
+    match (s.verdict, s.best_problem) {
+        (Verdict::Certified(certificate), Some(problem)) => {
+            LmiDecision::of_verdict(Verdict::Certified(certificate), problem)
+        }
+        (Verdict::Certified(_), None) => LmiDecision::Inconclusive {
+            reason: "the δ search certified without naming its δ".into(),
+        },
+        (Verdict::Refuted(r), _) => LmiDecision::Refuted(r),
+        (Verdict::Inconclusive { reason }, _) => LmiDecision::Inconclusive { reason },
+    }
+}
+
+/// The claim `lmi` (the spec's γ) and, when γ is given, the derived-γ verdict folded into its
+/// detail (reported honestly but not a requested claim).
 pub fn lmi_record(e: &RMat, sec: &LmiSection, width_input: &[Rational]) -> LmiRecord {
     let derived = derived_gamma(width_input);
     let gamma = match &sec.gamma {
         GammaChoice::Given(g) => g.clone(),
         GammaChoice::Derived => derived.clone(),
     };
-    let (verdict, problem) = decide(e, sec, &gamma);
-    let mut detail = match &verdict {
-        Verdict::Certified(c) => format!(
-            "(41) in Schur form holds exactly with γ = {}, δ = {}: P ≻ 0 (min pivot {}), N − cI ≻ 0 with margin c = {}",
-            rational_to_decimal(&gamma, 8),
-            problem.as_ref().map(|p| rational_to_decimal(p.delta(), 8)).unwrap_or_default(),
-            c.min_pivot_p().map(|q| rational_to_decimal(q, 6)).unwrap_or_default(),
-            rational_to_decimal(&c.margin, 6)
-        ),
-        Verdict::Refuted(r) => format!("γ = {}: {}", rational_to_decimal(&gamma, 8), describe_refutation(r)),
-        Verdict::Inconclusive { reason } => format!("γ = {}: not certified: {reason}", rational_to_decimal(&gamma, 8)),
+    let decision = decide(e, sec, &gamma);
+    let derived = match sec.gamma {
+        GammaChoice::Given(_) => {
+            let mut with_derived = sec.clone();
+            with_derived.p = None;
+            Some(DerivedGammaNote {
+                decision: decide(e, &with_derived, &derived),
+                gamma: derived,
+            })
+        }
+        GammaChoice::Derived => None,
     };
-    if let GammaChoice::Given(_) = sec.gamma {
-        let mut with_derived = sec.clone();
-        with_derived.p = None;
-        let (dv, _) = decide(e, &with_derived, &derived);
-        detail.push_str(&format!(
-            "; with γ_z derived from the bounds (2‖|GB|w_Δ + |GL|w_η‖² = {}): {}",
-            rational_to_decimal(&derived, 8),
-            match &dv {
-                Verdict::Certified(_) => "certified".to_string(),
-                Verdict::Refuted(r) => format!("refuted — {}", describe_refutation(r)),
-                Verdict::Inconclusive { reason } => format!("inconclusive — {reason}"),
-            }
-        ));
-    }
-    let witness = match (&verdict, &problem) {
-        (Verdict::Certified(c), Some(p)) => LmiClaim::from_certificate(p, c).ok(),
-        _ => None,
+    let (witness, not_storable) = match &decision {
+        LmiDecision::Certified {
+            problem,
+            certificate,
+        } => match LmiClaim::from_certificate(problem, certificate) {
+            Ok(w) => (Some(w), None),
+            Err(why) => (None, Some(why)),
+        },
+        _ => (None, None),
     };
-    let label = match (&verdict, &witness) {
-        // A certified verdict without an exact, re-checkable claim is not reported as certified.
-        (Verdict::Certified(_), None) => VerdictLabel::Inconclusive,
-        (v, _) => v.label(),
+    let detail = LmiDetail {
+        gamma: gamma.clone(),
+        decision,
+        derived,
+        not_storable,
     };
     LmiRecord {
-        claim: Claim {
-            name: "lmi".into(),
-            verdict: label,
-            detail,
-        },
+        claim: Claim::new(ClaimDetail::Lmi(Box::new(detail))),
         gamma,
         witness,
     }

@@ -10,12 +10,12 @@ pub mod sampled;
 pub mod spec;
 pub mod transform;
 
-pub use design::{certify, Certification, Claim, Design, GSource, LSource};
+pub use design::{certify, Certification, Claim, ClaimDetail, ClaimName, Design, GSource, LSource};
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
 pub use paper::{PaperObserver, PaperState};
 pub use paper_noise::PaperNoiseObserver;
 pub use sampled::{ObserverError, ObserverMatrices, ObserverState, SampledObserver};
-pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError};
+pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
 pub use transform::{Transform, TransformError};
 
 use crate::interval::Interval;

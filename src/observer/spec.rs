@@ -20,6 +20,7 @@
 //! ```
 
 use crate::exact::{parse_rational, RMat, Rational};
+use crate::lmi::PStructure;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -183,6 +184,48 @@ pub enum GammaChoice {
     Derived,
 }
 
+/// The structure of P named in the spec's `[lmi]` table (`structure = "…"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum StructureChoice {
+    /// `full`: any symmetric P ([`PStructure::Full`]).
+    Full,
+    /// `block`: diag(P₁, P₁) ([`PStructure::BlockDiagonalShared`]).
+    Block,
+    /// `diagonal`: a diagonal P ([`PStructure::Diagonal`]), the paper's choice and the default.
+    Diagonal,
+}
+
+impl StructureChoice {
+    /// The name as written in spec files and certificates.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StructureChoice::Full => "full",
+            StructureChoice::Block => "block",
+            StructureChoice::Diagonal => "diagonal",
+        }
+    }
+
+    /// The structure of a name; `None` for anything but `full`, `block` and `diagonal`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "full" => Some(StructureChoice::Full),
+            "block" => Some(StructureChoice::Block),
+            "diagonal" => Some(StructureChoice::Diagonal),
+            _ => None,
+        }
+    }
+
+    /// The structure the LMI layer constrains P to.
+    pub fn p_structure(self) -> PStructure {
+        match self {
+            StructureChoice::Full => PStructure::Full,
+            StructureChoice::Block => PStructure::BlockDiagonalShared,
+            StructureChoice::Diagonal => PStructure::Diagonal,
+        }
+    }
+}
+
 /// The optional `[lmi]` table.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LmiSection {
@@ -195,7 +238,7 @@ pub struct LmiSection {
     /// A user-supplied P to verify instead of (besides) the solver's.
     pub p: Option<RMat>,
     /// `full`, `block` (diag(P₁, P₁)) or `diagonal` (default `diagonal`, the paper's choice).
-    pub structure: String,
+    pub structure: StructureChoice,
 }
 
 /// A validated observer spec: an LTI plant ẋ = Aσ + B(v + Δ), y = Cσ + η of any size, gains,
@@ -531,14 +574,16 @@ impl Cx<'_> {
         };
         let q = square("lmi.Q", &s.Q)?;
         let p = square("lmi.P", &s.P)?;
-        let structure = s.structure.clone().unwrap_or_else(|| "diagonal".into());
-        if !["full", "block", "diagonal"].contains(&structure.as_str()) {
-            return Err(self.invalid(
-                "lmi.structure",
-                format!("\"{structure}\""),
-                "must be \"full\", \"block\" or \"diagonal\"",
-            ));
-        }
+        let structure = match &s.structure {
+            None => StructureChoice::Diagonal,
+            Some(name) => StructureChoice::from_name(name).ok_or_else(|| {
+                self.invalid(
+                    "lmi.structure",
+                    format!("\"{name}\""),
+                    "must be \"full\", \"block\" or \"diagonal\"",
+                )
+            })?,
+        };
         Ok(LmiSection {
             delta,
             gamma,

@@ -1,0 +1,368 @@
+//! Typed claims of an observer certificate.
+//!
+//! A claim is its [`ClaimDetail`]: the kind of statement checked and the exact numbers (or
+//! the typed error) the check produced. The stable machine name ([`ClaimName`]), the verdict and
+//! the human-readable detail text are all functions of that data, so the text printed by
+//! `gtrack certify` and written into the certificate JSON can be regenerated from it.
+
+use super::{GRefusal, GSource, PlaceError, SampledWidthError};
+use crate::exact::{
+    rational_to_decimal, ExactError, HurwitzWitness, MetzlerCertificate, NegativeOffDiagonal,
+    NotHurwitz, Poly, RMat, Rational, RouthCertificate, RouthRefutation,
+};
+use crate::observer::lmi_claims::LmiDetail;
+use crate::observer::spec::RBox;
+use crate::verdict::{Verdict, VerdictLabel};
+use std::fmt;
+
+/// The stable machine name of a claim (the `name` of a claim in the certificate JSON).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum ClaimName {
+    /// `observable`: assumption A1, (A, C) observable.
+    Observable,
+    /// `gain`: the observer gain L exists (given, or placed exactly at the requested poles).
+    Gain,
+    /// `A_minus_LC_hurwitz`: A − LC is Hurwitz.
+    AMinusLcHurwitz,
+    /// `transform`: a transformation G was obtained (given or proposed).
+    Transform,
+    /// `transform_invertible`: G is invertible, R = G⁻¹.
+    TransformInvertible,
+    /// `E_metzler`: E = G(A − LC)G⁻¹ is Metzler.
+    EMetzler,
+    /// `E_hurwitz`: E is Hurwitz (witness v > 0 with Ev < 0).
+    EHurwitz,
+    /// `initial_Z_box`: the initial box of Z = Gσ.
+    InitialZBox,
+    /// `ultimate_width`: the exact continuous-time ultimate width.
+    UltimateWidth,
+    /// `sampled_ultimate_width`: the interval-verified sampled-data ultimate width.
+    SampledUltimateWidth,
+    /// `lmi`: the LMI (41) of the spec's `[lmi]` table.
+    Lmi,
+}
+
+impl ClaimName {
+    /// The machine name as written in certificates.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ClaimName::Observable => "observable",
+            ClaimName::Gain => "gain",
+            ClaimName::AMinusLcHurwitz => "A_minus_LC_hurwitz",
+            ClaimName::Transform => "transform",
+            ClaimName::TransformInvertible => "transform_invertible",
+            ClaimName::EMetzler => "E_metzler",
+            ClaimName::EHurwitz => "E_hurwitz",
+            ClaimName::InitialZBox => "initial_Z_box",
+            ClaimName::UltimateWidth => "ultimate_width",
+            ClaimName::SampledUltimateWidth => "sampled_ultimate_width",
+            ClaimName::Lmi => "lmi",
+        }
+    }
+}
+
+impl fmt::Display for ClaimName {
+    /// The machine name; width and alignment flags are honoured (`{:<24}`).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(self.as_str())
+    }
+}
+
+impl PartialEq<str> for ClaimName {
+    fn eq(&self, other: &str) -> bool {
+        self.as_str() == other
+    }
+}
+
+impl PartialEq<&str> for ClaimName {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
+/// What one claim checked, with the numbers (or the typed error) that decide it.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ClaimDetail {
+    /// A check whose inputs could not be computed: an exact-layer error (a shape that does not
+    /// fit). Never certified.
+    NotComputed {
+        /// The claim that could not be decided.
+        claim: ClaimName,
+        /// Why.
+        error: ExactError,
+    },
+    /// A1: the exact rank of the observability matrix [C; CA; …; CA^{n−1}].
+    Observable {
+        /// Its rank.
+        rank: usize,
+        /// The state dimension n (observable ⇔ rank = n).
+        n: usize,
+    },
+    /// The spec gives neither L nor poles.
+    GainMissing,
+    /// Pole placement failed.
+    GainNotPlaced(PlaceError),
+    /// L placed by Ackermann's formula; certified when det(sI − (A − LC)) = ∏(s − pᵢ) exactly.
+    GainPlaced {
+        /// The placed gain.
+        l: RMat,
+        /// The requested poles.
+        poles: Vec<Rational>,
+        /// det(sI − (A − LC)), exactly.
+        char_poly: Poly,
+    },
+    /// Routh–Hurwitz on det(sI − (A − LC)).
+    AMinusLcHurwitz {
+        /// det(sI − (A − LC)), constant coefficient first.
+        char_poly: Poly,
+        /// The Routh test's verdict with its first column.
+        routh: Verdict<RouthCertificate, RouthRefutation>,
+    },
+    /// No G was given and none could be proposed.
+    TransformNotProposed(GRefusal),
+    /// det G = 0 exactly.
+    TransformSingular {
+        /// The singular G.
+        g: RMat,
+    },
+    /// G is invertible and R = G⁻¹ exactly.
+    TransformInvertible {
+        /// G.
+        g: RMat,
+        /// Where G came from.
+        source: GSource,
+        /// R = G⁻¹.
+        r: RMat,
+    },
+    /// E = G(A − LC)G⁻¹ and its Metzler verdict.
+    EMetzler {
+        /// E.
+        e: RMat,
+        /// The verdict, with the first negative off-diagonal entry when refuted.
+        verdict: Verdict<MetzlerCertificate, NegativeOffDiagonal>,
+    },
+    /// E Hurwitz by the witness v = (−E)⁻¹·1.
+    EHurwitz(Verdict<HurwitzWitness, NotHurwitz>),
+    /// Z(0) ∈ [G⁺σ̲ − G⁻σ̄, G⁺σ̄ − G⁻σ̲].
+    InitialZBox(RBox),
+    /// W_Z∞ = (−E)⁻¹(|GB|w_Δ + |GL|w_η) and W_σ∞ = |R|·W_Z∞, exactly.
+    UltimateWidth {
+        /// W_Z∞.
+        width_z: Vec<Rational>,
+        /// W_σ∞.
+        width_sigma: Vec<Rational>,
+    },
+    /// The sampled-data ultimate width bound (σ coordinates), interval-verified.
+    SampledUltimateWidth {
+        /// The sample period h.
+        h: Rational,
+        /// Upper bounds of the σ widths.
+        width_sigma: Vec<f64>,
+    },
+    /// The sampled-data bound could not be established.
+    SampledWidthNotFound(SampledWidthError),
+    /// The LMI (41) outcome.
+    Lmi(Box<LmiDetail>),
+}
+
+impl ClaimDetail {
+    /// The claim this detail belongs to.
+    pub fn name(&self) -> ClaimName {
+        use ClaimDetail as D;
+        match self {
+            D::NotComputed { claim, .. } => *claim,
+            D::Observable { .. } => ClaimName::Observable,
+            D::GainMissing | D::GainNotPlaced(_) | D::GainPlaced { .. } => ClaimName::Gain,
+            D::AMinusLcHurwitz { .. } => ClaimName::AMinusLcHurwitz,
+            D::TransformNotProposed(_) => ClaimName::Transform,
+            D::TransformSingular { .. } | D::TransformInvertible { .. } => {
+                ClaimName::TransformInvertible
+            }
+            D::EMetzler { .. } => ClaimName::EMetzler,
+            D::EHurwitz(_) => ClaimName::EHurwitz,
+            D::InitialZBox(_) => ClaimName::InitialZBox,
+            D::UltimateWidth { .. } => ClaimName::UltimateWidth,
+            D::SampledUltimateWidth { .. } | D::SampledWidthNotFound(_) => {
+                ClaimName::SampledUltimateWidth
+            }
+            D::Lmi(_) => ClaimName::Lmi,
+        }
+    }
+
+    /// The verdict the data decides.
+    pub fn verdict(&self) -> VerdictLabel {
+        use ClaimDetail as D;
+        use VerdictLabel::*;
+        match self {
+            D::NotComputed { .. }
+            | D::GainMissing
+            | D::TransformNotProposed(_)
+            | D::SampledWidthNotFound(_) => Inconclusive,
+            D::Observable { rank, n } => certified_if(rank == n),
+            D::GainNotPlaced(_) | D::TransformSingular { .. } => Refuted,
+            D::GainPlaced {
+                poles, char_poly, ..
+            } => certified_if(*char_poly == Poly::from_roots(poles)),
+            D::AMinusLcHurwitz { routh, .. } => routh.label(),
+            D::TransformInvertible { .. }
+            | D::InitialZBox(_)
+            | D::UltimateWidth { .. }
+            | D::SampledUltimateWidth { .. } => Certified,
+            D::EMetzler { verdict, .. } => verdict.label(),
+            D::EHurwitz(v) => v.label(),
+            D::Lmi(d) => d.verdict(),
+        }
+    }
+}
+
+fn certified_if(ok: bool) -> VerdictLabel {
+    if ok {
+        VerdictLabel::Certified
+    } else {
+        VerdictLabel::Refuted
+    }
+}
+
+/// A rational as a 10-digit decimal (the precision of every claim detail).
+fn dec(q: &Rational) -> String {
+    rational_to_decimal(q, 10)
+}
+
+/// `[a, b, …]` of 10-digit decimals.
+fn dec_vec(v: &[Rational]) -> String {
+    format!("[{}]", v.iter().map(dec).collect::<Vec<_>>().join(", "))
+}
+
+impl fmt::Display for ClaimDetail {
+    /// The human-readable detail: what was checked and the numbers.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use ClaimDetail as D;
+        match self {
+            D::NotComputed { error, .. } => write!(f, "not computed: {error}"),
+            D::Observable { rank, n } => write!(
+                f,
+                "rank of the observability matrix [C; CA; …] is {rank} (n = {n}), exactly"
+            ),
+            D::GainMissing => f.write_str("neither L nor poles given"),
+            D::GainNotPlaced(why) => write!(f, "{why}"),
+            D::GainPlaced { l, poles, .. } => write!(
+                f,
+                "L = {l} places the poles of A − LC exactly at {}",
+                dec_vec(poles)
+            ),
+            D::AMinusLcHurwitz { char_poly, routh } => fmt_routh(f, char_poly, routh),
+            D::TransformNotProposed(why) => write!(f, "not certified: {why}"),
+            D::TransformSingular { g } => write!(f, "G = {g} is singular (det G = 0 exactly)"),
+            D::TransformInvertible { g, source, r } => {
+                write!(f, "G = {g} ({source:?}); R = G⁻¹ = {r}; G·R = I exactly")
+            }
+            D::EMetzler { e, verdict } => fmt_metzler(f, e, verdict),
+            D::EHurwitz(v) => fmt_hurwitz(f, v),
+            D::InitialZBox(z0) => write!(
+                f,
+                "Z(0) ∈ [{}, {}] (image of the σ(0) box under G)",
+                dec_vec(&z0.lower),
+                dec_vec(&z0.upper)
+            ),
+            D::UltimateWidth {
+                width_z,
+                width_sigma,
+            } => write!(
+                f,
+                "continuous-time: W_Z∞ = (−E)⁻¹(|GB|w_Δ + |GL|w_η) = {}, W_σ∞ = |R|·W_Z∞ = {}",
+                dec_vec(width_z),
+                dec_vec(width_sigma)
+            ),
+            D::SampledUltimateWidth { h, width_sigma } => write!(
+                f,
+                "h = {}: every Z-box width sequence of the sampled-data observer is ultimately \
+                 ≤ Ŵ_Z, σ widths ≤ {width_sigma:?} (interval-verified invariant)",
+                dec(h)
+            ),
+            D::SampledWidthNotFound(why) => write!(f, "{why}"),
+            D::Lmi(d) => write!(f, "{d}"),
+        }
+    }
+}
+
+fn fmt_routh(
+    f: &mut fmt::Formatter<'_>,
+    p: &Poly,
+    routh: &Verdict<RouthCertificate, RouthRefutation>,
+) -> fmt::Result {
+    match routh {
+        Verdict::Certified(w) => write!(
+            f,
+            "det(sI − (A − LC)) has coefficients {} (constant first); Routh first column {} > 0",
+            dec_vec(&p.coeffs),
+            dec_vec(&w.first_column)
+        ),
+        Verdict::Refuted(r) => write!(
+            f,
+            "Routh array row {} has first-column entry {} ≤ 0: A − LC has an eigenvalue with Re ≥ 0",
+            r.row,
+            dec(&r.value)
+        ),
+        Verdict::Inconclusive { reason } => f.write_str(reason),
+    }
+}
+
+fn fmt_metzler(
+    f: &mut fmt::Formatter<'_>,
+    e: &RMat,
+    verdict: &Verdict<MetzlerCertificate, NegativeOffDiagonal>,
+) -> fmt::Result {
+    match verdict {
+        Verdict::Certified(_) => {
+            write!(f, "E = G(A − LC)G⁻¹ = {e}: every off-diagonal entry ≥ 0")
+        }
+        Verdict::Refuted(neg) => write!(
+            f,
+            "E = G(A − LC)G⁻¹ = {e}: off-diagonal E[{}][{}] = {} < 0",
+            neg.row,
+            neg.col,
+            dec(&neg.value)
+        ),
+        Verdict::Inconclusive { reason } => write!(f, "E = G(A − LC)G⁻¹ = {e}: {reason}"),
+    }
+}
+
+fn fmt_hurwitz(f: &mut fmt::Formatter<'_>, v: &Verdict<HurwitzWitness, NotHurwitz>) -> fmt::Result {
+    match v {
+        Verdict::Certified(w) => write!(
+            f,
+            "witness v = (−E)⁻¹·1 = {} > 0 with E·v = {} < 0",
+            dec_vec(&w.v),
+            dec_vec(&w.ev)
+        ),
+        Verdict::Refuted(why) => write!(f, "E is not Hurwitz: {why:?}"),
+        Verdict::Inconclusive { reason } => f.write_str(reason),
+    }
+}
+
+/// One claim of a certificate: its name, its verdict and its typed detail.
+///
+/// Built by [`Claim::new`] from the detail alone, so `name` and `verdict` are always those the
+/// detail decides; the fields are public for reading.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Claim {
+    /// Stable machine name, e.g. `E_metzler`.
+    pub name: ClaimName,
+    /// The verdict.
+    pub verdict: VerdictLabel,
+    /// What was checked and the numbers (`Display` gives the human-readable text).
+    pub detail: ClaimDetail,
+}
+
+impl Claim {
+    /// The claim of a detail: its name and verdict are derived from the data.
+    pub fn new(detail: ClaimDetail) -> Self {
+        Claim {
+            name: detail.name(),
+            verdict: detail.verdict(),
+            detail,
+        }
+    }
+}
