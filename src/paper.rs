@@ -518,14 +518,18 @@ struct AxisWidths {
 
 impl AxisWidths {
     fn optimized_width(&self) -> Option<String> {
-        self.optimized
-            .as_ref()
-            .ok()
-            .map(|o| rational_to_decimal(&o.width, 8))
+        match &self.optimized {
+            Ok(o) => Some(rational_to_decimal(&o.width, 8)),
+            Err(_) => None,
+        }
     }
 
     fn optimized_poles(&self) -> Option<Vec<String>> {
-        let poles = self.optimized.as_ref().ok()?.spec.poles.as_ref()?;
+        // Without a certified optimized design (the optimizer's error) there are no poles.
+        let Ok(o) = &self.optimized else {
+            return None;
+        };
+        let poles = o.spec.poles.as_ref()?;
         Some(poles.iter().map(|q| rational_to_decimal(q, 8)).collect())
     }
 

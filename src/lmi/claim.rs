@@ -117,6 +117,22 @@ fn parse_list(name: &str, v: &[String]) -> Result<Vec<Rational>, ClaimError> {
         .collect()
 }
 
+/// The LDLᵀ pivots of `m` when it is positive definite; otherwise the verdict to return:
+/// refuted by `refute(x, xᵀ m x)` for the exact witness x, or inconclusive.
+fn pd_pivots(
+    m: &RMat,
+    refute: fn(Vec<Rational>, Rational) -> LmiRefutation,
+) -> Result<Result<Vec<Rational>, Verdict<LmiCertificate, LmiRefutation>>, ClaimError> {
+    match positive_definite(m).map_err(LmiError::from)? {
+        Verdict::Certified(c) => Ok(Ok(c.pivots)),
+        Verdict::Refuted(r) => {
+            let value = quadratic_form(m, &r.witness).map_err(LmiError::from)?;
+            Ok(Err(Verdict::Refuted(refute(r.witness, value))))
+        }
+        Verdict::Inconclusive { reason } => Ok(Err(Verdict::Inconclusive { reason })),
+    }
+}
+
 fn compare(field: &'static str, stored: &[Rational], got: &[Rational]) -> Result<(), ClaimError> {
     if stored.len() != got.len() {
         return Err(ClaimError::WitnessMismatch {
@@ -200,16 +216,12 @@ impl LmiClaim {
         let problem = self.problem()?;
         let p = parse_mat("p", &self.p)?;
         problem.check_candidate(&p)?;
-        let p_pivots = match positive_definite(&p).map_err(LmiError::from)? {
-            Verdict::Certified(c) => c.pivots,
-            Verdict::Refuted(r) => {
-                let value = quadratic_form(&p, &r.witness).map_err(LmiError::from)?;
-                return Ok(Verdict::Refuted(LmiRefutation::PNotPositiveDefinite {
-                    witness: r.witness,
-                    value,
-                }));
-            }
-            Verdict::Inconclusive { reason } => return Ok(Verdict::Inconclusive { reason }),
+        let p_pivots = match pd_pivots(&p, |witness, value| LmiRefutation::PNotPositiveDefinite {
+            witness,
+            value,
+        })? {
+            Ok(pivots) => pivots,
+            Err(verdict) => return Ok(verdict),
         };
         compare(
             "p_pivots",
@@ -217,22 +229,33 @@ impl LmiClaim {
             &p_pivots,
         )?;
         let n = n_matrix(&problem, &p)?;
-        let n_pivots = match positive_definite(&n).map_err(LmiError::from)? {
-            Verdict::Certified(c) => c.pivots,
-            Verdict::Refuted(r) => {
-                let value = quadratic_form(&n, &r.witness).map_err(LmiError::from)?;
-                return Ok(Verdict::Refuted(LmiRefutation::NNotPositiveDefinite {
-                    witness: r.witness,
-                    value,
-                }));
-            }
-            Verdict::Inconclusive { reason } => return Ok(Verdict::Inconclusive { reason }),
+        let n_pivots = match pd_pivots(&n, |witness, value| LmiRefutation::NNotPositiveDefinite {
+            witness,
+            value,
+        })? {
+            Ok(pivots) => pivots,
+            Err(verdict) => return Ok(verdict),
         };
         compare(
             "n_pivots",
             &parse_list("n_pivots", &self.n_pivots)?,
             &n_pivots,
         )?;
+        let (margin, margin_pivots) = self.recheck_margin(&n)?;
+        Ok(Verdict::Certified(LmiCertificate {
+            p,
+            path: VerifyPath::Exact,
+            p_pivots,
+            n_pivots,
+            margin,
+            margin_pivots,
+            p_margin: Rational::new(),
+        }))
+    }
+
+    /// The stored margin c ≥ 0 with N − cI ≻ 0 re-proved, and the pivots of N − cI (which must
+    /// equal the stored ones).
+    fn recheck_margin(&self, n: &RMat) -> Result<(Rational, Vec<Rational>), ClaimError> {
         let margin = parse(|| "margin".into(), &self.margin)?;
         if margin < 0 {
             return Err(ClaimError::MarginNotProved {
@@ -264,14 +287,6 @@ impl LmiClaim {
             &parse_list("margin_pivots", &self.margin_pivots)?,
             &margin_pivots,
         )?;
-        Ok(Verdict::Certified(LmiCertificate {
-            p,
-            path: VerifyPath::Exact,
-            p_pivots,
-            n_pivots,
-            margin,
-            margin_pivots,
-            p_margin: Rational::new(),
-        }))
+        Ok((margin, margin_pivots))
     }
 }

@@ -136,11 +136,7 @@ fn svec(d: &[f64], k: usize) -> Vec<f64> {
 /// Proposes P for `problem` (untrusted). Errors only when clarabel rejects the problem data;
 /// a solver failure is reported in [`Proposal::status`].
 pub fn propose(problem: &LmiProblem, settings: &ProposalSettings) -> Result<Proposal, LmiError> {
-    let n = problem.e().rows();
-    let m = 2 * n;
-    let big = 2 * m;
-    let ez = problem.ez().to_f64_rows();
-    let q = problem.q().to_f64_rows();
+    let m = 2 * problem.e().rows();
     let delta = problem.delta().to_f64();
     let g_over_d = problem.gamma().to_f64() / delta;
     if !delta.is_finite() || !g_over_d.is_finite() {
@@ -148,80 +144,17 @@ pub fn propose(problem: &LmiProblem, settings: &ProposalSettings) -> Result<Prop
             what: "delta or gamma/delta",
         });
     }
-    let basis = basis(problem.structure(), n);
+    let basis = basis(problem.structure(), m / 2);
     let nvar = basis.len() + 1;
-
-    // Columns of A (dense, then compressed), rows: [Schur svec | P svec | trace].
-    let n_schur = big * (big + 1) / 2;
-    let n_p = m * (m + 1) / 2;
-    let n_rows = n_schur + n_p + usize::from(settings.trace_bound.is_some());
-    let mut columns: Vec<Vec<f64>> = Vec::with_capacity(nvar);
-    for b in &basis {
-        let bd = dense_of(b, m);
-        let mut f = vec![0.0; big * big];
-        for i in 0..m {
-            for j in 0..m {
-                // (E_zᵀB + BE_z)_ij = Σ_k ez[k][i] B_kj + B_ik ez[k][j]
-                let mut s = 0.0;
-                for k in 0..m {
-                    s += ez[k][i] * bd[k * m + j] + bd[i * m + k] * ez[k][j];
-                }
-                f[i * big + j] = s;
-                f[i * big + j + m] = bd[i * m + j];
-                f[(i + m) * big + j] = bd[i * m + j];
-            }
-        }
-        let mut col = svec(&f, big);
-        col.extend(svec(&bd, m).iter().map(|x| -x));
-        if settings.trace_bound.is_some() {
-            col.push((0..m).map(|i| bd[i * m + i]).sum());
-        }
-        columns.push(col);
-    }
-    // The t column: F_t = [[I, 0], [0, 0]].
-    let mut ft = vec![0.0; big * big];
-    for i in 0..m {
-        ft[i * big + i] = 1.0;
-    }
-    let mut tcol = svec(&ft, big);
-    tcol.resize(n_rows, 0.0);
-    columns.push(tcol);
-
-    // b = [svec(−F0) | svec(−εI) | τ], F0 = [[(γ/δ)I + Q, 0], [0, −I/δ]].
-    let mut f0 = vec![0.0; big * big];
-    for i in 0..m {
-        for j in 0..m {
-            f0[i * big + j] = -q[i][j];
-        }
-        f0[i * big + i] -= g_over_d;
-        f0[(i + m) * big + i + m] = 1.0 / delta;
-    }
-    let mut b = svec(&f0, big);
-    let mut eps_i = vec![0.0; m * m];
-    for i in 0..m {
-        eps_i[i * m + i] = -settings.eps;
-    }
-    b.extend(svec(&eps_i, m));
-    if let Some(tau) = settings.trace_bound {
-        b.push(tau);
-    }
-
-    let (mut colptr, mut rowval, mut nzval) = (vec![0usize], Vec::new(), Vec::new());
-    for col in &columns {
-        for (r, &x) in col.iter().enumerate() {
-            if x != 0.0 {
-                rowval.push(r);
-                nzval.push(x);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    let a = CscMatrix::new(n_rows, nvar, colptr, rowval, nzval);
+    let columns = constraint_columns(problem, &basis, settings);
+    let n_rows = columns[nvar - 1].len();
+    let b = constant_vector(problem, settings, delta, g_over_d);
+    let a = compressed(&columns, n_rows);
     let p_quad = CscMatrix::zeros((nvar, nvar));
     let mut c = vec![0.0; nvar];
     c[nvar - 1] = -1.0;
     let mut cones = vec![
-        SupportedConeT::PSDTriangleConeT(big),
+        SupportedConeT::PSDTriangleConeT(2 * m),
         SupportedConeT::PSDTriangleConeT(m),
     ];
     if settings.trace_bound.is_some() {
@@ -258,4 +191,98 @@ pub fn propose(problem: &LmiProblem, settings: &ProposalSettings) -> Result<Prop
         status,
         iterations: sol.iterations,
     })
+}
+
+/// The columns of A, one per basis matrix B of P and one for t, each with rows
+/// [svec(Schur block) | svec(−B) (P ≻ εI) | trace(B) (when trace-bounded)]; the Schur block of B
+/// is [[E_zᵀB + BE_z, B], [B, 0]] and that of t is [[I, 0], [0, 0]]. The t column is padded to
+/// the full row count.
+fn constraint_columns(
+    problem: &LmiProblem,
+    basis: &[Vec<(usize, usize)>],
+    settings: &ProposalSettings,
+) -> Vec<Vec<f64>> {
+    let m = 2 * problem.e().rows();
+    let big = 2 * m;
+    let ez = problem.ez().to_f64_rows();
+    let n_schur = big * (big + 1) / 2;
+    let n_p = m * (m + 1) / 2;
+    let n_rows = n_schur + n_p + usize::from(settings.trace_bound.is_some());
+    let mut columns: Vec<Vec<f64>> = Vec::with_capacity(basis.len() + 1);
+    for b in basis {
+        let bd = dense_of(b, m);
+        let mut f = vec![0.0; big * big];
+        for i in 0..m {
+            for j in 0..m {
+                // (E_zᵀB + BE_z)_ij = Σ_k ez[k][i] B_kj + B_ik ez[k][j]
+                let mut s = 0.0;
+                for k in 0..m {
+                    s += ez[k][i] * bd[k * m + j] + bd[i * m + k] * ez[k][j];
+                }
+                f[i * big + j] = s;
+                f[i * big + j + m] = bd[i * m + j];
+                f[(i + m) * big + j] = bd[i * m + j];
+            }
+        }
+        let mut col = svec(&f, big);
+        col.extend(svec(&bd, m).iter().map(|x| -x));
+        if settings.trace_bound.is_some() {
+            col.push((0..m).map(|i| bd[i * m + i]).sum());
+        }
+        columns.push(col);
+    }
+    // The t column: F_t = [[I, 0], [0, 0]].
+    let mut ft = vec![0.0; big * big];
+    for i in 0..m {
+        ft[i * big + i] = 1.0;
+    }
+    let mut tcol = svec(&ft, big);
+    tcol.resize(n_rows, 0.0);
+    columns.push(tcol);
+    columns
+}
+
+/// b = [svec(−F0) | svec(−εI) | τ], F0 = [[(γ/δ)I + Q, 0], [0, −I/δ]].
+fn constant_vector(
+    problem: &LmiProblem,
+    settings: &ProposalSettings,
+    delta: f64,
+    g_over_d: f64,
+) -> Vec<f64> {
+    let m = 2 * problem.e().rows();
+    let big = 2 * m;
+    let q = problem.q().to_f64_rows();
+    let mut f0 = vec![0.0; big * big];
+    for i in 0..m {
+        for j in 0..m {
+            f0[i * big + j] = -q[i][j];
+        }
+        f0[i * big + i] -= g_over_d;
+        f0[(i + m) * big + i + m] = 1.0 / delta;
+    }
+    let mut b = svec(&f0, big);
+    let mut eps_i = vec![0.0; m * m];
+    for i in 0..m {
+        eps_i[i * m + i] = -settings.eps;
+    }
+    b.extend(svec(&eps_i, m));
+    if let Some(tau) = settings.trace_bound {
+        b.push(tau);
+    }
+    b
+}
+
+/// The dense columns in clarabel's compressed sparse column form (exact zeros dropped).
+fn compressed(columns: &[Vec<f64>], n_rows: usize) -> CscMatrix<f64> {
+    let (mut colptr, mut rowval, mut nzval) = (vec![0usize], Vec::new(), Vec::new());
+    for col in columns {
+        for (r, &x) in col.iter().enumerate() {
+            if x != 0.0 {
+                rowval.push(r);
+                nzval.push(x);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(n_rows, columns.len(), colptr, rowval, nzval)
 }

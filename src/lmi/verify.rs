@@ -46,7 +46,10 @@ fn exact_margin(n: &RMat, n_pivots: &[Rational]) -> Result<(Rational, Vec<Ration
         if c <= 0.0 {
             break;
         }
-        let c = Rational::from_f64(c).unwrap_or_default();
+        // c > 0 and finite here (dyadic_floor returns 0 otherwise), so it is a rational.
+        let Some(c) = Rational::from_f64(c) else {
+            break;
+        };
         let mut shifted = n.clone();
         for i in 0..n.rows() {
             shifted[(i, i)] -= &c;
@@ -134,15 +137,25 @@ pub fn verify_interval(
             })
         }
     };
-    let to_q = |x: f64| Rational::from_f64(x).unwrap_or_default();
+    let (Some(margin), Some(p_margin)) = (
+        Rational::from_f64(n_pd.lambda_lower),
+        Rational::from_f64(p_pd.lambda_lower),
+    ) else {
+        return Ok(Verdict::Inconclusive {
+            reason: format!(
+                "interval bounds λ_min(N) ≥ {}, λ_min(P) ≥ {} are not finite numbers",
+                n_pd.lambda_lower, p_pd.lambda_lower
+            ),
+        });
+    };
     Ok(Verdict::Certified(LmiCertificate {
         p: p.clone(),
         path: VerifyPath::Interval,
         p_pivots: Vec::new(),
         n_pivots: Vec::new(),
-        margin: to_q(n_pd.lambda_lower),
+        margin,
         margin_pivots: Vec::new(),
-        p_margin: to_q(p_pd.lambda_lower),
+        p_margin,
     }))
 }
 
@@ -396,17 +409,7 @@ pub fn search_delta(
         cert_settings.proposal.trace_bound = Some(problem.size() as f64);
     }
     if cert_settings.path.resolve(problem.size()) == VerifyPath::Exact {
-        // At the smallest δ of the range the test E_zᵀE_z − γI − δQ is the weakest; if even
-        // x with xᵀ(E_zᵀE_z − γI)x ≤ 0 exists, no δ > 0 works.
-        let probe = problem
-            .clone()
-            .with_delta(Rational::from_f64(lo).unwrap_or_default())?;
-        if let Some(
-            r @ LmiRefutation::InfeasibleForEveryP {
-                every_delta: true, ..
-            },
-        ) = infeasible_for_every_p(&probe)?
-        {
+        if let Some(r) = infeasible_for_every_delta(problem, lo)? {
             return Ok(DeltaSearch {
                 verdict: Verdict::Refuted(r),
                 best_problem: None,
@@ -414,52 +417,14 @@ pub fn search_delta(
             });
         }
     }
-    let mut trials = Vec::new();
-    let mut best: Option<(LmiCertificate, LmiProblem)> = None;
-    let mut eval = |u: f64| -> Result<f64, LmiError> {
-        let d = dyadic_floor(u.exp(), 20);
-        let delta = Rational::from_f64(d).unwrap_or_default();
-        let pb = problem.clone().with_delta(delta.clone())?;
-        let out = certify(&pb, &cert_settings)?;
-        let solver_t = out.proposal.as_ref().and_then(|p| match p.status {
-            ProposalStatus::Solved | ProposalStatus::AlmostSolved => Some(p.t),
-            _ => None,
-        });
-        let margin = out.verdict.certificate().map(|c| c.margin.clone());
-        trials.push(DeltaTrial {
-            delta,
-            solver_t,
-            label: out.verdict.label(),
-            margin: margin.clone(),
-        });
-        if let Verdict::Certified(c) = out.verdict {
-            if best.as_ref().is_none_or(|(b, _)| c.margin > b.margin) {
-                best = Some((c, pb));
-            }
-        }
-        Ok(solver_t.unwrap_or(f64::NEG_INFINITY))
+    let mut trials = DeltaTrials {
+        problem,
+        settings: &cert_settings,
+        trials: Vec::new(),
+        best: None,
     };
-    let phi = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut a, mut b) = (lo.ln(), hi.ln());
-    let mut x1 = b - phi * (b - a);
-    let mut x2 = a + phi * (b - a);
-    let mut f1 = eval(x1)?;
-    let mut f2 = eval(x2)?;
-    for _ in 0..settings.iterations {
-        if f1 >= f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - phi * (b - a);
-            f1 = eval(x1)?;
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + phi * (b - a);
-            f2 = eval(x2)?;
-        }
-    }
+    golden_section(lo.ln(), hi.ln(), settings.iterations, |u| trials.eval(u))?;
+    let DeltaTrials { trials, best, .. } = trials;
     Ok(match best {
         Some((c, pb)) => DeltaSearch {
             verdict: Verdict::Certified(c),
@@ -481,4 +446,92 @@ pub fn search_delta(
             trials,
         },
     })
+}
+
+/// The every-δ refutation, if any: at the smallest δ of the range the test
+/// E_zᵀE_z − γI − δQ is the weakest; if even there some x has xᵀ(E_zᵀE_z − γI)x ≤ 0, no δ > 0
+/// works.
+fn infeasible_for_every_delta(
+    problem: &LmiProblem,
+    lo: f64,
+) -> Result<Option<LmiRefutation>, LmiError> {
+    let lo = Rational::from_f64(lo).ok_or(LmiError::NonFinite {
+        what: "delta range",
+    })?;
+    match infeasible_for_every_p(&problem.clone().with_delta(lo)?)? {
+        Some(
+            r @ LmiRefutation::InfeasibleForEveryP {
+                every_delta: true, ..
+            },
+        ) => Ok(Some(r)),
+        _ => Ok(None),
+    }
+}
+
+/// The δ tried so far and the certified one with the largest margin.
+struct DeltaTrials<'a> {
+    problem: &'a LmiProblem,
+    settings: &'a CertifySettings,
+    trials: Vec<DeltaTrial>,
+    best: Option<(LmiCertificate, LmiProblem)>,
+}
+
+impl DeltaTrials<'_> {
+    /// Tries δ = e^u (floored to a 20-bit dyadic) and returns the solver's margin (−∞ when it
+    /// did not solve), which guides the search; the certified margin decides the winner.
+    fn eval(&mut self, u: f64) -> Result<f64, LmiError> {
+        let d = dyadic_floor(u.exp(), 20);
+        let delta = Rational::from_f64(d).ok_or(LmiError::NonFinite { what: "delta" })?;
+        let pb = self.problem.clone().with_delta(delta.clone())?;
+        let out = certify(&pb, self.settings)?;
+        let solver_t = out.proposal.as_ref().and_then(|p| match p.status {
+            ProposalStatus::Solved | ProposalStatus::AlmostSolved => Some(p.t),
+            _ => None,
+        });
+        let margin = out.verdict.certificate().map(|c| c.margin.clone());
+        self.trials.push(DeltaTrial {
+            delta,
+            solver_t,
+            label: out.verdict.label(),
+            margin: margin.clone(),
+        });
+        if let Verdict::Certified(c) = out.verdict {
+            if self.best.as_ref().is_none_or(|(b, _)| c.margin > b.margin) {
+                self.best = Some((c, pb));
+            }
+        }
+        Ok(solver_t.unwrap_or(f64::NEG_INFINITY))
+    }
+}
+
+/// Golden-section search for a maximum of `f` on [a, b], `iterations` steps after the first two
+/// evaluations (the points evaluated are what matters to the caller, not the maximum found).
+fn golden_section(
+    a: f64,
+    b: f64,
+    iterations: usize,
+    mut f: impl FnMut(f64) -> Result<f64, LmiError>,
+) -> Result<(), LmiError> {
+    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (a, b);
+    let mut x1 = b - phi * (b - a);
+    let mut x2 = a + phi * (b - a);
+    let mut f1 = f(x1)?;
+    let mut f2 = f(x2)?;
+    for _ in 0..iterations {
+        if f1 >= f2 {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - phi * (b - a);
+            f1 = f(x1)?;
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + phi * (b - a);
+            f2 = f(x2)?;
+        }
+    }
+    Ok(())
 }

@@ -88,61 +88,15 @@ pub fn optimize(
     if settings.component >= n {
         return Err(OptimizeError::Component(settings.component, n));
     }
-    let limit = Rational::from(&settings.max_pole_step / &spec.sample_period);
-    let admissible = |p: &[Rational]| {
-        let mut sorted: Vec<&Rational> = p.iter().collect();
-        sorted.sort();
-        sorted.windows(2).all(|w| w[0] != w[1])
-            && p.iter().all(|x| *x < 0 && Rational::from(-x) <= limit)
+    let search = Search {
+        spec,
+        component: settings.component,
+        limit: Rational::from(&settings.max_pole_step / &spec.sample_period),
     };
-    // Start: −1, −2, …, −n scaled to a tenth of the limit.
-    let base = Rational::from(&limit / 10u32);
-    let mut poles: Vec<Rational> = (1..=n)
-        .map(|k| -Rational::from(&base * (k as u32)) / (n as u32))
-        .collect();
     let mut evaluated = 0;
-    let mut best = loop {
-        evaluated += 1;
-        if let Some(b) = width_of(spec, &poles, settings.component) {
-            break b;
-        }
-        for p in poles.iter_mut() {
-            *p = Rational::from(&*p / 2u32);
-        }
-        if evaluated > 40 {
-            return Err(OptimizeError::NothingCertified);
-        }
-    };
-    let factors: Vec<Rational> = ["3/2", "2/3", "11/10", "10/11", "101/100", "100/101"]
-        .iter()
-        .map(|s| crate::exact::parse_rational(s).unwrap_or_else(|_| Rational::from(1)))
-        .collect();
+    let (mut poles, mut best) = search.first_certified(&mut evaluated)?;
     for _ in 0..settings.sweeps {
-        let mut improved = false;
-        for i in 0..n {
-            for f in &factors {
-                let mut cand = poles.clone();
-                cand[i] = Rational::from(&cand[i] * f);
-                // Keep numbers short: round to 6 significant decimal digits.
-                cand[i] = round_sig(&cand[i], 6);
-                if !admissible(&cand) {
-                    // Clamp to the limit when the move overshoots it.
-                    cand[i] = -limit.clone();
-                    if !admissible(&cand) {
-                        continue;
-                    }
-                }
-                evaluated += 1;
-                if let Some((w, c)) = width_of(spec, &cand, settings.component) {
-                    if w < best.0 {
-                        best = (w, c);
-                        poles = cand;
-                        improved = true;
-                    }
-                }
-            }
-        }
-        if !improved {
+        if !search.sweep(&mut poles, &mut best, &mut evaluated) {
             break;
         }
     }
@@ -159,11 +113,97 @@ pub fn optimize(
     })
 }
 
+/// The pole search for one spec and component: |λ| ≤ `limit` = max_pole_step / h.
+struct Search<'a> {
+    spec: &'a ObserverSpec,
+    component: usize,
+    limit: Rational,
+}
+
+impl Search<'_> {
+    /// Real, distinct, negative and within the limit.
+    fn admissible(&self, p: &[Rational]) -> bool {
+        let mut sorted: Vec<&Rational> = p.iter().collect();
+        sorted.sort();
+        sorted.windows(2).all(|w| w[0] != w[1])
+            && p.iter().all(|x| *x < 0 && Rational::from(-x) <= self.limit)
+    }
+
+    /// The start: −1, −2, …, −n scaled to a tenth of the limit, halved until a candidate
+    /// certifies (at most 41 tries).
+    fn first_certified(
+        &self,
+        evaluated: &mut usize,
+    ) -> Result<(Vec<Rational>, (Rational, Certification)), OptimizeError> {
+        let n = self.spec.n();
+        let base = Rational::from(&self.limit / 10u32);
+        let mut poles: Vec<Rational> = (1..=n)
+            .map(|k| -Rational::from(&base * (k as u32)) / (n as u32))
+            .collect();
+        loop {
+            *evaluated += 1;
+            if let Some(b) = width_of(self.spec, &poles, self.component) {
+                return Ok((poles, b));
+            }
+            for p in poles.iter_mut() {
+                *p = Rational::from(&*p / 2u32);
+            }
+            if *evaluated > 40 {
+                return Err(OptimizeError::NothingCertified);
+            }
+        }
+    }
+
+    /// One coordinate-descent sweep: each pole times each factor of [`FACTORS`], rounded to 6
+    /// significant digits (clamped to the limit when the move overshoots it); a candidate
+    /// replaces the best when its certified width is smaller. `true` when something improved.
+    fn sweep(
+        &self,
+        poles: &mut Vec<Rational>,
+        best: &mut (Rational, Certification),
+        evaluated: &mut usize,
+    ) -> bool {
+        let mut improved = false;
+        for i in 0..poles.len() {
+            for (num, den) in FACTORS {
+                let mut cand = poles.clone();
+                cand[i] = round_sig(&(&cand[i] * Rational::from((num, den))), 6);
+                if !self.admissible(&cand) {
+                    cand[i] = -self.limit.clone();
+                    if !self.admissible(&cand) {
+                        continue;
+                    }
+                }
+                *evaluated += 1;
+                if let Some((w, c)) = width_of(self.spec, &cand, self.component) {
+                    if w < best.0 {
+                        *best = (w, c);
+                        *poles = cand;
+                        improved = true;
+                    }
+                }
+            }
+        }
+        improved
+    }
+}
+
+/// The multiplicative moves of a sweep, as exact fractions.
+const FACTORS: [(u32, u32); 6] = [(3, 2), (2, 3), (11, 10), (10, 11), (101, 100), (100, 101)];
+
+/// `q` rounded to `digits` significant decimal digits (to keep the numbers of a candidate
+/// short; the rounding is a search move, every candidate is certified as it is). A `q` beyond
+/// the binary64 range is kept exact.
 fn round_sig(q: &Rational, digits: u32) -> Rational {
     let f = q.to_f64();
     if f == 0.0 {
         return Rational::new();
     }
+    if !f.is_finite() {
+        return q.clone();
+    }
     let txt = format!("{:.*e}", (digits - 1) as usize, f);
-    crate::exact::parse_rational(&txt).unwrap_or_else(|_| q.clone())
+    crate::exact::parse_rational(&txt).expect(
+        "`{:e}` of a finite f64 is a decimal with an exponent within ±324, which parses exactly",
+    )
 }

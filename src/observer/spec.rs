@@ -296,82 +296,11 @@ impl ObserverSpec {
             why: e.to_string().trim_end().replace('\n', "\n    "),
         })?;
         let cx = Cx { text, file };
-        let a = cx.matrix("plant.A", &raw.plant.A)?;
-        let n = a.rows();
-        if n == 0 || !a.is_square() {
-            return Err(cx.invalid(
-                "plant.A",
-                format!("{}x{}", a.rows(), a.cols()),
-                "must be square and non-empty",
-            ));
-        }
-        let b = cx.matrix("plant.B", &raw.plant.B)?;
-        if b.rows() != n || b.cols() == 0 {
-            return Err(cx.invalid(
-                "plant.B",
-                format!("{}x{}", b.rows(), b.cols()),
-                &format!("must be {n}xm with m ≥ 1"),
-            ));
-        }
-        let c = cx.matrix("plant.C", &raw.plant.C)?;
-        if c.cols() != n || c.rows() == 0 {
-            return Err(cx.invalid(
-                "plant.C",
-                format!("{}x{}", c.rows(), c.cols()),
-                &format!("must be px{n} with p ≥ 1"),
-            ));
-        }
-        let (m, p) = (b.cols(), c.rows());
-        let l = match &raw.observer.L {
-            Some(rows) => {
-                let l = cx.matrix("observer.L", rows)?;
-                if l.shape() != (n, p) {
-                    return Err(cx.invalid(
-                        "observer.L",
-                        format!("{}x{}", l.rows(), l.cols()),
-                        &format!("must be {n}x{p}"),
-                    ));
-                }
-                Some(l)
-            }
-            None => None,
-        };
-        let poles = match &raw.observer.poles {
-            Some(row) => {
-                if l.is_some() {
-                    return Err(cx.invalid(
-                        "observer.poles",
-                        "…".into(),
-                        "give either L or poles, not both",
-                    ));
-                }
-                let v = cx.vector("observer.poles", row)?;
-                if v.len() != n {
-                    return Err(cx.invalid(
-                        "observer.poles",
-                        format!("{} values", v.len()),
-                        &format!("need {n} poles"),
-                    ));
-                }
-                Some(v)
-            }
-            None => None,
-        };
-        if l.is_none() && poles.is_none() {
-            return Err(cx.invalid("observer", "{}".into(), "needs `L` or `poles`"));
-        }
+        let (a, b, c) = cx.plant(&raw.plant)?;
+        let (n, m, p) = (a.rows(), b.cols(), c.rows());
+        let (l, poles) = cx.gain(&raw.observer, n, p)?;
         let g = match &raw.observer.G {
-            Some(rows) => {
-                let g = cx.matrix("observer.G", rows)?;
-                if g.shape() != (n, n) {
-                    return Err(cx.invalid(
-                        "observer.G",
-                        format!("{}x{}", g.rows(), g.cols()),
-                        &format!("must be {n}x{n}"),
-                    ));
-                }
-                Some(g)
-            }
+            Some(rows) => Some(cx.sized("observer.G", rows, n, n)?),
             None => None,
         };
         let sample_period = cx.number("observer.sample_period", &raw.observer.sample_period)?;
@@ -382,22 +311,21 @@ impl ObserverSpec {
                 "must be > 0",
             ));
         }
-        let disturbance = cx.rbox("bounds.disturbance", &raw.bounds.disturbance, m)?;
-        let noise = cx.rbox("bounds.noise", &raw.bounds.noise, p)?;
-        let initial = cx.rbox("bounds.initial", &raw.bounds.initial, n)?;
-        let input = match &raw.bounds.input {
-            Some(b) => Some(cx.rbox("bounds.input", b, m)?),
-            None => None,
-        };
-        let rate = match &raw.bounds.rate {
-            Some(b) => Some(cx.rbox("bounds.rate", b, n)?),
-            None => None,
-        };
-        let lmi = match &raw.lmi {
-            None => None,
-            Some(s) => Some(cx.lmi(s, n)?),
+        let bounds = &raw.bounds;
+        let opt_box = |key: &str, b: &Option<RawBox>, len: usize| match b {
+            Some(b) => cx.rbox(key, b, len).map(Some),
+            None => Ok(None),
         };
         Ok(ObserverSpec {
+            disturbance: cx.rbox("bounds.disturbance", &bounds.disturbance, m)?,
+            noise: cx.rbox("bounds.noise", &bounds.noise, p)?,
+            initial: cx.rbox("bounds.initial", &bounds.initial, n)?,
+            input: opt_box("bounds.input", &bounds.input, m)?,
+            rate: opt_box("bounds.rate", &bounds.rate, n)?,
+            lmi: match &raw.lmi {
+                None => None,
+                Some(s) => Some(cx.lmi(s, n)?),
+            },
             a,
             b,
             c,
@@ -405,12 +333,6 @@ impl ObserverSpec {
             poles,
             g,
             sample_period,
-            disturbance,
-            noise,
-            initial,
-            input,
-            rate,
-            lmi,
         })
     }
 }
@@ -428,6 +350,87 @@ impl Cx<'_> {
             value,
             why: why.to_owned(),
         }
+    }
+
+    /// A, B (n×m, m ≥ 1) and C (p×n, p ≥ 1), A square and non-empty.
+    fn plant(&self, raw: &RawPlant) -> Result<(RMat, RMat, RMat), SpecError> {
+        let a = self.matrix("plant.A", &raw.A)?;
+        let n = a.rows();
+        if n == 0 || !a.is_square() {
+            return Err(self.invalid(
+                "plant.A",
+                format!("{}x{}", a.rows(), a.cols()),
+                "must be square and non-empty",
+            ));
+        }
+        let b = self.matrix("plant.B", &raw.B)?;
+        if b.rows() != n || b.cols() == 0 {
+            return Err(self.invalid(
+                "plant.B",
+                format!("{}x{}", b.rows(), b.cols()),
+                &format!("must be {n}xm with m ≥ 1"),
+            ));
+        }
+        let c = self.matrix("plant.C", &raw.C)?;
+        if c.cols() != n || c.rows() == 0 {
+            return Err(self.invalid(
+                "plant.C",
+                format!("{}x{}", c.rows(), c.cols()),
+                &format!("must be px{n} with p ≥ 1"),
+            ));
+        }
+        Ok((a, b, c))
+    }
+
+    /// A matrix that must be `rows`×`cols`.
+    fn sized(&self, key: &str, raw: &[Row], rows: usize, cols: usize) -> Result<RMat, SpecError> {
+        let m = self.matrix(key, raw)?;
+        if m.shape() != (rows, cols) {
+            return Err(self.invalid(
+                key,
+                format!("{}x{}", m.rows(), m.cols()),
+                &format!("must be {rows}x{cols}"),
+            ));
+        }
+        Ok(m)
+    }
+
+    /// The gain L (n×p) or the n poles to place, exactly one of them.
+    fn gain(
+        &self,
+        raw: &RawObserver,
+        n: usize,
+        p: usize,
+    ) -> Result<(Option<RMat>, Option<Vec<Rational>>), SpecError> {
+        let l = match &raw.L {
+            Some(rows) => Some(self.sized("observer.L", rows, n, p)?),
+            None => None,
+        };
+        let poles = match &raw.poles {
+            Some(row) => {
+                if l.is_some() {
+                    return Err(self.invalid(
+                        "observer.poles",
+                        "…".into(),
+                        "give either L or poles, not both",
+                    ));
+                }
+                let v = self.vector("observer.poles", row)?;
+                if v.len() != n {
+                    return Err(self.invalid(
+                        "observer.poles",
+                        format!("{} values", v.len()),
+                        &format!("need {n} poles"),
+                    ));
+                }
+                Some(v)
+            }
+            None => None,
+        };
+        if l.is_none() && poles.is_none() {
+            return Err(self.invalid("observer", "{}".into(), "needs `L` or `poles`"));
+        }
+        Ok((l, poles))
     }
 
     /// The literal as written in the file.

@@ -585,66 +585,18 @@ impl ReferenceCertificate {
             ranges: 0,
         };
         for claim in &self.constraints {
-            let kind = claim.kind;
-            let (quantity, side, bound) = polynomial_bound(&spec.constraints, kind);
-            if parse_text(&claim.bound, "bound")? != bound {
-                return Err(RecheckError::Bound {
-                    kind,
-                    stored: claim.bound.clone(),
-                    expected: s(&bound),
-                });
-            }
-            let p = quantity.polynomial(&r);
-            let fail = |reason: String| RecheckError::Claim { kind, reason };
-            match &claim.verdict {
-                ClaimVerdict::Certified {
-                    certified_bound, ..
-                } => {
-                    let cb = parse_text(certified_bound, "certified_bound")?;
-                    let strong_enough = match side {
-                        Side::AtLeast => cb >= bound,
-                        Side::AtMost => cb <= bound,
-                    };
-                    if !strong_enough {
-                        return Err(fail(format!(
-                            "certified bound {certified_bound} is weaker than the bound {}",
-                            s(&bound)
-                        )));
-                    }
-                    prove_bound(&p, side, &cb, self.max_pieces).map_err(fail)?;
-                    summary.certified += 1;
-                }
-                ClaimVerdict::Refuted { t, value } => {
-                    let t = parse_text(t, "t")?;
-                    let value = parse_text(value, "value")?;
-                    if t < *r.t0() || t > *r.tf() {
-                        return Err(fail(format!("witness time {} outside [t0, tf]", s(&t))));
-                    }
-                    let exact = p.eval(&t);
-                    if exact != value {
-                        return Err(fail(format!(
-                            "stored value {} but the exact value at t = {} is {}",
-                            s(&value),
-                            s(&t),
-                            s(&exact)
-                        )));
-                    }
-                    let violates = match side {
-                        Side::AtLeast => exact < bound,
-                        Side::AtMost => exact > bound,
-                    };
-                    if !violates {
-                        return Err(fail(format!(
-                            "witness value {} does not violate the bound {}",
-                            s(&exact),
-                            s(&bound)
-                        )));
-                    }
-                    summary.refuted += 1;
-                }
-                ClaimVerdict::Inconclusive { .. } => summary.inconclusive += 1,
+            match recheck_constraint(claim, &spec, &r, self.max_pieces)? {
+                VerdictLabel::Certified => summary.certified += 1,
+                VerdictLabel::Refuted => summary.refuted += 1,
+                VerdictLabel::Inconclusive => summary.inconclusive += 1,
             }
         }
+        summary.ranges = self.recheck_ranges(&r)?;
+        Ok(summary)
+    }
+
+    /// Every range claim, in [`Quantity::ALL`] order, re-verified; their number.
+    fn recheck_ranges(&self, r: &Reference) -> Result<usize, RecheckError> {
         let found: Vec<Quantity> = self.ranges.iter().map(|c| c.quantity).collect();
         if found != Quantity::ALL {
             return Err(RecheckError::Range {
@@ -653,7 +605,7 @@ impl ReferenceCertificate {
             });
         }
         for range in &self.ranges {
-            let p = range.quantity.polynomial(&r);
+            let p = range.quantity.polynomial(r);
             for (side, e) in [(Side::AtLeast, &range.min), (Side::AtMost, &range.max)] {
                 recheck_extreme(&p, side, e, self.max_pieces).map_err(|reason| {
                     RecheckError::Range {
@@ -662,10 +614,91 @@ impl ReferenceCertificate {
                     }
                 })?;
             }
-            summary.ranges += 1;
         }
-        Ok(summary)
+        Ok(self.ranges.len())
     }
+}
+
+/// One constraint claim re-verified against the spec's bound: a certified bound at least as
+/// strong as the bound and re-proved, or a refutation witness that evaluates exactly to the
+/// stored value and violates the bound. Returns the claim's verdict.
+fn recheck_constraint(
+    claim: &ConstraintClaim,
+    spec: &ReferenceSpec,
+    r: &Reference,
+    max_pieces: usize,
+) -> Result<VerdictLabel, RecheckError> {
+    let kind = claim.kind;
+    let (quantity, side, bound) = polynomial_bound(&spec.constraints, kind);
+    if parse_text(&claim.bound, "bound")? != bound {
+        return Err(RecheckError::Bound {
+            kind,
+            stored: claim.bound.clone(),
+            expected: s(&bound),
+        });
+    }
+    let p = quantity.polynomial(r);
+    let fail = |reason: String| RecheckError::Claim { kind, reason };
+    match &claim.verdict {
+        ClaimVerdict::Certified {
+            certified_bound, ..
+        } => {
+            let cb = parse_text(certified_bound, "certified_bound")?;
+            let strong_enough = match side {
+                Side::AtLeast => cb >= bound,
+                Side::AtMost => cb <= bound,
+            };
+            if !strong_enough {
+                return Err(fail(format!(
+                    "certified bound {certified_bound} is weaker than the bound {}",
+                    s(&bound)
+                )));
+            }
+            prove_bound(&p, side, &cb, max_pieces).map_err(fail)?;
+            Ok(VerdictLabel::Certified)
+        }
+        ClaimVerdict::Refuted { t, value } => {
+            let witness = (parse_text(t, "t")?, parse_text(value, "value")?);
+            recheck_violation(&p, side, &bound, witness, r).map_err(fail)?;
+            Ok(VerdictLabel::Refuted)
+        }
+        ClaimVerdict::Inconclusive { .. } => Ok(VerdictLabel::Inconclusive),
+    }
+}
+
+/// A refutation witness (t, value): t in [t₀, t_f], p(t) = value exactly, and the value
+/// violates the bound on `side`.
+fn recheck_violation(
+    p: &Bernstein,
+    side: Side,
+    bound: &Rational,
+    (t, value): (Rational, Rational),
+    r: &Reference,
+) -> Result<(), String> {
+    if t < *r.t0() || t > *r.tf() {
+        return Err(format!("witness time {} outside [t0, tf]", s(&t)));
+    }
+    let exact = p.eval(&t);
+    if exact != value {
+        return Err(format!(
+            "stored value {} but the exact value at t = {} is {}",
+            s(&value),
+            s(&t),
+            s(&exact)
+        ));
+    }
+    let violates = match side {
+        Side::AtLeast => exact < *bound,
+        Side::AtMost => exact > *bound,
+    };
+    if !violates {
+        return Err(format!(
+            "witness value {} does not violate the bound {}",
+            s(&exact),
+            s(bound)
+        ));
+    }
+    Ok(())
 }
 
 fn parse_text(text: &str, field: &str) -> Result<Rational, RecheckError> {

@@ -274,69 +274,16 @@ fn csc_from_dense(rows: &[Vec<f64>]) -> CscMatrix<f64> {
 pub fn propose(spec: &ReferenceSpec) -> Result<QpProposal, ReferenceError> {
     spec.validate()?;
     let n = spec.degree;
-    let nv = 2 * (n + 1);
-    let idx = |axis: usize, k: usize| axis * (n + 1) + k;
-    let h = acceleration_gram(n, &spec.t0, &spec.tf)?.to_f64_rows();
-    let mut p = vec![vec![0.0; nv]; nv];
-    for axis in 0..2 {
-        for i in 0..=n {
-            for j in 0..=n {
-                // clarabel minimizes ½ zᵀPz: P = 2H.
-                p[idx(axis, i)][idx(axis, j)] = 2.0 * h[i][j];
-            }
-        }
-    }
-    let mut a_rows: Vec<Vec<f64>> = Vec::new();
-    let mut b: Vec<f64> = Vec::new();
-    // Equalities (zero cone): fixed end control points.
-    for (axis, fixed) in spec.fixed_control_points().iter().enumerate() {
-        for (k, value) in fixed {
-            let mut row = vec![0.0; nv];
-            row[idx(axis, *k)] = 1.0;
-            a_rows.push(row);
-            b.push(value.to_f64());
-        }
-    }
-    let n_eq = a_rows.len();
-    // Inequalities Az ≤ b (nonnegative cone on b − Az).
-    let c = &spec.constraints;
-    let bounds = [(&c.x_min, &c.x_max), (&c.y_min, &c.y_max)];
-    for (axis, (lo, hi)) in bounds.iter().enumerate() {
-        for k in 0..=n {
-            let mut row = vec![0.0; nv];
-            row[idx(axis, k)] = 1.0;
-            a_rows.push(row.clone());
-            b.push(hi.to_f64());
-            row[idx(axis, k)] = -1.0;
-            a_rows.push(row);
-            b.push(-lo.to_f64());
-        }
-    }
-    let scale = (Rational::from(n) / Rational::from(&spec.tf - &spec.t0)).to_f64();
-    let cap = speed_box(&c.v_max).to_f64();
-    let x_floor = (c.heading_half_plane || c.v_min > 0).then(|| c.v_min.to_f64());
-    for axis in 0..2 {
-        for k in 0..n {
-            let mut row = vec![0.0; nv];
-            row[idx(axis, k + 1)] = scale;
-            row[idx(axis, k)] = -scale;
-            a_rows.push(row.clone());
-            b.push(cap);
-            let neg: Vec<f64> = row.iter().map(|v| -v).collect();
-            a_rows.push(neg.clone());
-            b.push(cap);
-            if axis == 0 {
-                if let Some(floor) = x_floor {
-                    a_rows.push(neg);
-                    b.push(-floor);
-                }
-            }
-        }
-    }
-    let n_ineq = a_rows.len() - n_eq;
+    let p = qp_objective(spec)?;
+    let mut rows = QpRows::default();
+    rows.fixed_ends(spec);
+    let n_eq = rows.a.len();
+    rows.position_bounds(spec);
+    rows.velocity_bounds(spec);
+    let n_ineq = rows.a.len() - n_eq;
     let p_csc = csc_from_dense(&p).to_triu();
-    let a_csc = csc_from_dense(&a_rows);
-    let qvec = vec![0.0; nv];
+    let a_csc = csc_from_dense(&rows.a);
+    let qvec = vec![0.0; 2 * (n + 1)];
     let cones = [
         SupportedConeT::ZeroConeT(n_eq),
         SupportedConeT::NonnegativeConeT(n_ineq),
@@ -346,7 +293,7 @@ pub fn propose(spec: &ReferenceSpec) -> Result<QpProposal, ReferenceError> {
         ..DefaultSettings::default()
     };
     let mut solver =
-        DefaultSolver::new(&p_csc, &qvec, &a_csc, &b, &cones, settings).map_err(|e| {
+        DefaultSolver::new(&p_csc, &qvec, &a_csc, &rows.b, &cones, settings).map_err(|e| {
             ReferenceError::QpSetup {
                 message: e.to_string(),
             }
@@ -382,6 +329,89 @@ pub fn propose(spec: &ReferenceSpec) -> Result<QpProposal, ReferenceError> {
         iterations: solver.solution.iterations,
         objective: solver.solution.obj_val,
     })
+}
+
+/// The QP's quadratic term: clarabel minimizes ½ zᵀPz, so P = 2 diag(H, H) for the exact
+/// acceleration Gram matrix H (rounded to binary64: the QP only proposes).
+fn qp_objective(spec: &ReferenceSpec) -> Result<Vec<Vec<f64>>, ReferenceError> {
+    let n = spec.degree;
+    let h = acceleration_gram(n, &spec.t0, &spec.tf)?.to_f64_rows();
+    let mut p = vec![vec![0.0; 2 * (n + 1)]; 2 * (n + 1)];
+    for axis in 0..2 {
+        for i in 0..=n {
+            for j in 0..=n {
+                p[axis * (n + 1) + i][axis * (n + 1) + j] = 2.0 * h[i][j];
+            }
+        }
+    }
+    Ok(p)
+}
+
+/// The QP's constraint rows A z (= or ≤) b, z = (α_x, α_y), built in cone order.
+#[derive(Default)]
+struct QpRows {
+    a: Vec<Vec<f64>>,
+    b: Vec<f64>,
+}
+
+impl QpRows {
+    fn push(&mut self, row: Vec<f64>, b: f64) {
+        self.a.push(row);
+        self.b.push(b);
+    }
+
+    /// Equalities (zero cone): the fixed end control points.
+    fn fixed_ends(&mut self, spec: &ReferenceSpec) {
+        let n = spec.degree;
+        for (axis, fixed) in spec.fixed_control_points().iter().enumerate() {
+            for (k, value) in fixed {
+                let mut row = vec![0.0; 2 * (n + 1)];
+                row[axis * (n + 1) + k] = 1.0;
+                self.push(row, value.to_f64());
+            }
+        }
+    }
+
+    /// Inequalities (nonnegative cone on b − Az): x_min ≤ α_{xk} ≤ x_max, y_min ≤ α_{yk} ≤ y_max.
+    fn position_bounds(&mut self, spec: &ReferenceSpec) {
+        let n = spec.degree;
+        let c = &spec.constraints;
+        let bounds = [(&c.x_min, &c.x_max), (&c.y_min, &c.y_max)];
+        for (axis, (lo, hi)) in bounds.iter().enumerate() {
+            for k in 0..=n {
+                let mut row = vec![0.0; 2 * (n + 1)];
+                row[axis * (n + 1) + k] = 1.0;
+                self.push(row.clone(), hi.to_f64());
+                row[axis * (n + 1) + k] = -1.0;
+                self.push(row, -lo.to_f64());
+            }
+        }
+    }
+
+    /// |d_k| ≤ [`speed_box`]`(v_max)` for the velocity control points d_k = n/T (α_{k+1} − α_k)
+    /// of both axes, and d_{xk} ≥ v_min when the heading constraint is on or v_min > 0.
+    fn velocity_bounds(&mut self, spec: &ReferenceSpec) {
+        let n = spec.degree;
+        let c = &spec.constraints;
+        let scale = (Rational::from(n) / Rational::from(&spec.tf - &spec.t0)).to_f64();
+        let cap = speed_box(&c.v_max).to_f64();
+        let x_floor = (c.heading_half_plane || c.v_min > 0).then(|| c.v_min.to_f64());
+        for axis in 0..2 {
+            for k in 0..n {
+                let mut row = vec![0.0; 2 * (n + 1)];
+                row[axis * (n + 1) + k + 1] = scale;
+                row[axis * (n + 1) + k] = -scale;
+                self.push(row.clone(), cap);
+                let neg: Vec<f64> = row.iter().map(|v| -v).collect();
+                self.push(neg.clone(), cap);
+                if axis == 0 {
+                    if let Some(floor) = x_floor {
+                        self.push(neg, -floor);
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// A constraint of (62) violated by the end conditions themselves: the exact witness holds for

@@ -521,6 +521,27 @@ impl Figure {
     /// Renders the panel body (no `<svg>` wrapper) into a `w` × `h` box at the origin.
     fn render_into(&self, s: &mut String, w: f64, h: f64, id: &str) -> Result<(), ReportError> {
         self.check_ok()?;
+        let lay = self.layout(w, h);
+        s.push_str("<g class=\"panel\">\n");
+        self.write_header(s, w, h, id, &lay.map);
+        if self.grid {
+            write_grid(s, &lay);
+        }
+        let colors = self.colors();
+        let occupied = self.write_series(s, &lay.map, &colors, id);
+        write_frame_and_ticks(s, &lay);
+        self.write_axis_labels(s, &lay);
+        if !lay.entries.is_empty() && self.legend != LegendPos::Hidden {
+            let (lx, ly) = self.legend_corner(&lay, &occupied);
+            draw_legend(s, lx, ly, lay.legend_w, &lay.entries, &colors, &self.series);
+        }
+        s.push_str("</g>\n");
+        Ok(())
+    }
+
+    /// Margins, axis ranges (padded data ranges unless limits are set; widened for an equal
+    /// aspect), ticks and the legend's width.
+    fn layout(&self, w: f64, h: f64) -> Layout {
         let entries = self.legend_entries();
         let legend_w = entries
             .iter()
@@ -528,16 +549,12 @@ impl Figure {
             .fold(0.0, f64::max)
             + 48.0;
         let outside = self.legend == LegendPos::Outside && !entries.is_empty();
-
-        // Layout of the plot area.
         let left = if self.y_label.is_empty() { 58.0 } else { 74.0 };
         let top = if self.title.is_empty() { 14.0 } else { 36.0 };
         let bottom = if self.x_label.is_empty() { 32.0 } else { 50.0 };
         let right = if outside { legend_w + 24.0 } else { 18.0 };
         let pw = (w - left - right).max(20.0);
         let ph = (h - top - bottom).max(20.0);
-
-        // Axis ranges.
         let (dx, dy) = self.data_ranges();
         let mut xr = self.x_limits.unwrap_or_else(|| padded(dx));
         let mut yr = self.y_limits.unwrap_or_else(|| padded(dy));
@@ -550,6 +567,15 @@ impl Figure {
                 xr = widen(xr, pw / sy);
             }
         }
+        let (_, xt, xl) = fitted_ticks(xr, pw, 60.0, |labels| {
+            // Horizontal labels need room for their width plus a gap.
+            labels
+                .iter()
+                .map(|l| text_width(l, 11.0))
+                .fold(0.0, f64::max)
+                + 14.0
+        });
+        let (_, yt, yl) = fitted_ticks(yr, ph, 45.0, |_| 24.0);
         let map = Map {
             x0: xr.0,
             x1: xr.1,
@@ -560,20 +586,21 @@ impl Figure {
             pw,
             ph,
         };
+        Layout {
+            map,
+            xt,
+            xl,
+            yt,
+            yl,
+            legend_w,
+            outside,
+            entries,
+        }
+    }
 
-        let (_, xt_in, xl) = fitted_ticks(xr, pw, 60.0, |labels| {
-            // Horizontal labels need room for their width plus a gap.
-            labels
-                .iter()
-                .map(|l| text_width(l, 11.0))
-                .fold(0.0, f64::max)
-                + 14.0
-        });
-        let (_, yt_in, yl) = fitted_ticks(yr, ph, 45.0, |_| 24.0);
-        let y_label_x =
-            left - 8.0 - yl.iter().map(|l| text_width(l, 11.0)).fold(0.0, f64::max) - 12.0;
-
-        s.push_str("<g class=\"panel\">\n");
+    /// Background, title and the plot area's clip path.
+    fn write_header(&self, s: &mut String, w: f64, h: f64, id: &str, map: &Map) {
+        let (left, top, pw, ph) = (map.left, map.top, map.pw, map.ph);
         let _ = writeln!(
             s,
             "<rect class=\"panel-bg\" x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"white\"/>",
@@ -598,34 +625,17 @@ impl Figure {
             f1(pw),
             f1(ph)
         );
-        // Grid.
-        if self.grid {
-            s.push_str("<g class=\"grid\" stroke=\"#e3e3e3\" stroke-width=\"1\">\n");
-            for &t in &xt_in {
-                let px = map.px(t);
-                let _ = writeln!(
-                    s,
-                    "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\"/>",
-                    f1(px),
-                    f1(top),
-                    f1(top + ph)
-                );
-            }
-            for &t in &yt_in {
-                let py = map.py(t);
-                let _ = writeln!(
-                    s,
-                    "<line x1=\"{1}\" y1=\"{0}\" x2=\"{2}\" y2=\"{0}\"/>",
-                    f1(py),
-                    f1(left),
-                    f1(left + pw)
-                );
-            }
-            s.push_str("</g>\n");
-        }
+    }
 
-        // Series, in layers.
-        let colors = self.colors();
+    /// The series in layers (bands and boxes, then lines, then points), clipped to the plot
+    /// area; returns the pixels they occupy (for the legend's placement).
+    fn write_series(
+        &self,
+        s: &mut String,
+        map: &Map,
+        colors: &[Color],
+        id: &str,
+    ) -> Vec<(f64, f64)> {
         let mut occupied: Vec<(f64, f64)> = Vec::new();
         let _ = writeln!(s, "<g class=\"data\" clip-path=\"url(#{id}-clip)\">");
         for layer in 0..3 {
@@ -633,72 +643,26 @@ impl Figure {
                 let c = colors[k];
                 match (&se.kind, layer) {
                     (Kind::Band { x, lo, hi }, 0) => {
-                        draw_band(s, &map, x, lo, hi, c, &se.style, &mut occupied)
+                        draw_band(s, map, x, lo, hi, c, &se.style, &mut occupied)
                     }
-                    (Kind::Boxes { x, y }, 0) => draw_boxes(s, &map, x, y, c, &se.style),
+                    (Kind::Boxes { x, y }, 0) => draw_boxes(s, map, x, y, c, &se.style),
                     (Kind::Line { x, y }, 1) => {
-                        draw_line(s, &map, x, y, c, &se.style, &mut occupied)
+                        draw_line(s, map, x, y, c, &se.style, &mut occupied)
                     }
                     (Kind::Points { x, y }, 2) => {
-                        draw_points(s, &map, x, y, c, &se.style, &mut occupied)
+                        draw_points(s, map, x, y, c, &se.style, &mut occupied)
                     }
                     _ => {}
                 }
             }
         }
         s.push_str("</g>\n");
+        occupied
+    }
 
-        // Frame, ticks, labels.
-        let _ = writeln!(
-            s,
-            "<rect class=\"frame\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" \
-             stroke=\"#444\" stroke-width=\"1\"/>",
-            f1(left),
-            f1(top),
-            f1(pw),
-            f1(ph)
-        );
-        s.push_str("<g class=\"ticks\" stroke=\"#444\" stroke-width=\"1\">\n");
-        for &t in &xt_in {
-            let px = map.px(t);
-            let _ = writeln!(
-                s,
-                "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\"/>",
-                f1(px),
-                f1(top + ph),
-                f1(top + ph + 5.0)
-            );
-        }
-        for &t in &yt_in {
-            let py = map.py(t);
-            let _ = writeln!(
-                s,
-                "<line x1=\"{1}\" y1=\"{0}\" x2=\"{2}\" y2=\"{0}\"/>",
-                f1(py),
-                f1(left - 5.0),
-                f1(left)
-            );
-        }
-        s.push_str("</g>\n<g class=\"tick-labels\" font-size=\"11\" fill=\"#222\">\n");
-        for (&t, lab) in xt_in.iter().zip(&xl) {
-            let _ = writeln!(
-                s,
-                "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
-                f1(map.px(t)),
-                f1(top + ph + 18.0),
-                lab
-            );
-        }
-        for (&t, lab) in yt_in.iter().zip(&yl) {
-            let _ = writeln!(
-                s,
-                "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>",
-                f1(left - 8.0),
-                f1(map.py(t) + 4.0),
-                lab
-            );
-        }
-        s.push_str("</g>\n");
+    /// The axis labels (the y label left of the widest tick label, at least 14 px in).
+    fn write_axis_labels(&self, s: &mut String, lay: &Layout) {
+        let (left, top, pw, ph) = (lay.map.left, lay.map.top, lay.map.pw, lay.map.ph);
         if !self.x_label.is_empty() {
             let _ = writeln!(
                 s,
@@ -710,6 +674,14 @@ impl Figure {
             );
         }
         if !self.y_label.is_empty() {
+            let y_label_x = left
+                - 8.0
+                - lay
+                    .yl
+                    .iter()
+                    .map(|l| text_width(l, 11.0))
+                    .fold(0.0, f64::max)
+                - 12.0;
             let (cx, cy) = (y_label_x.max(14.0), top + ph / 2.0);
             let _ = writeln!(
                 s,
@@ -720,50 +692,46 @@ impl Figure {
                 escape_xml(&self.y_label)
             );
         }
+    }
 
-        // Legend.
-        if !entries.is_empty() && self.legend != LegendPos::Hidden {
-            let lh = legend_height(entries.len());
-            let (lx, ly) = if outside {
-                (left + pw + 12.0, top)
-            } else {
-                let corners = [
-                    (left + pw - legend_w - 8.0, top + 8.0),
-                    (left + 8.0, top + 8.0),
-                    (left + pw - legend_w - 8.0, top + ph - lh - 8.0),
-                    (left + 8.0, top + ph - lh - 8.0),
-                ];
-                match self.legend {
-                    LegendPos::TopLeft => corners[1],
-                    LegendPos::BottomRight => corners[2],
-                    LegendPos::BottomLeft => corners[3],
-                    LegendPos::TopRight => corners[0],
-                    _ => {
-                        let count = |&(x, y): &(f64, f64)| {
-                            occupied
-                                .iter()
-                                .filter(|p| {
-                                    p.0 >= x && p.0 <= x + legend_w && p.1 >= y && p.1 <= y + lh
-                                })
-                                .count()
-                        };
-                        let mut best = corners[0];
-                        let mut best_n = count(&best);
-                        for c in &corners[1..] {
-                            let n = count(c);
-                            if n < best_n {
-                                best = *c;
-                                best_n = n;
-                            }
-                        }
-                        best
+    /// Where the legend goes: right of the plot area (outside), the requested corner, or for
+    /// `Auto` the corner covering the fewest plotted pixels (first corner on ties).
+    fn legend_corner(&self, lay: &Layout, occupied: &[(f64, f64)]) -> (f64, f64) {
+        let (left, top, pw, ph) = (lay.map.left, lay.map.top, lay.map.pw, lay.map.ph);
+        let (lw, lh) = (lay.legend_w, legend_height(lay.entries.len()));
+        if lay.outside {
+            return (left + pw + 12.0, top);
+        }
+        let corners = [
+            (left + pw - lw - 8.0, top + 8.0),
+            (left + 8.0, top + 8.0),
+            (left + pw - lw - 8.0, top + ph - lh - 8.0),
+            (left + 8.0, top + ph - lh - 8.0),
+        ];
+        match self.legend {
+            LegendPos::TopLeft => corners[1],
+            LegendPos::BottomRight => corners[2],
+            LegendPos::BottomLeft => corners[3],
+            LegendPos::TopRight => corners[0],
+            _ => {
+                let count = |&(x, y): &(f64, f64)| {
+                    occupied
+                        .iter()
+                        .filter(|p| p.0 >= x && p.0 <= x + lw && p.1 >= y && p.1 <= y + lh)
+                        .count()
+                };
+                let mut best = corners[0];
+                let mut best_n = count(&best);
+                for c in &corners[1..] {
+                    let n = count(c);
+                    if n < best_n {
+                        best = *c;
+                        best_n = n;
                     }
                 }
-            };
-            draw_legend(s, lx, ly, legend_w, &entries, &colors, &self.series);
+                best
+            }
         }
-        s.push_str("</g>\n");
-        Ok(())
     }
 
     fn colors(&self) -> Vec<Color> {
@@ -788,6 +756,98 @@ impl Figure {
             .filter(|&k| !self.series[k].name.is_empty())
             .collect()
     }
+}
+
+/// The computed layout of one panel: the data-to-pixel map, the ticks inside the ranges with
+/// their labels, and the legend's width and side.
+struct Layout {
+    map: Map,
+    xt: Vec<f64>,
+    xl: Vec<String>,
+    yt: Vec<f64>,
+    yl: Vec<String>,
+    legend_w: f64,
+    outside: bool,
+    entries: Vec<usize>,
+}
+
+/// Grid lines at the ticks.
+fn write_grid(s: &mut String, lay: &Layout) {
+    let (map, top, left) = (&lay.map, lay.map.top, lay.map.left);
+    s.push_str("<g class=\"grid\" stroke=\"#e3e3e3\" stroke-width=\"1\">\n");
+    for &t in &lay.xt {
+        let _ = writeln!(
+            s,
+            "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\"/>",
+            f1(map.px(t)),
+            f1(top),
+            f1(top + map.ph)
+        );
+    }
+    for &t in &lay.yt {
+        let _ = writeln!(
+            s,
+            "<line x1=\"{1}\" y1=\"{0}\" x2=\"{2}\" y2=\"{0}\"/>",
+            f1(map.py(t)),
+            f1(left),
+            f1(left + map.pw)
+        );
+    }
+    s.push_str("</g>\n");
+}
+
+/// The frame of the plot area, the tick marks and the tick labels.
+fn write_frame_and_ticks(s: &mut String, lay: &Layout) {
+    let map = &lay.map;
+    let (left, top, pw, ph) = (map.left, map.top, map.pw, map.ph);
+    let _ = writeln!(
+        s,
+        "<rect class=\"frame\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" \
+         stroke=\"#444\" stroke-width=\"1\"/>",
+        f1(left),
+        f1(top),
+        f1(pw),
+        f1(ph)
+    );
+    s.push_str("<g class=\"ticks\" stroke=\"#444\" stroke-width=\"1\">\n");
+    for &t in &lay.xt {
+        let _ = writeln!(
+            s,
+            "<line x1=\"{0}\" y1=\"{1}\" x2=\"{0}\" y2=\"{2}\"/>",
+            f1(map.px(t)),
+            f1(top + ph),
+            f1(top + ph + 5.0)
+        );
+    }
+    for &t in &lay.yt {
+        let _ = writeln!(
+            s,
+            "<line x1=\"{1}\" y1=\"{0}\" x2=\"{2}\" y2=\"{0}\"/>",
+            f1(map.py(t)),
+            f1(left - 5.0),
+            f1(left)
+        );
+    }
+    s.push_str("</g>\n<g class=\"tick-labels\" font-size=\"11\" fill=\"#222\">\n");
+    for (&t, lab) in lay.xt.iter().zip(&lay.xl) {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
+            f1(map.px(t)),
+            f1(top + ph + 18.0),
+            lab
+        );
+    }
+    for (&t, lab) in lay.yt.iter().zip(&lay.yl) {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>",
+            f1(left - 8.0),
+            f1(map.py(t) + 4.0),
+            lab
+        );
+    }
+    s.push_str("</g>\n");
 }
 
 fn valid_limits(lo: f64, hi: f64) -> Option<(f64, f64)> {
@@ -1190,9 +1250,10 @@ fn draw_points(
         s,
         "<g class=\"points\" fill=\"{}\"{}>",
         c.hex(),
-        st.opacity
-            .map(|a| format!(" fill-opacity=\"{a}\""))
-            .unwrap_or_default()
+        match st.opacity {
+            Some(a) => format!(" fill-opacity=\"{a}\""),
+            None => String::new(),
+        }
     );
     for i in 0..n {
         if !(plottable(x[i]) && plottable(y[i])) {
