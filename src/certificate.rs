@@ -37,6 +37,9 @@ pub enum CertificateError {
     /// Not a gtrack certificate of a known version.
     #[error("unsupported certificate: {0}")]
     Unsupported(String),
+    /// Stored numbers that do not fit together (a shape mismatch in an exact identity).
+    #[error("malformed certificate")]
+    Exact(#[source] ExactError),
 }
 
 /// The top-level verdict of a certificate document (`"verdict"`).
@@ -395,11 +398,6 @@ fn rbox(v: &Value, what: &str) -> Result<RBox, CertificateError> {
     })
 }
 
-/// An exact-layer error while re-deriving from stored numbers: the document does not fit.
-fn malformed(e: ExactError) -> CertificateError {
-    CertificateError::Malformed(e.to_string())
-}
-
 /// Rebuilds the spec from a certificate's `inputs`.
 pub fn spec_from_inputs(inputs: &Value) -> Result<ObserverSpec, CertificateError> {
     let bounds = get(inputs, "bounds")?;
@@ -634,8 +632,8 @@ fn check_witnesses(
     gain_and_transform_checks(spec, &wt, rep);
     let h = spec
         .a
-        .sub(&wt.l.mul(&spec.c).map_err(malformed)?)
-        .map_err(malformed)?;
+        .sub(&wt.l.mul(&spec.c).map_err(CertificateError::Exact)?)
+        .map_err(CertificateError::Exact)?;
     rep.push(
         "E",
         holds(wt.g.mul(&h).and_then(|x| x.mul(&wt.r)).map(|x| x == wt.e)),
@@ -696,7 +694,7 @@ fn stability_checks(
         holds(metzler(e).map(|v| v.is_certified())),
         "off-diagonals of E ≥ 0",
     );
-    let hw = check_hurwitz_witness(e, &wt.v).map_err(malformed)?;
+    let hw = check_hurwitz_witness(e, &wt.v).map_err(CertificateError::Exact)?;
     // The canonical witness is v = (−E)⁻¹·1: any other number is a tampered certificate even if
     // it happens to be another valid witness.
     let canonical = holds(
@@ -742,7 +740,7 @@ fn width_checks(
         &spec.disturbance.widths(),
         &spec.noise.widths(),
     )
-    .map_err(malformed)?;
+    .map_err(CertificateError::Exact)?;
     let wz_ok = wt.width_z.len() == spec.n()
         && holds(
             wt.e.neg()
@@ -774,7 +772,7 @@ fn recheck_lmi(
         &spec.disturbance.widths(),
         &spec.noise.widths(),
     )
-    .map_err(malformed)?;
+    .map_err(CertificateError::Exact)?;
     let gamma = match &sec.gamma {
         GammaChoice::Given(g) => g.clone(),
         GammaChoice::Derived => derived_gamma(&c),

@@ -390,7 +390,8 @@ fn verify_command(cert: &Path) -> Result<Outcome> {
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", cert.display())))?;
     let doc: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| BadInput(format!("{}: not JSON: {e}", cert.display())))?;
-    let rep = verify(&doc).map_err(|e| BadInput(format!("{}: {e}", cert.display())))?;
+    let rep =
+        verify(&doc).map_err(|e| anyhow::Error::new(e).context(cert.display().to_string()))?;
     println!("gtrack verify {}", cert.display());
     for c in &rep.checks {
         let mark = if c.passed() { "✓" } else { "✗" };
