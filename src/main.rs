@@ -115,30 +115,8 @@ enum Command {
     /// Exit 0 no escape, 1 escape found (witnesses in the result), 2 bad input.
     /// See docs/falsify.md.
     Falsify {
-        /// Simulation 1 or 2 of section VII (ignored with --spec).
-        #[arg(long, default_value_t = 1)]
-        sim: u32,
-        /// An LTI observer spec to attack instead of the robot.
-        #[arg(long)]
-        spec: Option<PathBuf>,
-        /// certified, paper (errata E2, E3, E12 as printed) or paper-noise (E2 alone).
-        #[arg(long, default_value = "certified")]
-        mode: String,
-        /// gfbtc or fbtc (robot only).
-        #[arg(long, default_value = "gfbtc")]
-        controller: String,
-        /// Number of runs (all shards together).
-        #[arg(long, default_value_t = 1000)]
-        runs: u64,
-        /// Seed of the campaign.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// This process's shard, i/K (0 ≤ i < K).
-        #[arg(long, default_value = "0/1")]
-        shard: String,
-        /// mc, adversarial or mixed.
-        #[arg(long, default_value = "mc")]
-        strategy: String,
+        #[command(flatten)]
+        campaign: CampaignArgs,
         /// Merge these shard results instead of running.
         #[arg(long, num_args = 1..)]
         merge: Vec<PathBuf>,
@@ -328,28 +306,11 @@ fn run(cli: Cli) -> Result<Outcome> {
         }
         Command::Paper { out, seed } => paper_command(&out, seed),
         Command::Falsify {
-            sim,
-            spec,
-            mode,
-            controller,
-            runs,
-            seed,
-            shard,
-            strategy,
+            campaign: args,
             merge,
             out,
         } => {
             let result = if merge.is_empty() {
-                let args = CampaignArgs {
-                    sim,
-                    spec,
-                    mode,
-                    controller,
-                    runs,
-                    seed,
-                    shard,
-                    strategy,
-                };
                 campaign(&campaign_config(&args)?)?
             } else {
                 merged(&merge)?
@@ -527,15 +488,32 @@ fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
     Ok(Outcome::of(res.succeeded()))
 }
 
-/// The options of a falsification campaign, as given on the command line.
+/// The options of a falsification campaign (`gtrack falsify` without `--merge`).
+#[derive(clap::Args)]
 struct CampaignArgs {
+    /// Simulation 1 or 2 of section VII (ignored with --spec).
+    #[arg(long, default_value_t = 1)]
     sim: u32,
+    /// An LTI observer spec to attack instead of the robot.
+    #[arg(long)]
     spec: Option<PathBuf>,
+    /// certified, paper (errata E2, E3, E12 as printed) or paper-noise (E2 alone).
+    #[arg(long, default_value = "certified")]
     mode: String,
+    /// gfbtc or fbtc (robot only).
+    #[arg(long, default_value = "gfbtc")]
     controller: String,
+    /// Number of runs (all shards together).
+    #[arg(long, default_value_t = 1000)]
     runs: u64,
+    /// Seed of the campaign.
+    #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// This process's shard, i/K (0 ≤ i < K).
+    #[arg(long, default_value = "0/1")]
     shard: String,
+    /// mc, adversarial or mixed.
+    #[arg(long, default_value = "mc")]
     strategy: String,
 }
 

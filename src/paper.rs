@@ -212,22 +212,6 @@ fn col(log: &[Sample], f: impl Fn(&Sample) -> f64) -> Vec<f64> {
     log.iter().map(f).collect()
 }
 
-fn save_figure(
-    dir: &Path,
-    name: &str,
-    svg: &str,
-    files: &mut Vec<PathBuf>,
-) -> Result<(), PaperError> {
-    let svg_path = dir.join(format!("{name}.svg"));
-    write_atomic(&svg_path, svg.as_bytes())?;
-    files.push(svg_path);
-    let png = svg_to_png(svg, 1.5)?;
-    let png_path = dir.join(format!("{name}.png"));
-    write_atomic(&png_path, &png)?;
-    files.push(png_path);
-    Ok(())
-}
-
 /// Writes one run's log as CSV.
 pub fn write_log(path: &Path, log: &[Sample]) -> Result<(), PaperError> {
     let mut csv = Csv::new(&[
@@ -411,6 +395,18 @@ impl Outputs {
             })?;
         }
         Ok(o)
+    }
+
+    /// Writes a figure as `figures/{name}.svg` and `.png` (1.5× scale) and records both.
+    fn figure(&mut self, name: &str, svg: &str) -> Result<(), PaperError> {
+        let svg_path = self.figures.join(format!("{name}.svg"));
+        write_atomic(&svg_path, svg.as_bytes())?;
+        self.files.push(svg_path);
+        let png = svg_to_png(svg, 1.5)?;
+        let png_path = self.figures.join(format!("{name}.png"));
+        write_atomic(&png_path, &png)?;
+        self.files.push(png_path);
+        Ok(())
     }
 
     /// Writes a JSON document (pretty-printed) atomically and records it.
@@ -721,33 +717,13 @@ fn simulation_section(
         cg,
         cf,
     );
-    save_figure(
-        &o.figures,
-        &format!("sim{sim}-xy"),
-        &xy.to_svg()?,
-        &mut o.files,
-    )?;
+    o.figure(&format!("sim{sim}-xy"), &xy.to_svg()?)?;
     let states = states_grid(sim, cg);
-    save_figure(
-        &o.figures,
-        &format!("sim{sim}-states"),
-        &states.to_svg()?,
-        &mut o.files,
-    )?;
+    o.figure(&format!("sim{sim}-states"), &states.to_svg()?)?;
     let widths = widths_figure(sim, cg, pg);
-    save_figure(
-        &o.figures,
-        &format!("sim{sim}-widths"),
-        &widths.to_svg()?,
-        &mut o.files,
-    )?;
+    o.figure(&format!("sim{sim}-widths"), &widths.to_svg()?)?;
     let heading = heading_grid(sim, cg, pg);
-    save_figure(
-        &o.figures,
-        &format!("sim{sim}-heading"),
-        &heading.to_svg()?,
-        &mut o.files,
-    )?;
+    o.figure(&format!("sim{sim}-heading"), &heading.to_svg()?)?;
     report.section(format!("Simulation {sim}"));
     report.figure(&xy, format!("Simulation {sim}: reference, GFBTC and FBTC paths, and the certified position envelope of the GFBTC run (boxes every 0.25 s from t = 0.5 s)."))?;
     report.figure(
@@ -809,47 +785,35 @@ fn widths_figure(sim: u32, cg: &[Sample], pg: &[Sample]) -> Figure {
 
 /// The certified heading arc and the paper's (44), with the true θ (GFBTC).
 fn heading_grid(sim: u32, cg: &[Sample], pg: &[Sample]) -> Grid {
-    let t = col(cg, |s| s.t);
-    let certified = Figure::new("θ, certified (unwrapped arc)")
-        .x_label("t (s)")
-        .y_label("θ (rad)")
-        .y_limits(-7.0, 14.0)
-        .band(
-            "[θ]",
-            &t,
-            &col(cg, |s| s.theta[0]),
-            &col(cg, |s| s.theta[1]),
-            Style::auto().color(Color::palette(1)).opacity(0.25),
-        )
-        .line(
-            "true θ",
-            &t,
-            &col(cg, |s| s.truth[3]),
-            Style::auto().color(Color::palette(4)),
-        );
-    let tp = col(pg, |s| s.t);
-    let paper = Figure::new("θ, paper (44) — escapes")
-        .x_label("t (s)")
-        .y_label("θ (rad)")
-        .band(
-            "(44)",
-            &tp,
-            &col(pg, |s| s.theta[0]),
-            &col(pg, |s| s.theta[1]),
-            Style::auto().color(Color::palette(5)).opacity(0.25),
-        )
-        .line(
-            "true θ",
-            &tp,
-            &col(pg, |s| s.truth[3]),
-            Style::auto().color(Color::palette(4)),
-        );
+    let certified = theta_panel("θ, certified (unwrapped arc)", "[θ]", cg, 1).y_limits(-7.0, 14.0);
+    let paper = theta_panel("θ, paper (44) — escapes", "(44)", pg, 5);
     Grid::new(1, 2)
         .title(format!(
             "Simulation {sim}: heading and speed enclosures (GFBTC)"
         ))
         .push(certified)
         .push(paper)
+}
+
+/// A heading enclosure (`band`, palette colour `color`) with the true θ.
+fn theta_panel(title: &str, band: &str, log: &[Sample], color: usize) -> Figure {
+    let t = col(log, |s| s.t);
+    Figure::new(title)
+        .x_label("t (s)")
+        .y_label("θ (rad)")
+        .band(
+            band,
+            &t,
+            &col(log, |s| s.theta[0]),
+            &col(log, |s| s.theta[1]),
+            Style::auto().color(Color::palette(color)).opacity(0.25),
+        )
+        .line(
+            "true θ",
+            &t,
+            &col(log, |s| s.truth[3]),
+            Style::auto().color(Color::palette(4)),
+        )
 }
 
 /// Every certificate with its verdict.

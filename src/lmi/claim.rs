@@ -3,7 +3,9 @@
 
 use super::schur::n_matrix;
 use super::verify::verify_exact;
-use super::{LmiCertificate, LmiError, LmiProblem, LmiRefutation, PStructure, VerifyPath};
+use super::{
+    shifted_by, LmiCertificate, LmiError, LmiProblem, LmiRefutation, PStructure, VerifyPath,
+};
 use crate::exact::{
     parse_rational, positive_definite, quadratic_form, rational_to_string, ParseError, RMat,
     Rational,
@@ -117,14 +119,19 @@ fn parse_list(name: &str, v: &[String]) -> Result<Vec<Rational>, ClaimError> {
         .collect()
 }
 
-/// The LDLᵀ pivots of `m` when it is positive definite; otherwise the verdict to return:
-/// refuted by `refute(x, xᵀ m x)` for the exact witness x, or inconclusive.
+/// The LDLᵀ pivots of `m` when it is positive definite, required to equal the `stored` ones
+/// (field name, stored text); otherwise the verdict to return: refuted by `refute(x, xᵀ m x)`
+/// for the exact witness x, or inconclusive.
 fn pd_pivots(
     m: &RMat,
     refute: fn(Vec<Rational>, Rational) -> LmiRefutation,
+    (field, stored): (&'static str, &[String]),
 ) -> Result<Result<Vec<Rational>, Verdict<LmiCertificate, LmiRefutation>>, ClaimError> {
     match positive_definite(m).map_err(LmiError::from)? {
-        Verdict::Certified(c) => Ok(Ok(c.pivots)),
+        Verdict::Certified(c) => {
+            compare(field, &parse_list(field, stored)?, &c.pivots)?;
+            Ok(Ok(c.pivots))
+        }
         Verdict::Refuted(r) => {
             let value = quadratic_form(m, &r.witness).map_err(LmiError::from)?;
             Ok(Err(Verdict::Refuted(refute(r.witness, value))))
@@ -216,41 +223,21 @@ impl LmiClaim {
         let problem = self.problem()?;
         let p = parse_mat("p", &self.p)?;
         problem.check_candidate(&p)?;
-        let p_pivots = match pd_pivots(&p, |witness, value| LmiRefutation::PNotPositiveDefinite {
-            witness,
-            value,
-        })? {
+        let refute_p = |witness, value| LmiRefutation::PNotPositiveDefinite { witness, value };
+        let p_pivots = match pd_pivots(&p, refute_p, ("p_pivots", &self.p_pivots))? {
             Ok(pivots) => pivots,
             Err(verdict) => return Ok(verdict),
         };
-        compare(
-            "p_pivots",
-            &parse_list("p_pivots", &self.p_pivots)?,
-            &p_pivots,
-        )?;
         let n = n_matrix(&problem, &p)?;
-        let n_pivots = match pd_pivots(&n, |witness, value| LmiRefutation::NNotPositiveDefinite {
-            witness,
-            value,
-        })? {
+        let refute_n = |witness, value| LmiRefutation::NNotPositiveDefinite { witness, value };
+        let n_pivots = match pd_pivots(&n, refute_n, ("n_pivots", &self.n_pivots))? {
             Ok(pivots) => pivots,
             Err(verdict) => return Ok(verdict),
         };
-        compare(
-            "n_pivots",
-            &parse_list("n_pivots", &self.n_pivots)?,
-            &n_pivots,
-        )?;
-        let (margin, margin_pivots) = self.recheck_margin(&n)?;
-        Ok(Verdict::Certified(LmiCertificate {
-            p,
-            path: VerifyPath::Exact,
-            p_pivots,
-            n_pivots,
-            margin,
-            margin_pivots,
-            p_margin: Rational::new(),
-        }))
+        let margin = self.recheck_margin(&n)?;
+        Ok(Verdict::Certified(LmiCertificate::exact(
+            p, p_pivots, n_pivots, margin,
+        )))
     }
 
     /// The stored margin c ≥ 0 with N − cI ≻ 0 re-proved, and the pivots of N − cI (which must
@@ -263,25 +250,22 @@ impl LmiClaim {
                 why: "negative".into(),
             });
         }
-        let mut shifted = n.clone();
-        for i in 0..shifted.rows() {
-            shifted[(i, i)] -= &margin;
-        }
-        let margin_pivots = match positive_definite(&shifted).map_err(LmiError::from)? {
-            Verdict::Certified(c) => c.pivots,
-            Verdict::Refuted(r) => {
-                return Err(ClaimError::MarginNotProved {
-                    margin: self.margin.clone(),
-                    why: format!("LDL^T pivot {} of N - cI is {}", r.index, r.pivot),
-                })
-            }
-            Verdict::Inconclusive { reason } => {
-                return Err(ClaimError::MarginNotProved {
-                    margin: self.margin.clone(),
-                    why: reason,
-                })
-            }
-        };
+        let margin_pivots =
+            match positive_definite(&shifted_by(n, &margin)).map_err(LmiError::from)? {
+                Verdict::Certified(c) => c.pivots,
+                Verdict::Refuted(r) => {
+                    return Err(ClaimError::MarginNotProved {
+                        margin: self.margin.clone(),
+                        why: format!("LDL^T pivot {} of N - cI is {}", r.index, r.pivot),
+                    })
+                }
+                Verdict::Inconclusive { reason } => {
+                    return Err(ClaimError::MarginNotProved {
+                        margin: self.margin.clone(),
+                        why: reason,
+                    })
+                }
+            };
         compare(
             "margin_pivots",
             &parse_list("margin_pivots", &self.margin_pivots)?,

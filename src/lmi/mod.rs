@@ -392,6 +392,24 @@ pub struct LmiCertificate {
 }
 
 impl LmiCertificate {
+    /// An exact-path certificate: P, the LDLᵀ pivots of P, of N and of N − cI, and c.
+    pub(crate) fn exact(
+        p: RMat,
+        p_pivots: Vec<Rational>,
+        n_pivots: Vec<Rational>,
+        (margin, margin_pivots): (Rational, Vec<Rational>),
+    ) -> Self {
+        LmiCertificate {
+            p,
+            path: VerifyPath::Exact,
+            p_pivots,
+            n_pivots,
+            margin,
+            margin_pivots,
+            p_margin: Rational::new(),
+        }
+    }
+
     /// The smallest LDLᵀ pivot of N (exact path), `None` on the interval path.
     pub fn min_pivot_n(&self) -> Option<&Rational> {
         self.n_pivots.iter().min()
@@ -432,4 +450,13 @@ pub enum LmiRefutation {
         /// `true` when xᵀ(E_zᵀE_z − γI)x ≤ 0: infeasible for every δ > 0 as well.
         every_delta: bool,
     },
+}
+
+/// M − cI, exactly (the matrix whose positive definiteness proves λ_min(M) > c).
+pub(crate) fn shifted_by(m: &RMat, c: &Rational) -> RMat {
+    let mut shifted = m.clone();
+    for i in 0..m.rows() {
+        shifted[(i, i)] -= c;
+    }
+    shifted
 }

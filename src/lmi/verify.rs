@@ -7,7 +7,7 @@
 use super::propose::{propose, Proposal, ProposalSettings, ProposalStatus};
 use super::rump::rump_positive_definite;
 use super::schur::{infeasibility_matrix, n_enclosure, n_matrix};
-use super::{LmiCertificate, LmiError, LmiProblem, LmiRefutation, VerifyPath};
+use super::{shifted_by, LmiCertificate, LmiError, LmiProblem, LmiRefutation, VerifyPath};
 use crate::exact::{positive_definite, quadratic_form, RMat, Rational};
 use crate::interval::IMat;
 use crate::verdict::{Verdict, VerdictLabel};
@@ -50,11 +50,7 @@ fn exact_margin(n: &RMat, n_pivots: &[Rational]) -> Result<(Rational, Vec<Ration
         let Some(c) = Rational::from_f64(c) else {
             break;
         };
-        let mut shifted = n.clone();
-        for i in 0..n.rows() {
-            shifted[(i, i)] -= &c;
-        }
-        if let Verdict::Certified(pd) = positive_definite(&shifted)? {
+        if let Verdict::Certified(pd) = positive_definite(&shifted_by(n, &c))? {
             return Ok((c, pd.pivots));
         }
     }
@@ -97,16 +93,13 @@ pub fn verify_exact(
         }
         Verdict::Inconclusive { reason } => return Ok(Verdict::Inconclusive { reason }),
     };
-    let (margin, margin_pivots) = exact_margin(&n, &n_pivots)?;
-    Ok(Verdict::Certified(LmiCertificate {
-        p: p.clone(),
-        path: VerifyPath::Exact,
+    let margin = exact_margin(&n, &n_pivots)?;
+    Ok(Verdict::Certified(LmiCertificate::exact(
+        p.clone(),
         p_pivots,
         n_pivots,
         margin,
-        margin_pivots,
-        p_margin: Rational::new(),
-    }))
+    )))
 }
 
 /// Decides (41) for the given P by the interval path: an interval enclosure of N

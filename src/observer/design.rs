@@ -797,17 +797,9 @@ fn invariant_width(mm: &IMat, d: &[Interval]) -> Result<Vec<Interval>, SampledWi
     }
     let candidate: Vec<f64> = w.iter().map(|x| x * (1.0 + 1e-9) + 1e-300).collect();
     let ci: Vec<Interval> = candidate.iter().map(|&x| point(x)).collect();
-    let check: Vec<f64> = mm
-        .mul_vec(&ci)
-        .iter()
-        .zip(d)
-        .map(|(a, b)| (*a + *b).sup())
-        .collect();
-    let strict = mm
-        .mul_vec(&ci)
-        .iter()
-        .zip(&candidate)
-        .all(|(a, c)| a.sup() < *c);
+    let m_ci = mm.mul_vec(&ci);
+    let check: Vec<f64> = m_ci.iter().zip(d).map(|(a, b)| (*a + *b).sup()).collect();
+    let strict = m_ci.iter().zip(&candidate).all(|(a, c)| a.sup() < *c);
     if !(check.iter().zip(&candidate).all(|(a, c)| a <= c) && strict) {
         return Err(SampledWidthError::NoInvariant { check, candidate });
     }
