@@ -9,11 +9,11 @@ pub mod sampled;
 pub mod spec;
 pub mod transform;
 
-pub use design::{certify, Certification, Claim, Design, GSource, LSource};
+pub use design::{certify, Certification, Claim, ClaimDetail, ClaimName, Design, GSource, LSource};
 pub use kernel::{Apriori, Formulas, Integration, NoiseTerm};
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
 pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};
-pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError};
+pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
 pub use transform::{Transform, TransformError};
 
 use crate::interval::Interval;
