@@ -5,7 +5,7 @@ use gtrack::interval::{from_rational, Interval};
 use gtrack::observer::{
     certify, Formulas, IntervalObserver, Observer, ObserverMatrices, ObserverSpec, RBox,
 };
-use gtrack::sim::{run_containment, BoxSignal, LinearPlant, Pattern, DEFAULT_TOLERANCE};
+use gtrack::sim::{run_containment, BoxSignal, LinearPlant, Pattern, TOLERANCE};
 use gtrack::VerdictLabel;
 use proptest::prelude::*;
 use std::path::Path;
@@ -178,15 +178,7 @@ fn erratum_e2_paper_mode_is_escaped() {
         if paper {
             let mut o = paper_observer(&s, &l, &g, &noise, Formulas::PAPER);
             run_containment(
-                &mut o,
-                &mut plant,
-                &sigma0,
-                &delta,
-                &mut dist,
-                &mut eta,
-                3000,
-                input,
-                DEFAULT_TOLERANCE,
+                &mut o, &mut plant, &sigma0, &delta, &mut dist, &mut eta, 3000, input, TOLERANCE,
             )
             .unwrap()
         } else {
@@ -201,15 +193,7 @@ fn erratum_e2_paper_mode_is_escaped() {
             };
             let mut o = Observer::certified(&mx).unwrap();
             run_containment(
-                &mut o,
-                &mut plant,
-                &sigma0,
-                &delta,
-                &mut dist,
-                &mut eta,
-                3000,
-                input,
-                DEFAULT_TOLERANCE,
+                &mut o, &mut plant, &sigma0, &delta, &mut dist, &mut eta, 3000, input, TOLERANCE,
             )
             .unwrap()
         }
@@ -258,7 +242,7 @@ fn erratum_e2_alone_is_escaped() {
         &mut eta,
         3000,
         |_k: usize, _y: &[f64], v: &mut [f64]| v[0] = 0.0,
-        DEFAULT_TOLERANCE,
+        TOLERANCE,
     )
     .unwrap();
     println!(
@@ -359,7 +343,7 @@ proptest! {
         let delta: Vec<Interval> = vec![from_rational(&s.disturbance.lower[0]).convex_hull(from_rational(&s.disturbance.upper[0]))];
         // A stabilizing-ish input from the measurement keeps states moderate.
         let input = |k: usize, y: &[f64], v: &mut [f64]| v[0] = (k as f64 * 0.01).sin() - 0.5 * y[0];
-        let r = run_containment(&mut o, &mut plant, &s.initial, &delta, &mut dist, &mut eta, 1500, input, DEFAULT_TOLERANCE).unwrap();
+        let r = run_containment(&mut o, &mut plant, &s.initial, &delta, &mut dist, &mut eta, 1500, input, TOLERANCE).unwrap();
         prop_assert_eq!(r.violations, 0, "{:?}", r);
     }
 }
@@ -526,7 +510,7 @@ fn fast_step_agrees_with_inari_for_non_diagonal_e() {
         &mut eta,
         3000,
         |k: usize, _y: &[f64], v: &mut [f64]| v[0] = (k as f64 * 3e-3).sin(),
-        DEFAULT_TOLERANCE,
+        TOLERANCE,
     )
     .unwrap();
     assert_eq!(res.violations, 0, "{res:?}");

@@ -46,9 +46,6 @@ pub use witness::{replay, replay_robot, Replay, Witness};
 /// Format tag of results and witnesses.
 pub const FORMAT: &str = "gtrack-falsify/1";
 
-/// Default containment tolerance (DESIGN.md §7): absorbs the truth integrator's own rounding.
-pub const DEFAULT_TOLERANCE: f64 = 1e-9;
-
 /// Witnesses kept per result (the escape *count* is always exact).
 pub const MAX_WITNESSES: usize = 20;
 
@@ -297,7 +294,7 @@ impl CampaignConfig {
             seed: 0,
             shard: Shard::ALL,
             strategy: Strategy::MonteCarlo,
-            tolerance: DEFAULT_TOLERANCE,
+            tolerance: crate::sim::TOLERANCE,
         }
     }
 

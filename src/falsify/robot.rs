@@ -48,12 +48,12 @@ impl RobotTarget {
     pub(crate) fn run(
         &self,
         r: &Realization,
-        mode: Mode,
-        controller: ControllerKind,
+        (mode, controller, tolerance): (Mode, ControllerKind, f64),
         log: Option<&mut Vec<Sample>>,
     ) -> Result<RunSummary, SimError> {
         let opts = RunOptions {
             stop_when_inadmissible: log.is_none(),
+            tolerance,
             ..RunOptions::default()
         };
         run_with(
@@ -174,7 +174,7 @@ impl CampaignTarget for RobotTarget {
     }
 
     fn evaluate(&self, r: &Realization, how: RunSettings) -> Evaluation {
-        match self.run(r, how.mode, how.controller, None) {
+        match self.run(r, (how.mode, how.controller, how.tolerance), None) {
             Ok(s) => Evaluation {
                 outcome: outcome(&s),
                 summary: Some(s),

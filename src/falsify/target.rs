@@ -60,8 +60,8 @@ pub(crate) struct RunSettings {
     pub mode: Mode,
     /// Controller (robot only).
     pub controller: ControllerKind,
-    /// An admissible run escapes when its σ margin is below −tolerance (LTI containment check;
-    /// the robot loop has its own, equal, tolerance).
+    /// An admissible run escapes when its σ margin is below −tolerance, or (robot) θ or v is
+    /// outside its enclosure by more than it (the closed loop is run with it).
     pub tolerance: f64,
 }
 

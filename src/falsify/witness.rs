@@ -133,6 +133,6 @@ pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<RunSummary, Fa
     };
     let r = RobotTarget::candidate_of(&w.candidate)?;
     RobotTarget::prepare(sim)?
-        .run(r, w.mode, w.controller, Some(log))
+        .run(r, (w.mode, w.controller, w.config.tolerance), Some(log))
         .map_err(|e| FalsifyError::Observer(e.to_string()))
 }

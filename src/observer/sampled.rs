@@ -302,20 +302,7 @@ impl Observer {
         v: &[f64],
         delta: &[Interval],
     ) -> Result<(), ObserverError> {
-        self.check_shapes(state, y, v, delta);
-        let f = self.formulas;
-        let z = &mut state.z[..];
-        let end = match &mut self.stepper {
-            Stepper::PaperRk4(rk4) => {
-                rk4.step(z, (y, v, delta));
-                StepEnd::Done
-            }
-            Stepper::Sampled(sd) => match &mut sd.nearest {
-                Some(ws) => sampled_step::<NearestEnds>(&sd.compiled, f, ws, z, (y, v, delta)),
-                None => sampled_step::<Ends>(&sd.compiled, f, &mut sd.fast, z, (y, v, delta)),
-            },
-        };
-        match end {
+        match self.step_in(false, state, (y, v, delta)) {
             StepEnd::Done => Ok(()),
             StepEnd::Fallback | StepEnd::NoApriori => self.step_inari(state, y, v, delta),
         }
@@ -332,22 +319,33 @@ impl Observer {
         v: &[f64],
         delta: &[Interval],
     ) -> Result<(), ObserverError> {
+        match self.step_in(true, state, (y, v, delta)) {
+            StepEnd::Done => Ok(()),
+            StepEnd::Fallback | StepEnd::NoApriori => Err(ObserverError::NoAprioriEnclosure),
+        }
+    }
+
+    /// One step in inari (`inari`) or in the observer's fast arithmetic (outward `Ends`, or
+    /// round-to-nearest after [`Observer::with_nearest_rounding`]).
+    #[inline(always)]
+    fn step_in(
+        &mut self,
+        inari: bool,
+        state: &mut ObserverState,
+        (y, v, delta): (&[f64], &[f64], &[Interval]),
+    ) -> StepEnd {
         self.check_shapes(state, y, v, delta);
-        let f = self.formulas;
-        let z = &mut state.z[..];
+        let (f, z, input) = (self.formulas, &mut state.z[..], (y, v, delta));
         match &mut self.stepper {
             Stepper::PaperRk4(rk4) => {
-                rk4.step(z, (y, v, delta));
-                Ok(())
+                rk4.step(z, input);
+                StepEnd::Done
             }
-            Stepper::Sampled(sd) => {
-                match sampled_step::<Interval>(&sd.compiled, f, &mut sd.inari, z, (y, v, delta)) {
-                    StepEnd::Done => Ok(()),
-                    StepEnd::Fallback | StepEnd::NoApriori => {
-                        Err(ObserverError::NoAprioriEnclosure)
-                    }
-                }
-            }
+            Stepper::Sampled(sd) => match (inari, &mut sd.nearest) {
+                (true, _) => sampled_step::<Interval>(&sd.compiled, f, &mut sd.inari, z, input),
+                (false, Some(ws)) => sampled_step::<NearestEnds>(&sd.compiled, f, ws, z, input),
+                (false, None) => sampled_step::<Ends>(&sd.compiled, f, &mut sd.fast, z, input),
+            },
         }
     }
 

@@ -243,7 +243,7 @@ pub struct RunSummary {
 }
 
 /// How [`run_with`] runs.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunOptions {
     /// Stop as soon as the realization is found inadmissible (the admissibility check runs on
     /// windows of [`ADMISSIBILITY_WINDOW`] samples as the run goes). A falsifier wants this:
@@ -251,6 +251,19 @@ pub struct RunOptions {
     pub stop_when_inadmissible: bool,
     /// The arithmetic of the observer step and the Δ bounds (certified and paper-noise modes).
     pub arithmetic: Arithmetic,
+    /// A sample violates containment when the truth is outside σ's envelope, or θ, v outside
+    /// their enclosures, by more than this. Default [`TOLERANCE`].
+    pub tolerance: f64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            stop_when_inadmissible: false,
+            arithmetic: Arithmetic::Outward,
+            tolerance: TOLERANCE,
+        }
+    }
 }
 
 /// Rounding of the observer and Δ-bound arithmetic in a run.
@@ -277,7 +290,10 @@ impl RunSummary {
 /// Correction gain (1/s) of the controller's heading estimate.
 pub const HEADING_GAIN: f64 = 2.0;
 
-/// Containment tolerance (DESIGN.md §7).
+/// The containment tolerance, the one default of every containment check (closed loop, LTI
+/// containment, falsifier): a truth outside its envelope by more than this is a violation. It
+/// absorbs the truth integrator's own rounding (the simulated truth is a float RK4, accurate to
+/// far better than 1e−9 over a run).
 pub const TOLERANCE: f64 = 1e-9;
 
 /// Errors of a run.
@@ -964,12 +980,18 @@ fn sample_row(
 }
 
 /// Folds one sample's containment and tracking figures into the summary.
-fn tally_sample(sum: &mut RunSummary, t: f64, margin: f64, theta_v_ok: bool, err: f64) {
+fn tally_sample(
+    sum: &mut RunSummary,
+    t: f64,
+    (margin, theta_v_ok): (f64, bool),
+    err: f64,
+    tol: f64,
+) {
     if margin < sum.min_margin {
         sum.min_margin = margin;
         sum.min_margin_t = t;
     }
-    sum.violations += usize::from(margin < -TOLERANCE);
+    sum.violations += usize::from(margin < -tol);
     sum.theta_v_violations += usize::from(!theta_v_ok);
     sum.max_error = sum.max_error.max(err);
     sum.final_error = err;
@@ -1010,10 +1032,10 @@ fn run_loop<H: HeadingFormulas>(
         let sc0 = st.x[3].sin_cos();
         let vel = flat_velocity_values(&st.x, &slip.values(), sc0.0, sc0.1);
         let th_v = H::at_sample(&st.hs, st.velocity_box());
-        let contained = containment(&st, vel, th_v);
+        let contained = containment(&st, vel, th_v, setup.opts.tolerance);
         let rf = flat_ref(setup.reference, t, s.horizon);
         let err = ((st.x[0] - rf.x[0]).powi(2) + (st.x[1] - rf.y[0]).powi(2)).sqrt();
-        tally_sample(&mut sum, t, contained.0, contained.1, err);
+        tally_sample(&mut sum, t, contained, err, setup.opts.tolerance);
         sq += err * err;
         let eta = noise.next_sample();
         samples = k + 1;
@@ -1065,16 +1087,17 @@ fn noise_sequence(s: &Scenario, r: &Realization) -> NoiseSequence {
     NoiseSequence::new(r, eta_lo, eta_hi)
 }
 
-/// (σ margin, θ and v contained) of the truth at a sample.
+/// (σ margin, θ and v contained within `tol`) of the truth at a sample.
 fn containment(
     st: &LoopState,
     vel: [f64; 2],
     (theta_iv, v_iv): (Interval, Interval),
+    tol: f64,
 ) -> (f64, bool) {
     let truth_sigma = [st.x[0], vel[0], st.x[1], vel[1]];
     let margin = st.margin(&truth_sigma);
     // Same tolerance as for σ: it absorbs the truth integrator's own rounding.
-    let widen = |i: Interval| iv(i.inf() - TOLERANCE, i.sup() + TOLERANCE);
+    let widen = |i: Interval| iv(i.inf() - tol, i.sup() + tol);
     let theta_v_ok = heading_contains(widen(theta_iv), st.x[3]) && widen(v_iv).contains(st.x[2]);
     (margin, theta_v_ok)
 }

@@ -13,9 +13,6 @@ use crate::exact::{RMat, Rational};
 use crate::interval::{sampled_data_matrices, ExpmError, Interval};
 use crate::observer::{IntervalObserver, ObserverError, RBox};
 
-/// Default containment tolerance (DESIGN.md §7).
-pub const DEFAULT_TOLERANCE: f64 = 1e-9;
-
 /// A discretized LTI plant.
 #[derive(Clone, Debug)]
 pub struct LinearPlant {

@@ -8,10 +8,8 @@ pub mod rng;
 
 pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary,
-    Sample, Scenario, SimError, ADMISSIBILITY_WINDOW,
+    Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, TOLERANCE,
 };
-pub use linear::{
-    run_containment, BoxSignal, Containment, LinearPlant, Pattern, DEFAULT_TOLERANCE,
-};
+pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
 pub use realization::{NoiseSequence, Realization, RealizationKind};
 pub use rng::SplitMix64;
