@@ -1,7 +1,7 @@
 //! Cost of the per-step robot enclosures: Δ_x, Δ_y (E7) and the heading/speed update (§5).
 use criterion::{criterion_group, criterion_main, Criterion};
+use gtrack::interval::trig::{atan2_box_fast, sin_cos};
 use gtrack::interval::{atan2_box, point, Interval};
-use gtrack::robot::trig::{atan2_box_fast, sin_cos};
 use gtrack::robot::{lumped_uncertainty, step_hull, update, HeadingSpeed, UncertaintyBounds};
 use std::hint::black_box;
 

@@ -11,12 +11,10 @@ use crate::exact::{
     rational_to_string, routh_hurwitz_poly, ExactError, Poly, RMat, Rational,
 };
 use crate::lmi::{derived_gamma, infeasible_for_every_p, verify_exact, LmiClaim};
-use crate::observer::design::{
-    initial_z_box, observability_matrix, rank, width_input, Certification, Design,
+use crate::observer::{
+    certify, initial_z_box, lmi_problem, observability_matrix, rank, width_input, Certification,
+    Design, GammaChoice, LmiSection, ObserverSpec, RBox, StructureChoice,
 };
-use crate::observer::lmi_claims::lmi_problem;
-use crate::observer::spec::StructureChoice;
-use crate::observer::{certify, GammaChoice, LmiSection, ObserverSpec, RBox};
 use crate::verdict::{Verdict, VerdictLabel};
 use serde::Serialize;
 use serde_json::{json, Map, Value};

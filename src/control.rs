@@ -8,7 +8,7 @@
 
 use crate::exact::{ExactError, RMat, Rational};
 use crate::interval::Interval;
-use crate::robot::flatness::inputs_from_flat;
+use crate::robot::inputs_from_flat;
 
 /// Gains of one axis: the error dynamics ë + K₂ė + K₁e = 0 of (14)–(16).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -16,6 +16,23 @@
 //! A solver's answer is a candidate and the checker decides; a check that cannot decide answers
 //! [`Verdict::Inconclusive`] with the reason, never a silent pass.
 //!
+//! ## The library's face
+//!
+//! | step | item |
+//! |---|---|
+//! | read a spec (TOML, exact decimals) | [`observer::ObserverSpec::from_file`] |
+//! | certify it: every claim with its verdict | [`observer::certify`] |
+//! | write / re-check the certificate | [`certificate::observer_certificate`], [`certificate::verify`] |
+//! | run the observer, one allocation-free step at a time | [`observer::Observer::step`] |
+//! | read the envelope | [`observer::Observer::sigma_envelope`] |
+//! | attack it with admissible realizations | [`falsify::run_campaign`], [`falsify::merge`] |
+//!
+//! Layers, imports flowing one way: [`exact`] and [`interval`] (the trusted base) → [`observer`],
+//! [`lmi`] → [`robot`], [`control`], [`reference`] → [`sim`] → [`falsify`] → [`certificate`].
+//! Each layer re-exports its items at its root; its files are private. [`paper`] (the
+//! reproduction of the paper's section VII behind `gtrack paper`) and [`report`] (figures,
+//! HTML, CSV) sit outside the trust boundary and certify nothing.
+//!
 //! ## Certify an observer spec and verify its certificate
 //!
 //! ```

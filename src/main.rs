@@ -147,10 +147,7 @@ fn write_run_outputs(dir: &Path, title: &str, log: &[Sample], sum: &RunSummary) 
     gtrack::paper::write_log(&dir.join("log.csv"), log)?;
     let svg = gtrack::paper::xy_figure(title, log, log).to_svg()?;
     write_atomic(dir.join("xy.svg"), svg.as_bytes())?;
-    write_atomic(
-        dir.join("xy.png"),
-        &gtrack::report::png::svg_to_png(&svg, 1.5)?,
-    )?;
+    write_atomic(dir.join("xy.png"), &gtrack::report::svg_to_png(&svg, 1.5)?)?;
     write_atomic(
         dir.join("summary.json"),
         serde_json::to_string_pretty(sum)?.as_bytes(),
@@ -424,7 +421,7 @@ fn design_command(
         println!("  L = {}", d.l);
     }
     if let Some(path) = out_spec {
-        write_atomic(&path, gtrack::observer::spec::to_toml(&res.spec).as_bytes())?;
+        write_atomic(&path, gtrack::observer::to_toml(&res.spec).as_bytes())?;
         println!("optimized spec: {}", path.display());
     }
     if let Some(path) = out {

@@ -6,16 +6,15 @@ use crate::certificate::{
     observer_certificate, reference_certificate, verify, CertificateError, DocumentVerdict,
 };
 use crate::exact::{rational_to_decimal, RMat, Rational};
-use crate::observer::spec::StructureChoice;
+use crate::observer::StructureChoice;
 use crate::observer::{
     certify, optimize, GammaChoice, LmiSection, ObserverSpec, OptimizeError, OptimizeSettings,
     Optimized, RBox,
 };
 use crate::reference::{design, DesignOptions, Reference, ReferenceError, ReferenceSpec};
-use crate::report::csv::Csv;
-use crate::report::html::{Badge, Cell, HtmlReport, Table};
-use crate::report::plot::{Color, Figure, Grid, LegendPos, Style};
-use crate::report::png::svg_to_png;
+use crate::report::{
+    svg_to_png, Badge, Cell, Color, Csv, Figure, Grid, HtmlReport, LegendPos, Style, Table,
+};
 use crate::report::{write_atomic, ReportError};
 use crate::sim::{
     first_admissible_seed, run, ControllerKind, Mode, Realization, RealizationKind, RunSummary,

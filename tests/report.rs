@@ -2,9 +2,9 @@
 //! non-finite values, nice ticks, band and box geometry, decimation, PNG size, escaping, CSV
 //! quoting, atomic writes.
 
-use gtrack::report::csv::{quote, Field};
-use gtrack::report::plot::{decimate_min_max, nice_ticks, tick_labels, DECIMATE_ABOVE};
-use gtrack::report::png::font_count;
+use gtrack::report::{
+    decimate_min_max, font_count, nice_ticks, quote, tick_labels, Field, DECIMATE_ABOVE,
+};
 use gtrack::report::{
     svg_to_png, write_atomic, Badge, Cell, Color, Csv, Figure, Grid, HtmlReport, ReportError,
     Style, Table,
@@ -290,7 +290,7 @@ fn boxes_union_is_one_path_with_one_subpath_per_box() {
         .attribute("d")
         .unwrap()
         .to_owned();
-    assert!(d.matches('M').count() <= gtrack::report::plot::MAX_BOXES);
+    assert!(d.matches('M').count() <= gtrack::report::MAX_BOXES);
 }
 
 #[test]

@@ -7,8 +7,8 @@ use gtrack::control::{
 };
 use gtrack::exact::{parse_rational, Rational};
 use gtrack::interval::atan2_box;
+use gtrack::interval::trig::{atan2_box_fast, sin_cos};
 use gtrack::interval::{point, Heading, Interval};
-use gtrack::robot::trig::{atan2_box_fast, sin_cos};
 use gtrack::robot::*;
 use gtrack::Verdict;
 use proptest::prelude::*;

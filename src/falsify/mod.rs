@@ -137,7 +137,7 @@ impl Target {
         match self {
             Target::Robot { sim } => TargetSummary::Robot { sim: *sim },
             Target::Lti { spec, steps } => TargetSummary::Lti {
-                spec: crate::observer::spec::to_toml(spec),
+                spec: crate::observer::to_toml(spec),
                 steps: *steps,
             },
         }

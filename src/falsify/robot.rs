@@ -271,7 +271,7 @@ fn channel_limits(b: &UncertaintyBounds) -> [ChannelLimit; 6] {
 
 /// Scales the channel so that c ± a stays in the limit range and the rate bound
 /// 1.5/T_r·(|c| + a) + a·ω·max(K, 1) (the one of src/sim/realization.rs) stays below the limit.
-fn project(ch: &mut crate::sim::realization::Channel, lim: ChannelLimit, ramp: f64) {
+fn project(ch: &mut crate::sim::Channel, lim: ChannelLimit, ramp: f64) {
     ch.amplitude = ch.amplitude.abs();
     if !ch.centre.is_finite() || !ch.amplitude.is_finite() {
         ch.centre = 0.0;

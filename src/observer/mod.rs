@@ -1,19 +1,26 @@
 //! The interval observer: spec files, exact design certificates, the certified sampled-data
 //! propagation and the paper's versions for comparison, as parameters of one observer.
 
-pub mod design;
+mod design;
 mod kernel;
-pub mod lmi_claims;
-pub mod optimize;
-pub mod sampled;
-pub mod spec;
-pub mod transform;
+mod lmi_claims;
+mod optimize;
+mod sampled;
+mod spec;
+mod transform;
 
-pub use design::{certify, Certification, Claim, ClaimDetail, ClaimName, Design, GSource, LSource};
+pub use design::{
+    certify, place_poles, Certification, Claim, ClaimDetail, ClaimName, Design, GRefusal, GSource,
+    LSource, PlaceError, SampledWidthError,
+};
+pub(crate) use design::{initial_z_box, observability_matrix, rank, width_input};
 pub use kernel::{Apriori, Formulas, Integration, NoiseTerm};
+pub use lmi_claims::{
+    lmi_problem, lmi_record, DerivedGammaNote, LmiDecision, LmiDetail, LmiRecord,
+};
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
 pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};
-pub use spec::{GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
+pub use spec::{to_toml, GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
 pub use transform::{Transform, TransformError};
 
 use crate::interval::Interval;

@@ -4,20 +4,20 @@
 //! This layer is **outside the trust boundary**: it draws and formats numbers that were
 //! computed elsewhere and certifies nothing. Its own guarantees are about the files it writes:
 //!
-//! * [`plot`] writes standalone, well-formed SVG text by itself (no plotting crate), with
+//! * `plot.rs` ([`Figure`], [`Grid`]) writes standalone, well-formed SVG text by itself (no plotting crate), with
 //!   non-finite values breaking a line instead of corrupting the figure, and with
 //!   min/max-preserving decimation of long series, so a decimated curve still shows every
 //!   extreme value at pixel resolution;
-//! * [`png`] rasterizes that SVG with `resvg` (pure Rust), using the system fonts;
-//! * [`html`] builds one offline HTML file (inline CSS and SVG, no external URL) in which
+//! * `png.rs` ([`svg_to_png`]) rasterizes that SVG with `resvg` (pure Rust), using the system fonts;
+//! * `html.rs` ([`HtmlReport`]) builds one offline HTML file (inline CSS and SVG, no external URL) in which
 //!   every piece of caller text is escaped;
-//! * [`csv`] writes RFC 4180 CSV;
+//! * `csv.rs` ([`Csv`]) writes RFC 4180 CSV;
 //! * [`write_atomic`] replaces a file so that a failure never leaves a half-written one.
 
-pub mod csv;
-pub mod html;
-pub mod plot;
-pub mod png;
+mod csv;
+mod html;
+mod plot;
+mod png;
 
 use std::borrow::Cow;
 use std::fs;
@@ -25,10 +25,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-pub use csv::Csv;
-pub use html::{Badge, Cell, HtmlReport, Table};
-pub use plot::{Color, Dash, Figure, Grid, LegendPos, Style};
-pub use png::svg_to_png;
+pub use csv::{quote, Csv, Field};
+pub use html::{format_sig, Badge, Cell, HtmlReport, SvgSource, Table};
+pub use plot::{
+    decimate_min_max, nice_ticks, tick_labels, Color, Dash, Figure, Grid, LegendPos, Style,
+    DECIMATE_ABOVE, MAX_BOXES, PALETTE,
+};
+pub use png::{font_count, svg_to_png, MAX_PNG_SIDE};
 
 /// Why a figure or report could not be produced or written.
 #[derive(Debug, thiserror::Error)]

@@ -4,21 +4,18 @@
 //!
 //! | file | content | trust |
 //! |---|---|---|
-//! | [`model`] | wheel maps (2)–(3), right-hand side (20), ẋ, ẏ, ẍ, ÿ | float (simulated truth) |
-//! | [`flatness`] | (5)–(7), B (9) and saturated B⁻¹ (10), E11 | float (controller) |
-//! | [`uncertainty`] | bounds (22)–(25), η; admissibility of a realization (E8) | exact |
-//! | [`enclosure`] | Δ_x, Δ_y (E7); heading/speed propagation and intersection (E3) | interval |
-//! | [`trig`] | fast rigorous sin/cos enclosures for the hot loop (re-exported from `crate::interval::trig`) | interval |
+//! | file | content | trust |
+//! | `model.rs` | wheel maps (2)–(3), right-hand side (20), ẋ, ẏ, ẍ, ÿ | float (simulated truth) |
+//! | `flatness.rs` | (5)–(7), B (9) and saturated B⁻¹ (10), E11 | float (controller) |
+//! | `uncertainty.rs` | bounds (22)–(25), η; admissibility of a realization (E8) | exact |
+//! | `enclosure.rs` | Δ_x, Δ_y (E7); heading/speed propagation and intersection (E3), on the fast interval sin/cos of [`crate::interval::trig`] | interval |
 //!
 //! The soundness arguments are written out in `proofs/uncertainty.md`.
 
-pub mod enclosure;
-pub mod flatness;
-pub mod model;
-/// Fast interval sin/cos and box headings; trusted code of the interval layer, re-exported
-/// here where the robot's enclosures use it.
-pub use crate::interval::trig;
-pub mod uncertainty;
+mod enclosure;
+mod flatness;
+mod model;
+mod uncertainty;
 
 pub use enclosure::{
     intersect_mod_2pi, intersect_with_velocity, lumped_inari, lumped_nearest, lumped_uncertainty,

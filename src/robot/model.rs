@@ -6,14 +6,12 @@
 //! proposes nothing and certifies nothing. The interval enclosures built on the same equations
 //! live in [`super::enclosure`].
 
-/// Index of the position x in the extended state X = [x, y, v, θ] of (8).
-pub const IX: usize = 0;
-/// Index of the position y in X.
-pub const IY: usize = 1;
-/// Index of the speed v in X (an additional state by the dynamic extension (8)).
-pub const IV: usize = 2;
+// The extended state of (8) is X = [x, y, v, θ] (positions, then the speed v added by the
+// dynamic extension, then the heading in radians).
+/// Index of the speed v in X.
+const IV: usize = 2;
 /// Index of the heading θ (radians) in X.
-pub const ITHETA: usize = 3;
+const ITHETA: usize = 3;
 
 /// Wheel geometry of the robot: wheel radius r and half axle length b (the wheels are 2b
 /// apart), as used by (2)–(3).

@@ -1,15 +1,17 @@
 //! Simulation: linear plants against interval observers (containment), the WMR closed loop,
 //! realizations of the uncertainty.
 
-pub mod closed_loop;
-pub mod linear;
-pub mod realization;
-pub mod rng;
+mod closed_loop;
+mod linear;
+mod realization;
+mod rng;
 
 pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary,
-    Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, TOLERANCE,
+    Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, HEADING_GAIN, TOLERANCE,
 };
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
-pub use realization::{NoiseSequence, Realization, RealizationKind};
+pub use realization::{
+    Channel, GridPlan, NoiseSequence, Realization, RealizationKind, PLANNING_SPEED, RESYNC_PERIODS,
+};
 pub use rng::SplitMix64;

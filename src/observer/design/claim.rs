@@ -10,8 +10,7 @@ use crate::exact::{
     rational_to_decimal, ExactError, HurwitzWitness, MetzlerCertificate, NegativeOffDiagonal,
     NotHurwitz, Poly, RMat, Rational, RouthCertificate, RouthRefutation,
 };
-use crate::observer::lmi_claims::LmiDetail;
-use crate::observer::spec::RBox;
+use crate::observer::{LmiDetail, RBox};
 use crate::verdict::{Verdict, VerdictLabel};
 use std::fmt;
 
