@@ -342,7 +342,7 @@ pub enum TargetSummary {
         /// 1 or 2.
         sim: u32,
     },
-    /// An LTI spec, as exact TOML (`observer::spec::to_toml`, read back to an equal spec).
+    /// An LTI spec, as exact TOML (`observer::to_toml`, read back to an equal spec).
     Lti {
         /// The spec text.
         spec: String,
