@@ -11,6 +11,7 @@ mod convert;
 mod expm;
 mod fast;
 mod matrix;
+mod power;
 pub mod trig;
 
 pub use angle::{atan2_box, hypot_box, to_degrees, Heading};
@@ -23,3 +24,4 @@ pub use expm::{
 pub use fast::{Ends, EndsR, NearestEnds, SparseMat};
 pub use inari::Interval;
 pub use matrix::{inf_vec, sign_split_f64, sup_vec, IMat, SMat, SVec};
+pub use power::{check_neumann_witness, NeumannRefusal, PowerError, PowerSequence};

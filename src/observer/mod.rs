@@ -2,6 +2,7 @@
 //! propagation and the paper's version for comparison (DESIGN.md §2–§4, §6).
 
 pub mod design;
+pub mod hull;
 pub mod lmi_claims;
 pub mod optimize;
 pub mod paper;

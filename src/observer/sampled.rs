@@ -43,6 +43,9 @@ pub enum ObserverError {
     /// No a-priori enclosure over the step could be verified (step too long for the dynamics).
     #[error("no a-priori enclosure of the state over one step could be verified")]
     NoAprioriEnclosure,
+    /// The error-hull observer refused a step ([`super::hull::HullStepError`]).
+    #[error("error-hull observer: {0}")]
+    Hull(super::hull::HullStepError),
 }
 
 /// The observer's state: the box [Z̲_k, Z̄_k] as an interval vector.

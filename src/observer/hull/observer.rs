@@ -1,0 +1,532 @@
+//! The run-time error-hull observer (`proofs/error-hull.md` §2, §6, §7): σ̂ in binary64, the
+//! enclosed rounding residual checked against its budget, the certified half-width looked up
+//! (constant Δ boxes) or propagated by the majorant (time-varying boxes), and a certified box
+//! over each sample period.
+
+use super::design::HullDesign;
+use super::discrete::centred;
+use super::majorant::MajorantState;
+use super::tables::up;
+use crate::interval::{point, IMat, Interval};
+use crate::observer::spec::RBox;
+use crate::observer::{IntervalObserver, ObserverError};
+use std::sync::Arc;
+use thiserror::Error;
+
+/// How the Δ boxes given to [`HullObserver::step`] are accounted for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DeltaMode {
+    /// Every period's box has a radius (about its own centre) at most the design radius; the
+    /// envelope is the certified design table. A wider box is an error.
+    Constant,
+    /// Any finite box per period; the Δ part of the width follows the verified majorant
+    /// recursion (the design must carry one).
+    TimeVarying,
+}
+
+/// Why a step (or the observer) was refused. The state is left unchanged on an error.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[non_exhaustive]
+pub enum HullStepError {
+    /// [`DeltaMode::TimeVarying`] needs a design with a verified majorant.
+    #[error("time-varying Delta boxes need a design with a verified majorant")]
+    NoMajorant,
+    /// The enclosed rounding residual of the σ̂ update left its budget [−r_ρ, r_ρ].
+    #[error("rounding residual [{lo}, {hi}] of component {component} exceeds the budget {budget}")]
+    ResidualBudget {
+        /// Component of σ.
+        component: usize,
+        /// Lower end of the enclosed residual.
+        lo: f64,
+        /// Upper end.
+        hi: f64,
+        /// r_ρ.
+        budget: f64,
+    },
+    /// A Δ box is wider than the design radius ([`DeltaMode::Constant`]).
+    #[error("Delta box {channel} has radius {radius} > design radius {design}")]
+    DeltaRadius {
+        /// Δ channel.
+        channel: usize,
+        /// Its radius about its centre (rounded up).
+        radius: f64,
+        /// The design radius.
+        design: f64,
+    },
+    /// A measurement, input, Δ box or result is not finite.
+    #[error("non-finite {what}")]
+    NonFinite {
+        /// Which quantity.
+        what: &'static str,
+    },
+    /// The σ(0) box given to [`HullObserver::initial_state`] is wider than the design box;
+    /// the state's envelope is the whole space and it cannot be stepped.
+    #[error("the sigma(0) box is wider than the design box; no certified envelope")]
+    InitialBoxTooWide,
+    /// No a-priori enclosure over the period could be verified.
+    #[error("no a-priori enclosure of the state over one period could be verified")]
+    NoAprioriEnclosure,
+    /// C·(envelope) and y − [η] do not intersect: the data contradict the bounds.
+    #[error("measurement {output} = {y} is inconsistent with the envelope and the noise box")]
+    Inconsistent {
+        /// Output index.
+        output: usize,
+        /// The measurement.
+        y: f64,
+    },
+}
+
+/// The state at sample k: σ̂_k, the certified half-width H_k and the box over the last period.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HullState {
+    k: u64,
+    sigma_hat: Vec<f64>,
+    half: Vec<f64>,
+    period: Vec<Interval>,
+    valid: bool,
+    majorant: Option<MajorantState>,
+}
+
+impl HullState {
+    /// The sample index k.
+    pub fn index(&self) -> u64 {
+        self.k
+    }
+
+    /// σ̂_k (binary64).
+    pub fn sigma_hat(&self) -> &[f64] {
+        &self.sigma_hat
+    }
+
+    /// The certified half-width H_k: σ(t_k) ∈ σ̂_k + [−H_k, H_k].
+    pub fn half_width(&self) -> &[f64] {
+        &self.half
+    }
+
+    /// A box containing σ(t) for every t in the last period [t_{k−1}, t_k] (the whole space
+    /// before the first step).
+    pub fn period_enclosure(&self) -> &[Interval] {
+        &self.period
+    }
+
+    /// `false` when the σ(0) box was wider than the design box.
+    pub fn is_valid(&self) -> bool {
+        self.valid
+    }
+}
+
+/// The sampled-data Luenberger observer with the certified error-hull envelope.
+#[derive(Clone, Debug)]
+pub struct HullObserver {
+    design: Arc<HullDesign>,
+    mode: DeltaMode,
+    ws: Work,
+}
+
+#[derive(Clone, Debug)]
+struct Work {
+    innov: Vec<f64>,
+    next: Vec<f64>,
+    centre: Vec<f64>,
+    radius: Vec<f64>,
+    iinnov: Vec<Interval>,
+    iu: Vec<Interval>,
+    rho: Vec<Interval>,
+    sk: Vec<Interval>,
+    bu: Vec<Interval>,
+    s: Vec<Interval>,
+    s_next: Vec<Interval>,
+    f: Vec<Interval>,
+}
+
+impl HullObserver {
+    /// An observer for a certified design. Errors if `mode` needs a majorant the design lacks.
+    pub fn new(design: Arc<HullDesign>, mode: DeltaMode) -> Result<Self, HullStepError> {
+        if mode == DeltaMode::TimeVarying && design.majorant.is_none() {
+            return Err(HullStepError::NoMajorant);
+        }
+        let (n, m, p) = (design.disc.n, design.disc.m, design.disc.p);
+        let zi = |k: usize| vec![point(0.0); k];
+        Ok(HullObserver {
+            mode,
+            ws: Work {
+                innov: vec![0.0; p],
+                next: vec![0.0; n],
+                centre: vec![0.0; m],
+                radius: vec![0.0; m],
+                iinnov: zi(p),
+                iu: zi(m),
+                rho: zi(n),
+                sk: zi(n),
+                bu: zi(n),
+                s: zi(n),
+                s_next: zi(n),
+                f: zi(n),
+            },
+            design,
+        })
+    }
+
+    /// The design.
+    pub fn design(&self) -> &HullDesign {
+        &self.design
+    }
+
+    /// The state at t = 0: σ̂₀ the centre of `sigma0`, H₀ = r₀ of the design. If `sigma0` is
+    /// wider than the design box (radius about its centre), the state is marked invalid: its
+    /// envelope is the whole space (still an enclosure) and stepping it is an error.
+    pub fn initial_state(&self, sigma0: &RBox) -> HullState {
+        let d = &self.design;
+        let n = d.disc.n;
+        let cb = centred(sigma0);
+        let valid = sigma0.len() == n
+            && cb
+                .radius
+                .iter()
+                .zip(&d.radii.initial)
+                .all(|(r, r0)| r <= r0);
+        let mut st = HullState {
+            k: 0,
+            sigma_hat: if sigma0.len() == n {
+                cb.centre
+            } else {
+                vec![0.0; n]
+            },
+            half: vec![0.0; n],
+            period: vec![Interval::ENTIRE; n],
+            valid,
+            majorant: match self.mode {
+                DeltaMode::TimeVarying => d.majorant.as_ref().map(|mj| mj.new_state()),
+                _ => None,
+            },
+        };
+        self.update_half(&mut st);
+        st
+    }
+
+    /// H_k for the state's k and mode (table or majorant), rounded up.
+    fn update_half(&self, st: &mut HullState) {
+        let d = &self.design;
+        match (&self.mode, &st.majorant, &d.majorant) {
+            (DeltaMode::TimeVarying, Some(ms), Some(mj)) => {
+                let n = d.disc.n;
+                let fixed = match usize::try_from(st.k) {
+                    Ok(k) if k < d.tables.lags => &d.tables.fixed[k * n..(k + 1) * n],
+                    _ => &d.fixed_after[..],
+                };
+                st.half.copy_from_slice(fixed);
+                mj.add_radius(ms, &mut st.half);
+            }
+            _ => st.half.copy_from_slice(d.half_width(st.k)),
+        }
+    }
+
+    /// The envelope σ̂_k + [−H_k, H_k] (outward), written into `out` (n). Contains σ(t_k)
+    /// for every admissible σ(0), Δ signal and η sequence (`proofs/error-hull.md` Theorem 1).
+    pub fn sigma_envelope(&self, state: &HullState, out: &mut [Interval]) {
+        for ((o, s), h) in out.iter_mut().zip(&state.sigma_hat).zip(&state.half) {
+            *o = if state.valid {
+                point(*s) + Interval::try_from((-h, *h)).unwrap_or(Interval::ENTIRE)
+            } else {
+                Interval::ENTIRE
+            };
+        }
+    }
+
+    /// Checks that C·(envelope) meets y − [η̲, η̄] in every output (DESIGN.md §9, consistency):
+    /// if not, the data contradict the bounds. Does not change the state.
+    pub fn check_measurement(&self, state: &HullState, y: &[f64]) -> Result<(), HullStepError> {
+        let d = &self.design;
+        let n = d.disc.n;
+        for (o, yo) in y.iter().enumerate().take(d.disc.p) {
+            let mut cx = point(0.0);
+            for i in 0..n {
+                let e = point(state.sigma_hat[i])
+                    + Interval::try_from((-state.half[i], state.half[i]))
+                        .unwrap_or(Interval::ENTIRE);
+                cx += d.disc.c[(o, i)] * e;
+            }
+            let lo = crate::interval::from_rational(&d.spec.noise.lower[o]);
+            let hi = crate::interval::from_rational(&d.spec.noise.upper[o]);
+            let meas = point(*yo) - lo.convex_hull(hi);
+            if state.valid && cx.intersection(meas).is_empty() {
+                return Err(HullStepError::Inconsistent { output: o, y: *yo });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl HullObserver {
+    /// One period [t_k, t_k + h]: measurement `y` (p) at t_k, held input `v` (m), the Δ box
+    /// `delta` (m) valid on the period. No allocation.
+    ///
+    /// σ̂ is driven by the centre δc_k of `delta` and the centre η_c of the noise box; the
+    /// rounding residual ρ_k of the binary64 update is enclosed and must lie in [−r_ρ, r_ρ];
+    /// the box over the period is stored in the state. If σ(t_k) ∈ σ̂_k ± H_k, Δ(t) ∈ `delta`
+    /// on the period and η_k is in the noise box, then σ(t_{k+1}) ∈ σ̂_{k+1} ± H_{k+1} and
+    /// σ(t) lies in the period box on [t_k, t_{k+1}]. On an error the state is unchanged.
+    pub fn step(
+        &mut self,
+        state: &mut HullState,
+        y: &[f64],
+        v: &[f64],
+        delta: &[Interval],
+    ) -> Result<(), HullStepError> {
+        let d = Arc::clone(&self.design);
+        let (n, m, p) = (d.disc.n, d.disc.m, d.disc.p);
+        assert!(
+            y.len() == p && v.len() == m && delta.len() == m && state.sigma_hat.len() == n,
+            "HullObserver::step: shape"
+        );
+        if !state.valid {
+            return Err(HullStepError::InitialBoxTooWide);
+        }
+        if !(y.iter().chain(v).all(|x| x.is_finite())) {
+            return Err(HullStepError::NonFinite {
+                what: "measurement or input",
+            });
+        }
+        self.delta_centres(delta)?;
+        self.float_update(state, y, v);
+        self.check_residual(state, y, v)?;
+        self.period_box(state, v, delta)?;
+        // Commit.
+        state.sigma_hat.copy_from_slice(&self.ws.next);
+        std::mem::swap(&mut state.period, &mut self.ws.s);
+        if let (Some(ms), Some(mj)) = (state.majorant.as_mut(), d.majorant.as_ref()) {
+            mj.push(ms, &self.ws.radius);
+        }
+        state.k += 1;
+        self.update_half(state);
+        if !state.half.iter().all(|x| x.is_finite()) {
+            return Err(HullStepError::NonFinite { what: "half-width" });
+        }
+        Ok(())
+    }
+
+    /// δc_k (binary64 midpoints) and radii about them (rounded up); checks the design radius
+    /// in [`DeltaMode::Constant`].
+    fn delta_centres(&mut self, delta: &[Interval]) -> Result<(), HullStepError> {
+        for (c, dl) in delta.iter().enumerate() {
+            if !dl.is_common_interval() {
+                return Err(HullStepError::NonFinite { what: "Delta box" });
+            }
+            let mid = dl.mid();
+            let below = (point(mid) - point(dl.inf())).sup();
+            let above = (point(dl.sup()) - point(mid)).sup();
+            let r = below.max(above);
+            let design = self.design.radii.delta[c];
+            if self.mode == DeltaMode::Constant && r > design {
+                return Err(HullStepError::DeltaRadius {
+                    channel: c,
+                    radius: r,
+                    design,
+                });
+            }
+            self.ws.centre[c] = mid;
+            self.ws.radius[c] = r;
+        }
+        Ok(())
+    }
+
+    /// σ̂_{k+1} = Φ̃σ̂ + Γ̃_B(v + δc) + L̃_d(y − η̃_c − C̃σ̂) in plain binary64 (into `ws.next`).
+    fn float_update(&mut self, st: &HullState, y: &[f64], v: &[f64]) {
+        let d = &self.design.disc;
+        let (n, m, p) = (d.n, d.m, d.p);
+        let eta = &self.design.noise.centre;
+        for o in 0..p {
+            let cx: f64 = (0..n).map(|i| d.c_f[o * n + i] * st.sigma_hat[i]).sum();
+            self.ws.innov[o] = y[o] - eta[o] - cx;
+        }
+        for i in 0..n {
+            let mut acc = 0.0;
+            for l in 0..n {
+                acc += d.phi_f[i * n + l] * st.sigma_hat[l];
+            }
+            for c in 0..m {
+                acc += d.gamma_b_f[i * m + c] * (v[c] + self.ws.centre[c]);
+            }
+            for o in 0..p {
+                acc += d.l_d_f[i * p + o] * self.ws.innov[o];
+            }
+            self.ws.next[i] = acc;
+        }
+    }
+
+    /// Encloses ρ_k = Φσ̂ + Γ_B(v + δc) + L_d(y − η̃_c − Cσ̂) − σ̂_{k+1} (exact matrices, the
+    /// binary64 values as given) and checks it against the budget.
+    fn check_residual(
+        &mut self,
+        st: &HullState,
+        y: &[f64],
+        v: &[f64],
+    ) -> Result<(), HullStepError> {
+        let dd = Arc::clone(&self.design);
+        let d = &dd.disc;
+        let (n, m, p) = (d.n, d.m, d.p);
+        let ws = &mut self.ws;
+        if !ws.next.iter().all(|x| x.is_finite()) {
+            return Err(HullStepError::NonFinite { what: "sigma_hat" });
+        }
+        for o in 0..p {
+            let mut acc = point(y[o]) - point(dd.noise.centre[o]);
+            for i in 0..n {
+                acc -= d.c[(o, i)] * point(st.sigma_hat[i]);
+            }
+            ws.iinnov[o] = acc;
+        }
+        for c in 0..m {
+            ws.iu[c] = point(v[c]) + point(ws.centre[c]);
+        }
+        for i in 0..n {
+            let mut acc = -point(ws.next[i]);
+            for l in 0..n {
+                acc += d.phi[(i, l)] * point(st.sigma_hat[l]);
+            }
+            for c in 0..m {
+                acc += d.gamma_b[(i, c)] * ws.iu[c];
+            }
+            for o in 0..p {
+                acc += d.l_d[(i, o)] * ws.iinnov[o];
+            }
+            ws.rho[i] = acc;
+        }
+        for (i, r) in ws.rho.iter().enumerate() {
+            let budget = dd.radii.residual[i];
+            if !(r.inf() >= -budget && r.sup() <= budget) {
+                return Err(HullStepError::ResidualBudget {
+                    component: i,
+                    lo: r.inf(),
+                    hi: r.sup(),
+                    budget,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The box over [t_k, t_k + h] into `ws.s`: Picard with inflation from S_k = σ̂_k ± H_k and
+    /// U = v + [Δ] (`proofs/error-hull.md` §7).
+    fn period_box(
+        &mut self,
+        st: &HullState,
+        v: &[f64],
+        delta: &[Interval],
+    ) -> Result<(), HullStepError> {
+        let d = Arc::clone(&self.design);
+        let ws = &mut self.ws;
+        for ((s, c), h) in ws.sk.iter_mut().zip(&st.sigma_hat).zip(&st.half) {
+            *s = point(*c) + Interval::try_from((-h, *h)).unwrap_or(Interval::ENTIRE);
+        }
+        for (u, (vc, dc)) in ws.iu.iter_mut().zip(v.iter().zip(delta)) {
+            *u = point(*vc) + *dc;
+        }
+        d.disc.b.mul_vec_into(&ws.iu, &mut ws.bu);
+        let h0 = point(0.0).convex_hull(d.disc.h);
+        if picard(
+            &d.disc.a,
+            &ws.sk,
+            &ws.bu,
+            h0,
+            &mut ws.s,
+            &mut ws.s_next,
+            &mut ws.f,
+        ) {
+            Ok(())
+        } else {
+            Err(HullStepError::NoAprioriEnclosure)
+        }
+    }
+}
+
+/// A-priori enclosure over one period by Picard iteration with inflation: finds S with
+/// X = S_k + [0, h]·(A S + BU) ⊆ S and leaves X in `s` (`proofs/observer.md`, Lemma 4: then
+/// σ(t) ∈ X on the period). `false` if no such S was found in 12 inflations.
+fn picard(
+    a: &IMat,
+    sk: &[Interval],
+    bu: &[Interval],
+    h0: Interval,
+    s: &mut [Interval],
+    s_next: &mut [Interval],
+    f: &mut [Interval],
+) -> bool {
+    let eval = |x: &[Interval], f: &mut [Interval], out: &mut [Interval]| {
+        a.mul_vec_into(x, f);
+        for ((o, fi), (ski, bui)) in out.iter_mut().zip(f.iter()).zip(sk.iter().zip(bu)) {
+            *o = *ski + h0 * (*fi + *bui);
+        }
+    };
+    eval(sk, f, s);
+    for _ in 0..12 {
+        for x in s.iter_mut() {
+            let eps = 0.05 * x.wid() + 1e-300 + 1e-15 * x.mag();
+            *x = Interval::try_from((x.inf() - eps, x.sup() + eps)).unwrap_or(Interval::ENTIRE);
+        }
+        eval(s, f, s_next);
+        let done = s_next.iter().zip(s.iter()).all(|(nx, o)| nx.subset(*o));
+        s.copy_from_slice(s_next);
+        if done {
+            return s.iter().all(|x| x.is_common_interval());
+        }
+    }
+    false
+}
+
+impl HullObserver {
+    /// Convenience: runs over whole sequences from the σ(0) box and returns the envelope at
+    /// t₀, …, t_K (K = `ys.len()`). Allocates the output; the embedded form is
+    /// [`HullObserver::step`].
+    pub fn run(
+        &mut self,
+        sigma0: &RBox,
+        ys: &[Vec<f64>],
+        vs: &[Vec<f64>],
+        deltas: &[Vec<Interval>],
+    ) -> Result<Vec<Vec<Interval>>, HullStepError> {
+        let n = self.design.disc.n;
+        let mut st = self.initial_state(sigma0);
+        let mut env = vec![point(0.0); n];
+        self.sigma_envelope(&st, &mut env);
+        let mut out = vec![env.clone()];
+        for ((y, v), dl) in ys.iter().zip(vs).zip(deltas) {
+            self.step(&mut st, y, v, dl)?;
+            self.sigma_envelope(&st, &mut env);
+            out.push(env.clone());
+        }
+        Ok(out)
+    }
+}
+
+impl IntervalObserver for HullObserver {
+    type State = HullState;
+
+    fn init(&self, sigma0: &RBox) -> HullState {
+        self.initial_state(sigma0)
+    }
+
+    fn step(
+        &mut self,
+        state: &mut HullState,
+        y: &[f64],
+        v: &[f64],
+        delta: &[Interval],
+    ) -> Result<(), ObserverError> {
+        HullObserver::step(self, state, y, v, delta).map_err(ObserverError::Hull)
+    }
+
+    fn sigma_bounds(&self, state: &HullState, lo: &mut [f64], hi: &mut [f64]) {
+        for i in 0..state.sigma_hat.len() {
+            if state.valid {
+                let h = state.half[i];
+                lo[i] = (state.sigma_hat[i] - h).next_down();
+                hi[i] = up(state.sigma_hat[i], h);
+            } else {
+                lo[i] = f64::NEG_INFINITY;
+                hi[i] = f64::INFINITY;
+            }
+        }
+    }
+}

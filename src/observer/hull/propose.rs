@@ -1,0 +1,286 @@
+//! Float proposals (untrusted): the table length K and the transient bound κ, the tail
+//! witnesses, and the coefficients of the time-varying majorant (a clarabel LP). Nothing here
+//! is part of a claim; `tables`, `majorant` and the checker verify every value proposed here.
+
+use super::discrete::Discrete;
+use super::tables::up;
+use super::{HullError, MajorantSettings};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// A proposed table length and transient bound.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PowerProposal {
+    /// K (a multiple of 64).
+    pub lags: usize,
+    /// κ ≥ 1.
+    pub kappa: f64,
+}
+
+/// Iterates P ← M̃P in binary64 (M̃ the midpoint of [M'] = S⁻¹[M]S, the balanced matrix the
+/// tables use) until ‖P‖∞ ≤ tol/2 at a multiple of
+/// 64; κ is the largest ‖P‖∞ seen, with a 1/16 margin.
+pub(crate) fn propose_powers(
+    d: &Discrete,
+    tol: f64,
+    max_lags: usize,
+) -> Result<PowerProposal, HullError> {
+    let n = d.n;
+    let mm: Vec<f64> = d.m_s.as_slice().iter().map(|x| x.mid()).collect();
+    let mut p = vec![0.0; n * n];
+    for i in 0..n {
+        p[i * n + i] = 1.0;
+    }
+    let mut next = p.clone();
+    let (mut max_norm, mut norm) = (1.0f64, 1.0f64);
+    for lag in 1..=max_lags {
+        for i in 0..n {
+            for c in 0..n {
+                next[i * n + c] = (0..n).map(|l| mm[i * n + l] * p[l * n + c]).sum();
+            }
+        }
+        std::mem::swap(&mut p, &mut next);
+        norm = (0..n)
+            .map(|i| p[i * n..(i + 1) * n].iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        if !norm.is_finite() {
+            break;
+        }
+        max_norm = max_norm.max(norm);
+        if lag % 64 == 0 && norm <= tol / 2.0 {
+            return Ok(PowerProposal {
+                lags: lag,
+                kappa: max_norm * 1.0625 + 0.0625,
+            });
+        }
+    }
+    Err(HullError::NotConverged {
+        lags: max_lags,
+        norm,
+        tolerance: tol,
+    })
+}
+
+/// A tail witness candidate: the fixed point of y = T(v + y) by iteration (rounded up), then
+/// inflated by 2⁻¹⁰ relative plus the smallest normal float.
+pub(crate) fn propose_tail(t: &[f64], v: &[f64]) -> Vec<f64> {
+    let n = v.len();
+    let mut y = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    for _ in 0..500 {
+        for i in 0..n {
+            next[i] = (0..n).fold(0.0, |acc, l| {
+                up(acc, (t[i * n + l] * up(v[l], y[l])).next_up())
+            });
+        }
+        let done = next == y;
+        std::mem::swap(&mut y, &mut next);
+        if done || y.iter().any(|x| !x.is_finite()) {
+            break;
+        }
+    }
+    y.iter()
+        .map(|x| x * (1.0 + 2f64.powi(-10)) + f64::MIN_POSITIVE)
+        .collect()
+}
+
+/// The decay factors μ of the majorant basis: the distinct eigenvalue moduli of M̃ and
+/// `extra_rates` rates spaced geometrically from the slowest rate to four times the fastest
+/// (rate = −ln μ per step).
+pub(crate) fn propose_rates(d: &Discrete, s: &MajorantSettings) -> Result<Vec<f64>, HullError> {
+    let n = d.n;
+    let mm: Vec<f64> = d.m_mat.as_slice().iter().map(|x| x.mid()).collect();
+    let eig = nalgebra::DMatrix::from_row_slice(n, n, &mm).complex_eigenvalues();
+    let mut rates: Vec<f64> = eig.iter().map(|z| -z.norm().ln()).collect();
+    if rates.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+        return Err(HullError::Majorant(format!(
+            "an eigenvalue of M has modulus >= 1 (rates {rates:?})"
+        )));
+    }
+    rates.sort_by(f64::total_cmp);
+    let (slow, fast) = (rates[0], rates[rates.len() - 1] * 4.0);
+    let k = s.extra_rates;
+    for q in 0..k {
+        let t = (q + 1) as f64 / (k + 1) as f64;
+        rates.push(slow * (fast / slow).powf(t));
+    }
+    rates.push(fast);
+    rates.sort_by(f64::total_cmp);
+    rates.dedup_by(|a, b| (*a - *b).abs() <= 1e-6 * b.abs());
+    Ok(rates.iter().map(|r| (-r).exp()).collect())
+}
+
+/// Relative margin the LP asks for above each gain (covers the solver's tolerance).
+const LP_MARGIN: f64 = 1e-6;
+/// Absolute margin above each normalised gain (max gain = 1): lets gains far below the
+/// solver's tolerance (the first lags of an integrator chain) be covered without scaling
+/// their rows by huge factors. It adds about `LP_ABS · K` to a sum of order 1/(1 − μ).
+const LP_ABS: f64 = 1e-9;
+/// Rows are divided by max(ĝ_j, this), so the solver's tolerance is relative for the gains
+/// that matter and absolute (times this) for the others.
+const ROW_FLOOR: f64 = 1e-4;
+
+/// Proposes α (n×m×L, index (i·m + c)·L + l) with Σ_l α_l μ_l^j ≥ G_{j,ic} for j < K, each
+/// (i, c) by a cutting-plane LP: minimise Σ_{j<K} f_j over the active lags, add the worst
+/// violated lags, repeat.
+pub(crate) fn propose_alpha(
+    gains: &[f64],
+    n: usize,
+    m: usize,
+    mu: &[f64],
+    s: &MajorantSettings,
+) -> Result<Vec<f64>, HullError> {
+    let lags = gains.len() / (n * m).max(1);
+    let nl = mu.len();
+    let mut alpha = vec![0.0; n * m * nl];
+    let mut g = vec![0.0; lags];
+    for i in 0..n {
+        for c in 0..m {
+            for (j, gj) in g.iter_mut().enumerate() {
+                *gj = gains[(j * n + i) * m + c];
+            }
+            let a = fit_one(&g, mu, s.max_rounds)?;
+            alpha[(i * m + c) * nl..(i * m + c + 1) * nl].copy_from_slice(&a);
+        }
+    }
+    Ok(alpha)
+}
+
+/// Basis values μ_l^j for all j < K, lag-major (K×L), in binary64.
+fn basis(mu: &[f64], lags: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(lags * mu.len());
+    let mut pw = vec![1.0; mu.len()];
+    for _ in 0..lags {
+        out.extend_from_slice(&pw);
+        for (p, u) in pw.iter_mut().zip(mu) {
+            *p *= u;
+        }
+    }
+    out
+}
+
+/// One (i, c) fit (see [`propose_alpha`]); the gains are normalised by their maximum.
+fn fit_one(g: &[f64], mu: &[f64], rounds: usize) -> Result<Vec<f64>, HullError> {
+    let lags = g.len();
+    let nl = mu.len();
+    let gmax = g.iter().copied().fold(0.0, f64::max);
+    if gmax == 0.0 || lags == 0 {
+        return Ok(vec![0.0; nl]);
+    }
+    let gh: Vec<f64> = g.iter().map(|x| x / gmax).collect();
+    let x = basis(mu, lags);
+    let weights: Vec<f64> = (0..nl)
+        .map(|l| (0..lags).map(|j| x[j * nl + l]).sum())
+        .collect();
+    let stride = (lags / 256).max(1);
+    let mut active: Vec<usize> = (0..lags)
+        .filter(|j| *j < 32 || j % stride == 0 || *j == lags - 1)
+        .collect();
+    let mut last = (0usize, 0.0f64);
+    let t0 = std::time::Instant::now();
+    for round in 0..rounds {
+        let tl = std::time::Instant::now();
+        let a = solve_lp(&x, &gh, &weights, &active, nl)?;
+        if std::env::var_os("GTRACK_HULL_DEBUG").is_some() {
+            eprintln!("  lp {:?}", tl.elapsed());
+        }
+        let f = |j: usize| (0..nl).map(|l| a[l] * x[j * nl + l]).sum::<f64>();
+        // Relative excess of the gain over the majorant (> 0: violated).
+        let excess = |j: usize| {
+            let e = gh[j] * (1.0 + LP_MARGIN / 2.0) + LP_ABS / 2.0 - f(j);
+            e / gh[j].max(ROW_FLOOR)
+        };
+        let viol: Vec<usize> = worst_per_run(lags, excess);
+        if viol.is_empty() {
+            if std::env::var_os("GTRACK_HULL_DEBUG").is_some() {
+                eprintln!(
+                    "fit: {round} rounds, {} active of {lags}, {:?}",
+                    active.len(),
+                    t0.elapsed()
+                );
+            }
+            return Ok(a.iter().map(|v| v * gmax).collect());
+        }
+        last = (
+            viol.len(),
+            viol.iter().map(|j| excess(*j)).fold(0.0, f64::max),
+        );
+        active.extend(viol);
+        active.sort_unstable();
+        active.dedup();
+    }
+    Err(HullError::Majorant(format!(
+        "the cutting-plane LP did not cover every lag in {rounds} rounds ({} violated runs left, \
+         worst relative excess {:.3e}, {} active lags of {lags})",
+        last.0,
+        last.1,
+        active.len()
+    )))
+}
+
+/// The lag of largest positive excess in each maximal run of lags with excess > 0.
+fn worst_per_run(lags: usize, excess: impl Fn(usize) -> f64) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut best: Option<(usize, f64)> = None;
+    for j in 0..lags {
+        let e = excess(j);
+        if e > 0.0 {
+            if best.is_none_or(|(_, b)| e > b) {
+                best = Some((j, e));
+            }
+        } else if let Some((bj, _)) = best.take() {
+            out.push(bj);
+        }
+    }
+    out.extend(best.map(|(bj, _)| bj));
+    out
+}
+
+/// min wᵀα s.t. Σ_l α_l μ_l^j ≥ ĝ_j(1 + margin) + abs. margin for the active lags (each row
+/// divided by max(ĝ_j, [`ROW_FLOOR`])), |α_l| ≤ 10³ (clarabel; the gains are normalised to
+/// max 1).
+fn solve_lp(
+    x: &[f64],
+    gh: &[f64],
+    weights: &[f64],
+    active: &[usize],
+    nl: usize,
+) -> Result<Vec<f64>, HullError> {
+    const BOX: f64 = 1e3;
+    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(active.len() + 2 * nl);
+    let mut b = Vec::with_capacity(active.len() + 2 * nl);
+    for &j in active {
+        let scale = 1.0 / gh[j].max(ROW_FLOOR);
+        rows.push((0..nl).map(|l| -x[j * nl + l] * scale).collect());
+        b.push(-(gh[j] * (1.0 + LP_MARGIN) + LP_ABS) * scale);
+    }
+    for l in 0..nl {
+        for sign in [1.0, -1.0] {
+            let mut r = vec![0.0; nl];
+            r[l] = sign;
+            rows.push(r);
+            b.push(BOX);
+        }
+    }
+    let a_csc = CscMatrix::from(&rows);
+    let p_csc = CscMatrix::<f64>::zeros((nl, nl));
+    let cones = [SupportedConeT::NonnegativeConeT(rows.len())];
+    let settings = DefaultSettings {
+        verbose: false,
+        max_iter: 400,
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&p_csc, weights, &a_csc, &b, &cones, settings)
+        .map_err(|e| HullError::Majorant(format!("LP set-up: {e}")))?;
+    solver.solve();
+    match solver.solution.status {
+        // A reduced-accuracy answer is still a proposal: the cut loop and the verification decide.
+        SolverStatus::Solved | SolverStatus::AlmostSolved | SolverStatus::InsufficientProgress => {}
+        other => return Err(HullError::Majorant(format!("LP status {other:?}"))),
+    }
+    let a = solver.solution.x.clone();
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(HullError::Majorant("LP returned a non-finite α".into()));
+    }
+    Ok(a)
+}
