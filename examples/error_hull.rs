@@ -62,6 +62,20 @@ fn chain(name: &str, poles: &[i64]) -> (String, HullSpec) {
     (name.to_owned(), spec)
 }
 
+/// The fastest of `reps` runs of `f` (the machine may be shared; the minimum is the closest
+/// to the unloaded time), in milliseconds, with the last result.
+fn best_of<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..reps {
+        let t = Instant::now();
+        let r = f();
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        out = Some(r);
+    }
+    (best, out.expect("reps >= 1"))
+}
+
 fn main() {
     let mut cases = vec![
         chain("paper-x  L=[25,150]", &[10, 15]),
@@ -72,9 +86,8 @@ fn main() {
     cases.push(("complex  L=[2,5]".to_owned(), cx));
     cases.push(chain("chain-8  poles 2..9", &[2, 3, 4, 5, 6, 7, 8, 9]));
     for (name, spec) in &cases {
-        let t0 = Instant::now();
-        let design = certify_hull(spec, &HullSettings::default());
-        let t_cert = t0.elapsed();
+        let reps = if spec.n() > 4 { 3 } else { 10 };
+        let (t_cert, design) = best_of(reps, || certify_hull(spec, &HullSettings::default()));
         let design = match design {
             Ok(d) => d,
             Err(e) => {
@@ -92,19 +105,13 @@ fn main() {
                 }
             }
         };
-        let t1 = Instant::now();
-        let no_maj = certify_hull(
-            spec,
-            &HullSettings {
-                majorant: None,
-                ..HullSettings::default()
-            },
-        );
-        let t_tables = t1.elapsed();
+        let plain = HullSettings {
+            majorant: None,
+            ..HullSettings::default()
+        };
+        let (t_tables, no_maj) = best_of(reps, || certify_hull(spec, &plain));
         let cert = design.certificate();
-        let t2 = Instant::now();
-        let verdict = check_hull_certificate(spec, &cert);
-        let t_check = t2.elapsed();
+        let (t_check, verdict) = best_of(reps, || check_hull_certificate(spec, &cert));
         let floor = continuous_floor_reference(spec).expect("floor");
         let w = design.widths();
         println!(
@@ -138,10 +145,10 @@ fn main() {
         }
         println!(
             "   certify (tables+majorant) {:.2} ms, tables only {:.2} ms ({}), check {:.2} ms ({})",
-            t_cert.as_secs_f64() * 1e3,
-            t_tables.as_secs_f64() * 1e3,
+            t_cert,
+            t_tables,
             if no_maj.is_ok() { "ok" } else { "failed" },
-            t_check.as_secs_f64() * 1e3,
+            t_check,
             verdict.label()
         );
         let design = Arc::new(design);
@@ -151,15 +158,17 @@ fn main() {
             };
             let mut st = obs.initial_state(&spec.initial);
             let d = [Interval::try_from((-0.5, 0.5)).expect("box")];
-            let steps = 200_000;
-            let t = Instant::now();
-            for k in 0..steps {
-                let y = [1e-3 * (k % 97) as f64];
-                obs.step(&mut st, &y, &[0.0], &d).expect("step");
-            }
+            let steps = 20_000;
+            let (ms, ()) = best_of(10, || {
+                for k in 0..steps {
+                    let y = [1e-3 * (k % 97) as f64];
+                    obs.step(&mut st, &y, &[0.0], &d).expect("step");
+                }
+            });
             println!(
-                "   step ({mode:?}): {:.0} ns, half-width at k = {steps}: {:?}",
-                t.elapsed().as_secs_f64() * 1e9 / steps as f64,
+                "   step ({mode:?}): {:.0} ns, half-width at k = {}: {:?}",
+                ms * 1e6 / steps as f64,
+                st.index(),
                 st.half_width()
             );
         }

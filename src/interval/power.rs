@@ -7,16 +7,25 @@
 //! [`PowerSequence`] instead carries a binary64 matrix `P_j` and one scalar radius:
 //!
 //! ```text
-//! P₀ = I,   Q_j = [M]·P_{j−1}  (interval times *point*: no wrapping),   P_j = mid(Q_j),
-//! δ_j ≥ ‖rad-bound of Q_j about P_j‖∞,   D_j = δ₁ + … + δ_j,   ε_j = κ·D_j.
+//! P₀ = I,   P_j = fl(M̃·P_{j−1})  (binary64, M̃ the midpoint of [M]: no wrapping),
+//! δ_j ≥ max_i Σ_c |(M·P_{j−1} − P_j)_{ic}| for every M ∈ [M],   D_j = δ₁ + … + δ_j,
+//! ε_j = κ·D_j.
 //! ```
+//!
+//! The one-step defect is bounded a priori (**Lemma (dot product)**, Higham 2002, Thm 3.1 and
+//! §2.1 with gradual underflow): for [M] = M̃ ± R entrywise and a binary64 dot product of n
+//! terms summed in any order,
+//! |Σ_l M_il P_lc − fl(Σ_l M̃_il P_lc)| ≤ Σ_l R_il|P_lc| + γ_n Σ_l |M̃_il||P_lc| + n·2⁻¹⁰²²,
+//! γ_n = nu/(1 − nu), u = 2⁻⁵³ (the absolute term covers the underflow of the n products,
+//! each at most 2⁻¹⁰⁷⁵, generously; it is a normal number so that no operand is subnormal).
+//! Both sums are evaluated with upward rounding.
 //!
 //! **Lemma (mid-rad power).** Let κ ≥ 1 and suppose ‖P_j‖∞ + κD_j ≤ κ for j = 1, …, J
 //! (checked by [`PowerSequence::advance`] with upward rounding). Then for every M ∈ \[M\] and
 //! every j ≤ J: ‖M^j‖∞ ≤ κ and |M^j − P_j| ≤ ε_j entrywise.
 //!
-//! *Proof.* Fix M ∈ \[M\] and put E_j = M^j − P_j, F_j = M·P_{j−1} − P_j; |F_j| is below the
-//! radius bound of Q_j (M·P_{j−1} ∈ Q_j), so ‖F_j‖∞ ≤ δ_j. From M^j = M(P_{j−1} + E_{j−1}),
+//! *Proof.* Fix M ∈ \[M\] and put E_j = M^j − P_j, F_j = M·P_{j−1} − P_j; by the dot-product
+//! lemma ‖F_j‖∞ ≤ δ_j. From M^j = M(P_{j−1} + E_{j−1}),
 //! E_j = F_j + M·E_{j−1}, hence E_j = Σ_{i=1}^{j} M^{j−i} F_i. Induction on j: if ‖M^s‖ ≤ κ for
 //! all s < j (true for j = 1: ‖I‖ = 1 ≤ κ), then ‖E_j‖ ≤ κ Σ_i δ_i = κD_j = ε_j and
 //! ‖M^j‖ ≤ ‖P_j‖ + ε_j ≤ κ. Every entry is bounded by the ∞-norm. ∎
@@ -94,7 +103,11 @@ pub enum PowerError {
 #[derive(Clone, Debug)]
 pub struct PowerSequence {
     n: usize,
-    m: IMat,
+    /// M̃ = mid [M] and R ≥ |[M] − M̃| (row-major).
+    mid_m: Vec<f64>,
+    rad_m: Vec<f64>,
+    /// γ_n rounded up.
+    gamma: f64,
     kappa: f64,
     lag: usize,
     /// P_j, row-major.
@@ -127,9 +140,28 @@ impl PowerSequence {
         for i in 0..n {
             p[i * n + i] = 1.0;
         }
+        let mid_m: Vec<f64> = m.as_slice().iter().map(|x| x.mid()).collect();
+        let rad_m: Vec<f64> = m
+            .as_slice()
+            .iter()
+            .zip(&mid_m)
+            .map(|(x, c)| {
+                let below = (point(*c) - point(x.inf())).sup();
+                let above = (point(x.sup()) - point(*c)).sup();
+                below.max(above)
+            })
+            .collect();
+        // γ_n = nu/(1 − nu) with u = 2⁻⁵³, rounded up (n·u is exact; 1 − n·u is rounded down).
+        let nu = n as f64 * f64::EPSILON / 2.0;
+        let gamma = (nu / (1.0 - nu).next_down()).next_up();
+        if !(gamma.is_finite() && gamma > 0.0 && gamma < 1.0) {
+            return Err(PowerError::NonFinite { lag: 0 });
+        }
         Ok(PowerSequence {
             n,
-            m: m.clone(),
+            mid_m,
+            rad_m,
+            gamma,
             kappa,
             lag: 0,
             next: p.clone(),
@@ -168,26 +200,35 @@ impl PowerSequence {
     /// On an error the sequence must not be used further.
     pub fn advance(&mut self) -> Result<(), PowerError> {
         let n = self.n;
+        let floor = n as f64 * f64::MIN_POSITIVE;
         let mut delta: f64 = 0.0;
         let mut norm: f64 = 0.0;
+        // f64::max drops NaN, so finiteness is tracked explicitly.
+        let mut finite = true;
         for i in 0..n {
-            let mrow = self.m.row(i);
+            let mrow = &self.mid_m[i * n..(i + 1) * n];
+            let rrow = &self.rad_m[i * n..(i + 1) * n];
             let (mut rad_row, mut abs_row) = (0.0, 0.0);
             for c in 0..n {
-                let mut q = point(0.0);
-                for (l, ml) in mrow.iter().enumerate() {
-                    q += *ml * point(self.p[l * n + c]);
+                let (mut acc, mut absacc, mut radacc) = (0.0, 0.0, 0.0);
+                for l in 0..n {
+                    let pl = self.p[l * n + c];
+                    acc += mrow[l] * pl;
+                    absacc = add_up(absacc, mul_up(mrow[l].abs(), pl.abs()));
+                    radacc = add_up(radacc, mul_up(rrow[l], pl.abs()));
                 }
-                let mid = q.mid();
-                // |M·P − mid| ≤ max(mid − inf, sup − mid), each bounded above by inari.
-                let below = (point(mid) - point(q.inf())).sup();
-                let above = (point(q.sup()) - point(mid)).sup();
-                rad_row = add_up(rad_row, below.max(above));
-                abs_row = add_up(abs_row, mid.abs());
-                self.next[i * n + c] = mid;
+                // The dot-product lemma: |M·P − P_next|_ic ≤ radacc + γ_n·absacc + n·2⁻¹⁰²².
+                let err = add_up(add_up(radacc, mul_up(self.gamma, absacc)), floor);
+                finite &= acc.is_finite() && err.is_finite();
+                rad_row = add_up(rad_row, err);
+                abs_row = add_up(abs_row, acc.abs());
+                self.next[i * n + c] = acc;
             }
             delta = delta.max(rad_row);
             norm = norm.max(abs_row);
+        }
+        if !finite {
+            return Err(PowerError::NonFinite { lag: self.lag + 1 });
         }
         std::mem::swap(&mut self.p, &mut self.next);
         self.lag += 1;

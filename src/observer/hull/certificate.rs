@@ -6,7 +6,7 @@
 //! lemma's checks), the lag sums, the recorded tail witnesses (Neumann checks) and, if
 //! present, the majorant inequality at every lag. No solver and no float proposal is called.
 
-use super::design::{HullDesign, WidthBounds};
+use super::design::{design_delta_radius, HullDesign, WidthBounds};
 use super::discrete::{centred, discretise};
 use super::majorant::verify_majorant;
 use super::tables::{build_tables, check_tails, half_widths, Radii, Tails};
@@ -266,7 +266,7 @@ pub fn check_hull_certificate(
     let radii = Radii {
         initial: initial.radius,
         noise: noise.radius,
-        delta: delta.radius,
+        delta: design_delta_radius(&delta.radius),
         residual: vec![p.residual; n],
     };
     let tables = match build_tables(&disc, &radii, p.kappa, cert.lags, p.majorant.is_some()) {

@@ -120,7 +120,7 @@ pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesi
     let radii = Radii {
         initial: initial.radius.clone(),
         noise: noise.radius.clone(),
-        delta: delta.radius.clone(),
+        delta: design_delta_radius(&delta.radius),
         residual: vec![settings.residual_radius; disc.n],
     };
     let all = [&radii.initial, &radii.noise, &radii.delta];
@@ -165,6 +165,17 @@ pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesi
     Ok(assemble(
         spec, disc, noise, radii, tables, tails, half, majorant,
     ))
+}
+
+/// Relative slack of the design Δ radius: a box computed in binary64 around the design box
+/// (its centre rounded, its ends rounded outward) has a radius a few ulps above the exact
+/// one; the tables are built for r_Δ·(1 + 2⁻⁴⁰) so that such boxes pass
+/// [`super::DeltaMode::Constant`]. The widths grow by the same negligible factor.
+pub(crate) const DELTA_SLACK: f64 = 1.0 + 1.0 / (1u64 << 40) as f64;
+
+/// The design Δ radii with [`DELTA_SLACK`], rounded up.
+pub(crate) fn design_delta_radius(r: &[f64]) -> Vec<f64> {
+    r.iter().map(|x| (x * DELTA_SLACK).next_up()).collect()
 }
 
 /// Tail-witness candidates for each channel.

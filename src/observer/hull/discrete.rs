@@ -14,9 +14,6 @@ pub(crate) struct Discrete {
     pub n: usize,
     pub m: usize,
     pub p: usize,
-    /// [A], [B] (exact entries, 1-ulp enclosures).
-    pub a: IMat,
-    pub b: IMat,
     /// [C].
     pub c: IMat,
     /// ⊇ h.
@@ -29,11 +26,10 @@ pub(crate) struct Discrete {
     pub l_d: IMat,
     /// ⊇ M = Φ − L_d C.
     pub m_mat: IMat,
+    /// ⊇ {e^{Aτ} : τ ∈ [0, h]} (the between-sample enclosure).
+    pub e_s: IMat,
     /// ⊇ {e^{Aτ}B : τ ∈ [0, h]} (the integrand of w_k over the period).
     pub e_b: IMat,
-    /// β ≥ ∫₀ʰ |e^{A(h−s)}B| ds entrywise (n×m row-major), sign-aware: |Γ_B| where the
-    /// integrand keeps its sign, h·sup|e^{Aτ}B| elsewhere.
-    pub beta: Vec<f64>,
     /// The balancing scale S = diag(s), powers of two: the tables work with M' = S⁻¹MS, whose
     /// entries are of comparable size, so that the single radius ε_j of the power sequence
     /// does not swamp the small entries of M^j (`proofs/error-hull.md` §3).
@@ -43,7 +39,8 @@ pub(crate) struct Discrete {
     pub l_d_s: IMat,
     pub gamma_b_s: IMat,
     pub e_b_s: IMat,
-    /// β_s ≥ S⁻¹β entrywise (n×m row-major).
+    /// β_s ≥ S⁻¹β entrywise (n×m row-major), β ≥ ∫₀ʰ |e^{A(h−s)}B| ds sign-aware: |Γ_B|
+    /// where the integrand keeps its sign on the period, h·sup|e^{Aτ}B| elsewhere.
     pub beta_s: Vec<f64>,
     /// Midpoints of Φ, Γ_B, L_d, C (row-major) for the binary64 update of σ̂.
     pub phi_f: Vec<f64>,
@@ -71,7 +68,8 @@ pub(crate) fn discretise(spec: &HullSpec) -> Result<Discrete, HullError> {
     let m_mat = sd.phi.add(&l_d.mul(&c).scale(point(-1.0)));
     // e^{Aτ} for every τ ∈ [0, h]: the exponential of the interval matrix A·[0, h].
     let a_tau = a.scale(point(0.0).convex_hull(h));
-    let e_b = expm_enclosure(&a_tau)?.mul(&b);
+    let e_s = expm_enclosure(&a_tau)?;
+    let e_b = e_s.mul(&b);
     let mut beta = vec![0.0; n * m];
     for i in 0..n {
         for j in 0..m {
@@ -84,7 +82,7 @@ pub(crate) fn discretise(spec: &HullSpec) -> Result<Discrete, HullError> {
             };
         }
     }
-    let finite = [&sd.phi, &gamma_b, &l_d, &m_mat, &e_b]
+    let finite = [&sd.phi, &gamma_b, &l_d, &m_mat, &e_s, &e_b]
         .iter()
         .all(|x| x.as_slice().iter().all(|v| v.is_common_interval()))
         && beta.iter().all(|v| v.is_finite());
@@ -128,16 +126,14 @@ pub(crate) fn discretise(spec: &HullSpec) -> Result<Discrete, HullError> {
         gamma_b_f: mid(&gamma_b),
         l_d_f: mid(&l_d),
         c_f: mid(&c),
-        a,
-        b,
         c,
         h,
         phi: sd.phi,
         gamma_b,
         l_d,
         m_mat,
+        e_s,
         e_b,
-        beta,
     })
 }
 

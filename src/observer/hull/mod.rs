@@ -40,7 +40,10 @@ mod observer;
 mod propose;
 mod tables;
 
-pub use certificate::{check_hull_certificate, HullCertificate, HullClaims, HullRefutation};
+pub use certificate::{
+    check_hull_certificate, exact_decimal, HullCertificate, HullClaims, HullRefutation,
+    MajorantRecord, HULL_CERTIFICATE_VERSION,
+};
 pub use design::{certify_hull, HullDesign, WidthBounds};
 pub use floor::{continuous_floor_reference, FloorReference};
 pub use majorant::{Majorant, MajorantSettings};

@@ -7,7 +7,7 @@ use super::design::HullDesign;
 use super::discrete::centred;
 use super::majorant::MajorantState;
 use super::tables::up;
-use crate::interval::{point, IMat, Interval};
+use crate::interval::{point, Ends, IMat, Interval, SparseMat};
 use crate::observer::spec::RBox;
 use crate::observer::{IntervalObserver, ObserverError};
 use std::sync::Arc;
@@ -64,9 +64,6 @@ pub enum HullStepError {
     /// the state's envelope is the whole space and it cannot be stepped.
     #[error("the sigma(0) box is wider than the design box; no certified envelope")]
     InitialBoxTooWide,
-    /// No a-priori enclosure over the period could be verified.
-    #[error("no a-priori enclosure of the state over one period could be verified")]
-    NoAprioriEnclosure,
     /// C·(envelope) and y − [η] do not intersect: the data contradict the bounds.
     #[error("measurement {output} = {y} is inconsistent with the envelope and the noise box")]
     Inconsistent {
@@ -124,20 +121,41 @@ pub struct HullObserver {
     ws: Work,
 }
 
+/// The compiled matrices of the hot loop (outward kernel of `crate::interval::fast`) and the
+/// workspace; everything allocated once in [`HullObserver::new`].
 #[derive(Clone, Debug)]
 struct Work {
+    /// [Φ | Γ_B | L_d] (n × (n + m + p)): the residual.
+    resid: SparseMat,
+    /// [C] (p × n).
+    c: SparseMat,
+    /// [e^{[0,h]A} | [0, h]·e^{[0,h]A}B] (n × (n + m)): the period box.
+    period: SparseMat,
     innov: Vec<f64>,
     next: Vec<f64>,
     centre: Vec<f64>,
     radius: Vec<f64>,
-    iinnov: Vec<Interval>,
-    iu: Vec<Interval>,
-    rho: Vec<Interval>,
-    sk: Vec<Interval>,
-    bu: Vec<Interval>,
+    /// [σ̂; v + δc; y − η̃_c − Cσ̂] as outward intervals.
+    w: Vec<Ends>,
+    cx: Vec<Ends>,
+    rho: Vec<Ends>,
+    /// [S_k; v + [Δ]].
+    w_box: Vec<Ends>,
+    out_box: Vec<Ends>,
     s: Vec<Interval>,
-    s_next: Vec<Interval>,
-    f: Vec<Interval>,
+}
+
+/// [M₁ | M₂ | …] for interval matrices with the same number of rows.
+fn hcat(blocks: &[&IMat]) -> IMat {
+    let rows = blocks.first().map_or(0, |b| b.rows());
+    let cols: usize = blocks.iter().map(|b| b.cols()).sum();
+    let mut data = Vec::with_capacity(rows * cols);
+    for i in 0..rows {
+        for b in blocks {
+            data.extend_from_slice(b.row(i));
+        }
+    }
+    IMat::from_vec(rows, cols, data)
 }
 
 impl HullObserver {
@@ -146,26 +164,31 @@ impl HullObserver {
         if mode == DeltaMode::TimeVarying && design.majorant.is_none() {
             return Err(HullStepError::NoMajorant);
         }
-        let (n, m, p) = (design.disc.n, design.disc.m, design.disc.p);
-        let zi = |k: usize| vec![point(0.0); k];
-        Ok(HullObserver {
-            mode,
-            ws: Work {
-                innov: vec![0.0; p],
-                next: vec![0.0; n],
-                centre: vec![0.0; m],
-                radius: vec![0.0; m],
-                iinnov: zi(p),
-                iu: zi(m),
-                rho: zi(n),
-                sk: zi(n),
-                bu: zi(n),
-                s: zi(n),
-                s_next: zi(n),
-                f: zi(n),
-            },
-            design,
-        })
+        let d = &design.disc;
+        let (n, m, p) = (d.n, d.m, d.p);
+        let h0 = point(0.0).convex_hull(d.h);
+        let compile = |x: &IMat| {
+            SparseMat::compile(x).ok_or(HullStepError::NonFinite {
+                what: "observer matrices",
+            })
+        };
+        let ze = |k: usize| vec![Ends::point(0.0); k];
+        let ws = Work {
+            resid: compile(&hcat(&[&d.phi, &d.gamma_b, &d.l_d]))?,
+            c: compile(&d.c)?,
+            period: compile(&hcat(&[&d.e_s, &d.e_b.scale(h0)]))?,
+            innov: vec![0.0; p],
+            next: vec![0.0; n],
+            centre: vec![0.0; m],
+            radius: vec![0.0; m],
+            w: ze(n + m + p),
+            cx: ze(p),
+            rho: ze(n),
+            w_box: ze(n + m),
+            out_box: ze(n),
+            s: vec![point(0.0); n],
+        };
+        Ok(HullObserver { mode, ws, design })
     }
 
     /// The design.
@@ -356,50 +379,41 @@ impl HullObserver {
     }
 
     /// Encloses ρ_k = Φσ̂ + Γ_B(v + δc) + L_d(y − η̃_c − Cσ̂) − σ̂_{k+1} (exact matrices, the
-    /// binary64 values as given) and checks it against the budget.
+    /// binary64 values as given; outward kernel of `crate::interval::fast`, inputs finite) and
+    /// checks it against the budget.
     fn check_residual(
         &mut self,
         st: &HullState,
         y: &[f64],
         v: &[f64],
     ) -> Result<(), HullStepError> {
-        let dd = Arc::clone(&self.design);
-        let d = &dd.disc;
-        let (n, m, p) = (d.n, d.m, d.p);
+        let d = &self.design;
+        let (n, m) = (d.disc.n, d.disc.m);
         let ws = &mut self.ws;
         if !ws.next.iter().all(|x| x.is_finite()) {
             return Err(HullStepError::NonFinite { what: "sigma_hat" });
         }
-        for o in 0..p {
-            let mut acc = point(y[o]) - point(dd.noise.centre[o]);
-            for i in 0..n {
-                acc -= d.c[(o, i)] * point(st.sigma_hat[i]);
-            }
-            ws.iinnov[o] = acc;
+        let (wx, rest) = ws.w.split_at_mut(n);
+        let (wu, wi) = rest.split_at_mut(m);
+        for (e, x) in wx.iter_mut().zip(&st.sigma_hat) {
+            *e = Ends::point(*x);
         }
-        for c in 0..m {
-            ws.iu[c] = point(v[c]) + point(ws.centre[c]);
+        for ((e, vc), dc) in wu.iter_mut().zip(v).zip(&ws.centre) {
+            *e = Ends::point(*vc) + Ends::point(*dc);
         }
-        for i in 0..n {
-            let mut acc = -point(ws.next[i]);
-            for l in 0..n {
-                acc += d.phi[(i, l)] * point(st.sigma_hat[l]);
-            }
-            for c in 0..m {
-                acc += d.gamma_b[(i, c)] * ws.iu[c];
-            }
-            for o in 0..p {
-                acc += d.l_d[(i, o)] * ws.iinnov[o];
-            }
-            ws.rho[i] = acc;
+        ws.c.mul_vec_into(wx, &mut ws.cx);
+        for (((e, yo), eta), cx) in wi.iter_mut().zip(y).zip(&d.noise.centre).zip(&ws.cx) {
+            *e = Ends::point(*yo) - Ends::point(*eta) - *cx;
         }
-        for (i, r) in ws.rho.iter().enumerate() {
-            let budget = dd.radii.residual[i];
-            if !(r.inf() >= -budget && r.sup() <= budget) {
+        ws.resid.mul_vec_into(&ws.w, &mut ws.rho);
+        for (i, (r, nx)) in ws.rho.iter().zip(&ws.next).enumerate() {
+            let r = *r - Ends::point(*nx);
+            let budget = d.radii.residual[i];
+            if !(r.lo >= -budget && r.hi <= budget) {
                 return Err(HullStepError::ResidualBudget {
                     component: i,
-                    lo: r.inf(),
-                    hi: r.sup(),
+                    lo: r.lo,
+                    hi: r.hi,
                     budget,
                 });
             }
@@ -407,72 +421,40 @@ impl HullObserver {
         Ok(())
     }
 
-    /// The box over [t_k, t_k + h] into `ws.s`: Picard with inflation from S_k = σ̂_k ± H_k and
-    /// U = v + [Δ] (`proofs/error-hull.md` §7).
+    /// The box over [t_k, t_k + h] into `ws.s` (`proofs/error-hull.md` §7): for s ∈ [0, h],
+    /// σ(t_k + s) = e^{As}σ(t_k) + ∫₀ˢ e^{Aθ}B u(t_k + s − θ) dθ with u = v + Δ ∈ U, and the
+    /// integral is s times a mean of values in the convex box [e^{[0,h]A}B]·U, so
+    /// σ(t_k + s) ∈ [e^{[0,h]A}]·S_k + ([0, h]·[e^{[0,h]A}B])·U, S_k = σ̂_k ± H_k (s·E·u =
+    /// (s·E)·u and s·E lies in the interval matrix [0, h]·[E]).
     fn period_box(
         &mut self,
         st: &HullState,
         v: &[f64],
         delta: &[Interval],
     ) -> Result<(), HullStepError> {
-        let d = Arc::clone(&self.design);
+        let n = self.design.disc.n;
         let ws = &mut self.ws;
-        for ((s, c), h) in ws.sk.iter_mut().zip(&st.sigma_hat).zip(&st.half) {
-            *s = point(*c) + Interval::try_from((-h, *h)).unwrap_or(Interval::ENTIRE);
+        let (wx, wu) = ws.w_box.split_at_mut(n);
+        for ((e, c), h) in wx.iter_mut().zip(&st.sigma_hat).zip(&st.half) {
+            *e = Ends::point(*c) + Ends { lo: -h, hi: *h };
         }
-        for (u, (vc, dc)) in ws.iu.iter_mut().zip(v.iter().zip(delta)) {
-            *u = point(*vc) + *dc;
+        for (e, (vc, dc)) in wu.iter_mut().zip(v.iter().zip(delta)) {
+            *e = Ends::point(*vc) + Ends::of(*dc);
         }
-        d.disc.b.mul_vec_into(&ws.iu, &mut ws.bu);
-        let h0 = point(0.0).convex_hull(d.disc.h);
-        if picard(
-            &d.disc.a,
-            &ws.sk,
-            &ws.bu,
-            h0,
-            &mut ws.s,
-            &mut ws.s_next,
-            &mut ws.f,
-        ) {
-            Ok(())
-        } else {
-            Err(HullStepError::NoAprioriEnclosure)
+        if !ws.w_box.iter().all(|e| e.is_finite()) {
+            return Err(HullStepError::NonFinite {
+                what: "period box input",
+            });
         }
+        ws.period.mul_vec_into(&ws.w_box, &mut ws.out_box);
+        for (s, e) in ws.s.iter_mut().zip(&ws.out_box) {
+            if !e.is_finite() {
+                return Err(HullStepError::NonFinite { what: "period box" });
+            }
+            *s = e.to_interval();
+        }
+        Ok(())
     }
-}
-
-/// A-priori enclosure over one period by Picard iteration with inflation: finds S with
-/// X = S_k + [0, h]·(A S + BU) ⊆ S and leaves X in `s` (`proofs/observer.md`, Lemma 4: then
-/// σ(t) ∈ X on the period). `false` if no such S was found in 12 inflations.
-fn picard(
-    a: &IMat,
-    sk: &[Interval],
-    bu: &[Interval],
-    h0: Interval,
-    s: &mut [Interval],
-    s_next: &mut [Interval],
-    f: &mut [Interval],
-) -> bool {
-    let eval = |x: &[Interval], f: &mut [Interval], out: &mut [Interval]| {
-        a.mul_vec_into(x, f);
-        for ((o, fi), (ski, bui)) in out.iter_mut().zip(f.iter()).zip(sk.iter().zip(bu)) {
-            *o = *ski + h0 * (*fi + *bui);
-        }
-    };
-    eval(sk, f, s);
-    for _ in 0..12 {
-        for x in s.iter_mut() {
-            let eps = 0.05 * x.wid() + 1e-300 + 1e-15 * x.mag();
-            *x = Interval::try_from((x.inf() - eps, x.sup() + eps)).unwrap_or(Interval::ENTIRE);
-        }
-        eval(s, f, s_next);
-        let done = s_next.iter().zip(s.iter()).all(|(nx, o)| nx.subset(*o));
-        s.copy_from_slice(s_next);
-        if done {
-            return s.iter().all(|x| x.is_common_interval());
-        }
-    }
-    false
 }
 
 impl HullObserver {

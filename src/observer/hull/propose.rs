@@ -172,9 +172,9 @@ fn fit_one(g: &[f64], mu: &[f64], rounds: usize) -> Result<Vec<f64>, HullError> 
     let weights: Vec<f64> = (0..nl)
         .map(|l| (0..lags).map(|j| x[j * nl + l]).sum())
         .collect();
-    let stride = (lags / 256).max(1);
+    let stride = (lags / 64).max(1);
     let mut active: Vec<usize> = (0..lags)
-        .filter(|j| *j < 32 || j % stride == 0 || *j == lags - 1)
+        .filter(|j| *j < 8 || j % stride == 0 || *j == lags - 1)
         .collect();
     let mut last = (0usize, 0.0f64);
     let t0 = std::time::Instant::now();

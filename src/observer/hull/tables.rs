@@ -98,7 +98,7 @@ pub(crate) fn build_tables(
     lags: usize,
     keep_unit: bool,
 ) -> Result<LagTables, HullError> {
-    let (n, m, p) = (d.n, d.m, d.p);
+    let (n, m) = (d.n, d.m);
     let mut ps = PowerSequence::new(&d.m_s, kappa)?;
     let mut t = LagTables {
         lags,
