@@ -10,6 +10,9 @@
 //!   tail, a non-binary64 number are not.
 //! * Run-time refusals: residual budget, Δ radius, σ(0) box.
 
+// Matrix code reads best with explicit indices, as in the library.
+#![allow(clippy::needless_range_loop)]
+
 use gtrack::exact::{parse_rational as q, RMat, Rational};
 use gtrack::interval::{contains_rational, Interval};
 use gtrack::observer::hull::{
@@ -78,6 +81,27 @@ fn double_design() -> &'static Arc<HullDesign> {
     })
 }
 
+/// Poles −1 ± 2i (rotation terms in the majorant); a coarse tail tolerance keeps K short, so
+/// that the runs below pass K and exercise the truncated recursion and the old-radius tail.
+fn complex_design() -> &'static Arc<HullDesign> {
+    static D: OnceLock<Arc<HullDesign>> = OnceLock::new();
+    D.get_or_init(|| {
+        let spec = chain_spec(
+            &["2", "5"],
+            "0.01",
+            ("-1", "1"),
+            (&["-1", "-1"], &["1", "1"]),
+        );
+        let settings = HullSettings {
+            tail_tolerance: 1e-2,
+            ..HullSettings::default()
+        };
+        let d = certify_hull(&spec, &settings).unwrap();
+        assert!(!d.majorant().unwrap().basis().rotation.is_empty());
+        Arc::new(d)
+    })
+}
+
 fn triple_design() -> &'static Arc<HullDesign> {
     static D: OnceLock<Arc<HullDesign>> = OnceLock::new();
     D.get_or_init(|| {
@@ -108,7 +132,7 @@ fn flow(a: &RMat, b: &RMat, x: &[Rational], u: &Rational, tau: &Rational) -> Vec
         let ax = ak.mul(&RMat::column(x.to_vec())).unwrap();
         let ab = ak.mul(b).unwrap();
         let tk1 = Rational::from(&tk * tau);
-        let fact1 = Rational::from(&fact * Rational::from(k as u32 + 1));
+        let fact1 = &fact * Rational::from(k as u32 + 1);
         for i in 0..n {
             out[i] += Rational::from(&ax[(i, 0)] * &tk) / &fact;
             out[i] += Rational::from(&ab[(i, 0)] * u) * &tk1 / &fact1;
@@ -201,7 +225,7 @@ fn check_run(
         }
         // y_k = x₁ + η_k with η_k such that y_k is a binary64 number.
         let y = Rational::from(&x[0] + &p.noise).to_f64();
-        let eta = Rational::from(Rational::from_f64(y).unwrap() - &x[0]);
+        let eta = Rational::from_f64(y).unwrap() - &x[0];
         prop_assume!(eta >= q("-0.1").unwrap() && eta <= q("0.1").unwrap());
         let lo = p.centre - p.radius;
         let hi = p.centre + p.radius;
@@ -247,14 +271,12 @@ fn initial_point(spec: &HullSpec) -> impl Strategy<Value = Vec<Rational>> {
     proptest::collection::vec(0i64..=1000, boxes.len()).prop_map(move |ts| {
         ts.iter()
             .zip(&boxes)
-            .map(|(t, (lo, hi))| {
-                Rational::from(lo + Rational::from(hi - lo) * Rational::from((*t, 1000)))
-            })
+            .map(|(t, (lo, hi))| lo + Rational::from(hi - lo) * Rational::from((*t, 1000)))
             .collect()
     })
 }
 
-fn run_property(design: &'static Arc<HullDesign>, mode: DeltaMode, cases: u32) {
+fn run_property(design: &'static Arc<HullDesign>, mode: DeltaMode, cases: u32, periods: usize) {
     let spec = design.spec().clone();
     let lo = spec.disturbance.lower[0].to_f64();
     let hi = spec.disturbance.upper[0].to_f64();
@@ -262,7 +284,7 @@ fn run_property(design: &'static Arc<HullDesign>, mode: DeltaMode, cases: u32) {
     let constant = mode == DeltaMode::Constant;
     let strat = (
         initial_point(&spec),
-        proptest::collection::vec(period(r, constant), 60),
+        proptest::collection::vec(period(r, constant), periods),
     );
     let mut runner = TestRunner::new(Config {
         cases,
@@ -277,18 +299,31 @@ fn run_property(design: &'static Arc<HullDesign>, mode: DeltaMode, cases: u32) {
 
 #[test]
 fn double_integrator_contains_exact_trajectories() {
-    run_property(double_design(), DeltaMode::Constant, 48);
+    run_property(double_design(), DeltaMode::Constant, 48, 60);
 }
 
 #[test]
 fn double_integrator_time_varying_boxes() {
-    run_property(double_design(), DeltaMode::TimeVarying, 48);
+    run_property(double_design(), DeltaMode::TimeVarying, 48, 60);
+    // Past K: the table's after-K bound and the majorant's truncated sums and old-radius tail.
+    assert!(double_design().lags() < 250);
+    run_property(double_design(), DeltaMode::Constant, 4, 250);
+    run_property(double_design(), DeltaMode::TimeVarying, 4, 250);
 }
 
 #[test]
 fn triple_integrator_contains_exact_trajectories() {
-    run_property(triple_design(), DeltaMode::Constant, 24);
-    run_property(triple_design(), DeltaMode::TimeVarying, 24);
+    run_property(triple_design(), DeltaMode::Constant, 24, 60);
+    run_property(triple_design(), DeltaMode::TimeVarying, 24, 60);
+}
+
+#[test]
+fn complex_poles_time_varying_boxes() {
+    let d = complex_design();
+    run_property(d, DeltaMode::TimeVarying, 16, 60);
+    assert!(d.lags() < 700, "K = {}", d.lags());
+    run_property(d, DeltaMode::TimeVarying, 3, 700);
+    run_property(d, DeltaMode::Constant, 3, 700);
 }
 
 /// The sign of a rational: −1, 0 or 1.
@@ -316,15 +351,22 @@ fn adversarial_realization_reaches_the_envelope() {
         vec![-l_d[1].clone(), Rational::from(1)],
     ])
     .unwrap();
-    let k = 150usize;
+    // Past K (192 here): the after-table bound and the majorant's truncation are in play.
+    let k = 300usize;
+    assert!(d.lags() < k);
     let mut powers = vec![RMat::identity(2)];
     for _ in 0..k {
         let next = powers.last().unwrap().mul(&m).unwrap();
         powers.push(next);
     }
     let (a, b) = (&spec.a, &spec.b);
-    for target in 0..2 {
-        let mut obs = HullObserver::new(Arc::clone(d), DeltaMode::Constant).unwrap();
+    for (mode, target) in [
+        (DeltaMode::Constant, 0),
+        (DeltaMode::Constant, 1),
+        (DeltaMode::TimeVarying, 0),
+        (DeltaMode::TimeVarying, 1),
+    ] {
+        let mut obs = HullObserver::new(Arc::clone(d), mode).unwrap();
         let mut st = obs.initial_state(&spec.initial);
         // σ(0) at the corner that maximises (M^k e₀)_target; centre (0, 1), radius 1.
         let mut x: Vec<Rational> = (0..2)
@@ -349,12 +391,12 @@ fn adversarial_realization_reaches_the_envelope() {
             let (ca, cb) = (&p[(target, 0)], &p[(target, 1)]);
             let mut pieces: Vec<(Rational, Rational)> = Vec::new();
             let switch = if *ca != 0 {
-                Some(Rational::from(&h + Rational::from(cb / ca)))
+                Some(&h + Rational::from(cb / ca))
             } else {
                 None
             };
             let value_at = |s: &Rational| {
-                let f = Rational::from(ca * Rational::from(&h - s)) + cb;
+                let f = ca * Rational::from(&h - s) + cb;
                 Rational::from((1, 2)) + Rational::from(if sign(&f) >= 0 { 1 } else { -1 })
             };
             match switch {
@@ -374,12 +416,11 @@ fn adversarial_realization_reaches_the_envelope() {
                 assert!(contains_rational(env[i], &x[i]), "j = {j}, {i}: {env:?}");
             }
         }
-        let e = Rational::from(&x[target] - Rational::from_f64(st.sigma_hat()[target]).unwrap())
-            .to_f64();
+        let e = (&x[target] - Rational::from_f64(st.sigma_hat()[target]).unwrap()).to_f64();
         let hk = st.half_width()[target];
         assert!(
             e.abs() <= hk && e.abs() >= 0.99 * hk,
-            "component {target}: |e| = {e}, H = {hk}"
+            "{mode:?}, component {target}: |e| = {e}, H = {hk}"
         );
     }
 }
@@ -482,6 +523,14 @@ fn complex_poles_are_certified_at_the_floor() {
         assert!(w.ultimate_upper[i] <= 1.05 * floor[i], "{w:?}");
         assert!(w.ultimate_lower[i] >= 0.99 * floor[i], "{w:?}");
     }
+    // The majorant with rotation terms: steady state within 5 % of the exact sum (real
+    // exponentials alone give 1.28 here).
+    let d = certify_hull(&spec, &HullSettings::default()).unwrap();
+    let mj = d.majorant().unwrap();
+    assert!(!mj.basis().rotation.is_empty());
+    for (s, e) in mj.steady_unit().iter().zip(d.delta_unit_steady()) {
+        assert!(*s >= e && *s <= 1.05 * e, "{s} vs {e}");
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -547,10 +596,8 @@ fn tampered_witnesses_are_not_certified() {
     let spec = small_spec();
     let d = certify_hull(&spec, &HullSettings::default()).unwrap();
     let base = d.certificate();
-    let cases: Vec<(
-        &str,
-        Box<dyn Fn(&mut gtrack::observer::hull::HullCertificate)>,
-    )> = vec![
+    type Tamper = Box<dyn Fn(&mut gtrack::observer::hull::HullCertificate)>;
+    let cases: Vec<(&str, Tamper)> = vec![
         ("kappa", Box::new(|c| c.kappa = "1".into())),
         ("tail", Box::new(|c| c.tail_fixed[0] = "0".into())),
         ("lags", Box::new(|c| c.lags = 8)),

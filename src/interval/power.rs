@@ -347,7 +347,7 @@ pub fn check_neumann_witness(t: &[f64], v: &[f64], y: &[f64]) -> Result<(), Neum
         for l in 0..n {
             lhs = add_up(lhs, mul_up(t[i * n + l], add_up(v[l], y[l])));
         }
-        if !(lhs <= y[i]) {
+        if lhs.is_nan() || lhs > y[i] {
             return Err(NeumannRefusal {
                 row: i,
                 lhs,

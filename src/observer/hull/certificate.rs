@@ -6,10 +6,10 @@
 //! lemma's checks), the lag sums, the recorded tail witnesses (Neumann checks) and, if
 //! present, the majorant inequality at every lag. No solver and no float proposal is called.
 
-use super::design::{design_delta_radius, HullDesign, WidthBounds};
-use super::discrete::{centred, discretise};
-use super::majorant::verify_majorant;
-use super::tables::{build_tables, check_tails, half_widths, Radii, Tails};
+use super::design::{radii_of, HullDesign, WidthBounds};
+use super::discrete::discretise;
+use super::majorant::{verify_majorant, MajorantBasis};
+use super::tables::{build_tables, check_tails, half_widths, Tails};
 use super::HullSpec;
 use crate::exact::{parse_rational, Rational};
 use crate::verdict::Verdict;
@@ -22,8 +22,10 @@ pub const HULL_CERTIFICATE_VERSION: u32 = 1;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MajorantRecord {
     /// Decay factors μ_l.
-    pub mu: Vec<String>,
-    /// α_{l,ic} at index (i·m + c)·L + l.
+    pub decay: Vec<String>,
+    /// Rotations (c_l, s_l).
+    pub rotation: Vec<[String; 2]>,
+    /// α_{f,ic} at index (i·m + c)·F + f (decays first, then Re/Im pairs).
     pub alpha: Vec<String>,
 }
 
@@ -157,7 +159,13 @@ impl HullDesign {
             width_after_tables_upper: dec(&w.after_tables_upper),
             width_ultimate_lower: dec(&w.ultimate_lower),
             majorant: self.majorant.as_ref().map(|mj| MajorantRecord {
-                mu: dec(mj.mu()),
+                decay: dec(&mj.basis().decay),
+                rotation: mj
+                    .basis()
+                    .rotation
+                    .iter()
+                    .map(|(c, s)| [exact_decimal(*c), exact_decimal(*s)])
+                    .collect(),
                 alpha: dec(mj.alpha()),
             }),
         }
@@ -170,7 +178,7 @@ struct Parsed {
     residual: f64,
     tails: Tails,
     claimed: WidthBounds,
-    majorant: Option<(Vec<f64>, Vec<f64>)>,
+    majorant: Option<(MajorantBasis, Vec<f64>)>,
 }
 
 fn parse(cert: &HullCertificate, n: usize, m: usize) -> Result<Parsed, String> {
@@ -211,7 +219,17 @@ fn parse(cert: &HullCertificate, n: usize, m: usize) -> Result<Parsed, String> {
         },
         majorant: match &cert.majorant {
             None => None,
-            Some(r) => Some((binary64s(&r.mu, "mu")?, binary64s(&r.alpha, "alpha")?)),
+            Some(r) => {
+                let mut rotation = Vec::with_capacity(r.rotation.len());
+                for [c, s] in &r.rotation {
+                    rotation.push((binary64(c, "rotation")?, binary64(s, "rotation")?));
+                }
+                let basis = MajorantBasis {
+                    decay: binary64s(&r.decay, "decay")?,
+                    rotation,
+                };
+                Some((basis, binary64s(&r.alpha, "alpha")?))
+            }
         },
     };
     let lens = [
@@ -258,16 +276,9 @@ pub fn check_hull_certificate(
         Ok(p) => p,
         Err(e) => return inconclusive(e),
     };
-    let (initial, noise, delta) = (
-        centred(&spec.initial),
-        centred(&spec.noise),
-        centred(&spec.disturbance),
-    );
-    let radii = Radii {
-        initial: initial.radius,
-        noise: noise.radius,
-        delta: design_delta_radius(&delta.radius),
-        residual: vec![p.residual; n],
+    let radii = match radii_of(spec, &disc, p.residual) {
+        Ok((r, _)) => r,
+        Err(e) => return inconclusive(e.to_string()),
     };
     let tables = match build_tables(&disc, &radii, p.kappa, cert.lags, p.majorant.is_some()) {
         Ok(t) => t,
@@ -291,9 +302,9 @@ pub fn check_hull_certificate(
     }
     let majorant_verified = match &p.majorant {
         None => false,
-        Some((mu, alpha)) => {
+        Some((basis, alpha)) => {
             let gains = tables.unit_gains.as_deref().unwrap_or(&[]);
-            match verify_majorant(gains, (n, m), mu, alpha, &p.tails.delta_unit) {
+            match verify_majorant(gains, (n, m), basis, alpha, &p.tails.delta_unit) {
                 Ok(_) => true,
                 Err(e) => return inconclusive(e.to_string()),
             }
@@ -334,17 +345,18 @@ fn refutation(claimed: &WidthBounds, rec: &WidthBounds) -> Option<HullRefutation
 fn unproven(claimed: &WidthBounds, rec: &WidthBounds) -> Option<String> {
     let n = rec.ultimate_lower.len();
     (0..n).find_map(|i| {
-        if !(claimed.ultimate_upper[i] >= rec.ultimate_upper[i]) {
+        // Parsed claims are finite binary64 values, so `<` decides.
+        if claimed.ultimate_upper[i] < rec.ultimate_upper[i] {
             Some(format!(
                 "component {i}: claimed ultimate width {} is below the certified upper bound {}",
                 claimed.ultimate_upper[i], rec.ultimate_upper[i]
             ))
-        } else if !(claimed.after_tables_upper[i] >= rec.after_tables_upper[i]) {
+        } else if claimed.after_tables_upper[i] < rec.after_tables_upper[i] {
             Some(format!(
                 "component {i}: claimed width after the tables {} is below the certified bound {}",
                 claimed.after_tables_upper[i], rec.after_tables_upper[i]
             ))
-        } else if !(claimed.ultimate_lower[i] <= rec.ultimate_lower[i]) {
+        } else if claimed.ultimate_lower[i] > rec.ultimate_lower[i] {
             Some(format!(
                 "component {i}: claimed lower bound {} is above the certified lower bound {}",
                 claimed.ultimate_lower[i], rec.ultimate_lower[i]

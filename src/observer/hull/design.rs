@@ -3,7 +3,7 @@
 
 use super::discrete::{centred, discretise, CentredBox, Discrete};
 use super::majorant::{verify_majorant, Majorant};
-use super::propose::{propose_alpha, propose_powers, propose_rates, propose_tail};
+use super::propose::{propose_alpha, propose_basis, propose_powers, propose_tail};
 use super::tables::{
     build_tables, check_tails, column, half_widths, up, HalfWidths, LagTables, Radii, Tails,
 };
@@ -112,23 +112,7 @@ impl HullDesign {
 pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesign, HullError> {
     settings.validate()?;
     let disc = discretise(spec)?;
-    let (initial, noise, delta) = (
-        centred(&spec.initial),
-        centred(&spec.noise),
-        centred(&spec.disturbance),
-    );
-    let radii = Radii {
-        initial: initial.radius.clone(),
-        noise: noise.radius.clone(),
-        delta: design_delta_radius(&delta.radius),
-        residual: vec![settings.residual_radius; disc.n],
-    };
-    let all = [&radii.initial, &radii.noise, &radii.delta];
-    if all.iter().any(|r| r.iter().any(|x| !x.is_finite())) {
-        return Err(HullError::Dimension(
-            "a box is beyond the binary64 range".into(),
-        ));
-    }
+    let (radii, noise) = radii_of(spec, &disc, settings.residual_radius)?;
     let mut prop = propose_powers(&disc, settings.tail_tolerance, settings.max_lags)?;
     let keep = settings.majorant.is_some();
     let (tables, tails) = loop {
@@ -151,12 +135,12 @@ pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesi
         None => None,
         Some(ms) => {
             let gains = tables.unit_gains.as_deref().unwrap_or(&[]);
-            let mu = propose_rates(&disc, ms)?;
-            let alpha = propose_alpha(gains, disc.n, disc.m, &mu, ms)?;
+            let basis = propose_basis(spec, tables.lags, ms)?;
+            let alpha = propose_alpha(gains, disc.n, disc.m, &basis, ms)?;
             Some(verify_majorant(
                 gains,
                 (disc.n, disc.m),
-                &mu,
+                &basis,
                 &alpha,
                 &tails.delta_unit,
             )?)
@@ -165,6 +149,42 @@ pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesi
     Ok(assemble(
         spec, disc, noise, radii, tables, tails, half, majorant,
     ))
+}
+
+/// The radii of the spec's boxes about their binary64 centres (upper bounds), the design Δ
+/// radius with [`DELTA_SLACK`], the exact half-widths rounded down (for lower bounds), and the
+/// noise box seen from its centre. Errors if a box lies beyond the binary64 range.
+pub(crate) fn radii_of(
+    spec: &HullSpec,
+    disc: &Discrete,
+    residual: f64,
+) -> Result<(Radii, CentredBox), HullError> {
+    let (initial, noise, delta) = (
+        centred(&spec.initial),
+        centred(&spec.noise),
+        centred(&spec.disturbance),
+    );
+    let half_down = |b: &crate::observer::spec::RBox| -> Vec<f64> {
+        b.widths()
+            .iter()
+            .map(|w| crate::interval::from_rational(&(w.clone() / 2u32)).inf())
+            .collect()
+    };
+    let radii = Radii {
+        initial: initial.radius,
+        noise: noise.radius.clone(),
+        delta: design_delta_radius(&delta.radius),
+        residual: vec![residual; disc.n],
+        noise_lower: half_down(&spec.noise),
+        delta_lower: half_down(&spec.disturbance),
+    };
+    let all = [&radii.initial, &radii.noise, &radii.delta];
+    if all.iter().any(|r| r.iter().any(|x| !x.is_finite())) {
+        return Err(HullError::Dimension(
+            "a box is beyond the binary64 range".into(),
+        ));
+    }
+    Ok((radii, noise))
 }
 
 /// Relative slack of the design Δ radius: a box computed in binary64 around the design box

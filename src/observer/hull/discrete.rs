@@ -24,8 +24,6 @@ pub(crate) struct Discrete {
     pub gamma_b: IMat,
     /// ⊇ L_d = ∫₀ʰ e^{Aτ}dτ·L.
     pub l_d: IMat,
-    /// ⊇ M = Φ − L_d C.
-    pub m_mat: IMat,
     /// ⊇ {e^{Aτ} : τ ∈ [0, h]} (the between-sample enclosure).
     pub e_s: IMat,
     /// ⊇ {e^{Aτ}B : τ ∈ [0, h]} (the integrand of w_k over the period).
@@ -106,7 +104,7 @@ pub(crate) fn discretise(spec: &HullSpec) -> Result<Discrete, HullError> {
     let mut m_s = rows_scaled(&m_mat);
     for i in 0..n {
         for j in 0..n {
-            m_s[(i, j)] = m_s[(i, j)] * point(scale[j]);
+            m_s[(i, j)] *= point(scale[j]);
         }
     }
     let beta_s = (0..n * m)
@@ -131,7 +129,6 @@ pub(crate) fn discretise(spec: &HullSpec) -> Result<Discrete, HullError> {
         phi: sd.phi,
         gamma_b,
         l_d,
-        m_mat,
         e_s,
         e_b,
     })

@@ -1,32 +1,46 @@
-//! The time-varying Δ channel: a verified exponential majorant of the lag gains and its O(1)
-//! recursion (`proofs/error-hull.md` §6).
+//! The time-varying Δ channel: a verified majorant of the lag gains by a few decaying
+//! exponentials and damped rotations, and its O(1) recursion (`proofs/error-hull.md` §6).
 //!
 //! With a new Δ box of radius r_{c,k} on every period, the Δ part of the half-width is the
-//! convolution W^Δ_{k,i} = Σ_c Σ_{j<k} G_{j,ic} r_{c,k−1−j}. The design proposes decay
-//! factors μ_l ∈ (0, 1) and coefficients α_{l,ic} of either sign and verifies, in interval
-//! arithmetic, for every lag j < K:
+//! convolution W^Δ_{k,i} = Σ_c Σ_{j<k} G_{j,ic} r_{c,k−1−j}. The basis has F functions b_f:
+//! μ_l^j (decay factors μ_l ∈ (0, 1)) and, for each binary64 pair (c_l, s_l) with
+//! ν_l e^{iθ_l} = c_l + i s_l, ν_l < 1, the pair ν_l^j cos(jθ_l), ν_l^j sin(jθ_l) (needed for
+//! complex spectra: |e^{−t} sin 2t| is majorized tightly only with harmonics). The design
+//! proposes coefficients α_{f,ic} of either sign and verifies, for every lag j < K,
 //!
 //! ```text
-//! f_{j,ic} = Σ_l α_{l,ic} μ_l^j  ≥  G_{j,ic}.
+//! f_{j,ic} = Σ_f α_{f,ic} b_f(j)  ≥  G_{j,ic}.
 //! ```
 //!
-//! The run time keeps, per channel c and basis term l, the *truncated* sum
-//! s_{l,c,k} = Σ_{j<min(k,K)} μ_l^j r_{c,k−1−j}, updated exactly by
-//! s_{l,c,k+1} = μ_l s_{l,c,k} + r_{c,k} − [k ≥ K] μ_l^K r_{c,k−K} (a ring buffer holds the last
-//! K radii), in outward-rounded interval form. Then, since r ≥ 0,
+//! The run time keeps, per channel c and basis term, the *truncated* sum
+//! s_{c,k} = Σ_{j<min(k,K)} z^j r_{c,k−1−j} (z = μ_l, or z = c_l + i s_l), updated exactly by
+//! s_{c,k+1} = z s_{c,k} + r_{c,k} − [k ≥ K] z^K r_{c,k−K} (a ring buffer holds the last K
+//! radii). Decay terms are carried as outward-rounded intervals (a contraction: no wrapping);
+//! rotation terms as binary64 pairs with a scalar bound e ≥ |s* − s̃| (an interval rotation
+//! would widen by |cos θ| + |sin θ| > 1 per step):
 //!
 //! ```text
-//! W^Δ_{k,i} ≤ Σ_c ( Σ_l α_{l,ic} s_{l,c,k}  +  y_{ic} · max_{q ≤ k−1−K} r_{c,q} ),
+//! e_{k+1} = ν̄ e_k + γ·(Σ |terms of the two dot products|) + 8·2⁻¹⁰²² + ē_K r_{c,k−K},
 //! ```
 //!
-//! the second term bounding the lags j ≥ K by the certified tail y (Neumann witness of the
-//! tables) times the largest radius that old. α may have either sign because only f ≥ G on
-//! j < K is used, never f ≥ 0. Cost per step: O(L·m) for the states and O(n·L·m) for the
-//! width; memory K·m for the ring buffer.
+//! ν̄ ≥ |c + is|, γ = 5·10⁻¹⁶ > γ₄ (dot-product lemma of [`crate::interval::PowerSequence`]),
+//! ē_K ≥ |z^K − z̃^K| from the verification. Then, since r ≥ 0,
+//!
+//! ```text
+//! W^Δ_{k,i} ≤ Σ_c ( Σ_f α_{f,ic} s_{f,c,k} (each term at its worst end)  +  y_{ic} · max_{q ≤ k−1−K} r_{c,q} ),
+//! ```
+//!
+//! the second term bounding the lags j ≥ K by the certified tail y times the largest radius
+//! that old. α may have either sign because only f ≥ G on j < K is used, never f ≥ 0.
 
 use super::tables::{up, up_mul};
 use super::HullError;
 use crate::interval::{point, Interval};
+
+/// Bound γ > γ₄ = 4u/(1 − 4u), u = 2⁻⁵³, of the dot-product lemma for up to four terms.
+const GAMMA4: f64 = 5e-16;
+/// Absolute rounding floor of one rotation step (eight products, 2⁻¹⁰²² each, generously).
+const ROT_FLOOR: f64 = 8.0 * f64::MIN_POSITIVE;
 
 /// Settings of the majorant proposal (documented defaults).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -34,6 +48,9 @@ pub struct MajorantSettings {
     /// Decay rates added to the eigenvalue moduli of M, spaced geometrically from the slowest
     /// rate to four times the fastest. Default 4.
     pub extra_rates: usize,
+    /// For each complex eigenvalue pair ν e^{±iθ} of M: rotations by θ and by the even
+    /// multiples 2θ, 4θ, …, 2·harmonics·θ at modulus ν. Default 3; 0 gives real terms only.
+    pub harmonics: usize,
     /// Cutting-plane rounds of the LP proposal. Default 40.
     pub max_rounds: usize,
 }
@@ -42,22 +59,90 @@ impl Default for MajorantSettings {
     fn default() -> Self {
         MajorantSettings {
             extra_rates: 4,
+            harmonics: 3,
             max_rounds: 40,
         }
     }
 }
 
 impl MajorantSettings {
-    /// Checks the ranges: 0 ≤ extra_rates ≤ 32, 1 ≤ max_rounds ≤ 1000.
+    /// Checks the ranges: extra_rates ≤ 32, harmonics ≤ 16, 1 ≤ max_rounds ≤ 1000.
     pub fn validate(&self) -> Result<(), HullError> {
-        if self.extra_rates > 32 || self.max_rounds == 0 || self.max_rounds > 1000 {
-            return Err(HullError::Settings(format!(
-                "majorant: extra_rates = {}, max_rounds = {}",
-                self.extra_rates, self.max_rounds
-            )));
+        if self.extra_rates > 32 || self.harmonics > 16 || !(1..=1000).contains(&self.max_rounds) {
+            return Err(HullError::Settings(format!("majorant: {self:?}")));
         }
         Ok(())
     }
+}
+
+/// The basis of a majorant: decay factors μ_l and rotations (c_l, s_l), binary64 numbers
+/// that define the basis functions exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MajorantBasis {
+    /// μ_l ∈ (0, 1): the functions μ_l^j.
+    pub decay: Vec<f64>,
+    /// (c_l, s_l) with |c_l + i s_l| < 1: the functions Re and Im of (c_l + i s_l)^j.
+    pub rotation: Vec<(f64, f64)>,
+}
+
+impl MajorantBasis {
+    /// Number of basis functions F = decays + 2 × rotations, in the order μ_1^j, …, then
+    /// Re z_1^j, Im z_1^j, Re z_2^j, ….
+    pub fn functions(&self) -> usize {
+        self.decay.len() + 2 * self.rotation.len()
+    }
+
+    /// Binary64 values of the basis functions at lags 0, …, lags − 1 (lag-major, lags × F): for
+    /// the proposal only.
+    pub(crate) fn values_f64(&self, lags: usize) -> Vec<f64> {
+        let f = self.functions();
+        let mut out = Vec::with_capacity(lags * f);
+        let mut dec = vec![1.0; self.decay.len()];
+        let mut rot = vec![(1.0, 0.0); self.rotation.len()];
+        for _ in 0..lags {
+            out.extend_from_slice(&dec);
+            for (x, y) in &rot {
+                out.push(*x);
+                out.push(*y);
+            }
+            for (p, u) in dec.iter_mut().zip(&self.decay) {
+                *p *= u;
+            }
+            for ((x, y), (c, s)) in rot.iter_mut().zip(&self.rotation) {
+                (*x, *y) = (*c * *x - *s * *y, *s * *x + *c * *y);
+            }
+        }
+        out
+    }
+}
+
+/// z̃^j of a rotation with the bound e_j ≥ |z^j − z̃^j| (complex modulus), advanced in place.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RotPower {
+    x: f64,
+    y: f64,
+    e: f64,
+}
+
+impl RotPower {
+    /// z̃^{j+1} = fl(z·z̃^j) with e_{j+1} = ν̄ e_j + γ(|c x| + |s y| + |s x| + |c y|) + floor:
+    /// z^{j+1} − z̃^{j+1} = z(z^j − z̃^j) + (z z̃^j − fl(z z̃^j)).
+    #[inline]
+    fn advance(&mut self, (c, s): (f64, f64), nu: f64) {
+        let (x, y) = (self.x, self.y);
+        let terms = up(
+            up(up_mul(c.abs(), x.abs()), up_mul(s.abs(), y.abs())),
+            up(up_mul(s.abs(), x.abs()), up_mul(c.abs(), y.abs())),
+        );
+        self.e = up(up(up_mul(nu, self.e), up_mul(GAMMA4, terms)), ROT_FLOOR);
+        self.x = c * x - s * y;
+        self.y = s * x + c * y;
+    }
+}
+
+/// ν̄ ≥ |c + is| (interval square root, upper end).
+fn modulus_upper((c, s): (f64, f64)) -> f64 {
+    (point(c).sqr() + point(s).sqr()).sqrt().sup()
 }
 
 /// A verified majorant (module docs).
@@ -66,10 +151,14 @@ pub struct Majorant {
     n: usize,
     m: usize,
     lags: usize,
-    mu: Vec<f64>,
+    basis: MajorantBasis,
     /// ⊇ μ_l^K.
-    mu_lags: Vec<Interval>,
-    /// α_{l,ic} at (i·m + c)·L + l.
+    decay_lags: Vec<Interval>,
+    /// ν̄_l ≥ |c_l + i s_l| (< 1).
+    rot_norm: Vec<f64>,
+    /// z̃_l^K and ē_l ≥ |z_l^K − z̃_l^K|.
+    rot_lags: Vec<RotPower>,
+    /// α_{f,ic} at (i·m + c)·F + f.
     alpha: Vec<f64>,
     /// y_{ic} (n×m).
     tail: Vec<f64>,
@@ -78,19 +167,19 @@ pub struct Majorant {
 }
 
 impl Majorant {
-    /// The decay factors μ_l.
-    pub fn mu(&self) -> &[f64] {
-        &self.mu
+    /// The basis.
+    pub fn basis(&self) -> &MajorantBasis {
+        &self.basis
     }
 
-    /// The coefficients α_{l,ic} at index (i·m + c)·L + l.
+    /// The coefficients α_{f,ic} at index (i·m + c)·F + f.
     pub fn alpha(&self) -> &[f64] {
         &self.alpha
     }
 
-    /// Number of basis terms L.
+    /// Number of basis functions F.
     pub fn terms(&self) -> usize {
-        self.mu.len()
+        self.basis.functions()
     }
 
     /// The steady state for a constant unit radius in channel c, component i: an upper bound
@@ -101,39 +190,61 @@ impl Majorant {
 }
 
 /// Verifies f_{j,ic} ≥ G_{j,ic} for every j < K in interval arithmetic (μ_l^j by repeated
-/// interval multiplication, which for a scalar has no wrapping effect) and records μ_l^K.
+/// scalar interval multiplication, z_l^j as z̃ ± e by [`RotPower`]) and records μ_l^K, z_l^K.
 ///
 /// `gains` is the table of upper bounds G (K×n×m, index (j·n + i)·m + c), `tail` the checked
 /// Δ tail witnesses (n×m). Errors name the first lag where the inequality is not proved.
 pub(crate) fn verify_majorant(
     gains: &[f64],
     (n, m): (usize, usize),
-    mu: &[f64],
+    basis: &MajorantBasis,
     alpha: &[f64],
     tail: &[f64],
 ) -> Result<Majorant, HullError> {
-    let nl = mu.len();
+    let nf = basis.functions();
     let lags = gains.len() / (n * m).max(1);
-    if alpha.len() != n * m * nl || tail.len() != n * m || gains.len() != lags * n * m {
+    if alpha.len() != n * m * nf || tail.len() != n * m || gains.len() != lags * n * m {
         return Err(HullError::Majorant("shape of alpha, tail or gains".into()));
     }
-    if mu.iter().any(|u| !(u.is_finite() && *u > 0.0 && *u < 1.0)) {
-        return Err(HullError::Majorant(format!("mu outside (0, 1): {mu:?}")));
+    if basis
+        .decay
+        .iter()
+        .any(|u| !(u.is_finite() && *u > 0.0 && *u < 1.0))
+    {
+        return Err(HullError::Majorant(format!(
+            "decay outside (0, 1): {:?}",
+            basis.decay
+        )));
+    }
+    let rot_norm: Vec<f64> = basis.rotation.iter().map(|z| modulus_upper(*z)).collect();
+    if rot_norm.iter().any(|v| v.is_nan() || *v >= 1.0) {
+        return Err(HullError::Majorant(format!(
+            "rotation modulus >= 1: {rot_norm:?}"
+        )));
     }
     if alpha.iter().chain(tail).any(|a| !a.is_finite()) {
         return Err(HullError::Majorant("non-finite alpha or tail".into()));
     }
-    let mut pw = vec![point(1.0); nl];
+    let mut dec = vec![point(1.0); basis.decay.len()];
+    let mut rot = vec![
+        RotPower {
+            x: 1.0,
+            y: 0.0,
+            e: 0.0
+        };
+        basis.rotation.len()
+    ];
+    let mut vals = vec![point(0.0); nf];
     let mut sums = vec![0.0; n * m];
     for j in 0..lags {
+        basis_values(&dec, &rot, &mut vals);
         for ic in 0..n * m {
-            let a = &alpha[ic * nl..(ic + 1) * nl];
-            let f = a
+            let f = alpha[ic * nf..(ic + 1) * nf]
                 .iter()
-                .zip(&pw)
-                .fold(point(0.0), |acc, (al, p)| acc + point(*al) * *p);
+                .zip(&vals)
+                .fold(point(0.0), |acc, (al, b)| acc + point(*al) * *b);
             let g = gains[j * n * m + ic];
-            if !(f.inf() >= g) {
+            if f.is_empty() || f.inf().is_nan() || f.inf() < g {
                 return Err(HullError::Majorant(format!(
                     "lag {j}, component {}, channel {}: majorant >= {} is below the gain {g}",
                     ic / m,
@@ -143,8 +254,11 @@ pub(crate) fn verify_majorant(
             }
             sums[ic] = up(sums[ic], f.sup());
         }
-        for (p, u) in pw.iter_mut().zip(mu) {
+        for (p, u) in dec.iter_mut().zip(&basis.decay) {
             *p *= point(*u);
+        }
+        for ((r, z), nu) in rot.iter_mut().zip(&basis.rotation).zip(&rot_norm) {
+            r.advance(*z, *nu);
         }
     }
     let steady = sums.iter().zip(tail).map(|(s, y)| up(*s, *y)).collect();
@@ -152,20 +266,35 @@ pub(crate) fn verify_majorant(
         n,
         m,
         lags,
-        mu: mu.to_vec(),
-        mu_lags: pw,
+        basis: basis.clone(),
+        decay_lags: dec,
+        rot_norm,
+        rot_lags: rot,
         alpha: alpha.to_vec(),
         tail: tail.to_vec(),
         steady,
     })
 }
 
+/// Interval values of the basis functions at the current lag (decays, then Re/Im pairs).
+fn basis_values(dec: &[Interval], rot: &[RotPower], out: &mut [Interval]) {
+    let nd = dec.len();
+    out[..nd].copy_from_slice(dec);
+    for (l, r) in rot.iter().enumerate() {
+        let spread = Interval::try_from((-r.e, r.e)).unwrap_or(Interval::ENTIRE);
+        out[nd + 2 * l] = point(r.x) + spread;
+        out[nd + 2 * l + 1] = point(r.y) + spread;
+    }
+}
+
 /// The run-time state of the recursion (allocated once by [`Majorant::new_state`]).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct MajorantState {
-    /// Lower and upper ends of s_{l,c} at c·L + l.
+    /// Lower and upper ends of the decay sums at c·L_d + l.
     s_lo: Vec<f64>,
     s_hi: Vec<f64>,
+    /// Rotation sums z̃ with their bounds e at c·L_r + l.
+    rot: Vec<RotPower>,
     /// The last K radii, slot (k mod K)·m + c.
     ring: Vec<f64>,
     steps: u64,
@@ -176,10 +305,18 @@ pub(crate) struct MajorantState {
 impl Majorant {
     /// The state at k = 0 (all sums zero).
     pub(crate) fn new_state(&self) -> MajorantState {
-        let nl = self.mu.len();
+        let (nd, nr) = (self.basis.decay.len(), self.basis.rotation.len());
         MajorantState {
-            s_lo: vec![0.0; self.m * nl],
-            s_hi: vec![0.0; self.m * nl],
+            s_lo: vec![0.0; self.m * nd],
+            s_hi: vec![0.0; self.m * nd],
+            rot: vec![
+                RotPower {
+                    x: 0.0,
+                    y: 0.0,
+                    e: 0.0
+                };
+                self.m * nr
+            ],
             ring: vec![0.0; self.lags * self.m],
             steps: 0,
             old_max: vec![0.0; self.m],
@@ -187,18 +324,19 @@ impl Majorant {
     }
 
     /// One period with Δ radii `r` (m entries, each finite and ≥ 0, checked by the caller).
-    /// Keeps [s_lo, s_hi] ∋ s_{l,c,k+1} exactly (module docs) with every operation rounded
-    /// outward; s ≥ 0 exactly, so the lower end is clamped at 0. No allocation.
+    /// Keeps each exact truncated sum inside its enclosure (module docs) with every operation
+    /// rounded outward; decay sums are ≥ 0 exactly, so their lower ends are clamped at 0.
+    /// No allocation.
     pub(crate) fn push(&self, st: &mut MajorantState, r: &[f64]) {
-        let (m, nl) = (self.m, self.mu.len());
+        let (m, nd, nr) = (self.m, self.basis.decay.len(), self.basis.rotation.len());
         let slot = (st.steps % self.lags as u64) as usize * m;
         let full = st.steps >= self.lags as u64;
         for c in 0..m {
             let old = if full { st.ring[slot + c] } else { 0.0 };
             st.old_max[c] = st.old_max[c].max(old);
-            for l in 0..nl {
-                let (u, q) = (self.mu[l], self.mu_lags[l]);
-                let k = c * nl + l;
+            for l in 0..nd {
+                let (u, q) = (self.basis.decay[l], self.decay_lags[l]);
+                let k = c * nd + l;
                 let hi = up(up_mul(u, st.s_hi[k]), r[c]);
                 let hi = (hi - (q.inf() * old).next_down()).next_up();
                 let lo = ((u * st.s_lo[k]).next_down() + r[c]).next_down();
@@ -206,26 +344,60 @@ impl Majorant {
                 st.s_hi[k] = hi;
                 st.s_lo[k] = lo.max(0.0);
             }
+            for l in 0..nr {
+                let (cc, ss) = self.basis.rotation[l];
+                let q = self.rot_lags[l];
+                let z = &mut st.rot[c * nr + l];
+                let (x, y) = (z.x, z.y);
+                // Two dot products of at most four terms: the dot-product lemma.
+                let terms = up(
+                    up(
+                        up(up_mul(cc.abs(), x.abs()), up_mul(ss.abs(), y.abs())),
+                        r[c],
+                    ),
+                    up(
+                        up(up_mul(ss.abs(), x.abs()), up_mul(cc.abs(), y.abs())),
+                        up_mul(up(q.x.abs(), q.y.abs()), old),
+                    ),
+                );
+                let e = up(up_mul(self.rot_norm[l], z.e), up_mul(GAMMA4, terms));
+                z.e = up(up(e, ROT_FLOOR), up_mul(q.e, old));
+                z.x = cc * x - ss * y + r[c] - q.x * old;
+                z.y = ss * x + cc * y - q.y * old;
+            }
             st.ring[slot + c] = r[c];
         }
         st.steps += 1;
     }
 
-    /// `out_i` ← upper bound of `out_i` + W^Δ_{k,i} (module docs): Σ_c Σ_l α·s with the end of
-    /// [s_lo, s_hi] that maximises each product, plus y·max of the old radii.
+    /// `out_i` ← upper bound of `out_i` + W^Δ_{k,i} (module docs): Σ_c Σ_f α·s with each
+    /// product at its worst end (decays: the end of [s_lo, s_hi] by the sign of α; rotations:
+    /// a x̃ + b ỹ + (|a| + |b|)e), plus y·max of the old radii.
     pub(crate) fn add_radius(&self, st: &MajorantState, out: &mut [f64]) {
-        let (n, m, nl) = (self.n, self.m, self.mu.len());
+        let (n, m) = (self.n, self.m);
+        let (nd, nr, nf) = (
+            self.basis.decay.len(),
+            self.basis.rotation.len(),
+            self.basis.functions(),
+        );
         for (i, o) in out.iter_mut().enumerate().take(n) {
             let mut acc = *o;
             for c in 0..m {
-                let a = &self.alpha[(i * m + c) * nl..(i * m + c + 1) * nl];
-                for (l, al) in a.iter().enumerate() {
-                    let s = if *al >= 0.0 {
-                        st.s_hi[c * nl + l]
+                let a = &self.alpha[(i * m + c) * nf..(i * m + c + 1) * nf];
+                for l in 0..nd {
+                    let s = if a[l] >= 0.0 {
+                        st.s_hi[c * nd + l]
                     } else {
-                        st.s_lo[c * nl + l]
+                        st.s_lo[c * nd + l]
                     };
-                    acc = up(acc, (al * s).next_up());
+                    acc = up(acc, (a[l] * s).next_up());
+                }
+                for l in 0..nr {
+                    let z = &st.rot[c * nr + l];
+                    let (ax, ay) = (a[nd + 2 * l], a[nd + 2 * l + 1]);
+                    acc = up(acc, (ax * z.x).next_up());
+                    acc = up(acc, (ay * z.y).next_up());
+                    acc = up(acc, up_mul(up(ax.abs(), ay.abs()), z.e));
                 }
                 acc = up(acc, up_mul(self.tail[i * m + c], st.old_max[c]));
             }

@@ -46,7 +46,7 @@ pub use certificate::{
 };
 pub use design::{certify_hull, HullDesign, WidthBounds};
 pub use floor::{continuous_floor_reference, FloorReference};
-pub use majorant::{Majorant, MajorantSettings};
+pub use majorant::{Majorant, MajorantBasis, MajorantSettings};
 pub use observer::{DeltaMode, HullObserver, HullState, HullStepError};
 
 use super::spec::{ObserverSpec, RBox};

@@ -3,8 +3,9 @@
 //! is part of a claim; `tables`, `majorant` and the checker verify every value proposed here.
 
 use super::discrete::Discrete;
+use super::majorant::MajorantBasis;
 use super::tables::up;
-use super::{HullError, MajorantSettings};
+use super::{HullError, HullSpec, MajorantSettings};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
@@ -84,21 +85,32 @@ pub(crate) fn propose_tail(t: &[f64], v: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The decay factors μ of the majorant basis: the distinct eigenvalue moduli of M̃ and
-/// `extra_rates` rates spaced geometrically from the slowest rate to four times the fastest
-/// (rate = −ln μ per step).
-pub(crate) fn propose_rates(d: &Discrete, s: &MajorantSettings) -> Result<Vec<f64>, HullError> {
-    let n = d.n;
-    let mm: Vec<f64> = d.m_mat.as_slice().iter().map(|x| x.mid()).collect();
-    let eig = nalgebra::DMatrix::from_row_slice(n, n, &mm).complex_eigenvalues();
-    let mut rates: Vec<f64> = eig.iter().map(|z| -z.norm().ln()).collect();
+/// The majorant basis from the spectrum of F = A − LC (well conditioned where that of
+/// M = Φ − L_d C, clustered near 1 for small h, is not: for an 8-integrator chain the computed
+/// eigenvalues of M come out complex): each λ gives the rate −Re λ·h per step (M = e^{Fh} +
+/// O(h²)); the slowest rate is also taken 5 % slower, and `extra_rates` rates are spaced
+/// geometrically from it to four times the fastest. Each complex pair that turns by at least
+/// one radian over the K tabulated lags (|Im λ|·h·K ≥ 1) gives rotations ν e^{iqθ},
+/// ν = e^{Re λ·h}, θ = Im λ·h, for q = 1, 2, 4, …, 2·harmonics.
+pub(crate) fn propose_basis(
+    spec: &HullSpec,
+    lags: usize,
+    s: &MajorantSettings,
+) -> Result<MajorantBasis, HullError> {
+    let n = spec.n();
+    let f = spec.a.sub(&spec.l.mul(&spec.c)?)?;
+    let ff: Vec<f64> = f.to_f64_rows().concat();
+    let h = spec.h.to_f64();
+    let eig = nalgebra::DMatrix::from_row_slice(n, n, &ff).complex_eigenvalues();
+    let mut rates: Vec<f64> = eig.iter().map(|z| -z.re * h).collect();
     if rates.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
         return Err(HullError::Majorant(format!(
-            "an eigenvalue of M has modulus >= 1 (rates {rates:?})"
+            "A - LC has an eigenvalue with real part >= 0 (rates per step {rates:?})"
         )));
     }
     rates.sort_by(f64::total_cmp);
-    let (slow, fast) = (rates[0], rates[rates.len() - 1] * 4.0);
+    let (slow, fast) = (0.95 * rates[0], rates[rates.len() - 1] * 4.0);
+    rates.push(slow);
     let k = s.extra_rates;
     for q in 0..k {
         let t = (q + 1) as f64 / (k + 1) as f64;
@@ -107,7 +119,21 @@ pub(crate) fn propose_rates(d: &Discrete, s: &MajorantSettings) -> Result<Vec<f6
     rates.push(fast);
     rates.sort_by(f64::total_cmp);
     rates.dedup_by(|a, b| (*a - *b).abs() <= 1e-6 * b.abs());
-    Ok(rates.iter().map(|r| (-r).exp()).collect())
+    let mut rotation = Vec::new();
+    if s.harmonics > 0 {
+        for z in eig.iter().filter(|z| z.im * h * lags as f64 >= 1.0) {
+            let (nu, theta) = ((z.re * h).exp(), z.im * h);
+            let multiples = std::iter::once(1).chain((1..=s.harmonics).map(|q| 2 * q));
+            for q in multiples {
+                let a = theta * q as f64;
+                rotation.push((nu * a.cos(), nu * a.sin()));
+            }
+        }
+    }
+    Ok(MajorantBasis {
+        decay: rates.iter().map(|r| (-r).exp()).collect(),
+        rotation,
+    })
 }
 
 /// Relative margin the LP asks for above each gain (covers the solver's tolerance).
@@ -120,18 +146,19 @@ const LP_ABS: f64 = 1e-9;
 /// that matter and absolute (times this) for the others.
 const ROW_FLOOR: f64 = 1e-4;
 
-/// Proposes α (n×m×L, index (i·m + c)·L + l) with Σ_l α_l μ_l^j ≥ G_{j,ic} for j < K, each
+/// Proposes α (n×m×F, index (i·m + c)·F + f) with Σ_f α_f b_f(j) ≥ G_{j,ic} for j < K, each
 /// (i, c) by a cutting-plane LP: minimise Σ_{j<K} f_j over the active lags, add the worst
 /// violated lags, repeat.
 pub(crate) fn propose_alpha(
     gains: &[f64],
     n: usize,
     m: usize,
-    mu: &[f64],
+    basis: &MajorantBasis,
     s: &MajorantSettings,
 ) -> Result<Vec<f64>, HullError> {
     let lags = gains.len() / (n * m).max(1);
-    let nl = mu.len();
+    let nl = basis.functions();
+    let x = basis.values_f64(lags);
     let mut alpha = vec![0.0; n * m * nl];
     let mut g = vec![0.0; lags];
     for i in 0..n {
@@ -139,36 +166,21 @@ pub(crate) fn propose_alpha(
             for (j, gj) in g.iter_mut().enumerate() {
                 *gj = gains[(j * n + i) * m + c];
             }
-            let a = fit_one(&g, mu, s.max_rounds)?;
+            let a = fit_one(&g, &x, nl, s.max_rounds)?;
             alpha[(i * m + c) * nl..(i * m + c + 1) * nl].copy_from_slice(&a);
         }
     }
     Ok(alpha)
 }
 
-/// Basis values μ_l^j for all j < K, lag-major (K×L), in binary64.
-fn basis(mu: &[f64], lags: usize) -> Vec<f64> {
-    let mut out = Vec::with_capacity(lags * mu.len());
-    let mut pw = vec![1.0; mu.len()];
-    for _ in 0..lags {
-        out.extend_from_slice(&pw);
-        for (p, u) in pw.iter_mut().zip(mu) {
-            *p *= u;
-        }
-    }
-    out
-}
-
 /// One (i, c) fit (see [`propose_alpha`]); the gains are normalised by their maximum.
-fn fit_one(g: &[f64], mu: &[f64], rounds: usize) -> Result<Vec<f64>, HullError> {
+fn fit_one(g: &[f64], x: &[f64], nl: usize, rounds: usize) -> Result<Vec<f64>, HullError> {
     let lags = g.len();
-    let nl = mu.len();
     let gmax = g.iter().copied().fold(0.0, f64::max);
     if gmax == 0.0 || lags == 0 {
         return Ok(vec![0.0; nl]);
     }
-    let gh: Vec<f64> = g.iter().map(|x| x / gmax).collect();
-    let x = basis(mu, lags);
+    let gh: Vec<f64> = g.iter().map(|v| v / gmax).collect();
     let weights: Vec<f64> = (0..nl)
         .map(|l| (0..lags).map(|j| x[j * nl + l]).sum())
         .collect();
@@ -177,13 +189,8 @@ fn fit_one(g: &[f64], mu: &[f64], rounds: usize) -> Result<Vec<f64>, HullError> 
         .filter(|j| *j < 8 || j % stride == 0 || *j == lags - 1)
         .collect();
     let mut last = (0usize, 0.0f64);
-    let t0 = std::time::Instant::now();
-    for round in 0..rounds {
-        let tl = std::time::Instant::now();
-        let a = solve_lp(&x, &gh, &weights, &active, nl)?;
-        if std::env::var_os("GTRACK_HULL_DEBUG").is_some() {
-            eprintln!("  lp {:?}", tl.elapsed());
-        }
+    for _ in 0..rounds {
+        let a = solve_lp(x, &gh, &weights, &active, nl)?;
         let f = |j: usize| (0..nl).map(|l| a[l] * x[j * nl + l]).sum::<f64>();
         // Relative excess of the gain over the majorant (> 0: violated).
         let excess = |j: usize| {
@@ -192,13 +199,6 @@ fn fit_one(g: &[f64], mu: &[f64], rounds: usize) -> Result<Vec<f64>, HullError> 
         };
         let viol: Vec<usize> = worst_per_run(lags, excess);
         if viol.is_empty() {
-            if std::env::var_os("GTRACK_HULL_DEBUG").is_some() {
-                eprintln!(
-                    "fit: {round} rounds, {} active of {lags}, {:?}",
-                    active.len(),
-                    t0.elapsed()
-                );
-            }
             return Ok(a.iter().map(|v| v * gmax).collect());
         }
         last = (

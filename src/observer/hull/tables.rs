@@ -35,6 +35,10 @@ pub(crate) struct Radii {
     pub delta: Vec<f64>,
     /// r_ρ (n): the run-time residual budget.
     pub residual: Vec<f64>,
+    /// The exact half-widths (η̄ − η̲)/2 and (Δ̄ − Δ̲)/2 rounded **down**, for the lower bound
+    /// of the hull (its width depends on the box widths only, not on the centres).
+    pub noise_lower: Vec<f64>,
+    pub delta_lower: Vec<f64>,
 }
 
 /// An upper bound of a + b.
@@ -216,7 +220,7 @@ impl LagWork {
             for c in 0..p {
                 let x = self.xl[(i, c)];
                 noise = up(noise, up_mul(x.mag(), r.noise[c]));
-                lower = dn(lower, dn_mul(x.mig(), r.noise[c]));
+                lower = dn(lower, dn_mul(x.mig(), r.noise_lower[c]));
             }
             for c in 0..m {
                 let e = self.xe[(i, c)];
@@ -226,7 +230,7 @@ impl LagWork {
                     (0..n).fold(0.0, |acc, l| up(acc, up_mul(row[l], d.beta_s[l * m + c])))
                 };
                 self.delta[i * m + c] = up_mul(g, si);
-                lower = dn(lower, dn_mul(self.xb[(i, c)].mig(), r.delta[c]));
+                lower = dn(lower, dn_mul(self.xb[(i, c)].mig(), r.delta_lower[c]));
             }
             self.init[i] = up_mul(init, si);
             self.residual[i] = up_mul(res, si);
