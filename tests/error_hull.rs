@@ -448,7 +448,11 @@ fn sampled_hull_bracket_is_tight() {
 
 #[test]
 fn paper_x_widths_at_the_floor() {
-    let spec = paper_x("0.001");
+    // The spec file of the repository, through the observer spec parser.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/specs/paper-x.toml");
+    let file = gtrack::observer::ObserverSpec::from_file(&path).unwrap();
+    let spec = HullSpec::from_observer_spec(&file).unwrap();
+    assert_eq!(spec, paper_x("0.001"));
     let d = certify_hull(&spec, &HullSettings::default()).unwrap();
     let w = d.widths();
     // The exact sampled hull is 0.26644 / 2.11839 (DESIGN.md §9); the certified bracket holds it.

@@ -303,7 +303,9 @@ pub fn check_hull_certificate(
     let majorant_verified = match &p.majorant {
         None => false,
         Some((basis, alpha)) => {
-            let gains = tables.unit_gains.as_deref().unwrap_or(&[]);
+            let Some(gains) = tables.unit_gains.as_deref() else {
+                return inconclusive("the lag tables kept no Delta gains".into());
+            };
             match verify_majorant(gains, (n, m), basis, alpha, &p.tails.delta_unit) {
                 Ok(_) => true,
                 Err(e) => return inconclusive(e.to_string()),

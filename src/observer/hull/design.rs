@@ -61,9 +61,10 @@ impl HullDesign {
         self.tables.kappa
     }
 
-    /// The run-time residual radius r_ρ (per component).
+    /// The run-time residual radius r_ρ (the same for every component).
     pub fn residual_radius(&self) -> f64 {
-        self.radii.residual.first().copied().unwrap_or(0.0)
+        // n ≥ 1 (checked by `HullSpec::validate`), so the vector is not empty.
+        self.radii.residual[0]
     }
 
     /// The certified widths.
@@ -106,8 +107,8 @@ impl HullDesign {
 /// Certifies the error hull of `spec` (module docs of [`super`]).
 ///
 /// Proposals: K and κ from a float power iteration, the tail witnesses by fixed-point
-/// iteration, the majorant by a clarabel LP. Verification: [`build_tables`] (mid-rad lemma),
-/// the Neumann witnesses, [`verify_majorant`]. A refused κ is doubled and a refused tail
+/// iteration, the majorant by a clarabel LP. Verification: the lag tables (mid-rad lemma),
+/// the Neumann witnesses, the majorant at every lag. A refused κ is doubled and a refused tail
 /// lengthens the tables (up to `max_lags`); every other failure is an error.
 pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesign, HullError> {
     settings.validate()?;
@@ -132,9 +133,12 @@ pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesi
     };
     let half = half_widths(&tables, &tails, &radii.delta);
     let majorant = match &settings.majorant {
-        None => None,
-        Some(ms) => {
-            let gains = tables.unit_gains.as_deref().unwrap_or(&[]);
+        // Without Δ channels there is nothing to vary.
+        Some(ms) if disc.m > 0 => {
+            let gains = tables
+                .unit_gains
+                .as_deref()
+                .ok_or_else(|| HullError::Majorant("the lag tables kept no Delta gains".into()))?;
             let basis = propose_basis(spec, tables.lags, ms)?;
             let alpha = propose_alpha(gains, disc.n, disc.m, &basis, ms)?;
             Some(verify_majorant(
@@ -145,6 +149,7 @@ pub fn certify_hull(spec: &HullSpec, settings: &HullSettings) -> Result<HullDesi
                 &tails.delta_unit,
             )?)
         }
+        _ => None,
     };
     Ok(assemble(
         spec, disc, noise, radii, tables, tails, half, majorant,

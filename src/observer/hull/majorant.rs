@@ -203,8 +203,11 @@ pub(crate) fn verify_majorant(
 ) -> Result<Majorant, HullError> {
     let nf = basis.functions();
     let lags = gains.len() / (n * m).max(1);
-    if alpha.len() != n * m * nf || tail.len() != n * m || gains.len() != lags * n * m {
-        return Err(HullError::Majorant("shape of alpha, tail or gains".into()));
+    let shapes = alpha.len() == n * m * nf && tail.len() == n * m && gains.len() == lags * n * m;
+    if !shapes || lags == 0 || n * m == 0 {
+        return Err(HullError::Majorant(
+            "shape of alpha, tail or gains (or no lags)".into(),
+        ));
     }
     if basis
         .decay

@@ -25,11 +25,47 @@
 //! G_j = ∫₀ʰ |M^j e^{A(h−s)} B| ds  (sign-aware upper bound).
 //! ```
 //!
-//! Layout: [`discrete`](self) (exact discretisation enclosures), `tables` (the certified lag
-//! tables, trusted), `propose` (float proposals: κ, table length, tail witnesses, the LP of
+//! Layout: `discrete` (exact discretisation enclosures), `tables` (the certified lag tables,
+//! trusted), `propose` (float proposals: κ, table length, tail witnesses, the basis and LP of
 //! the majorant — untrusted), `majorant` (the time-varying Δ recursion and its verification),
 //! [`HullObserver`] (the run-time step), [`HullCertificate`] and [`check_hull_certificate`]
-//! (the record and its checker), [`continuous_floor_reference`] (a float reference value).
+//! (the record and its checker), [`continuous_floor_reference`] (a binary64 reference value).
+//!
+//! ## Example
+//!
+//! ```
+//! use gtrack::exact::{parse_rational as q, RMat};
+//! use gtrack::interval::Interval;
+//! use gtrack::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
+//! use gtrack::observer::RBox;
+//! use std::sync::Arc;
+//! let b = |lo: &str, hi: &str| RBox::new(vec![q(lo).unwrap()], vec![q(hi).unwrap()]).unwrap();
+//! let spec = HullSpec {
+//!     a: RMat::parse(&[&["0", "1"], &["0", "0"]]).unwrap(),
+//!     b: RMat::parse(&[&["0"], &["1"]]).unwrap(),
+//!     c: RMat::parse(&[&["1", "0"]]).unwrap(),
+//!     l: RMat::parse(&[&["25"], &["150"]]).unwrap(),
+//!     h: q("0.001").unwrap(),
+//!     disturbance: b("-1", "1"),
+//!     noise: b("-0.1", "0.1"),
+//!     initial: RBox::new(
+//!         vec![q("-1").unwrap(), q("-1").unwrap()],
+//!         vec![q("1").unwrap(), q("1").unwrap()],
+//!     )
+//!     .unwrap(),
+//! };
+//! let design = certify_hull(&spec, &HullSettings::default()).unwrap();
+//! // The sampled-data hull of paper-x at h = 1 ms: 0.26644 / 2.11839, certified to 1e−5.
+//! let w = design.widths();
+//! assert!(w.ultimate_lower[0] < 0.26645 && w.ultimate_upper[0] < 0.26645);
+//! let mut obs = HullObserver::new(Arc::new(design), DeltaMode::TimeVarying).unwrap();
+//! let mut state = obs.initial_state(&spec.initial);
+//! let delta = [Interval::try_from((-0.2, 0.6)).unwrap()];
+//! obs.step(&mut state, &[0.1], &[0.0], &delta).unwrap();
+//! let mut env = [Interval::ENTIRE; 2];
+//! obs.sigma_envelope(&state, &mut env);
+//! assert!(env[0].wid() < 2.1 && state.period_enclosure()[0].wid() < 2.2);
+//! ```
 
 mod certificate;
 mod design;

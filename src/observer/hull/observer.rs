@@ -25,7 +25,8 @@ pub enum DeltaMode {
     TimeVarying,
 }
 
-/// Why a step (or the observer) was refused. The state is left unchanged on an error.
+/// Why a step (or the observer) was refused. The state is left unchanged on an error (except
+/// [`HullStepError::NonFinite`] for the half-width, which marks it invalid).
 #[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
 pub enum HullStepError {
@@ -289,7 +290,8 @@ impl HullObserver {
     /// rounding residual ρ_k of the binary64 update is enclosed and must lie in [−r_ρ, r_ρ];
     /// the box over the period is stored in the state. If σ(t_k) ∈ σ̂_k ± H_k, Δ(t) ∈ `delta`
     /// on the period and η_k is in the noise box, then σ(t_{k+1}) ∈ σ̂_{k+1} ± H_{k+1} and
-    /// σ(t) lies in the period box on [t_k, t_{k+1}]. On an error the state is unchanged.
+    /// σ(t) lies in the period box on [t_k, t_{k+1}]. On an error the state is unchanged,
+    /// except for a non-finite half-width (an overflow), which marks the state invalid.
     pub fn step(
         &mut self,
         state: &mut HullState,
@@ -324,6 +326,9 @@ impl HullObserver {
         state.k += 1;
         self.update_half(state);
         if !state.half.iter().all(|x| x.is_finite()) {
+            // Only an overflow of the majorant sums (radii near f64::MAX) gets here, after the
+            // state was advanced: it is marked invalid, so its envelope is the whole space.
+            state.valid = false;
             return Err(HullStepError::NonFinite { what: "half-width" });
         }
         Ok(())
