@@ -102,6 +102,32 @@ fn complex_design() -> &'static Arc<HullDesign> {
     })
 }
 
+/// n = 4, m = p = 2: two double integrators, the second's velocity also driving the first
+/// position (A strictly upper triangular, so nilpotent), A − LC block triangular with poles
+/// −10, −15, −4, −5.
+fn mimo_design() -> &'static Arc<HullDesign> {
+    static D: OnceLock<Arc<HullDesign>> = OnceLock::new();
+    D.get_or_init(|| {
+        let spec = HullSpec {
+            a: RMat::parse(&[
+                &["0", "1", "0", "1/2"],
+                &["0", "0", "0", "0"],
+                &["0", "0", "0", "1"],
+                &["0", "0", "0", "0"],
+            ])
+            .unwrap(),
+            b: RMat::parse(&[&["0", "0"], &["1", "0"], &["0", "0"], &["0", "1"]]).unwrap(),
+            c: RMat::parse(&[&["1", "0", "0", "0"], &["0", "0", "1", "0"]]).unwrap(),
+            l: RMat::parse(&[&["25", "0"], &["150", "0"], &["0", "9"], &["0", "20"]]).unwrap(),
+            h: q("0.01").unwrap(),
+            disturbance: rbox(&["-1", "-0.25"], &["1", "0.75"]),
+            noise: rbox(&["-0.1", "-0.05"], &["0.1", "0.05"]),
+            initial: rbox(&["-1", "-1", "-1", "-1"], &["1", "1", "1", "1"]),
+        };
+        Arc::new(certify_hull(&spec, &HullSettings::default()).unwrap())
+    })
+}
+
 fn triple_design() -> &'static Arc<HullDesign> {
     static D: OnceLock<Arc<HullDesign>> = OnceLock::new();
     D.get_or_init(|| {
@@ -121,8 +147,9 @@ fn triple_design() -> &'static Arc<HullDesign> {
 
 /// σ(t + τ) = e^{Aτ}σ(t) + ∫₀^τ e^{A(τ−s)}B u ds for nilpotent A and constant u, exactly:
 /// Σ_k A^k τ^k/k! σ + Σ_k A^k B u τ^{k+1}/(k+1)!.
-fn flow(a: &RMat, b: &RMat, x: &[Rational], u: &Rational, tau: &Rational) -> Vec<Rational> {
+fn flow(a: &RMat, b: &RMat, x: &[Rational], u: &[Rational], tau: &Rational) -> Vec<Rational> {
     let n = x.len();
+    let bu = b.mul(&RMat::column(u.to_vec())).unwrap();
     let mut out = vec![Rational::new(); n];
     let mut ak = RMat::identity(n);
     let mut fact = Rational::from(1);
@@ -130,12 +157,12 @@ fn flow(a: &RMat, b: &RMat, x: &[Rational], u: &Rational, tau: &Rational) -> Vec
     for k in 0..=n {
         // term A^k τ^k/k! σ and A^k B u τ^{k+1}/(k+1)!
         let ax = ak.mul(&RMat::column(x.to_vec())).unwrap();
-        let ab = ak.mul(b).unwrap();
+        let abu = ak.mul(&bu).unwrap();
         let tk1 = Rational::from(&tk * tau);
         let fact1 = &fact * Rational::from(k as u32 + 1);
         for i in 0..n {
             out[i] += Rational::from(&ax[(i, 0)] * &tk) / &fact;
-            out[i] += Rational::from(&ab[(i, 0)] * u) * &tk1 / &fact1;
+            out[i] += Rational::from(&abu[(i, 0)] * &tk1) / &fact1;
         }
         ak = ak.mul(a).unwrap();
         tk = tk1;
@@ -144,16 +171,23 @@ fn flow(a: &RMat, b: &RMat, x: &[Rational], u: &Rational, tau: &Rational) -> Vec
     out
 }
 
-/// One period's realization: switch fractions in (0, 1) and the Δ value (as t ∈ [−1, 1] of the
-/// box radius) on each piece.
+/// One Δ channel on one period: held input, box centre and radius (binary64), and the value
+/// on each piece as t ∈ [−1, 1] of the radius.
 #[derive(Clone, Debug)]
-struct Period {
+struct Channel {
     v: f64,
     centre: f64,
     radius: f64,
-    switches: Vec<Rational>,
     values: Vec<Rational>,
-    noise: Rational,
+}
+
+/// One period's realization: switch fractions in (0, 1), shared by the channels, and the noise
+/// of each output as a fraction in [−0.9, 0.9] of its half-width.
+#[derive(Clone, Debug)]
+struct Period {
+    channels: Vec<Channel>,
+    switches: Vec<Rational>,
+    noise: Vec<Rational>,
 }
 
 fn frac() -> impl Strategy<Value = Rational> {
@@ -168,32 +202,41 @@ fn signed_unit() -> impl Strategy<Value = Rational> {
     ]
 }
 
-/// `constant`: radius = the design radius `r_max`; otherwise radius in [0, 2·r_max].
-fn period(r_max: f64, constant: bool) -> impl Strategy<Value = Period> {
+/// A channel with design centre `c0` and radius `r`. `constant`: the radius is the design
+/// radius; otherwise in [0, 2r]. The centre moves by up to 0.64 of the radius each way (the
+/// robot's case).
+fn channel(c0: f64, r: f64, constant: bool) -> impl Strategy<Value = Channel> {
     (
         -128i32..=128,
         -64i32..=64,
         0u32..=128,
-        proptest::collection::vec(frac(), 0..3),
         proptest::collection::vec(signed_unit(), 3),
-        -90i64..=90,
     )
-        .prop_map(move |(v, c, r, mut sw, vals, eta)| {
-            sw.sort();
-            sw.dedup();
-            let radius = if constant {
-                r_max
-            } else {
-                r_max * r as f64 / 64.0
-            };
+        .prop_map(move |(v, c, k, values)| Channel {
+            v: v as f64 / 64.0,
+            centre: c0 + 0.64 * r * c as f64 / 64.0,
+            radius: if constant { r } else { r * k as f64 / 64.0 },
+            values,
+        })
+}
+
+fn period(design: &[(f64, f64)], p: usize, constant: bool) -> impl Strategy<Value = Period> {
+    let chans: Vec<_> = design
+        .iter()
+        .map(|(c, r)| channel(*c, *r, constant))
+        .collect();
+    (
+        chans,
+        proptest::collection::vec(frac(), 0..3),
+        proptest::collection::vec(-900i64..=900, p),
+    )
+        .prop_map(|(channels, mut switches, eta)| {
+            switches.sort();
+            switches.dedup();
             Period {
-                v: v as f64 / 64.0,
-                // The centre moves by up to 0.64 of the radius each way (the robot's case).
-                centre: 0.5 + 0.64 * r_max * c as f64 / 64.0,
-                radius,
-                switches: sw,
-                values: vals,
-                noise: Rational::from((eta, 1000)),
+                channels,
+                switches,
+                noise: eta.iter().map(|e| Rational::from((*e, 1000))).collect(),
             }
         })
 }
@@ -207,13 +250,15 @@ fn check_run(
     periods: &[Period],
 ) -> Result<(), TestCaseError> {
     let spec = design.spec().clone();
-    let (a, b, h) = (&spec.a, &spec.b, &spec.h);
-    let n = x0.len();
+    let (a, b, c, h) = (&spec.a, &spec.b, &spec.c, &spec.h);
+    let (n, m, p) = (spec.n(), spec.m(), spec.p());
+    let noise_c = spec.noise.center();
+    let noise_w = spec.noise.widths();
     let mut obs = HullObserver::new(Arc::clone(design), mode).unwrap();
     let mut st: HullState = obs.initial_state(&spec.initial);
     let mut x = x0.to_vec();
     let mut env = vec![Interval::ENTIRE; n];
-    for (k, p) in periods.iter().enumerate() {
+    for (k, per) in periods.iter().enumerate() {
         obs.sigma_envelope(&st, &mut env);
         for i in 0..n {
             prop_assert!(
@@ -223,24 +268,39 @@ fn check_run(
                 env[i]
             );
         }
-        // y_k = x₁ + η_k with η_k such that y_k is a binary64 number.
-        let y = Rational::from(&x[0] + &p.noise).to_f64();
-        let eta = Rational::from_f64(y).unwrap() - &x[0];
-        prop_assume!(eta >= q("-0.1").unwrap() && eta <= q("0.1").unwrap());
-        let lo = p.centre - p.radius;
-        let hi = p.centre + p.radius;
-        let delta = [Interval::try_from((lo, hi)).unwrap()];
-        obs.step(&mut st, &[y], &[p.v], &delta).unwrap();
+        // y_k = Cσ(t_k) + η_k with η_k inside the box and y_k a binary64 number.
+        let mut y = vec![0.0; p];
+        for o in 0..p {
+            let cx = (0..n).fold(Rational::new(), |acc, l| {
+                acc + Rational::from(&c[(o, l)] * &x[l])
+            });
+            let eta_t = &noise_c[o] + Rational::from(&noise_w[o] / 2u32) * &per.noise[o];
+            y[o] = Rational::from(&cx + &eta_t).to_f64();
+            let eta = Rational::from_f64(y[o]).unwrap() - cx;
+            prop_assume!(eta >= spec.noise.lower[o] && eta <= spec.noise.upper[o]);
+        }
+        let v: Vec<f64> = per.channels.iter().map(|ch| ch.v).collect();
+        let delta: Vec<Interval> = per
+            .channels
+            .iter()
+            .map(|ch| Interval::try_from((ch.centre - ch.radius, ch.centre + ch.radius)).unwrap())
+            .collect();
+        obs.step(&mut st, &y, &v, &delta).unwrap();
         // Exact flow over the period, piece by piece.
         let mut times = vec![Rational::new()];
-        times.extend(p.switches.iter().map(|f| Rational::from(f * h)));
+        times.extend(per.switches.iter().map(|f| Rational::from(f * h)));
         times.push(h.clone());
         let box_ = st.period_enclosure().to_vec();
         for (piece, w) in times.windows(2).enumerate() {
-            let t = &p.values[piece % p.values.len()];
-            let dval =
-                Rational::from_f64(p.centre).unwrap() + Rational::from_f64(p.radius).unwrap() * t;
-            let u = Rational::from_f64(p.v).unwrap() + dval;
+            let u: Vec<Rational> = (0..m)
+                .map(|ch| {
+                    let c = &per.channels[ch];
+                    let t = &c.values[piece % c.values.len()];
+                    Rational::from_f64(c.v).unwrap()
+                        + Rational::from_f64(c.centre).unwrap()
+                        + Rational::from_f64(c.radius).unwrap() * t
+                })
+                .collect();
             let dt = Rational::from(&w[1] - &w[0]);
             let half = Rational::from(&dt / 2u32);
             let mid = flow(a, b, &x, &u, &half);
@@ -278,13 +338,17 @@ fn initial_point(spec: &HullSpec) -> impl Strategy<Value = Vec<Rational>> {
 
 fn run_property(design: &'static Arc<HullDesign>, mode: DeltaMode, cases: u32, periods: usize) {
     let spec = design.spec().clone();
-    let lo = spec.disturbance.lower[0].to_f64();
-    let hi = spec.disturbance.upper[0].to_f64();
-    let r = (hi - lo) / 2.0;
+    let chans: Vec<(f64, f64)> = spec
+        .disturbance
+        .center()
+        .iter()
+        .zip(spec.disturbance.widths())
+        .map(|(c, w)| (c.to_f64(), w.to_f64() / 2.0))
+        .collect();
     let constant = mode == DeltaMode::Constant;
     let strat = (
         initial_point(&spec),
-        proptest::collection::vec(period(r, constant), periods),
+        proptest::collection::vec(period(&chans, spec.p(), constant), periods),
     );
     let mut runner = TestRunner::new(Config {
         cases,
@@ -315,6 +379,19 @@ fn double_integrator_time_varying_boxes() {
 fn triple_integrator_contains_exact_trajectories() {
     run_property(triple_design(), DeltaMode::Constant, 24, 60);
     run_property(triple_design(), DeltaMode::TimeVarying, 24, 60);
+}
+
+#[test]
+fn mimo_contains_exact_trajectories() {
+    run_property(mimo_design(), DeltaMode::Constant, 24, 60);
+    run_property(mimo_design(), DeltaMode::TimeVarying, 24, 60);
+    let w = mimo_design().widths();
+    for i in 0..4 {
+        assert!(
+            w.ultimate_upper[i] / w.ultimate_lower[i] < 1.0 + 1e-3,
+            "{w:?}"
+        );
+    }
 }
 
 #[test]
@@ -409,7 +486,7 @@ fn adversarial_realization_reaches_the_envelope() {
                 _ => pieces.push((h.clone(), value_at(&Rational::from(&h / 2u32)))),
             }
             for (dt, dv) in &pieces {
-                x = flow(a, b, &x, dv, dt);
+                x = flow(a, b, &x, std::slice::from_ref(dv), dt);
             }
             obs.sigma_envelope(&st, &mut env);
             for i in 0..2 {

@@ -3,7 +3,8 @@
 //!
 //! With a new Δ box of radius r_{c,k} on every period, the Δ part of the half-width is the
 //! convolution W^Δ_{k,i} = Σ_c Σ_{j<k} G_{j,ic} r_{c,k−1−j}. The basis has F functions b_f:
-//! μ_l^j (decay factors μ_l ∈ (0, 1)) and, for each binary64 pair (c_l, s_l) with
+//! μ_l^j (decay factors μ_l ∈ (0, 1]; μ = 1 is a moving sum, finite because the recursion is
+//! truncated) and, for each binary64 pair (c_l, s_l) with
 //! ν_l e^{iθ_l} = c_l + i s_l, ν_l < 1, the pair ν_l^j cos(jθ_l), ν_l^j sin(jθ_l) (needed for
 //! complex spectra: |e^{−t} sin 2t| is majorized tightly only with harmonics). The design
 //! proposes coefficients α_{f,ic} of either sign and verifies, for every lag j < K,
@@ -79,7 +80,7 @@ impl MajorantSettings {
 /// that define the basis functions exactly.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MajorantBasis {
-    /// μ_l ∈ (0, 1): the functions μ_l^j.
+    /// μ_l ∈ (0, 1]: the functions μ_l^j.
     pub decay: Vec<f64>,
     /// (c_l, s_l) with |c_l + i s_l| < 1: the functions Re and Im of (c_l + i s_l)^j.
     pub rotation: Vec<(f64, f64)>,
@@ -212,10 +213,10 @@ pub(crate) fn verify_majorant(
     if basis
         .decay
         .iter()
-        .any(|u| !(u.is_finite() && *u > 0.0 && *u < 1.0))
+        .any(|u| !(u.is_finite() && *u > 0.0 && *u <= 1.0))
     {
         return Err(HullError::Majorant(format!(
-            "decay outside (0, 1): {:?}",
+            "decay outside (0, 1]: {:?}",
             basis.decay
         )));
     }

@@ -130,10 +130,12 @@ pub(crate) fn propose_basis(
             }
         }
     }
-    Ok(MajorantBasis {
-        decay: rates.iter().map(|r| (-r).exp()).collect(),
-        rotation,
-    })
+    // μ = 1 (a moving sum over the last K periods, allowed because the recursion is truncated
+    // at K) keeps the LP feasible for gains that do not decay within the tables: the bound
+    // ε_j of a structurally zero gain grows with j.
+    let mut decay: Vec<f64> = rates.iter().map(|r| (-r).exp()).collect();
+    decay.push(1.0);
+    Ok(MajorantBasis { decay, rotation })
 }
 
 /// Relative margin the LP asks for above each gain (covers the solver's tolerance).
