@@ -144,13 +144,17 @@ const LP_MARGIN: f64 = 1e-6;
 /// solver's tolerance (the first lags of an integrator chain) be covered without scaling
 /// their rows by huge factors. It adds about `LP_ABS · K` to a sum of order 1/(1 − μ).
 const LP_ABS: f64 = 1e-9;
+/// Largest relative shortfall of an LP answer repaired by the constant term instead of new
+/// cuts (the solver's own accuracy is about 10⁻⁸ relative).
+const REPAIR: f64 = 1e-4;
 /// Rows are divided by max(ĝ_j, this), so the solver's tolerance is relative for the gains
 /// that matter and absolute (times this) for the others.
 const ROW_FLOOR: f64 = 1e-4;
 
 /// Proposes α (n×m×F, index (i·m + c)·F + f) with Σ_f α_f b_f(j) ≥ G_{j,ic} for j < K, each
 /// (i, c) by a cutting-plane LP: minimise Σ_{j<K} f_j over the active lags, add the worst
-/// violated lags, repeat.
+/// violated lags, repeat. Violations at the level of the solver's tolerance (relative excess
+/// below [`REPAIR`]) are covered by raising the coefficient of the constant function μ = 1.
 pub(crate) fn propose_alpha(
     gains: &[f64],
     n: usize,
@@ -161,6 +165,7 @@ pub(crate) fn propose_alpha(
     let lags = gains.len() / (n * m).max(1);
     let nl = basis.functions();
     let x = basis.values_f64(lags);
+    let constant = basis.decay.iter().position(|u| *u == 1.0);
     let mut alpha = vec![0.0; n * m * nl];
     let mut g = vec![0.0; lags];
     for i in 0..n {
@@ -168,7 +173,7 @@ pub(crate) fn propose_alpha(
             for (j, gj) in g.iter_mut().enumerate() {
                 *gj = gains[(j * n + i) * m + c];
             }
-            let a = fit_one(&g, &x, nl, s.max_rounds)?;
+            let a = fit_one(&g, &x, nl, constant, s.max_rounds)?;
             alpha[(i * m + c) * nl..(i * m + c + 1) * nl].copy_from_slice(&a);
         }
     }
@@ -176,7 +181,13 @@ pub(crate) fn propose_alpha(
 }
 
 /// One (i, c) fit (see [`propose_alpha`]); the gains are normalised by their maximum.
-fn fit_one(g: &[f64], x: &[f64], nl: usize, rounds: usize) -> Result<Vec<f64>, HullError> {
+fn fit_one(
+    g: &[f64],
+    x: &[f64],
+    nl: usize,
+    constant: Option<usize>,
+    rounds: usize,
+) -> Result<Vec<f64>, HullError> {
     let lags = g.len();
     let gmax = g.iter().copied().fold(0.0, f64::max);
     if gmax == 0.0 || lags == 0 {
@@ -192,7 +203,7 @@ fn fit_one(g: &[f64], x: &[f64], nl: usize, rounds: usize) -> Result<Vec<f64>, H
         .collect();
     let mut last = (0usize, 0.0f64);
     for _ in 0..rounds {
-        let a = solve_lp(x, &gh, &weights, &active, nl)?;
+        let mut a = solve_lp(x, &gh, &weights, &active, nl)?;
         let f = |j: usize| (0..nl).map(|l| a[l] * x[j * nl + l]).sum::<f64>();
         // Relative excess of the gain over the majorant (> 0: violated).
         let excess = |j: usize| {
@@ -200,13 +211,20 @@ fn fit_one(g: &[f64], x: &[f64], nl: usize, rounds: usize) -> Result<Vec<f64>, H
             e / gh[j].max(ROW_FLOOR)
         };
         let viol: Vec<usize> = worst_per_run(lags, excess);
-        if viol.is_empty() {
-            return Ok(a.iter().map(|v| v * gmax).collect());
+        let worst = viol.iter().map(|j| excess(*j)).fold(0.0, f64::max);
+        match constant {
+            _ if viol.is_empty() => return Ok(a.iter().map(|v| v * gmax).collect()),
+            Some(k) if worst <= REPAIR => {
+                // Raise the constant term by the largest absolute shortfall (and a margin).
+                let short = (0..lags)
+                    .map(|j| gh[j] * (1.0 + LP_MARGIN) + LP_ABS - f(j))
+                    .fold(0.0, f64::max);
+                a[k] += short * (1.0 + 1e-3) + LP_ABS;
+                return Ok(a.iter().map(|v| v * gmax).collect());
+            }
+            _ => {}
         }
-        last = (
-            viol.len(),
-            viol.iter().map(|j| excess(*j)).fold(0.0, f64::max),
-        );
+        last = (viol.len(), worst);
         active.extend(viol);
         active.sort_unstable();
         active.dedup();
