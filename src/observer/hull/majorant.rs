@@ -204,31 +204,7 @@ pub(crate) fn verify_majorant(
 ) -> Result<Majorant, HullError> {
     let nf = basis.functions();
     let lags = gains.len() / (n * m).max(1);
-    let shapes = alpha.len() == n * m * nf && tail.len() == n * m && gains.len() == lags * n * m;
-    if !shapes || lags == 0 || n * m == 0 {
-        return Err(HullError::Majorant(
-            "shape of alpha, tail or gains (or no lags)".into(),
-        ));
-    }
-    if basis
-        .decay
-        .iter()
-        .any(|u| !(u.is_finite() && *u > 0.0 && *u <= 1.0))
-    {
-        return Err(HullError::Majorant(format!(
-            "decay outside (0, 1]: {:?}",
-            basis.decay
-        )));
-    }
-    let rot_norm: Vec<f64> = basis.rotation.iter().map(|z| modulus_upper(*z)).collect();
-    if rot_norm.iter().any(|v| v.is_nan() || *v >= 1.0) {
-        return Err(HullError::Majorant(format!(
-            "rotation modulus >= 1: {rot_norm:?}"
-        )));
-    }
-    if alpha.iter().chain(tail).any(|a| !a.is_finite()) {
-        return Err(HullError::Majorant("non-finite alpha or tail".into()));
-    }
+    let rot_norm = check_inputs(gains, (n, m), basis, alpha, tail)?;
     let mut dec = vec![point(1.0); basis.decay.len()];
     let mut rot = vec![
         RotPower {
@@ -278,6 +254,41 @@ pub(crate) fn verify_majorant(
         tail: tail.to_vec(),
         steady,
     })
+}
+
+/// Shapes, finiteness, μ ∈ (0, 1], and ν̄ < 1 for every rotation (returned).
+fn check_inputs(
+    gains: &[f64],
+    (n, m): (usize, usize),
+    basis: &MajorantBasis,
+    alpha: &[f64],
+    tail: &[f64],
+) -> Result<Vec<f64>, HullError> {
+    let nf = basis.functions();
+    let lags = gains.len() / (n * m).max(1);
+    let shapes = alpha.len() == n * m * nf && tail.len() == n * m && gains.len() == lags * n * m;
+    if !shapes || lags == 0 || n * m == 0 {
+        return Err(HullError::Majorant(
+            "shape of alpha, tail or gains (or no lags)".into(),
+        ));
+    }
+    let decay_ok = |u: &f64| u.is_finite() && *u > 0.0 && *u <= 1.0;
+    if !basis.decay.iter().all(decay_ok) {
+        return Err(HullError::Majorant(format!(
+            "decay outside (0, 1]: {:?}",
+            basis.decay
+        )));
+    }
+    let rot_norm: Vec<f64> = basis.rotation.iter().map(|z| modulus_upper(*z)).collect();
+    if rot_norm.iter().any(|v| v.is_nan() || *v >= 1.0) {
+        return Err(HullError::Majorant(format!(
+            "rotation modulus >= 1: {rot_norm:?}"
+        )));
+    }
+    if alpha.iter().chain(tail).any(|a| !a.is_finite()) {
+        return Err(HullError::Majorant("non-finite alpha or tail".into()));
+    }
+    Ok(rot_norm)
 }
 
 /// Interval values of the basis functions at the current lag (decays, then Re/Im pairs).
