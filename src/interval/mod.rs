@@ -12,6 +12,7 @@ mod convert;
 mod expm;
 mod fast;
 mod matrix;
+mod power;
 pub mod trig;
 
 pub use angle::{atan2_box, hypot_box, to_degrees, Heading};
@@ -25,3 +26,4 @@ pub use expm::{
 pub use fast::{Coef, Ends, EndsR, NearestEnds, SparseMat};
 pub use inari::Interval;
 pub use matrix::{inf_vec, sign_split_f64, sup_vec, IMat, SMat, SVec};
+pub use power::{check_neumann_witness, NeumannRefusal, PowerError, PowerSequence};

@@ -2,6 +2,7 @@
 //! propagation and the paper's versions for comparison, as parameters of one observer.
 
 mod design;
+pub mod hull;
 mod kernel;
 mod lmi_claims;
 mod optimize;
