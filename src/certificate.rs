@@ -11,6 +11,7 @@ use crate::exact::{
     rational_to_string, routh_hurwitz_poly, ExactError, Poly, RMat, Rational,
 };
 use crate::lmi::{derived_gamma, infeasible_for_every_p, verify_exact, LmiClaim};
+use crate::observer::hull::{check_hull_certificate, HullCertificate, HullSpec};
 use crate::observer::{
     certify, initial_z_box, lmi_problem, observability_matrix, rank, width_input, Certification,
     Design, GammaChoice, LmiSection, ObserverSpec, RBox, StructureChoice,
@@ -295,15 +296,21 @@ pub fn observer_certificate(spec: &ObserverSpec, cert: &Certification) -> Value 
     doc.insert("input_sha256".into(), json!(input_hash(&inputs)));
     doc.insert("inputs".into(), inputs);
     doc.insert("claims".into(), claims_json(cert));
+    if let Some(h) = &cert.hull {
+        doc.insert("error_hull".into(), part_json(&h.certificate()));
+    }
     if let Some(d) = &cert.design {
         doc.insert("witnesses".into(), witnesses_json(d));
+    }
+    if cert.design.is_some() || cert.hull.is_some() {
+        let metzler = cert.design.as_ref();
         doc.insert(
             "ultimate_width".into(),
             json!({
-                "Z": vec_json(&d.width_z),
-                "sigma": vec_json(&d.width_sigma),
-                "sigma_decimal": sigma_decimals(&d.width_sigma),
-                "sampled_sigma_upper": sampled_json(d.sampled_width_sigma.as_ref()),
+                "Z": metzler.map(|d| vec_json(&d.width_z)),
+                "sigma": metzler.map(|d| vec_json(&d.width_sigma)),
+                "sigma_decimal": metzler.map(|d| sigma_decimals(&d.width_sigma)),
+                "sampled_sigma_upper": sampled_json(cert.sampled_sigma_upper().as_ref()),
             }),
         );
     }
@@ -496,15 +503,75 @@ fn verify_observer(doc: &Value) -> Result<VerifyReport, CertificateError> {
     }
     claims_check(doc, &derived, &mut rep)?;
     verdict_check(doc, DocumentVerdict::of(all_certified), &mut rep)?;
+    hull_record_check(doc, &spec, recert.hull.is_some(), &mut rep)?;
     match doc.get("witnesses") {
         Some(w) => witness_section_checks(doc, &spec, w, recert.design.as_ref(), &mut rep)?,
         None => rep.push(
             "witnesses",
-            !all_certified,
-            "no witnesses: acceptable only for a not-certified document",
+            recert.design.is_none(),
+            "no Metzler witnesses: acceptable only when the Metzler claims do not hold or do not apply",
         ),
     }
+    ultimate_width_check(doc, &recert, &mut rep);
     Ok(rep)
+}
+
+/// The stored error-hull record, re-checked by the interval layer from the inputs and the
+/// record alone (`observer::hull::check_hull_certificate`: no solver); present exactly when the
+/// error-hull claim holds.
+fn hull_record_check(
+    doc: &Value,
+    spec: &ObserverSpec,
+    hull_certified: bool,
+    rep: &mut VerifyReport,
+) -> Result<(), CertificateError> {
+    let Some(record) = doc.get("error_hull") else {
+        rep.push(
+            "error_hull",
+            !hull_certified,
+            "no error-hull record: acceptable only when the error-hull claim does not hold",
+        );
+        return Ok(());
+    };
+    let record: HullCertificate = serde_json::from_value(record.clone())
+        .map_err(|e| CertificateError::Malformed(format!("error_hull: {e}")))?;
+    let verdict = match spec.l.as_ref() {
+        Some(_) => HullSpec::from_observer_spec(spec)
+            .map(|hs| check_hull_certificate(&hs, &record))
+            .map_err(|e| e.to_string()),
+        None => placed_hull_spec(spec).map(|hs| check_hull_certificate(&hs, &record)),
+    };
+    let (ok, detail) = match verdict {
+        Ok(Verdict::Certified(_)) => (true, "re-checked in the interval layer".to_string()),
+        Ok(Verdict::Refuted(r)) => (false, format!("refuted: {r:?}")),
+        Ok(Verdict::Inconclusive { reason }) => (false, format!("not certified: {reason}")),
+        Err(e) => (false, e),
+    };
+    rep.push("error_hull", ok, detail);
+    Ok(())
+}
+
+/// The hull inputs of a spec whose gain is given by poles (placed exactly, as `certify` does).
+fn placed_hull_spec(spec: &ObserverSpec) -> Result<HullSpec, String> {
+    let poles = spec.poles.as_ref().ok_or("neither L nor poles")?;
+    let l = crate::observer::place_poles(&spec.a, &spec.c, poles).map_err(|e| e.to_string())?;
+    let mut s = spec.clone();
+    s.l = Some(l);
+    HullSpec::from_observer_spec(&s).map_err(|e| e.to_string())
+}
+
+/// The stored `ultimate_width` section equals the one re-derived.
+fn ultimate_width_check(doc: &Value, recert: &Certification, rep: &mut VerifyReport) {
+    let want = sampled_json(recert.sampled_sigma_upper().as_ref());
+    let stored = doc
+        .get("ultimate_width")
+        .map(|u| field_or_null(u, "sampled_sigma_upper").clone())
+        .unwrap_or(Value::Null);
+    rep.push(
+        "sampled_sigma_upper",
+        stored == want,
+        "the envelope's ultimate width bound (error hull ∩ Metzler), re-derived",
+    );
 }
 
 /// The stored (name, verdict) list must equal the re-derived one.
@@ -568,9 +635,7 @@ fn witness_section_checks(
             "ultimate_width",
             u.get("Z") == w.get("width_Z")
                 && u.get("sigma") == w.get("width_sigma")
-                && u.get("sigma_decimal") == Some(&decimals)
-                && field_or_null(u, "sampled_sigma_upper")
-                    == field_or_null(w, "sampled_width_sigma"),
+                && u.get("sigma_decimal") == Some(&decimals),
             "summary widths equal the witnesses",
         );
     }

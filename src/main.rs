@@ -219,6 +219,7 @@ fn mark(v: VerdictLabel) -> &'static str {
         VerdictLabel::Certified => "✓",
         VerdictLabel::Refuted => "✗",
         VerdictLabel::Inconclusive => "?",
+        _ => "–",
     }
 }
 

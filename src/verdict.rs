@@ -60,6 +60,7 @@ impl<C, R> Verdict<C, R> {
 
 /// The kind of a [`Verdict`], without its payload (for summaries and JSON).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum VerdictLabel {
     /// See [`Verdict::Certified`].
     Certified,
@@ -67,6 +68,11 @@ pub enum VerdictLabel {
     Refuted,
     /// See [`Verdict::Inconclusive`].
     Inconclusive,
+    /// A claim that does not apply to this input (not requested, or nothing to check: e.g.
+    /// the Metzler transform of a gain with a complex spectrum when none was given), with the
+    /// reason in its detail. It neither certifies nor refutes anything, and a certificate whose
+    /// envelope is certified by another claim stays certified.
+    NotAvailable,
 }
 
 impl fmt::Display for VerdictLabel {
@@ -75,6 +81,7 @@ impl fmt::Display for VerdictLabel {
             VerdictLabel::Certified => "certified",
             VerdictLabel::Refuted => "refuted",
             VerdictLabel::Inconclusive => "inconclusive",
+            VerdictLabel::NotAvailable => "not_available",
         })
     }
 }

@@ -103,14 +103,6 @@ fn refusals_name_the_claim() {
             "A_minus_LC_hurwitz",
             VerdictLabel::Refuted,
         ),
-        // L = [2, 5], no G: s² + 2s + 5 has complex roots, no 2×2 transform exists.
-        (
-            PAPER_X
-                .replace(r#"L = [["25"], ["150"]]"#, r#"L = [["2"], ["5"]]"#)
-                .replace(r#"G = [["-2", "0.2"], ["3", "-0.2"]]"#, ""),
-            "transform",
-            VerdictLabel::Inconclusive,
-        ),
         (
             PAPER_X.replace(
                 r#"G = [["-2", "0.2"], ["3", "-0.2"]]"#,
@@ -131,10 +123,37 @@ fn refusals_name_the_claim() {
         assert!(!c.all_certified());
         let cl = claim(&c, name);
         assert_eq!(cl.verdict, verdict, "{cl:?}");
-        if name == "transform" {
-            assert!(cl.detail.to_string().contains("complex"), "{}", cl.detail);
-        }
     }
+}
+
+/// L = [2, 5] without G: s² + 2s + 5 has complex roots and no 2×2 Metzler transform exists;
+/// the error hull certifies the envelope anyway, and the Metzler claim and the LMI (about E)
+/// are reported as not available, with the reason.
+#[test]
+fn complex_spectrum_certifies_through_the_error_hull() {
+    let text = PAPER_X
+        .replace(r#"L = [["25"], ["150"]]"#, r#"L = [["2"], ["5"]]"#)
+        .replace(r#"G = [["-2", "0.2"], ["3", "-0.2"]]"#, "");
+    let c = certify(&spec(&text));
+    assert!(c.all_certified(), "{:#?}", c.claims);
+    assert!(c.design.is_none());
+    let t = claim(&c, "transform");
+    assert_eq!(t.verdict, VerdictLabel::NotAvailable, "{t:?}");
+    assert!(t.detail.to_string().contains("complex"), "{}", t.detail);
+    assert_eq!(claim(&c, "lmi").verdict, VerdictLabel::NotAvailable);
+    let hull = claim(&c, "error_hull_width");
+    assert_eq!(hull.verdict, VerdictLabel::Certified);
+    // Within 5 % of the continuous-time floor 0.977 / 2.266 of this gain.
+    let w = c.sampled_sigma_upper().unwrap();
+    assert!(w[0] < 1.05 * 0.977 && w[1] < 1.05 * 2.266, "{w:?}");
+    // A given G must still hold: a wrong one is refuted even though the hull certifies.
+    let wrong = text.replace(
+        "sample_period",
+        "G = [[\"1\", \"0\"], [\"0\", \"1\"]]\nsample_period",
+    );
+    let c = certify(&spec(&wrong));
+    assert!(!c.all_certified());
+    assert_eq!(claim(&c, "E_metzler").verdict, VerdictLabel::Refuted);
 }
 
 #[test]

@@ -11,7 +11,7 @@
 
 mod claim;
 
-pub use claim::{Claim, ClaimDetail, ClaimName};
+pub use claim::{Claim, ClaimDetail, ClaimName, HullWidths};
 
 use super::spec::{ObserverSpec, RBox};
 use super::transform::{Transform, TransformError};
@@ -20,7 +20,10 @@ use crate::exact::{
 };
 use crate::interval::{from_rational, point, sampled_data_matrices, ExpmError, IMat, Interval};
 use crate::verdict::VerdictLabel;
+use std::sync::Arc;
 use thiserror::Error;
+
+use super::hull::{certify_hull, continuous_floor_reference, HullDesign, HullSettings, HullSpec};
 
 /// Where the transformation G came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,26 +77,56 @@ pub struct Design {
     pub sampled_width_sigma: Option<Vec<f64>>,
 }
 
-/// The outcome of [`certify`]: every claim with its verdict and, when all structural claims
-/// hold, the verified design.
-#[derive(Clone, Debug, PartialEq)]
+/// The outcome of [`certify`]: every claim with its verdict, the certified error hull and,
+/// when the Metzler claims hold, the verified Metzler design.
+#[derive(Clone, Debug)]
 pub struct Certification {
     /// Claims in the order they were checked.
     pub claims: Vec<Claim>,
-    /// The design, present when G, R, E were obtained and E is Metzler and Hurwitz.
+    /// The Metzler design, present when G, R, E were obtained and E is Metzler and Hurwitz.
     pub design: Option<Design>,
     /// The LMI (41) outcome, when the spec has an `[lmi]` table and E was certified.
     pub lmi: Option<super::lmi_claims::LmiRecord>,
+    /// The certified error hull of the gain (constant Δ box of the spec), when A − LC is
+    /// Hurwitz and the hull certified.
+    pub hull: Option<Arc<HullDesign>>,
+}
+
+impl PartialEq for Certification {
+    /// Equal claims, Metzler design and LMI record (the hull design is a function of the spec
+    /// and is summarised by its claim).
+    fn eq(&self, other: &Self) -> bool {
+        self.claims == other.claims && self.design == other.design && self.lmi == other.lmi
+    }
 }
 
 impl Certification {
-    /// `true` when every claim is certified.
+    /// `true` when no claim is refuted or inconclusive and the envelope is certified: by the
+    /// error hull or by the Metzler claims. Claims that do not apply
+    /// ([`VerdictLabel::NotAvailable`]) count neither way.
     pub fn all_certified(&self) -> bool {
-        !self.claims.is_empty()
-            && self
-                .claims
-                .iter()
-                .all(|c| c.verdict == VerdictLabel::Certified)
+        let decided = self.claims.iter().all(|c| {
+            matches!(
+                c.verdict,
+                VerdictLabel::Certified | VerdictLabel::NotAvailable
+            )
+        });
+        decided && (self.hull.is_some() || self.design.is_some())
+    }
+
+    /// The certified upper bounds of the ultimate σ widths of the envelope gtrack produces
+    /// (the error hull ∩ the Metzler envelope): per component the smaller of the hull's
+    /// ultimate width and the Metzler sampled-data bound when both exist.
+    pub fn sampled_sigma_upper(&self) -> Option<Vec<f64>> {
+        let hull = self.hull.as_ref().map(|h| h.widths().ultimate_upper);
+        let metzler = self
+            .design
+            .as_ref()
+            .and_then(|d| d.sampled_width_sigma.clone());
+        match (hull, metzler) {
+            (Some(h), Some(m)) => Some(h.iter().zip(&m).map(|(a, b)| a.min(*b)).collect()),
+            (h, m) => h.or(m),
+        }
     }
 }
 
@@ -426,26 +459,36 @@ pub fn initial_z_box(g: &RMat, sigma0: &RBox) -> Result<RBox, ExactError> {
     })
 }
 
-/// Runs every design claim of DESIGN.md §6 on a validated spec.
+/// Runs every design claim of DESIGN.md §6 on a validated spec: observability, the gain,
+/// A − LC Hurwitz, the error hull of the gain, then the Metzler claims (G given or proposed)
+/// and the LMI.
 pub fn certify(spec: &ObserverSpec) -> Certification {
     let mut claims = Vec::new();
-    let (design, lmi) = match design_claims(spec, &mut Record(&mut claims)) {
-        Ok((design, input)) => {
-            let lmi = spec
+    let mut rec = Record(&mut claims);
+    let (mut design, mut lmi, mut hull) = (None, None, None);
+    if let Ok(front) = front_claims(spec, &mut rec) {
+        hull = front
+            .hurwitz
+            .then(|| hull_claim(spec, &front.l, &mut rec))
+            .flatten();
+        if let Ok(Some((d, input))) = metzler_claims(spec, front, hull.is_some(), &mut rec) {
+            lmi = spec
                 .lmi
                 .as_ref()
-                .map(|sec| super::lmi_claims::lmi_record(&design.e, sec, &input));
-            (Some(design), lmi)
+                .map(|sec| super::lmi_claims::lmi_record(&d.e, sec, &input));
+            design = Some(d);
         }
-        Err(Stopped) => (None, None),
-    };
+    }
     if let Some(rec) = &lmi {
         claims.push(rec.claim.clone());
+    } else if spec.lmi.is_some() && design.is_none() && hull.is_some() {
+        claims.push(Claim::new(ClaimDetail::LmiNotAvailable));
     }
     Certification {
         claims,
         design,
         lmi,
+        hull,
     }
 }
 
@@ -473,20 +516,94 @@ impl Record<'_> {
     }
 }
 
-/// Every structural claim in order; the design and the width input c = |GB|w_Δ + |GL|w_η
-/// when all of them hold.
-fn design_claims(
-    spec: &ObserverSpec,
-    rec: &mut Record<'_>,
-) -> Result<(Design, Vec<Rational>), Stopped> {
+/// What the claims before the envelope establish: the gain and the error dynamics.
+struct Front {
+    l: RMat,
+    l_source: LSource,
+    /// H = A − LC.
+    h: RMat,
+    /// det(sI − H).
+    p: Poly,
+    /// A − LC is certified Hurwitz.
+    hurwitz: bool,
+}
+
+/// Observability, the gain and A − LC Hurwitz.
+fn front_claims(spec: &ObserverSpec, rec: &mut Record<'_>) -> Result<Front, Stopped> {
     observability_claim(spec, rec)?;
     let (l, l_source) = gain(spec, rec)?;
     let (h, p) = error_dynamics_claims(spec, &l, &l_source, rec)?;
+    let hurwitz = rec.0.last().is_some_and(|c| {
+        c.name == ClaimName::AMinusLcHurwitz && c.verdict == VerdictLabel::Certified
+    });
+    Ok(Front {
+        l,
+        l_source,
+        h,
+        p,
+        hurwitz,
+    })
+}
+
+/// The error-hull claim for the gain `l` (the spec's constant Δ box; no majorant, which only
+/// time-varying boxes need): the certified design, or `None` with the reason recorded.
+fn hull_claim(spec: &ObserverSpec, l: &RMat, rec: &mut Record<'_>) -> Option<Arc<HullDesign>> {
+    let hs = HullSpec {
+        a: spec.a.clone(),
+        b: spec.b.clone(),
+        c: spec.c.clone(),
+        l: l.clone(),
+        h: spec.sample_period.clone(),
+        disturbance: spec.disturbance.clone(),
+        noise: spec.noise.clone(),
+        initial: spec.initial.clone(),
+    };
+    let settings = HullSettings {
+        majorant: None,
+        ..HullSettings::default()
+    };
+    match certify_hull(&hs, &settings) {
+        Ok(d) => {
+            let w = d.widths();
+            rec.push(ClaimDetail::ErrorHullWidth(HullWidths {
+                h: spec.sample_period.clone(),
+                lags: d.lags(),
+                upper: w.ultimate_upper,
+                lower: w.ultimate_lower,
+                floor: continuous_floor_reference(&hs).ok().map(|f| f.widths),
+            }));
+            Some(Arc::new(d))
+        }
+        Err(why) => {
+            rec.push(ClaimDetail::ErrorHullNotCertified(why));
+            None
+        }
+    }
+}
+
+/// The Metzler claims (G, R, E Metzler and Hurwitz, Z(0), widths); the design and the width
+/// input c = |GB|w_Δ + |GL|w_η when all of them hold. Without a given G and without a
+/// proposal, the Metzler envelope is not available (`Ok(None)`) when the hull certifies the
+/// envelope, and the design stops otherwise.
+fn metzler_claims(
+    spec: &ObserverSpec,
+    front: Front,
+    hull_certified: bool,
+    rec: &mut Record<'_>,
+) -> Result<Option<(Design, Vec<Rational>)>, Stopped> {
+    let Front {
+        l, l_source, h, p, ..
+    } = front;
     let (g, g_source) = match &spec.g {
         Some(g) => (g.clone(), GSource::Given),
-        None => {
-            propose_g(&h, &p).map_err(|why| rec.stop(ClaimDetail::TransformNotProposed(why)))?
-        }
+        None => match propose_g(&h, &p) {
+            Ok(found) => found,
+            Err(why) if hull_certified => {
+                rec.push(ClaimDetail::MetzlerNotAvailable(why));
+                return Ok(None);
+            }
+            Err(why) => return Err(rec.stop(ClaimDetail::TransformNotProposed(why))),
+        },
     };
     let t = transform_claim(spec, &l, &g, g_source, rec)?;
     let hurwitz_v = cooperative_claims(&t, rec)?;
@@ -509,7 +626,7 @@ fn design_claims(
         width_sigma: w.sigma,
         sampled_width_sigma,
     };
-    Ok((design, w.input))
+    Ok(Some((design, w.input)))
 }
 
 /// A1: the exact rank of the observability matrix (the design goes on either way).

@@ -588,7 +588,7 @@ impl ReferenceCertificate {
             match recheck_constraint(claim, &spec, &r, self.max_pieces)? {
                 VerdictLabel::Certified => summary.certified += 1,
                 VerdictLabel::Refuted => summary.refuted += 1,
-                VerdictLabel::Inconclusive => summary.inconclusive += 1,
+                _ => summary.inconclusive += 1,
             }
         }
         summary.ranges = self.recheck_ranges(&r)?;

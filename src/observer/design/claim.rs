@@ -10,6 +10,7 @@ use crate::exact::{
     rational_to_decimal, ExactError, HurwitzWitness, MetzlerCertificate, NegativeOffDiagonal,
     NotHurwitz, Poly, RMat, Rational, RouthCertificate, RouthRefutation,
 };
+use crate::observer::hull::HullError;
 use crate::observer::{LmiDetail, RBox};
 use crate::verdict::{Verdict, VerdictLabel};
 use std::fmt;
@@ -24,6 +25,9 @@ pub enum ClaimName {
     Gain,
     /// `A_minus_LC_hurwitz`: A − LC is Hurwitz.
     AMinusLcHurwitz,
+    /// `error_hull_width`: the certified widths of the error-hull envelope of the sampled-data
+    /// Luenberger observer (`proofs/error-hull.md`).
+    ErrorHullWidth,
     /// `transform`: a transformation G was obtained (given or proposed).
     Transform,
     /// `transform_invertible`: G is invertible, R = G⁻¹.
@@ -49,6 +53,7 @@ impl ClaimName {
             ClaimName::Observable => "observable",
             ClaimName::Gain => "gain",
             ClaimName::AMinusLcHurwitz => "A_minus_LC_hurwitz",
+            ClaimName::ErrorHullWidth => "error_hull_width",
             ClaimName::Transform => "transform",
             ClaimName::TransformInvertible => "transform_invertible",
             ClaimName::EMetzler => "E_metzler",
@@ -119,8 +124,15 @@ pub enum ClaimDetail {
         /// The Routh test's verdict with its first column.
         routh: Verdict<RouthCertificate, RouthRefutation>,
     },
+    /// The error-hull envelope σ̂_k ± H_k with its certified ultimate widths.
+    ErrorHullWidth(HullWidths),
+    /// The error hull could not be certified.
+    ErrorHullNotCertified(HullError),
     /// No G was given and none could be proposed.
     TransformNotProposed(GRefusal),
+    /// No G was given and none can be proposed, but the envelope is certified by the error hull:
+    /// the Metzler envelope is not available (its claims are not checked).
+    MetzlerNotAvailable(GRefusal),
     /// det G = 0 exactly.
     TransformSingular {
         /// The singular G.
@@ -164,6 +176,9 @@ pub enum ClaimDetail {
     SampledWidthNotFound(SampledWidthError),
     /// The LMI (41) outcome.
     Lmi(Box<LmiDetail>),
+    /// The spec asks for the LMI (41), which is a statement about E = G(A − LC)G⁻¹, but there
+    /// is no Metzler transform (the error hull certifies the envelope).
+    LmiNotAvailable,
 }
 
 impl ClaimDetail {
@@ -175,7 +190,8 @@ impl ClaimDetail {
             D::Observable { .. } => ClaimName::Observable,
             D::GainMissing | D::GainNotPlaced(_) | D::GainPlaced { .. } => ClaimName::Gain,
             D::AMinusLcHurwitz { .. } => ClaimName::AMinusLcHurwitz,
-            D::TransformNotProposed(_) => ClaimName::Transform,
+            D::ErrorHullWidth(_) | D::ErrorHullNotCertified(_) => ClaimName::ErrorHullWidth,
+            D::TransformNotProposed(_) | D::MetzlerNotAvailable(_) => ClaimName::Transform,
             D::TransformSingular { .. } | D::TransformInvertible { .. } => {
                 ClaimName::TransformInvertible
             }
@@ -186,7 +202,7 @@ impl ClaimDetail {
             D::SampledUltimateWidth { .. } | D::SampledWidthNotFound(_) => {
                 ClaimName::SampledUltimateWidth
             }
-            D::Lmi(_) => ClaimName::Lmi,
+            D::Lmi(_) | D::LmiNotAvailable => ClaimName::Lmi,
         }
     }
 
@@ -198,7 +214,10 @@ impl ClaimDetail {
             D::NotComputed { .. }
             | D::GainMissing
             | D::TransformNotProposed(_)
+            | D::ErrorHullNotCertified(_)
             | D::SampledWidthNotFound(_) => Inconclusive,
+            D::MetzlerNotAvailable(_) | D::LmiNotAvailable => NotAvailable,
+            D::ErrorHullWidth(_) => Certified,
             D::Observable { rank, n } => certified_if(rank == n),
             D::GainNotPlaced(_) | D::TransformSingular { .. } => Refuted,
             D::GainPlaced {
@@ -252,7 +271,13 @@ impl fmt::Display for ClaimDetail {
                 dec_vec(poles)
             ),
             D::AMinusLcHurwitz { char_poly, routh } => fmt_routh(f, char_poly, routh),
+            D::ErrorHullWidth(w) => write!(f, "{w}"),
+            D::ErrorHullNotCertified(why) => write!(f, "not certified: {why}"),
             D::TransformNotProposed(why) => write!(f, "not certified: {why}"),
+            D::MetzlerNotAvailable(why) => write!(
+                f,
+                "no Metzler envelope (the error hull certifies the envelope): {why}"
+            ),
             D::TransformSingular { g } => write!(f, "G = {g} is singular (det G = 0 exactly)"),
             D::TransformInvertible { g, source, r } => {
                 write!(f, "G = {g} ({source:?}); R = G⁻¹ = {r}; G·R = I exactly")
@@ -282,6 +307,9 @@ impl fmt::Display for ClaimDetail {
             ),
             D::SampledWidthNotFound(why) => write!(f, "{why}"),
             D::Lmi(d) => write!(f, "{d}"),
+            D::LmiNotAvailable => f.write_str(
+                "not checked: (41) is about E = G(A − LC)G⁻¹, and this gain has no Metzler transform",
+            ),
         }
     }
 }
@@ -338,6 +366,43 @@ fn fmt_hurwitz(f: &mut fmt::Formatter<'_>, v: &Verdict<HurwitzWitness, NotHurwit
         ),
         Verdict::Refuted(why) => write!(f, "E is not Hurwitz: {why:?}"),
         Verdict::Inconclusive { reason } => f.write_str(reason),
+    }
+}
+
+/// The certified widths of the error-hull envelope (full widths per σ component).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HullWidths {
+    /// The sample period h.
+    pub h: Rational,
+    /// Tabulated lags K (the tail beyond is certified by a Neumann witness).
+    pub lags: usize,
+    /// Upper bound of the ultimate width of the envelope gtrack produces with this gain.
+    pub upper: Vec<f64>,
+    /// Certified lower bound of the sampled-data hull: no data-independent envelope of this
+    /// gain is narrower.
+    pub lower: Vec<f64>,
+    /// The continuous-time floor (binary64 quadrature; a reference value, not certified).
+    pub floor: Option<Vec<f64>>,
+}
+
+impl fmt::Display for HullWidths {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = |w: &[f64]| {
+            let s: Vec<String> = w.iter().map(|x| format!("{x:.6}")).collect();
+            format!("[{}]", s.join(", "))
+        };
+        write!(
+            f,
+            "h = {}: sampled-data error hull, ultimate widths ≤ {} (the hull itself ≥ {}; {} lags, certified tail)",
+            dec(&self.h),
+            v(&self.upper),
+            v(&self.lower),
+            self.lags
+        )?;
+        if let Some(floor) = &self.floor {
+            write!(f, "; continuous-time floor {} (reference)", v(floor))?;
+        }
+        Ok(())
     }
 }
 

@@ -20,18 +20,18 @@ pub struct FloorReference {
     pub widths: Vec<f64>,
     /// Quadrature step (s).
     pub step: f64,
-    /// Horizon reached (s): where ‖e^{(A−LC)t}‖∞ < 1e−13.
+    /// Horizon reached (s): where ‖e^{(A−LC)t}‖∞ < 1e−10.
     pub horizon: f64,
 }
 
-/// Composite Simpson quadrature of the floor integrand with step h/16, e^{(A−LC)δ} taken as
-/// the midpoint of its interval enclosure; stops when ‖e^{(A−LC)t}‖∞ < 1e−13 or after 2²⁴
+/// Composite Simpson quadrature of the floor integrand with step h/4, e^{(A−LC)δ} taken as
+/// the midpoint of its interval enclosure; stops when ‖e^{(A−LC)t}‖∞ < 1e−10 or after 2²⁴
 /// steps. Radii are those of the spec's Δ and η boxes.
 pub fn continuous_floor_reference(spec: &HullSpec) -> Result<FloorReference, HullError> {
     spec.validate()?;
     let (n, m, p) = (spec.n(), spec.m(), spec.p());
     let f = spec.a.sub(&spec.l.mul(&spec.c)?)?;
-    let delta = Rational::from(&spec.h / 16u32);
+    let delta = Rational::from(&spec.h / 4u32);
     let psi = expm_enclosure(&IMat::from_exact(&f.scale(&delta)))?;
     let psi: Vec<f64> = psi.as_slice().iter().map(|x| x.mid()).collect();
     let b = spec.b.to_f64_rows();
@@ -76,7 +76,7 @@ pub fn continuous_floor_reference(spec: &HullSpec) -> Result<FloorReference, Hul
         let norm = (0..n)
             .map(|i| x[i * n..(i + 1) * n].iter().map(|v| v.abs()).sum::<f64>())
             .fold(0.0, f64::max);
-        let last = steps % 2 == 0 && (norm < 1e-13 || steps >= 1 << 24);
+        let last = steps % 2 == 0 && (norm < 1e-10 || steps >= 1 << 24);
         let w = if last {
             1.0
         } else if steps % 2 == 1 {
