@@ -8,6 +8,7 @@ mod lmi_claims;
 mod optimize;
 mod sampled;
 mod spec;
+mod tight;
 mod transform;
 
 pub use design::{
@@ -22,6 +23,7 @@ pub use lmi_claims::{
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
 pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};
 pub use spec::{to_toml, GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
+pub use tight::{TightObserver, TightState};
 pub use transform::{Transform, TransformError};
 
 use crate::interval::Interval;
