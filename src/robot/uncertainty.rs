@@ -355,8 +355,9 @@ pub enum ViolationKind {
 
 /// The first violation found in a realization: which quantity, where, its value and the allowed
 /// range. `value` is the sample (or, for [`ViolationKind::Slope`], the difference of consecutive
-/// samples, rounded to nearest); `allowed_*` are outward roundings of the exact allowed range.
-/// The decision itself was exact.
+/// samples, rounded to nearest); `allowed_*` are outward roundings of the exact allowed range:
+/// [−b, b] for a symmetric bound |value| ≤ b (the slip bounds (22) with b = γᵢ|v|, the constant
+/// γ₃–γ₆ bounds and the γ₄–γ₆ slope limits), the box otherwise. The decision itself was exact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdmissibilityViolation {
     /// The offending quantity.
@@ -577,7 +578,7 @@ impl<'a> Limits<'a> {
                 }
             });
             if !ok {
-                return Err(amplitude(q, val, bound.to_interval()));
+                return Err(amplitude(q, val, symmetric(bound.to_interval())));
             }
         }
         // Symmetric constant bounds: w_s (γ₃), v̇_t (γ₄), v̇_s (γ₅), ẇ_s (γ₆).
@@ -592,7 +593,7 @@ impl<'a> Limits<'a> {
                 exact_f64(val).is_some_and(|x| x.abs() <= bounds.gamma[gi])
             });
             if !ok {
-                return Err(amplitude(q, val, g.to_interval()));
+                return Err(amplitude(q, val, symmetric(g.to_interval())));
             }
         }
         // Boxes (24), (25) and the noise boxes.
@@ -649,7 +650,7 @@ impl<'a> Limits<'a> {
                     ViolationKind::Slope,
                     i,
                     b - a,
-                    self.sym_slope[k],
+                    symmetric(self.sym_slope[k]),
                 ));
             }
         }
@@ -691,6 +692,12 @@ fn in_box(
     dec.within(Ends::point(val), lo_iv, hi_iv, || {
         exact_f64(val).is_some_and(|x| *lo <= x && x <= *hi)
     })
+}
+
+/// The allowed range [−b, b] of a symmetric bound |value| ≤ b, from an enclosure
+/// [b̲, b̄] ∋ b ≥ 0: the hull of −[b̲, b̄] and [b̲, b̄] is [−b̄, b̄] ⊇ [−b, b] (negation is exact).
+fn symmetric(bound: Interval) -> Interval {
+    (-bound).convex_hull(bound)
 }
 
 fn violation(
