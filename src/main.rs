@@ -5,25 +5,42 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use gtrack::certificate::{observer_certificate, verify, Conclusion};
 use gtrack::exact::{rational_to_decimal, rational_to_string};
-use gtrack::falsify::{merge as merge_results, run_campaign, CampaignConfig, CampaignResult};
+use gtrack::falsify::{
+    merge as merge_results, replay, replay_robot, run_campaign, CampaignConfig, CampaignResult,
+    CampaignVerdict, Replay, TargetSummary, Witness,
+};
 use gtrack::observer::{
     certify, optimize, Certification, ObserverSpec, OptimizeSettings, SpecError,
 };
 use gtrack::report::write_atomic;
 use gtrack::sim::{ControllerKind, Mode, RealizationKind, RunSummary, Sample};
 use gtrack::VerdictLabel;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The exit codes of every command, in one table (`gtrack --help`, README).
+const EXIT_CODES: &str = "\
+Exit codes (the same for every command):
+  0  a verdict, and it holds: certified, verified, contained, no escape
+  1  a verdict, and it fails: a claim not certified, a check failed, an escape found,
+     a replayed witness that is not reproduced
+  2  bad input, nothing concluded: an unreadable or invalid file, option or value, an
+     output that cannot be written (checked before any run), a campaign of no runs
+  3  no verdict: an inadmissible realization (simulate), a campaign stopped by
+     Ctrl-C/SIGTERM or merged from a stopped part, a campaign with no admissible run";
 
 /// gtrack — verified numerics for the guaranteed tracking of a wheeled mobile robot.
 ///
 /// Every "certified" answer is re-derived in exact rational or outward-rounded interval
-/// arithmetic; solvers only propose. Exit codes: 0 = everything certified / verified,
-/// 1 = something is not certified (the output says which claim and why), 2 = bad input.
+/// arithmetic; solvers only propose. A long command (falsify, design --optimize, paper) shows
+/// progress on stderr: a bar on a terminal, otherwise (a cluster log) one line every few
+/// seconds.
 #[derive(Parser)]
-#[command(name = "gtrack", version, about, long_about = None)]
+#[command(name = "gtrack", version, about, after_long_help = EXIT_CODES)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -67,10 +84,10 @@ enum Command {
         #[arg(long)]
         optimize: bool,
         /// Index of the σ component whose width is minimized (0 = position).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         component: usize,
-        /// Largest |λ|·h allowed, an exact decimal.
-        #[arg(long, default_value = "0.2")]
+        /// Largest |λ|·h allowed, an exact decimal > 0.
+        #[arg(long, default_value = "0.2", allow_negative_numbers = true)]
         max_pole_step: String,
         /// Where to write the optimized spec (TOML).
         #[arg(long)]
@@ -82,10 +99,11 @@ enum Command {
     /// One closed-loop run of the paper's simulation 1 or 2.
     ///
     /// Prints the run summary (JSON); with --out writes log.csv, xy.svg/png and summary.json.
-    /// Exit 0 if the envelope (σ, θ, v) contained the true state at every sample, 1 if not.
+    /// Exit 0 if the envelope (σ, θ, v) contained the true state at every sample, 1 if not, 3
+    /// (no verdict) if the realization is not admissible.
     Simulate {
         /// Simulation 1 or 2 of section VII.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         sim: u32,
         /// certified (sound formulas), paper (as printed: errata E2, E3, E12), or paper-noise
         /// (the certified pipeline with only the observer's noise term as printed: E2 alone).
@@ -95,7 +113,7 @@ enum Command {
         #[arg(long, default_value = "gfbtc")]
         controller: String,
         /// Realization seed.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
         /// Realization family: smooth, bangbang or adversarial.
         #[arg(long = "realization", default_value = "smooth")]
@@ -103,7 +121,8 @@ enum Command {
         /// Output directory for the log and figures.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Re-run a falsifier witness (JSON) exactly instead; the other options are ignored.
+        /// Re-run a falsifier witness (JSON, robot or LTI) exactly instead and print
+        /// `reproduced: true|false` (exit 1 when not reproduced); the other options are ignored.
         #[arg(long)]
         replay: Option<PathBuf>,
     },
@@ -112,8 +131,9 @@ enum Command {
     /// Monte Carlo and adversarial search over realizations of slip, disturbance and noise
     /// inside (22)–(25) (or the boxes of an LTI spec); only admissible runs count. Parallel,
     /// deterministic for a seed and shard regardless of threads; shards merge with --merge.
-    /// Exit 0 no escape, 1 escape found (witnesses in the result), 2 bad input.
-    /// See docs/falsify.md.
+    /// Ctrl-C or SIGTERM stops it between runs and writes the partial result. Exit 0 no escape,
+    /// 1 escape found (witnesses in the result), 2 bad input (nothing is run), 3 no verdict
+    /// (stopped, a stopped part merged, or no admissible run). See docs/falsify.md.
     Falsify {
         #[command(flatten)]
         campaign: CampaignArgs,
@@ -136,7 +156,7 @@ enum Command {
         /// Seed of the uncertainty realizations: each simulation uses the first seed from this
         /// one on whose certified GFBTC run is admissible (chosen by admissibility alone; the
         /// seed used is in the table and in summary.json).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
     },
 }
@@ -159,36 +179,30 @@ fn write_run_outputs(dir: &Path, title: &str, log: &[Sample], sum: &RunSummary) 
     Ok(())
 }
 
-/// `--mode`: certified, paper or paper-noise.
+/// `--mode`: certified, paper or paper-noise (in any case).
 fn parse_mode(s: &str) -> Result<Mode> {
-    match s {
-        "certified" => Ok(Mode::Certified),
-        "paper" => Ok(Mode::Paper),
-        "paper-noise" => Ok(Mode::PaperNoise),
-        other => Err(BadInput(format!(
-            "--mode must be certified, paper or paper-noise, got {other}"
+    gtrack::falsify::parse_mode(s).ok_or_else(|| {
+        BadInput(format!(
+            "--mode must be certified, paper or paper-noise, got {s}"
         ))
-        .into()),
-    }
+        .into()
+    })
 }
 
-/// `--controller`: gfbtc or fbtc.
+/// `--controller`: gfbtc or fbtc (in any case).
 fn parse_controller(s: &str) -> Result<ControllerKind> {
-    match s {
-        "gfbtc" => Ok(ControllerKind::Gfbtc),
-        "fbtc" => Ok(ControllerKind::Fbtc),
-        other => Err(BadInput(format!("--controller must be gfbtc or fbtc, got {other}")).into()),
-    }
+    gtrack::falsify::parse_controller(s)
+        .ok_or_else(|| BadInput(format!("--controller must be gfbtc or fbtc, got {s}")).into())
 }
 
-/// `--realization`: smooth, bangbang or adversarial.
+/// `--realization`: smooth, bangbang or adversarial (in any case).
 fn parse_realization(s: &str) -> Result<RealizationKind> {
-    match s {
+    match s.to_lowercase().as_str() {
         "smooth" => Ok(RealizationKind::Smooth),
         "bangbang" => Ok(RealizationKind::BangBang),
         "adversarial" => Ok(RealizationKind::Adversarial),
-        other => Err(BadInput(format!(
-            "--realization must be smooth, bangbang or adversarial, got {other}"
+        _ => Err(BadInput(format!(
+            "--realization must be smooth, bangbang or adversarial, got {s}"
         ))
         .into()),
     }
@@ -202,16 +216,148 @@ fn check_sim(sim: u32) -> Result<()> {
     Ok(())
 }
 
-/// A progress bar of `len` steps in the style of every long subcommand.
-fn progress_bar(len: u64) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(len);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}",
-        )
-        .expect("the template is a fixed literal using only indicatif's documented keys"),
-    );
-    bar
+/// Fails with bad input unless a file can be written at `path` the way `write_atomic` writes
+/// it: `path` names a file, not a directory, in an existing directory where a new file can be
+/// created (probed by creating and removing an empty hidden file beside it). Called before a
+/// long run, so that its result is not lost at the end; `option` names the flag in the message.
+fn check_writable(option: &str, path: &Path) -> Result<()> {
+    let cannot =
+        |why: String| BadInput(format!("{option}: cannot write {}: {why}", path.display()));
+    if path.is_dir() {
+        return Err(cannot("it is a directory".into()).into());
+    }
+    let name = path
+        .file_name()
+        .ok_or_else(|| cannot("the path has no file name".into()))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut probe_name = std::ffi::OsString::from(".");
+    probe_name.push(name);
+    probe_name.push(format!(".probe-{}", std::process::id()));
+    let probe = dir.join(probe_name);
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .map_err(|e| cannot(e.to_string()))?;
+    std::fs::remove_file(&probe)
+        .map_err(|e| cannot(format!("removing the probe {}: {e}", probe.display())))?;
+    Ok(())
+}
+
+/// How often a progress line is printed when stderr is not a terminal.
+const PROGRESS_EVERY: Duration = Duration::from_secs(5);
+
+/// Progress on stderr: a bar on a terminal; otherwise (a cluster log) one line at the first
+/// report and then at most one every [`PROGRESS_EVERY`].
+struct Ticker {
+    /// The bar, on a terminal.
+    bar: Option<indicatif::ProgressBar>,
+    /// When the next line is due (`None` before the first line); lines only.
+    next_line: Mutex<Option<Instant>>,
+    /// What the lines are about (`falsify`, `paper`, …).
+    label: &'static str,
+}
+
+impl Ticker {
+    /// A ticker for `len` steps.
+    fn new(label: &'static str, len: u64) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(len);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}",
+                )
+                .expect("the template is a fixed literal using only indicatif's documented keys"),
+            );
+            bar
+        });
+        Ticker {
+            bar,
+            next_line: Mutex::new(None),
+            label,
+        }
+    }
+
+    /// Step `done` of `total`: the bar's message is `bar_msg`, a line reads
+    /// `label: done/total line_msg`; each message is built only when shown.
+    fn update(
+        &self,
+        done: u64,
+        total: u64,
+        bar_msg: impl FnOnce() -> String,
+        line_msg: impl FnOnce() -> String,
+    ) {
+        if let Some(bar) = &self.bar {
+            bar.set_length(total);
+            bar.set_position(done);
+            bar.set_message(bar_msg());
+            return;
+        }
+        // Progress only: a poisoned lock skips the line.
+        let Ok(mut next) = self.next_line.lock() else {
+            return;
+        };
+        let now = Instant::now();
+        if next.is_none_or(|t| now >= t) {
+            *next = Some(now + PROGRESS_EVERY);
+            eprintln!("{}: {done}/{total} {}", self.label, line_msg());
+        }
+    }
+
+    /// Removes the bar (lines stay in the log).
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// `secs` as `1h02m`, `3m05s` or `42s` (an estimate: `?` when not finite).
+fn short_duration(secs: f64) -> String {
+    if !secs.is_finite() || secs < 0.0 {
+        return "?".into();
+    }
+    let s = secs.round() as u64;
+    match (s / 3600, s % 3600 / 60, s % 60) {
+        (0, 0, s) => format!("{s}s"),
+        (0, m, s) => format!("{m}m{s:02}s"),
+        (h, m, _) => format!("{h}h{m:02}m"),
+    }
+}
+
+/// Runs `work` while showing that it is alive (it reports no steps of its own): a spinner on a
+/// terminal, else a line now and one every [`PROGRESS_EVERY`] with the time elapsed.
+fn with_heartbeat<T>(what: &str, work: impl FnOnce() -> T) -> T {
+    let t0 = Instant::now();
+    if std::io::stderr().is_terminal() {
+        let spinner = indicatif::ProgressBar::new_spinner();
+        spinner.set_message(what.to_string());
+        spinner.enable_steady_tick(Duration::from_millis(120));
+        let out = work();
+        spinner.finish_and_clear();
+        return out;
+    }
+    let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            eprintln!("{what}");
+            // Ends when `done_tx` is dropped (the work returned or panicked).
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                done_rx.recv_timeout(PROGRESS_EVERY)
+            {
+                eprintln!(
+                    "{what} ({} elapsed)",
+                    short_duration(t0.elapsed().as_secs_f64())
+                );
+            }
+        });
+        let out = work();
+        drop(done_tx);
+        out
+    })
 }
 
 fn mark(v: VerdictLabel) -> &'static str {
@@ -222,10 +368,16 @@ fn mark(v: VerdictLabel) -> &'static str {
     }
 }
 
-fn print_summary(title: &str, c: &Certification) {
+/// Prints a certification: one line per claim, `lmi: not requested` when the spec asked for
+/// no LMI (so that a verdict without it is not read as one with it), the verdict line (which
+/// counts the LMI as not requested) and the widths.
+fn print_summary(title: &str, c: &Certification, lmi_requested: bool) {
     println!("{title}");
     for cl in &c.claims {
         println!("  {} {:<24} {}", mark(cl.verdict), cl.name, cl.detail);
+    }
+    if !lmi_requested {
+        println!("lmi: not requested (the spec has no [lmi] table)");
     }
     let ok = c
         .claims
@@ -233,13 +385,18 @@ fn print_summary(title: &str, c: &Certification) {
         .filter(|c| c.verdict == VerdictLabel::Certified)
         .count();
     println!(
-        "verdict: {} ({ok}/{} claims certified)",
+        "verdict: {} ({ok}/{} claims certified{})",
         if c.all_certified() {
             "certified"
         } else {
             "NOT certified"
         },
-        c.claims.len()
+        c.claims.len(),
+        if lmi_requested {
+            ""
+        } else {
+            "; lmi not requested"
+        }
     );
     if let Some(d) = &c.design {
         let w: Vec<String> = d
@@ -254,19 +411,41 @@ fn print_summary(title: &str, c: &Certification) {
     }
 }
 
+/// How a command ended, when it did not fail on bad input (exit 2): see [`EXIT_CODES`].
 enum Outcome {
+    /// A verdict, and it holds (exit 0).
     Ok,
+    /// A verdict, and it fails (exit 1).
     NotCertified,
+    /// No verdict (exit 3).
+    NoVerdict,
 }
 
 impl Outcome {
-    /// `Ok` exactly when `ok`.
+    /// `Ok` exactly when `ok`, else `NotCertified`.
     fn of(ok: bool) -> Self {
         if ok {
             Outcome::Ok
         } else {
             Outcome::NotCertified
         }
+    }
+
+    /// A campaign's verdict as the command's outcome.
+    fn of_campaign(v: CampaignVerdict) -> Self {
+        match v.exit_code() {
+            0 => Outcome::Ok,
+            1 => Outcome::NotCertified,
+            _ => Outcome::NoVerdict,
+        }
+    }
+
+    fn exit_code(&self) -> ExitCode {
+        ExitCode::from(match self {
+            Outcome::Ok => 0,
+            Outcome::NotCertified => 1,
+            Outcome::NoVerdict => 3,
+        })
     }
 }
 
@@ -308,8 +487,15 @@ fn run(cli: Cli) -> Result<Outcome> {
             out,
         } => {
             let result = if merge.is_empty() {
-                campaign(&campaign_config(&args)?)?
+                let cfg = campaign_config(&args)?;
+                if let Some(out) = &out {
+                    check_writable("--out", out)?;
+                }
+                campaign(&cfg)?
             } else {
+                if let Some(out) = &out {
+                    check_writable("--out", out)?;
+                }
                 merged(&merge)?
             };
             report_falsify(&result, out.as_deref())
@@ -334,8 +520,15 @@ fn run(cli: Cli) -> Result<Outcome> {
 /// `gtrack certify`.
 fn certify_command(spec: &Path, out: Option<&Path>) -> Result<Outcome> {
     let s = load_spec(spec).map_err(BadInput::from)?;
+    if let Some(out) = out {
+        check_writable("--out", out)?;
+    }
     let c = certify(&s);
-    print_summary(&format!("gtrack certify {}", spec.display()), &c);
+    print_summary(
+        &format!("gtrack certify {}", spec.display()),
+        &c,
+        s.lmi.is_some(),
+    );
     if let Some(out) = out {
         write_certificate(out, &observer_certificate(&s, &c))?;
     }
@@ -380,17 +573,28 @@ fn design_command(
     let s = load_spec(spec).map_err(BadInput::from)?;
     let step = gtrack::exact::parse_rational(max_pole_step)
         .map_err(|e| BadInput(format!("--max-pole-step: {e}")))?;
+    if step <= 0 {
+        return Err(BadInput(format!("--max-pole-step must be > 0, got {max_pole_step}")).into());
+    }
+    for (option, path) in [("--out-spec", &out_spec), ("--out", &out)] {
+        if let Some(path) = path {
+            check_writable(option, path)?;
+        }
+    }
     let settings = OptimizeSettings {
         component,
         max_pole_step: step,
         ..OptimizeSettings::default()
     };
-    let given = certify(&s);
+    let (given, res) = with_heartbeat(
+        "design --optimize: certifying the given gains, then searching the poles",
+        || (certify(&s), optimize(&s, &settings)),
+    );
     let given_w = given
         .design
         .as_ref()
         .and_then(|d| d.width_sigma.get(component));
-    let res = optimize(&s, &settings).map_err(|e| BadInput(e.to_string()))?;
+    let res = res.map_err(|e| BadInput(e.to_string()))?;
     println!(
         "gtrack design --optimize {} ({} candidates certified)",
         spec.display(),
@@ -432,14 +636,12 @@ fn design_command(
 
 /// `gtrack paper`.
 fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
-    let bar = progress_bar(14);
-    let t0 = std::time::Instant::now();
+    let ticker = Ticker::new("paper", 14);
+    let t0 = Instant::now();
     let res = gtrack::paper::run_paper(out, seed, &|done, total, what| {
-        bar.set_length(total);
-        bar.set_position(done);
-        bar.set_message(what.to_string());
+        ticker.update(done, total, || what.to_string(), || what.to_string());
     });
-    bar.finish_and_clear();
+    ticker.finish();
     let res = res?;
     println!(
         "gtrack paper --out {} --seed {seed}  ({:.1} s)",
@@ -489,7 +691,7 @@ fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
 #[derive(clap::Args)]
 struct CampaignArgs {
     /// Simulation 1 or 2 of section VII (ignored with --spec).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     sim: u32,
     /// An LTI observer spec to attack instead of the robot.
     #[arg(long)]
@@ -500,11 +702,11 @@ struct CampaignArgs {
     /// gfbtc or fbtc (robot only).
     #[arg(long, default_value = "gfbtc")]
     controller: String,
-    /// Number of runs (all shards together).
-    #[arg(long, default_value_t = 1000)]
+    /// Number of runs (all shards together), ≥ 1.
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     runs: u64,
     /// Seed of the campaign.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     seed: u64,
     /// This process's shard, i/K (0 ≤ i < K).
     #[arg(long, default_value = "0/1")]
@@ -535,32 +737,59 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
         .strategy
         .parse()
         .map_err(|e| BadInput(format!("--strategy {}: {e}", a.strategy)))?;
+    cfg.validate().map_err(|e| BadInput(format!("{e}")))?;
     Ok(cfg)
 }
 
-/// Runs a campaign with a progress bar; Ctrl-C stops it between runs (the partial result is
-/// still reported and written).
+/// Sets `stop` on Ctrl-C, SIGTERM (what batch schedulers send before killing a job) or SIGHUP,
+/// saying once on stderr that the campaign stops and keeps its partial result.
+fn stop_on_signals(stop: Arc<AtomicBool>) {
+    let installed = ctrlc::set_handler(move || {
+        if !stop.swap(true, Ordering::SeqCst) {
+            eprintln!(
+                "stopping: finishing the runs in progress; the partial result is reported \
+                 (no verdict, exit 3, unless an escape was found)"
+            );
+        }
+    });
+    if let Err(e) = installed {
+        eprintln!("warning: cannot catch Ctrl-C/SIGTERM ({e}): a stop will lose the result");
+    }
+}
+
+/// Runs a campaign with progress on stderr; Ctrl-C or SIGTERM stops it between runs (the
+/// partial result is still reported and written).
 fn campaign(cfg: &CampaignConfig) -> Result<CampaignResult> {
     let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // Without a handler (one is already installed) Ctrl-C simply ends the process.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
-    let bar = progress_bar(cfg.runs);
+    stop_on_signals(stop.clone());
+    let ticker = Ticker::new("falsify", cfg.runs);
     let res = run_campaign(
         cfg,
         |p| {
-            bar.set_length(p.total);
-            bar.set_position(p.done);
-            bar.set_message(format!(
-                "{:.0} runs/s, escapes {}, worst margin {:.4}",
-                p.runs_per_s, p.escapes, p.worst_margin
-            ));
+            ticker.update(
+                p.done,
+                p.total,
+                || {
+                    format!(
+                        "{:.0} runs/s, escapes {}, worst margin {:.4}",
+                        p.runs_per_s, p.escapes, p.worst_margin
+                    )
+                },
+                || {
+                    let eta = p.total.saturating_sub(p.done) as f64 / p.runs_per_s;
+                    format!(
+                        "runs, {:.1} runs/s, escapes {}, worst margin {:.4}, ETA {}",
+                        p.runs_per_s,
+                        p.escapes,
+                        p.worst_margin,
+                        short_duration(eta)
+                    )
+                },
+            );
         },
         &stop,
     );
-    bar.finish_and_clear();
+    ticker.finish();
     Ok(res.map_err(|e| BadInput(e.to_string()))?)
 }
 
@@ -578,7 +807,8 @@ fn merged(paths: &[PathBuf]) -> Result<CampaignResult> {
     Ok(merge_results(&parts).map_err(|e| BadInput(format!("--merge: {e}")))?)
 }
 
-/// Prints a campaign's counts, writes its JSON; `NotCertified` when an escape was found.
+/// Prints a campaign's counts (escapes split into σ and θ/v) and, unless it reached a clean
+/// verdict, why not; writes its JSON. The outcome is the result's [`CampaignVerdict`].
 fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome> {
     let json = result.to_json();
     let v: serde_json::Value = serde_json::from_str(&json)?;
@@ -589,34 +819,93 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
             .ok_or_else(|| anyhow::anyhow!("the campaign result has no `{k}`"))
     };
     println!(
-        "runs {}, admissible {}, escapes {}, worst margin {}, complete {}",
+        "runs {}, admissible {}, escapes {} (σ {}, θ/v {}), worst margin {}, complete {}",
         pick("runs")?,
         pick("admissible")?,
         pick("escapes")?,
+        pick("sigma_escapes")?,
+        pick("theta_v_escapes")?,
         pick("worst_margin")?,
         pick("complete")?
     );
+    let verdict = result.verdict();
+    match verdict {
+        CampaignVerdict::NoEscape { .. } => {}
+        CampaignVerdict::Escape { .. } if result.tally.complete => {}
+        CampaignVerdict::Escape { .. } => println!(
+            "incomplete: {} of {} planned runs done (the escapes found stand)",
+            result.tally.runs, result.tally.planned
+        ),
+        _ => println!("{verdict}"),
+    }
     if let Some(path) = out {
         write_atomic(path, json.as_bytes())?;
         println!("result: {}", path.display());
     }
-    Ok(Outcome::of(result.exit_code() == 0))
+    Ok(Outcome::of_campaign(verdict))
 }
 
-/// `gtrack simulate --replay`.
+/// `gtrack simulate --replay`: re-runs a robot witness with its log and figures, or an LTI
+/// witness, and says whether it reproduced what the campaign recorded. Exit 1 when it did not
+/// (or, reproduced, when it is an escape), 0 for a reproduced contained run.
 fn replay_command(wpath: &Path, out: Option<&Path>) -> Result<Outcome> {
     let text = std::fs::read_to_string(wpath)
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", wpath.display())))?;
-    let w = gtrack::falsify::Witness::from_json(&text)
-        .map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
-    let mut log = Vec::new();
-    let sum = gtrack::falsify::replay_robot(&w, &mut log)
-        .map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
-    println!("{}", serde_json::to_string_pretty(&sum)?);
-    if let Some(dir) = out {
-        write_run_outputs(dir, "Replayed witness", &log, &sum)?;
+    let w = Witness::from_json(&text).map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
+    let bad = |e: gtrack::falsify::FalsifyError| BadInput(format!("{}: {e}", wpath.display()));
+    let rep = if let TargetSummary::Robot { .. } = w.config.target {
+        let mut log = Vec::new();
+        let rep = replay_robot(&w, &mut log).map_err(bad)?;
+        let sum = rep
+            .summary
+            .as_ref()
+            .expect("a robot replay always carries its run summary");
+        println!("{}", serde_json::to_string_pretty(sum)?);
+        print_reproduced(&w, &rep);
+        if let Some(dir) = out {
+            write_run_outputs(dir, "Replayed witness", &log, sum)?;
+        }
+        rep
+    } else {
+        let rep = replay(&w).map_err(bad)?;
+        println!("{}", rep.to_json());
+        print_reproduced(&w, &rep);
+        if let Some(dir) = out {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| BadInput(format!("{}: {e}", dir.display())))?;
+            write_atomic(dir.join("summary.json"), rep.to_json().as_bytes())?;
+            println!("wrote {}/summary.json", dir.display());
+        }
+        rep
+    };
+    Ok(if !rep.reproduced {
+        Outcome::NotCertified
+    } else {
+        Outcome::of(!rep.escape)
+    })
+}
+
+/// `reproduced: true`, or `reproduced: false` with what the witness recorded beside what the
+/// replay found.
+fn print_reproduced(w: &Witness, rep: &Replay) {
+    if rep.reproduced {
+        println!("reproduced: true");
+        return;
     }
-    Ok(Outcome::of(sum.contained()))
+    let admissible = |r: bool| if r { "admissible" } else { "inadmissible" };
+    println!(
+        "reproduced: false (witness: margin {:e}, σ violations {}, θ/v violations {}, escape {}, \
+         admissible; replay: margin {:e}, σ violations {}, θ/v violations {}, escape {}, {})",
+        w.margin,
+        w.sigma_violations,
+        w.theta_v_violations,
+        w.escape,
+        rep.margin,
+        rep.sigma_violations,
+        rep.theta_v_violations,
+        rep.escape,
+        admissible(rep.inadmissible.is_none())
+    );
 }
 
 /// `gtrack simulate`.
@@ -648,7 +937,8 @@ fn simulate_command(
         write_run_outputs(dir, &title, &log, &sum)?;
     }
     if let Some(why) = &sum.inadmissible {
-        eprintln!("note: this realization is not admissible: {why}");
+        eprintln!("no verdict: this realization is not admissible: {why}");
+        return Ok(Outcome::NoVerdict);
     }
     Ok(Outcome::of(sum.contained()))
 }
@@ -690,8 +980,7 @@ fn describe(e: &anyhow::Error) -> String {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(Outcome::Ok) => ExitCode::SUCCESS,
-        Ok(Outcome::NotCertified) => ExitCode::from(1),
+        Ok(outcome) => outcome.exit_code(),
         Err(e) => {
             eprintln!("error: {}", describe(&e));
             ExitCode::from(2)

@@ -22,6 +22,7 @@
 mod campaign;
 mod float;
 mod lti;
+mod names;
 mod robot;
 mod tally;
 mod target;
@@ -39,6 +40,7 @@ use robot::RobotTarget;
 use target::{CampaignTarget, Evaluation, RunSettings};
 
 pub use lti::{LtiRealization, SignalSpec};
+pub use names::{parse_controller, parse_mode};
 pub use tally::Tally;
 pub use target::{Candidate, Class, Inadmissible, Outcome, Signal, TargetKind};
 pub use witness::{replay, replay_robot, Replay, Witness};
@@ -76,6 +78,25 @@ pub enum FalsifyError {
     /// A malformed `i/K` string.
     #[error("bad shard {0:?}: expected i/K, e.g. 0/8")]
     ShardSyntax(String),
+    /// A shard with no task to run: its result would say nothing. (The campaign has `tasks`
+    /// tasks; shard `i/K` runs those ≡ i (mod K), so it needs i < tasks.)
+    #[error(
+        "shard {index}/{count} has no runs: the campaign has {tasks} task(s) of {per_task} run(s), \
+         so only shards i < {tasks} have any"
+    )]
+    EmptyShard {
+        /// i.
+        index: u64,
+        /// K.
+        count: u64,
+        /// Tasks of the whole campaign.
+        tasks: u64,
+        /// Runs per task.
+        per_task: u64,
+    },
+    /// A campaign of zero runs: its result would say nothing.
+    #[error("a campaign needs at least one run (runs = 0)")]
+    NoRuns,
     /// Unknown or invalid strategy.
     #[error("bad strategy: {0}")]
     BadStrategy(String),
@@ -106,7 +127,8 @@ pub enum FalsifyError {
         /// The candidate's kind.
         found: TargetKind,
     },
-    /// A robot log was asked of a witness whose target is not the robot.
+    /// A robot log was asked of a witness whose target is not the robot (replay it with
+    /// [`replay`]).
     #[error("not a robot witness (an LTI witness has no robot log)")]
     NotRobot,
 }
@@ -247,15 +269,16 @@ impl Strategy {
 impl FromStr for Strategy {
     type Err = FalsifyError;
 
-    /// `mc`, `adversarial` or `mixed` (chains with [`DEFAULT_RESTARTS`], [`DEFAULT_MOVES`]).
+    /// `mc`, `adversarial` or `mixed`, in any case (chains with [`DEFAULT_RESTARTS`],
+    /// [`DEFAULT_MOVES`]).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let (restarts, moves) = (DEFAULT_RESTARTS, DEFAULT_MOVES);
-        match s {
+        match s.to_lowercase().as_str() {
             "mc" | "monte-carlo" | "montecarlo" => Ok(Strategy::MonteCarlo),
             "adversarial" => Ok(Strategy::Adversarial { restarts, moves }),
             "mixed" => Ok(Strategy::Mixed { restarts, moves }),
-            other => Err(FalsifyError::BadStrategy(format!(
-                "{other:?} (expected mc, adversarial or mixed)"
+            _ => Err(FalsifyError::BadStrategy(format!(
+                "{s:?} (expected mc, adversarial or mixed)"
             ))),
         }
     }
@@ -322,6 +345,37 @@ impl CampaignConfig {
         }
     }
 
+    /// Checks the campaign before anything is prepared or run: a valid shard and strategy, a
+    /// finite tolerance ≥ 0, at least one run, and at least one run in this shard (a campaign
+    /// or shard of no runs cannot conclude anything, so it is refused rather than reported as
+    /// clean). [`run_campaign`] calls it first; a caller may call it earlier to fail fast.
+    pub fn validate(&self) -> Result<(), FalsifyError> {
+        self.checked().map(|_| ())
+    }
+
+    /// [`Self::validate`], returning the validated shard and strategy.
+    fn checked(&self) -> Result<(Shard, Strategy), FalsifyError> {
+        let shard = self.shard.validate()?;
+        let strategy = self.strategy.validate()?;
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(FalsifyError::BadTolerance(self.tolerance));
+        }
+        if self.runs == 0 {
+            return Err(FalsifyError::NoRuns);
+        }
+        let per_task = strategy.per_task();
+        let tasks = self.runs.div_ceil(per_task);
+        if shard.index >= tasks {
+            return Err(FalsifyError::EmptyShard {
+                index: shard.index,
+                count: shard.count,
+                tasks,
+                per_task,
+            });
+        }
+        Ok((shard, strategy))
+    }
+
     /// What each run of the campaign needs besides its candidate.
     fn settings(&self) -> RunSettings {
         RunSettings {
@@ -356,9 +410,11 @@ pub enum TargetSummary {
 pub struct ConfigSummary {
     /// What was attacked.
     pub target: TargetSummary,
-    /// Mode.
+    /// Mode (read in any spelling of [`parse_mode`]).
+    #[serde(deserialize_with = "names::mode")]
     pub mode: Mode,
-    /// Controller.
+    /// Controller (read in any spelling of [`parse_controller`]).
+    #[serde(deserialize_with = "names::controller")]
     pub controller: ControllerKind,
     /// Runs of the whole campaign.
     pub runs: u64,
@@ -445,9 +501,29 @@ impl CampaignResult {
         self.tally.escapes > 0
     }
 
-    /// The CLI exit code: 0 no escape, 1 escape found (bad input, 2, is the CLI's).
+    /// What the result allows one to conclude ([`CampaignVerdict`]).
+    pub fn verdict(&self) -> CampaignVerdict {
+        let t = &self.tally;
+        if t.escapes > 0 {
+            CampaignVerdict::Escape { escapes: t.escapes }
+        } else if !t.complete || t.runs < t.planned {
+            CampaignVerdict::Incomplete {
+                runs: t.runs,
+                planned: t.planned,
+            }
+        } else if t.admissible == 0 {
+            CampaignVerdict::NoAdmissibleRun { runs: t.runs }
+        } else {
+            CampaignVerdict::NoEscape {
+                admissible: t.admissible,
+            }
+        }
+    }
+
+    /// The CLI exit code of [`Self::verdict`]: 0 no escape, 1 escape found, 3 no verdict
+    /// (bad input, 2, is the CLI's).
     pub fn exit_code(&self) -> i32 {
-        i32::from(self.has_escape())
+        self.verdict().exit_code()
     }
 
     /// Pretty JSON.
@@ -469,6 +545,69 @@ impl CampaignResult {
         CampaignResult {
             timing: Timing::default(),
             ..self.clone()
+        }
+    }
+}
+
+/// What a campaign result allows one to conclude. An escape is a finding whatever else
+/// happened (its witness replays); "no escape" needs every planned run done and at least one
+/// of them admissible, since a campaign that stopped early or whose runs were all inadmissible
+/// has tested less than it claims to (or nothing).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum CampaignVerdict {
+    /// Every planned run was done, at least one was admissible, and none escaped.
+    NoEscape {
+        /// Admissible runs (all contained).
+        admissible: u64,
+    },
+    /// At least one admissible run escaped (its witness is in the result), even if the
+    /// campaign was stopped before its end.
+    Escape {
+        /// Escapes found.
+        escapes: u64,
+    },
+    /// No verdict: the campaign was stopped (Ctrl-C, SIGTERM) or a merged part was, so fewer
+    /// runs were done than planned, and none of those done escaped.
+    Incomplete {
+        /// Runs done.
+        runs: u64,
+        /// Runs planned.
+        planned: u64,
+    },
+    /// No verdict: every run was done but none was admissible (or failed), so nothing was
+    /// tested.
+    NoAdmissibleRun {
+        /// Runs done.
+        runs: u64,
+    },
+}
+
+impl CampaignVerdict {
+    /// The CLI exit code: 0 no escape, 1 escape, 3 no verdict.
+    pub fn exit_code(self) -> i32 {
+        match self {
+            CampaignVerdict::NoEscape { .. } => 0,
+            CampaignVerdict::Escape { .. } => 1,
+            CampaignVerdict::Incomplete { .. } | CampaignVerdict::NoAdmissibleRun { .. } => 3,
+        }
+    }
+}
+
+impl std::fmt::Display for CampaignVerdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CampaignVerdict::NoEscape { admissible } => {
+                write!(f, "no escape in {admissible} admissible runs")
+            }
+            CampaignVerdict::Escape { escapes } => write!(f, "{escapes} escape(s) found"),
+            CampaignVerdict::Incomplete { runs, planned } => write!(
+                f,
+                "no verdict: the campaign is incomplete ({runs} of {planned} planned runs done)"
+            ),
+            CampaignVerdict::NoAdmissibleRun { runs } => {
+                write!(f, "no verdict: none of the {runs} runs was admissible")
+            }
         }
     }
 }
@@ -517,6 +656,9 @@ fn evaluate_target(
 
 /// Runs a campaign (or one shard of it) on the current rayon pool.
 ///
+/// The configuration is checked first ([`CampaignConfig::validate`]: among others, a campaign
+/// of zero runs and a shard without runs are errors), before the target is prepared.
+///
 /// Run indices 0..`runs` are grouped into tasks of [`Strategy`]'s size (1 for Monte Carlo); the
 /// shard `i/K` takes the tasks whose index is ≡ i (mod K). `stop` is checked before every run:
 /// once it is set, the remaining runs are skipped and the result has `complete: false`.
@@ -526,11 +668,7 @@ pub fn run_campaign(
     progress: impl Fn(Progress) + Sync,
     stop: &AtomicBool,
 ) -> Result<CampaignResult, FalsifyError> {
-    let shard = cfg.shard.validate()?;
-    let strategy = cfg.strategy.validate()?;
-    if !(cfg.tolerance.is_finite() && cfg.tolerance >= 0.0) {
-        return Err(FalsifyError::BadTolerance(cfg.tolerance));
-    }
+    let (shard, strategy) = cfg.checked()?;
     Ok(match &cfg.target {
         Target::Robot { sim } => {
             let t = RobotTarget::prepare(*sim)?;

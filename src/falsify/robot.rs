@@ -202,7 +202,7 @@ impl CampaignTarget for RobotTarget {
 
 /// The outcome of a completed run: its margins, and the closed loop's admissibility verdict
 /// with the typed violation when there is one.
-fn outcome(s: &RunSummary) -> Outcome {
+pub(super) fn outcome(s: &RunSummary) -> Outcome {
     let inadmissible = match (&s.violation, &s.inadmissible) {
         (Some(v), _) => Some(Inadmissible::Violation(*v)),
         (None, Some(reason)) => Some(Inadmissible::ClosedLoop(reason.clone())),

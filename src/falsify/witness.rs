@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::robot::RobotTarget;
 use super::target::{CampaignTarget, Candidate, Class, Inadmissible, Outcome};
-use super::{float, ConfigSummary, FalsifyError, Target, TargetSummary, FORMAT};
+use super::{float, names, ConfigSummary, FalsifyError, Target, TargetSummary, FORMAT};
 use crate::sim::{ControllerKind, Mode, RunSummary, Sample};
 
 /// One run of a campaign, self-contained: the campaign it came from (without the shard, which
@@ -21,9 +21,11 @@ pub struct Witness {
     /// The run index within the campaign (its randomness derives from (seed, run)).
     pub run: u64,
     /// Observer/enclosure formulas (may be edited to replay the same realization in the other
-    /// mode).
+    /// mode; read in any spelling of [`super::parse_mode`], e.g. `certified`).
+    #[serde(deserialize_with = "names::mode")]
     pub mode: Mode,
-    /// Controller (robot only).
+    /// Controller (robot only; read in any spelling of [`super::parse_controller`]).
+    #[serde(deserialize_with = "names::controller")]
     pub controller: ControllerKind,
     /// The realization of slip, disturbance and noise (robot) or of σ(0), Δ, η, v (LTI).
     pub candidate: Candidate,
@@ -89,14 +91,49 @@ pub struct Replay {
     pub escape: bool,
     /// The full summary of a robot run.
     pub summary: Option<RunSummary>,
-    /// `margin` equals the witness's margin bit for bit and the violation counts agree.
+    /// The replay is admissible (as every run a campaign keeps as a witness is), its margin
+    /// equals the witness's margin bit for bit, and the violation counts and the escape flag
+    /// agree.
     pub reproduced: bool,
 }
 
-/// Re-runs a witness (DESIGN.md §7): same target, realization, mode and controller, hence the
-/// same margin bit for bit. `reproduced` says whether it matched what the campaign recorded.
-/// A candidate of the other kind than the witness's target is [`FalsifyError::WrongTarget`];
-/// a run that cannot be completed is [`FalsifyError::Observer`].
+impl Replay {
+    /// The replay of `w` whose run ended with `out` (`summary` for a robot run): a failed run
+    /// is [`FalsifyError::Observer`].
+    fn of(w: &Witness, out: Outcome, summary: Option<RunSummary>) -> Result<Self, FalsifyError> {
+        if let Some(f) = out.failure {
+            return Err(FalsifyError::Observer(f));
+        }
+        let escape = out.classify(w.config.tolerance) == Class::Escape;
+        let reproduced = out.inadmissible.is_none()
+            && out.margin.to_bits() == w.margin.to_bits()
+            && out.sigma_violations == w.sigma_violations
+            && out.theta_v_violations == w.theta_v_violations
+            && escape == w.escape;
+        Ok(Replay {
+            margin: out.margin,
+            sigma_violations: out.sigma_violations,
+            theta_v_violations: out.theta_v_violations,
+            inadmissible: out.inadmissible,
+            escape,
+            summary,
+            reproduced,
+        })
+    }
+
+    /// Pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self)
+            // As for a witness: string keys only, non-finite margins encoded by `float`, the
+            // inadmissibility reason serialized as its message.
+            .expect("a replay always serializes to JSON")
+    }
+}
+
+/// Re-runs a witness of either target (DESIGN.md §7): same target, realization, mode and
+/// controller, hence the same margin bit for bit. `reproduced` says whether it matched what the
+/// campaign recorded. A candidate of the other kind than the witness's target is
+/// [`FalsifyError::WrongTarget`]; a run that cannot be completed is [`FalsifyError::Observer`].
 pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
     let how = super::target::RunSettings {
         mode: w.mode,
@@ -105,34 +142,20 @@ pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
     };
     let target = Target::from_summary(&w.config.target)?;
     let eval = super::evaluate_target(&target, &w.candidate, how)?;
-    let out = eval.outcome;
-    if let Some(f) = out.failure {
-        return Err(FalsifyError::Observer(f));
-    }
-    let escape = out.classify(how.tolerance) == Class::Escape;
-    let reproduced = out.margin.to_bits() == w.margin.to_bits()
-        && out.sigma_violations == w.sigma_violations
-        && out.theta_v_violations == w.theta_v_violations
-        && escape == w.escape;
-    Ok(Replay {
-        margin: out.margin,
-        sigma_violations: out.sigma_violations,
-        theta_v_violations: out.theta_v_violations,
-        inadmissible: out.inadmissible,
-        escape,
-        summary: eval.summary,
-        reproduced,
-    })
+    Replay::of(w, eval.outcome, eval.summary)
 }
 
 /// Re-runs a robot witness to the end with a per-sample log (for `gtrack simulate --replay`
-/// figures).
-pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<RunSummary, FalsifyError> {
+/// figures), as [`replay`] does otherwise: the run is the campaign's (which stops early only
+/// when the realization is inadmissible, and a witness's never is), so `reproduced` means the
+/// same. A witness of another target is [`FalsifyError::NotRobot`].
+pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<Replay, FalsifyError> {
     let TargetSummary::Robot { sim } = w.config.target else {
         return Err(FalsifyError::NotRobot);
     };
     let r = RobotTarget::candidate_of(&w.candidate)?;
-    RobotTarget::prepare(sim)?
+    let summary = RobotTarget::prepare(sim)?
         .run(r, (w.mode, w.controller, w.config.tolerance), Some(log))
-        .map_err(|e| FalsifyError::Observer(e.to_string()))
+        .map_err(|e| FalsifyError::Observer(e.to_string()))?;
+    Replay::of(w, super::robot::outcome(&summary), Some(summary))
 }
