@@ -1,7 +1,10 @@
-//! The command line: exit codes 0 / 1 / 2 and the files it writes.
+//! The command line: exit codes 0 / 1 / 2 / 3 and the files it writes.
 
+use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 fn gtrack(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_gtrack"))
@@ -85,6 +88,8 @@ fn design_optimize_beats_the_paper_gains_and_its_output_certifies() {
         cert.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{out}{err}");
+    // Progress when stderr is not a terminal (the optimizer reports no steps: a heartbeat).
+    assert!(err.contains("design --optimize: "), "{err}");
     assert!(Path::new(&spec).exists() && Path::new(&cert).exists());
     assert_eq!(gtrack(&["certify", spec.to_str().unwrap()]).0, 0);
     assert_eq!(gtrack(&["verify", cert.to_str().unwrap()]).0, 0);
@@ -140,6 +145,15 @@ fn falsify_finds_the_e2_escape_and_merges_shards() {
         r.to_str().unwrap(),
     ]);
     assert_eq!(code, 1, "{out}{err}");
+    // The summary splits the escapes into σ and θ/v (LTI: σ only).
+    let res: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    let escapes = res["escapes"].as_u64().unwrap();
+    assert!(escapes > 0);
+    assert!(
+        out.contains(&format!("escapes {escapes} (σ {escapes}, θ/v 0)")),
+        "{out}"
+    );
     let (a, b, m) = (
         dir.path().join("a.json"),
         dir.path().join("b.json"),
@@ -211,7 +225,312 @@ fn simulate_replays_a_falsifier_witness_exactly() {
         dir.path().join("rep").to_str().unwrap(),
     ]);
     assert_eq!(code, 1, "{out}{err}");
-    let sum: serde_json::Value = serde_json::from_str(out.split("wrote").next().unwrap()).unwrap();
+    let (json, rest) = out.split_once("\nreproduced: ").unwrap();
+    let sum: serde_json::Value = serde_json::from_str(json).unwrap();
     assert_eq!(sum["min_margin"].as_f64(), res["worst"]["margin"].as_f64());
+    assert!(rest.starts_with("true\n"), "{out}");
     assert!(dir.path().join("rep/xy.png").exists());
+}
+
+/// Runs `gtrack falsify` on `args` with stdout and stderr piped, waits for its first progress
+/// line on stderr (so its runs have started and its signal handler is in place), sends it
+/// SIGTERM, and returns its exit code, stdout and stderr.
+fn falsify_then_sigterm(args: &[&str]) -> (Option<i32>, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gtrack"))
+        .arg("falsify")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tx, rx) = mpsc::channel();
+    let stderr = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut all = String::new();
+        for line in BufReader::new(stderr).lines() {
+            let line = line.unwrap();
+            let _ = tx.send(line.clone());
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    let started = Instant::now();
+    loop {
+        match rx.recv_timeout(Duration::from_secs(300)) {
+            Ok(line) if line.starts_with("falsify: ") => break,
+            Ok(_) => {}
+            Err(e) => {
+                let _ = child.kill();
+                panic!("no progress line after {:?}: {e}", started.elapsed());
+            }
+        }
+    }
+    let pid = child.id().to_string();
+    let sent = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        reader.join().unwrap(),
+    )
+}
+
+#[test]
+fn sigterm_writes_the_partial_result_and_exits_3_and_so_does_its_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = dir.path().join("part.json");
+    // Far more runs than can finish before the signal (a robot run takes milliseconds).
+    let (code, out, err) = falsify_then_sigterm(&[
+        "--sim",
+        "1",
+        "--runs",
+        "200000",
+        "--out",
+        r.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(3), "{out}{err}");
+    // The progress line of a non-terminal stderr: runs, runs/s, worst margin, ETA.
+    let progress = err.lines().find(|l| l.starts_with("falsify: ")).unwrap();
+    for part in ["/200000 runs, ", " runs/s, ", "worst margin ", "ETA "] {
+        assert!(progress.contains(part), "{progress}");
+    }
+    assert!(err.contains("stopping:"), "{err}");
+    assert!(out.contains("complete false"), "{out}");
+    assert!(
+        out.contains("no verdict: the campaign is incomplete"),
+        "{out}"
+    );
+    let res: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    assert_eq!(res["complete"], false);
+    assert_eq!(res["planned"], 200000);
+    let runs = res["runs"].as_u64().unwrap();
+    assert!(runs > 0 && runs < 200000, "{runs}");
+    assert_eq!(res["escapes"], 0);
+    // Merging the stopped part (here the only one) has no verdict either.
+    let (code, out, _) = gtrack(&["falsify", "--merge", r.to_str().unwrap()]);
+    assert_eq!(code, 3, "{out}");
+    assert!(
+        out.contains(&format!("({runs} of 200000 planned runs done)")),
+        "{out}"
+    );
+}
+
+#[test]
+fn campaigns_of_no_runs_are_bad_input_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = dir.path().join("r.json");
+    let rs = r.to_str().unwrap();
+    for (args, says) in [
+        (vec!["--runs", "0"], "at least one run"),
+        (
+            vec!["--runs", "3", "--shard", "5/8"],
+            "shard 5/8 has no runs",
+        ),
+        (
+            vec![
+                "--runs",
+                "40",
+                "--strategy",
+                "adversarial",
+                "--shard",
+                "2/4",
+            ],
+            "2 task(s) of 32 run(s)",
+        ),
+    ] {
+        let mut all = vec!["falsify", "--spec", SPEC, "--out", rs];
+        all.extend(args);
+        let (code, out, err) = gtrack(&all);
+        assert_eq!(code, 2, "{all:?}: {out}{err}");
+        assert!(err.contains(says), "{err}");
+        assert!(out.is_empty(), "{out}");
+        assert!(!r.exists());
+    }
+}
+
+#[test]
+fn an_unwritable_out_fails_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    // A path below a regular file cannot be created, whoever runs the test.
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    let out_path = file.join("r.json");
+    let t0 = Instant::now();
+    let (code, out, err) = gtrack(&[
+        "falsify",
+        "--sim",
+        "1",
+        "--runs",
+        "200000",
+        "--out",
+        out_path.to_str().unwrap(),
+    ]);
+    let took = t0.elapsed();
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(out.is_empty(), "nothing ran: {out}");
+    assert!(!err.contains("falsify: "), "no progress: {err}");
+    assert!(err.contains("--out: cannot write"), "{err}");
+    // 200000 robot runs take minutes; the refusal takes no run at all.
+    assert!(took < Duration::from_secs(20), "{took:?}");
+    // The same for a merge, and for certify (no summary printed, the error once).
+    let (code, out, err) = gtrack(&["certify", SPEC, "--out", out_path.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(out.is_empty(), "{out}");
+    assert_eq!(err.matches("os error").count(), 1, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+#[test]
+fn negative_numbers_reach_the_value_parser() {
+    let (code, _, err) = gtrack(&["falsify", "--runs", "-5"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("invalid value '-5' for '--runs <RUNS>'") && !err.contains("unexpected"),
+        "{err}"
+    );
+    let (code, _, err) = gtrack(&["simulate", "--seed", "-1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("invalid value '-1' for '--seed"), "{err}");
+    let (code, _, err) = gtrack(&["design", SPEC, "--optimize", "--max-pole-step", "-0.1"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--max-pole-step must be > 0, got -0.1"),
+        "{err}"
+    );
+}
+
+/// The `allowed [lo, hi]` range of a violation message, parsed.
+fn allowed_range(msg: &str) -> (f64, f64) {
+    let (_, rest) = msg.split_once("allowed [").unwrap();
+    let (inside, _) = rest.split_once(']').unwrap();
+    let (lo, hi) = inside.split_once(", ").unwrap();
+    (lo.parse().unwrap(), hi.parse().unwrap())
+}
+
+#[test]
+fn an_inadmissible_simulation_has_no_verdict() {
+    // Paper mode, seed 1: v_t exceeds γ₁|v| at the speed dip.
+    let (code, out, err) = gtrack(&["simulate", "--mode", "paper", "--seed", "1"]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.starts_with("no verdict: this realization is not admissible: v_t value"));
+    let sum: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(sum["inadmissible"].is_string(), "{out}");
+    // The allowed range of |v_t| ≤ γ₁|v| is [−b, b], and the value is outside it.
+    let (lo, hi) = allowed_range(&err);
+    assert!(hi > 0.0 && lo == -hi, "{err}");
+    let (_, at) = err.split_once(" at sample ").unwrap();
+    let (_, value) = at.split_once(" is ").unwrap();
+    let value: f64 = value.split_once(',').unwrap().0.parse().unwrap();
+    assert!(value.abs() > hi, "{err}");
+    // An admissible one still has its verdict (names in any case).
+    let (code, out, err) = gtrack(&[
+        "simulate",
+        "--sim",
+        "2",
+        "--seed",
+        "2",
+        "--mode",
+        "Certified",
+        "--controller",
+        "GFBTC",
+        "--realization",
+        "Smooth",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(err.is_empty(), "{err}");
+}
+
+#[test]
+fn lti_witnesses_replay_and_say_whether_they_reproduced() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = dir.path().join("r.json");
+    let (code, out, err) = gtrack(&[
+        "falsify",
+        "--spec",
+        SPEC,
+        "--runs",
+        "5",
+        "--strategy",
+        "MC",
+        "--out",
+        r.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let res: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    let worst = res["worst"].clone();
+    assert_eq!(worst["mode"], "Certified");
+    let replay = |w: &serde_json::Value, out_dir: Option<&Path>| {
+        let p = dir.path().join("w.json");
+        std::fs::write(&p, w.to_string()).unwrap();
+        let mut args = vec!["simulate", "--replay", p.to_str().unwrap()];
+        if let Some(d) = out_dir {
+            args.extend(["--out", d.to_str().unwrap()]);
+        }
+        gtrack(&args)
+    };
+    let rep_dir = dir.path().join("rep");
+    let (code, out, err) = replay(&worst, Some(&rep_dir));
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("\nreproduced: true\n"), "{out}");
+    let (json, _) = out.split_once("\nreproduced: ").unwrap();
+    let rep: serde_json::Value = serde_json::from_str(json).unwrap();
+    assert_eq!(rep["margin"], worst["margin"]);
+    assert!(rep_dir.join("summary.json").exists());
+    // The mode as the docs spell it replays the same run.
+    let mut lower = worst.clone();
+    lower["mode"] = "certified".into();
+    lower["config"]["mode"] = "certified".into();
+    let (code, out, err) = replay(&lower, None);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("\nreproduced: true\n"), "{out}");
+    // An edited witness replays, says so and exits 1.
+    let mut edited = worst.clone();
+    edited["margin"] = (worst["margin"].as_f64().unwrap() + 1e-9).into();
+    let (code, out, err) = replay(&edited, None);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(
+        out.contains("\nreproduced: false (witness: margin "),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_spec_without_lmi_says_lmi_not_requested() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("no-lmi.toml");
+    let text = std::fs::read_to_string(SPEC).unwrap();
+    let (head, _) = text.split_once("[lmi]").unwrap();
+    std::fs::write(&spec, head).unwrap();
+    let (code, out, _) = gtrack(&["certify", spec.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("\nlmi: not requested"), "{out}");
+    assert!(
+        out.contains("verdict: certified (8/8 claims certified; lmi not requested)"),
+        "{out}"
+    );
+    let (code, out, _) = gtrack(&["certify", SPEC]);
+    assert_eq!(code, 0, "{out}");
+    assert!(!out.contains("not requested"), "{out}");
+    assert!(
+        out.contains("verdict: certified (9/9 claims certified)\n"),
+        "{out}"
+    );
+}
+
+#[test]
+fn help_shows_the_exit_code_table() {
+    let (code, out, _) = gtrack(&["--help"]);
+    assert_eq!(code, 0);
+    for row in [
+        "  0  a verdict",
+        "  1  a verdict",
+        "  2  bad input",
+        "  3  no verdict",
+    ] {
+        assert!(out.contains(row), "{out}");
+    }
 }

@@ -2,9 +2,9 @@
 //! campaigns, determinism across thread counts, shard merging, admissibility.
 
 use gtrack::falsify::{
-    evaluate, merge, replay, replay_robot, run_campaign, CampaignConfig, CampaignResult, Candidate,
-    Class, FalsifyError, LtiRealization, MergeError, Shard, SignalSpec, Strategy, TargetKind,
-    Witness,
+    evaluate, merge, replay, replay_robot, run_campaign, CampaignConfig, CampaignResult,
+    CampaignVerdict, Candidate, Class, FalsifyError, Inadmissible, LtiRealization, MergeError,
+    Shard, SignalSpec, Strategy, TargetKind, Witness,
 };
 use gtrack::observer::ObserverSpec;
 use gtrack::reference::{design, DesignOptions, ReferenceSpec};
@@ -181,6 +181,13 @@ fn robot_paper_mode_escapes_through_theta_v_and_replays() {
     assert!(rep.reproduced && rep.escape, "{rep:?}");
     assert_eq!(rep.margin.to_bits(), w.margin.to_bits());
     assert!(rep.inadmissible.is_none());
+    // With a per-sample log (`gtrack simulate --replay`) the run and its verdict are the same.
+    let mut log = Vec::new();
+    let logged = replay_robot(&w, &mut log).unwrap();
+    assert_eq!(logged.margin.to_bits(), rep.margin.to_bits());
+    assert!(logged.reproduced && logged.escape);
+    assert!(logged.summary.as_ref().unwrap().stopped_at.is_none());
+    assert!(log.len() > 1000, "{}", log.len());
 }
 
 #[test]
@@ -612,6 +619,179 @@ fn bad_inputs_are_rejected() {
     c.strategy = Strategy::MonteCarlo;
     c.shard = Shard { index: 2, count: 2 };
     assert!(run_campaign(&c, |_| {}, &stop).is_err());
+}
+
+/// A campaign of no runs, or a shard of one without any, is refused before anything runs: its
+/// result could only say "no escape" about nothing.
+#[test]
+fn campaigns_and_shards_without_runs_are_refused() {
+    let stop = AtomicBool::new(false);
+    let mut c = lti(Mode::Paper, 0, 0, Strategy::MonteCarlo);
+    assert_eq!(c.validate(), Err(FalsifyError::NoRuns));
+    assert_eq!(run_campaign(&c, |_| {}, &stop), Err(FalsifyError::NoRuns));
+    c.runs = 3;
+    c.shard = Shard { index: 5, count: 8 };
+    assert!(matches!(
+        run_campaign(&c, |_| {}, &stop),
+        Err(FalsifyError::EmptyShard {
+            index: 5,
+            count: 8,
+            tasks: 3,
+            per_task: 1
+        })
+    ));
+    c.shard = Shard { index: 2, count: 8 };
+    assert_eq!(c.validate(), Ok(()));
+    // Adversarial tasks are chains of restarts + moves runs: 40 runs are 2 tasks of 32.
+    c.runs = 40;
+    c.strategy = "adversarial".parse().unwrap();
+    c.shard = Shard { index: 2, count: 4 };
+    assert!(matches!(
+        c.validate(),
+        Err(FalsifyError::EmptyShard {
+            tasks: 2,
+            per_task: 32,
+            ..
+        })
+    ));
+    c.shard = Shard { index: 1, count: 4 };
+    assert_eq!(c.validate(), Ok(()));
+    // Strategy names in any case.
+    assert_eq!("MC".parse::<Strategy>(), Ok(Strategy::MonteCarlo));
+    assert!(matches!(
+        "Mixed".parse::<Strategy>(),
+        Ok(Strategy::Mixed { .. })
+    ));
+}
+
+/// Exit 0 needs every planned run done and at least one admissible; an escape stands even in
+/// a stopped campaign.
+#[test]
+fn a_campaign_verdict_cannot_pass_vacuously() {
+    let clean = go(&lti(Mode::Certified, 6, 1, Strategy::MonteCarlo));
+    assert_eq!(clean.verdict(), CampaignVerdict::NoEscape { admissible: 6 });
+    assert_eq!(clean.exit_code(), 0);
+    // Stopped before the start, and stopped midway.
+    let stopped = run_campaign(
+        &lti(Mode::Certified, 6, 1, Strategy::MonteCarlo),
+        |_| {},
+        &AtomicBool::new(true),
+    )
+    .unwrap();
+    assert_eq!(
+        stopped.verdict(),
+        CampaignVerdict::Incomplete {
+            runs: 0,
+            planned: 6
+        }
+    );
+    assert_eq!(stopped.exit_code(), 3);
+    let mut cfg = lti(Mode::Certified, 40, 1, Strategy::MonteCarlo);
+    let stop = AtomicBool::new(false);
+    cfg.shard = Shard { index: 0, count: 2 };
+    let part0 = with_threads(1, || {
+        run_campaign(
+            &cfg,
+            |p| {
+                if p.done >= 5 {
+                    stop.store(true, Ordering::Relaxed);
+                }
+            },
+            &stop,
+        )
+        .unwrap()
+    });
+    assert!(matches!(
+        part0.verdict(),
+        CampaignVerdict::Incomplete { planned: 20, .. }
+    ));
+    // A merge with a stopped part has no verdict, however complete the other parts are.
+    cfg.shard = Shard { index: 1, count: 2 };
+    let part1 = go(&cfg);
+    assert_eq!(part1.exit_code(), 0);
+    let merged = merge(&[part0, part1]).unwrap();
+    assert!(!merged.tally.complete);
+    assert!(matches!(
+        merged.verdict(),
+        CampaignVerdict::Incomplete { planned: 40, .. }
+    ));
+    assert_eq!(merged.exit_code(), 3);
+    // Every run done, none admissible: nothing was tested.
+    let mut none = clean.clone();
+    none.tally.inadmissible = none.tally.admissible;
+    none.tally.admissible = 0;
+    assert_eq!(none.verdict(), CampaignVerdict::NoAdmissibleRun { runs: 6 });
+    assert_eq!(none.exit_code(), 3);
+    // A paper-mode campaign stopped after its first escapes: the escapes stand (exit 1).
+    let stop = AtomicBool::new(false);
+    let escaped = with_threads(1, || {
+        run_campaign(
+            &lti(Mode::Paper, 200, 1, Strategy::MonteCarlo),
+            |p| {
+                if p.escapes > 0 {
+                    stop.store(true, Ordering::Relaxed);
+                }
+            },
+            &stop,
+        )
+        .unwrap()
+    });
+    assert!(!escaped.tally.complete);
+    assert!(matches!(escaped.verdict(), CampaignVerdict::Escape { .. }));
+    assert_eq!(escaped.exit_code(), 1);
+}
+
+/// A witness's `mode` and `controller` are read in any case, with `-` or `_` (the docs say
+/// `certified`; serde writes `Certified`).
+#[test]
+fn witness_names_are_read_in_any_spelling() {
+    let cfg = lti(Mode::Paper, 1, 0, Strategy::MonteCarlo);
+    let json = witness_template(&cfg).to_json();
+    assert!(json.contains("\"mode\": \"Paper\"") && json.contains("\"controller\": \"Gfbtc\""));
+    for (name, mode) in [
+        ("certified", Mode::Certified),
+        ("CERTIFIED", Mode::Certified),
+        ("paper-noise", Mode::PaperNoise),
+        ("PaperNoise", Mode::PaperNoise),
+    ] {
+        let edited = json
+            .replace("\"mode\": \"Paper\"", &format!("\"mode\": \"{name}\""))
+            .replace("\"Gfbtc\"", "\"FBTC\"");
+        let w = Witness::from_json(&edited).unwrap();
+        assert_eq!((w.mode, w.config.mode), (mode, mode), "{name}");
+        assert_eq!(w.controller, ControllerKind::Fbtc);
+    }
+    let bad = json.replace("\"mode\": \"Paper\"", "\"mode\": \"papers\"");
+    let err = Witness::from_json(&bad).unwrap_err();
+    assert!(err.to_string().contains("unknown mode \"papers\""), "{err}");
+}
+
+/// A violated symmetric bound |v_t| ≤ γ₁|v| reports the allowed range [−b, b] it was checked
+/// against, with the value outside it.
+#[test]
+fn a_symmetric_violation_reports_its_symmetric_range() {
+    let cfg = robot(1, Mode::Certified, 1, 0);
+    let bounds = Scenario::paper(1).bounds;
+    let mut r = Realization::draw(RealizationKind::Smooth, 3, &bounds);
+    r.channels[0].centre = 1.0;
+    r.channels[0].amplitude = 0.0;
+    let out = evaluate(&cfg, &Candidate::Robot(r)).unwrap();
+    let Some(Inadmissible::Violation(v)) = &out.inadmissible else {
+        panic!("{out:?}");
+    };
+    assert_eq!(v.quantity.to_string(), "v_t", "{v}");
+    assert!(
+        v.allowed_upper > 0.0 && v.allowed_lower == -v.allowed_upper,
+        "{v}"
+    );
+    assert!(v.value.abs() > v.allowed_upper, "{v}");
+    assert!(
+        v.to_string().ends_with(&format!(
+            "allowed [{:e}, {:e}]",
+            -v.allowed_upper, v.allowed_upper
+        )),
+        "{v}"
+    );
 }
 
 proptest! {
