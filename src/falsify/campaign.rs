@@ -22,6 +22,9 @@ fn run_rng(seed: u64, run: u64) -> SplitMix64 {
     g
 }
 
+/// Most time between two progress reports (ms), however slow the runs or large the campaign.
+const REPORT_AT_LEAST_EVERY_MS: u64 = 1000;
+
 /// Shared state of the progress reports.
 struct Live<'a, F> {
     done: AtomicU64,
@@ -30,6 +33,8 @@ struct Live<'a, F> {
     total: u64,
     every: u64,
     start: Instant,
+    /// Milliseconds from `start` to the latest report.
+    last_report_ms: AtomicU64,
     progress: &'a F,
 }
 
@@ -47,13 +52,28 @@ impl<F: Fn(Progress) + Sync> Live<'_, F> {
             }
         }
         let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-        if done % self.every == 0 || done == self.total {
+        if done % self.every == 0 || done == self.total || self.report_is_due() {
             self.report(done);
         }
     }
 
+    /// More than [`REPORT_AT_LEAST_EVERY_MS`] since the latest report; the thread that finds
+    /// it so claims the report (the others see the updated time).
+    fn report_is_due(&self) -> bool {
+        let now = self.start.elapsed().as_millis() as u64;
+        let last = self.last_report_ms.load(Ordering::Relaxed);
+        now >= last + REPORT_AT_LEAST_EVERY_MS
+            && self
+                .last_report_ms
+                .compare_exchange(last, now, Ordering::Relaxed, Ordering::Relaxed)
+                .is_ok()
+    }
+
     fn report(&self, done: u64) {
-        let secs = self.start.elapsed().as_secs_f64();
+        let elapsed = self.start.elapsed();
+        self.last_report_ms
+            .fetch_max(elapsed.as_millis() as u64, Ordering::Relaxed);
+        let secs = elapsed.as_secs_f64();
         (self.progress)(Progress {
             done,
             total: self.total,
@@ -180,6 +200,7 @@ pub(super) fn run_on<T: CampaignTarget, F: Fn(Progress) + Sync>(
         total,
         every: (total / 500).max(1),
         start,
+        last_report_ms: AtomicU64::new(0),
         progress,
     };
     let campaign = Campaign {

@@ -662,7 +662,8 @@ fn evaluate_target(
 /// Run indices 0..`runs` are grouped into tasks of [`Strategy`]'s size (1 for Monte Carlo); the
 /// shard `i/K` takes the tasks whose index is ≡ i (mod K). `stop` is checked before every run:
 /// once it is set, the remaining runs are skipped and the result has `complete: false`.
-/// `progress` is called from worker threads every ~0.2 % of the runs and at the end.
+/// `progress` is called from worker threads every ~0.2 % of the runs, at least about once a
+/// second while runs finish, and at the end.
 pub fn run_campaign(
     cfg: &CampaignConfig,
     progress: impl Fn(Progress) + Sync,
