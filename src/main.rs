@@ -380,35 +380,70 @@ fn print_summary(title: &str, c: &Certification, lmi_requested: bool) {
     if !lmi_requested {
         println!("lmi: not requested (the spec has no [lmi] table)");
     }
-    let ok = c
+    let count = |v: VerdictLabel| c.claims.iter().filter(|c| c.verdict == v).count();
+    let not_available: Vec<&str> = c
         .claims
         .iter()
-        .filter(|c| c.verdict == VerdictLabel::Certified)
-        .count();
+        .filter(|c| c.verdict == VerdictLabel::NotAvailable)
+        .map(|c| c.name.as_str())
+        .collect();
+    let mut notes = String::new();
+    if !not_available.is_empty() {
+        notes += &format!("; not available: {}", not_available.join(", "));
+    }
+    if !lmi_requested {
+        notes += "; lmi not requested";
+    }
     println!(
-        "verdict: {} ({ok}/{} claims certified{})",
+        "verdict: {} ({}/{} claims certified{notes})",
         if c.all_certified() {
             "certified"
         } else {
             "NOT certified"
         },
-        c.claims.len(),
-        if lmi_requested {
-            ""
-        } else {
-            "; lmi not requested"
-        }
+        count(VerdictLabel::Certified),
+        c.claims.len() - not_available.len(),
     );
+    print_widths(c);
+}
+
+/// The certified widths of the envelope beside their floor, per σ component.
+fn print_widths(c: &Certification) {
+    let Some(envelope) = c.sampled_sigma_upper() else {
+        return;
+    };
+    let hull = c.hull.as_ref().map(|h| h.widths());
+    let floor = c.claims.iter().find_map(|cl| match &cl.detail {
+        gtrack::observer::ClaimDetail::ErrorHullWidth(w) => w.floor.clone(),
+        _ => None,
+    });
+    println!("ultimate σ widths of the envelope gtrack produces (error hull ∩ Metzler):");
+    println!(
+        "  {:<4} {:>14} {:>14} {:>14} {:>14}",
+        "σ", "floor (ref.)", "certified", "hull ≥", "Metzler (ct)"
+    );
+    let cell = |x: Option<f64>| x.map_or("—".to_string(), |x| format!("{x:.6}"));
+    for (i, w) in envelope.iter().enumerate() {
+        let metzler = c.design.as_ref().map(|d| d.width_sigma[i].to_f64());
+        println!(
+            "  {:<4} {:>14} {:>14} {:>14} {:>14}",
+            i + 1,
+            cell(floor.as_ref().map(|f| f[i])),
+            format!("{w:.6}"),
+            cell(hull.as_ref().map(|h| h.ultimate_lower[i])),
+            cell(metzler),
+        );
+    }
     if let Some(d) = &c.design {
         let w: Vec<String> = d
             .width_sigma
             .iter()
             .map(|q| format!("{} ≈ {}", rational_to_string(q), rational_to_decimal(q, 6)))
             .collect();
-        println!("ultimate envelope width (σ): [{}]", w.join(", "));
-        if let Some(s) = &d.sampled_width_sigma {
-            println!("sampled-data ultimate width bound (σ): {s:?}");
-        }
+        println!(
+            "Metzler continuous-time ultimate width (σ), exact: [{}]",
+            w.join(", ")
+        );
     }
 }
 
