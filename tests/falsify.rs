@@ -143,12 +143,13 @@ fn robot_certified_small_campaign_has_no_escape() {
     assert!(r.tally.worst_margin.unwrap() >= 0.0);
 }
 
-/// Erratum E2 alone in the robot loop (`paper-noise`): the same campaign as the certified one
-/// above, with only the observer's noise term as printed. Its envelope is the certified one
-/// shrunk by the wrong noise term, so the worst margin must be smaller (the campaigns of
-/// docs/falsify.md find it positive: the Δ bounds leave room; the LTI test shows the escape).
+/// Erratum E2 alone in the robot loop (`paper-noise`): the paper's Metzler envelope with only
+/// the observer's noise term as printed. Certified mode runs the error hull ∩ the Metzler
+/// envelope, which is narrower still than that shrunk Metzler envelope, and it must keep the
+/// truth inside: its worst margin is smaller than paper-noise's, and never negative (the LTI
+/// test shows E2's escape).
 #[test]
-fn robot_paper_noise_mode_shrinks_the_margin() {
+fn robot_tight_envelope_is_narrower_than_paper_noise_and_holds() {
     let cert = go(&robot(1, Mode::Certified, 40, 3));
     let pn = go(&robot(1, Mode::PaperNoise, 40, 3));
     check_counts(&pn);
@@ -158,7 +159,8 @@ fn robot_paper_noise_mode_shrinks_the_margin() {
     );
     println!("robot sim 1: worst margin certified {wc:.4}, paper-noise {wp:.4}");
     assert!(pn.tally.admissible >= 10, "{pn:#?}");
-    assert!(wp < wc - 0.1, "paper-noise {wp} vs certified {wc}");
+    assert!(wc >= 0.0, "certified escaped: {wc}");
+    assert!(wc < wp, "tight certified {wc} vs paper-noise {wp}");
 }
 
 #[test]

@@ -993,13 +993,21 @@ mod tests {
         let mut spec = paper_x();
         spec.g = Some(RMat::parse(&[&["1", "2"], &["2", "4"]]).expect("literal"));
         let c = certify(&spec);
-        let last = c.claims.last().expect("claims");
+        let refuted = c
+            .claims
+            .iter()
+            .find(|claim| claim.name == ClaimName::TransformInvertible)
+            .expect("the transform claim is recorded");
+        assert_eq!(refuted.verdict, VerdictLabel::Refuted);
+        // Nothing that needs G is claimed after a singular G.
+        assert!(c
+            .claims
+            .iter()
+            .all(|claim| claim.name != ClaimName::EMetzler
+                || claim.verdict == VerdictLabel::NotAvailable));
+        assert!(!c.all_certified());
         assert_eq!(
-            (last.name, last.verdict),
-            (ClaimName::TransformInvertible, VerdictLabel::Refuted)
-        );
-        assert_eq!(
-            last.detail.to_string(),
+            refuted.detail.to_string(),
             "G = [[1, 2], [2, 4]] is singular (det G = 0 exactly)"
         );
     }

@@ -16,6 +16,12 @@ use thiserror::Error;
 #[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
 pub enum BoundsError {
+    /// An uncertainty scale is negative.
+    #[error("uncertainty scale {value} is negative; bounds scale by s >= 0")]
+    NegativeScale {
+        /// The offending scale, exact.
+        value: String,
+    },
     /// A slip bound γᵢ is negative.
     #[error("gamma{index} = {value} is negative; (22)-(23) need gamma >= 0")]
     NegativeGamma {
@@ -153,6 +159,24 @@ impl UncertaintyBounds {
             eta_upper,
             iv,
         })
+    }
+
+    /// Every slip, disturbance and noise bound multiplied by the exact scale `s` ≥ 0 (the
+    /// uncertainty sweeps: s = 1 is `self`). Fails as [`Self::new`] does, e.g. when s·γ₁ ≥ 1.
+    pub fn scaled(&self, s: &Rational) -> Result<Self, BoundsError> {
+        if *s < 0 {
+            return Err(BoundsError::NegativeScale {
+                value: s.to_string(),
+            });
+        }
+        let m = |v: &Rational| Rational::from(v * s);
+        Self::new(
+            self.gamma.each_ref().map(m),
+            self.d_lower.each_ref().map(m),
+            self.d_upper.each_ref().map(m),
+            self.eta_lower.each_ref().map(m),
+            self.eta_upper.each_ref().map(m),
+        )
     }
 
     /// Parses decimal strings exactly (never through f64) and validates, as [`Self::new`].

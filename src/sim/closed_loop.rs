@@ -8,13 +8,12 @@
 //! as printed (E2, E12) and the corner formulas (44)–(45) (E3), also where they feed Δ.
 //! The per-step loop allocates nothing (the log is preallocated).
 
+use super::observers::{AxisObserver, AxisObservers};
 use super::realization::{NoiseSequence, Realization};
 use crate::control::{fbtc, gfbtc, ControlOutput, EnvelopeEstimate, FlatReference, TrackingGains};
 use crate::exact::{parse_rational, RMat, Rational};
 use crate::interval::{from_rational, point, Heading, Interval};
-use crate::observer::{
-    Formulas, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverState, RBox,
-};
+use crate::observer::{Formulas, IntervalObserver, Observer, ObserverError, RBox, TightObserver};
 use crate::reference::Reference;
 use crate::robot::{
     b_apply, check_admissible, flat_velocity, flat_velocity_values, intersect_with_velocity,
@@ -49,6 +48,15 @@ impl Mode {
         matches!(self, Mode::Certified)
     }
 
+    /// The mode's name on the command line: `certified`, `paper`, `paper-noise`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Mode::Certified => "certified",
+            Mode::Paper => "paper",
+            Mode::PaperNoise => "paper-noise",
+        }
+    }
+
     /// The observer formulas of the mode.
     pub fn formulas(self) -> Formulas {
         match self {
@@ -81,8 +89,9 @@ pub struct Scenario {
     pub x0: [f64; 4],
     /// Observer gain (both axes).
     pub l: RMat,
-    /// Transformation (both axes).
-    pub g: RMat,
+    /// Cooperative transformation (both axes), when the gain has one: the Metzler envelope
+    /// (and the paper's modes) need it; the error hull does not.
+    pub g: Option<RMat>,
     /// Sample period.
     pub h: Rational,
     /// RK4 sub-steps of the truth per period.
@@ -138,8 +147,10 @@ impl Scenario {
             ],
             x0: [1.0, 1.0, 7.74, 60f64.to_radians()],
             l: RMat::column(vec![q("25"), q("150")]),
-            g: RMat::from_rows(vec![vec![q("-2"), q("0.2")], vec![q("3"), q("-0.2")]])
-                .expect("two rows of two entries"),
+            g: Some(
+                RMat::from_rows(vec![vec![q("-2"), q("0.2")], vec![q("3"), q("-0.2")]])
+                    .expect("two rows of two entries"),
+            ),
             h: q("1/1000"),
             substeps: 10,
             horizon: 5.0,
@@ -303,82 +314,6 @@ pub enum SimError {
     /// Observer construction or step failed.
     #[error("observer: {0}")]
     Observer(#[from] ObserverError),
-}
-
-/// The two per-axis observers of a run with their states.
-struct AxisObservers {
-    obs: [Observer; 2],
-    state: [ObserverState; 2],
-}
-
-impl AxisObservers {
-    /// Both axes' observers (the double integrator (26)–(27) with the scenario's L, G) with the
-    /// formulas of `mode`, in round-to-nearest arithmetic when `nearest`.
-    fn new(s: &Scenario, mode: Mode, nearest: bool) -> Result<Self, ObserverError> {
-        let (a, b, c) = double_integrator();
-        let mk = |noise: &RBox| {
-            let o = Observer::new(
-                &ObserverMatrices {
-                    a: &a,
-                    b: &b,
-                    c: &c,
-                    l: &s.l,
-                    g: &s.g,
-                    h: &s.h,
-                    noise,
-                },
-                mode.formulas(),
-            )?;
-            Ok::<_, ObserverError>(if nearest && mode.is_certified() {
-                o.with_nearest_rounding()
-            } else {
-                o
-            })
-        };
-        let obs = [mk(&s.noise_box(0))?, mk(&s.noise_box(1))?];
-        let state = [
-            obs[0].initial_state(&s.sigma0[0]),
-            obs[1].initial_state(&s.sigma0[1]),
-        ];
-        Ok(AxisObservers { obs, state })
-    }
-
-    /// [lo, hi] of [x, ẋ, y, ẏ].
-    fn bounds(&self, lo: &mut [f64; 4], hi: &mut [f64; 4]) {
-        for axis in 0..2 {
-            let (mut l, mut h) = ([0.0; 2], [0.0; 2]);
-            self.obs[axis].sigma_bounds(&self.state[axis], &mut l, &mut h);
-            lo[2 * axis..2 * axis + 2].copy_from_slice(&l);
-            hi[2 * axis..2 * axis + 2].copy_from_slice(&h);
-        }
-    }
-
-    fn step(
-        &mut self,
-        y: [f64; 2],
-        v_cmd: [f64; 2],
-        delta: [Interval; 2],
-    ) -> Result<(), ObserverError> {
-        for axis in 0..2 {
-            self.obs[axis].step(
-                &mut self.state[axis],
-                &[y[axis]],
-                &[v_cmd[axis]],
-                &[delta[axis]],
-            )?;
-        }
-        Ok(())
-    }
-}
-
-/// The per-axis plant the observers see: σ = [position, velocity], A = [[0, 1], [0, 0]],
-/// B = [0, 1]ᵀ, C = [1, 0] ((26)–(27)).
-fn double_integrator() -> (RMat, RMat, RMat) {
-    let one = || Rational::from(1);
-    let a = RMat::from_rows(vec![vec![Rational::new(), one()], vec![Rational::new(); 2]]);
-    let b = RMat::column(vec![Rational::new(), one()]);
-    let c = RMat::from_rows(vec![vec![one(), Rational::new()]]);
-    (a.expect("two rows of two entries"), b, c.expect("one row"))
 }
 
 fn iv(lo: f64, hi: f64) -> Interval {
@@ -578,8 +513,9 @@ pub fn run_with(
         opts,
     };
     match mode {
-        Mode::Paper => run_loop::<PaperCorners>(&setup, log),
-        Mode::Certified | Mode::PaperNoise => run_loop::<SoundEnclosures>(&setup, log),
+        Mode::Paper => run_loop::<PaperCorners, Observer>(&setup, log),
+        Mode::PaperNoise => run_loop::<SoundEnclosures, Observer>(&setup, log),
+        Mode::Certified => run_loop::<SoundEnclosures, TightObserver>(&setup, log),
     }
 }
 
@@ -859,7 +795,7 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
 }
 
 /// Everything that changes during a run.
-struct LoopState {
+struct LoopState<O: IntervalObserver> {
     /// True state [x, y, v, θ].
     x: [f64; 4],
     /// FBTC's nominal model state (E10).
@@ -871,10 +807,10 @@ struct LoopState {
     hs: HeadingSpeed,
     /// The controller's point estimate.
     est: PointEstimate,
-    observers: AxisObservers,
+    observers: AxisObservers<O>,
 }
 
-impl LoopState {
+impl<O: AxisObserver> LoopState<O> {
     fn new<H: HeadingFormulas>(setup: &RunSetup<'_>) -> Result<Self, SimError> {
         let s = setup.s;
         let nearest = setup.opts.arithmetic == Arithmetic::Nearest;
@@ -951,9 +887,9 @@ impl LoopState {
 
 /// One logged sample from the loop's values at t_k.
 #[allow(clippy::too_many_arguments)]
-fn sample_row(
+fn sample_row<O: AxisObserver>(
     t: f64,
-    st: &LoopState,
+    st: &LoopState<O>,
     vel: [f64; 2],
     rf: &FlatReference,
     (theta_iv, v_iv): (Interval, Interval),
@@ -999,7 +935,7 @@ fn tally_sample(
 
 /// The closed loop in the heading/speed formulas `H` (see [`run_with`]). The per-step loop
 /// allocates nothing (the log and the admissibility record are reserved once).
-fn run_loop<H: HeadingFormulas>(
+fn run_loop<H: HeadingFormulas, O: AxisObserver>(
     setup: &RunSetup<'_>,
     mut log: Option<&mut Vec<Sample>>,
 ) -> Result<RunSummary, SimError> {
@@ -1014,7 +950,7 @@ fn run_loop<H: HeadingFormulas>(
     let mut adm = Admissibility::new(steps);
     let mut grid = vec![[0.0f64; 6]; 2 * s.substeps.max(1) + 1];
     let mut plan = setup.r.grid_plan(0.5 * h / s.substeps.max(1) as f64);
-    let mut st = LoopState::new::<H>(setup)?;
+    let mut st = LoopState::<O>::new::<H>(setup)?;
     let mut sum = new_summary(setup);
     // Admissibility: σ(0) in its box, then (22)–(25) on windows as the samples accumulate.
     if start_outside_box(s, setup.r) {
@@ -1050,7 +986,7 @@ fn run_loop<H: HeadingFormulas>(
         }
         let out = st.control::<H>(setup, &rf, th_v);
         sum.saturations += usize::from(out.saturated);
-        let lb = delta_bounds::<H>(setup, &st, th_v, &out, h_iv);
+        let lb = delta_bounds::<H, O>(setup, &st, th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {
             l.push(sample_row(t, &st, vel, &rf, th_v, &out, &lb, contained));
         }
@@ -1066,7 +1002,7 @@ fn run_loop<H: HeadingFormulas>(
             grid: &grid,
             sc0,
         };
-        let empty = advance::<H>(setup, &mut st, &period, &out, &lb)?;
+        let empty = advance::<H, O>(setup, &mut st, &period, &out, &lb)?;
         sum.inconsistent += usize::from(empty);
     }
     sum.rms_error = (sq / samples.max(1) as f64).sqrt();
@@ -1088,8 +1024,8 @@ fn noise_sequence(s: &Scenario, r: &Realization) -> NoiseSequence {
 }
 
 /// (σ margin, θ and v contained within `tol`) of the truth at a sample.
-fn containment(
-    st: &LoopState,
+fn containment<O: AxisObserver>(
+    st: &LoopState<O>,
     vel: [f64; 2],
     (theta_iv, v_iv): (Interval, Interval),
     tol: f64,
@@ -1103,9 +1039,9 @@ fn containment(
 }
 
 /// The Δ enclosure over the coming period (erratum E7).
-fn delta_bounds<H: HeadingFormulas>(
+fn delta_bounds<H: HeadingFormulas, O: AxisObserver>(
     setup: &RunSetup<'_>,
-    st: &LoopState,
+    st: &LoopState<O>,
     th_v: (Interval, Interval),
     out: &ControlOutput,
     h_iv: Interval,
@@ -1133,9 +1069,9 @@ struct Period<'a> {
 /// From t_k to t_k + h: observer step on y_k = x_k + η_k, the controller's estimate, the
 /// heading/speed enclosure, the truth, FBTC's nominal model. Returns whether a heading/speed
 /// intersection was empty (assumptions contradicted).
-fn advance<H: HeadingFormulas>(
+fn advance<H: HeadingFormulas, O: AxisObserver>(
     setup: &RunSetup<'_>,
-    st: &mut LoopState,
+    st: &mut LoopState<O>,
     p: &Period<'_>,
     out: &ControlOutput,
     lb: &LumpedBounds,

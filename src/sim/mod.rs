@@ -3,6 +3,7 @@
 
 mod closed_loop;
 mod linear;
+mod observers;
 mod realization;
 mod rng;
 
