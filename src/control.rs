@@ -174,7 +174,19 @@ pub fn gfbtc(
     gains: &TrackingGains,
     v_min: f64,
 ) -> ControlOutput {
-    let c = envelope_centre(env);
+    gfbtc_at(reference, &envelope_centre(env), gains, v_min)
+}
+
+/// GFBTC (48) at a given point estimate `c` (the envelope's centre in (48); any documented
+/// function of the envelope in gtrack's certified loop): the feedback (46)–(47) at c, mapped by
+/// B̂⁻¹ = B(θ̂, max(v̂, v_min))⁻¹ (10), E11.
+#[inline]
+pub fn gfbtc_at(
+    reference: &FlatReference,
+    c: &EnvelopeCentre,
+    gains: &TrackingGains,
+    v_min: f64,
+) -> ControlOutput {
     let fb = feedback(reference, c.sigma_x, c.sigma_y, gains);
     let (u, v_cmd, saturated) = inputs_from_flat(c.theta, c.v, fb, v_min);
     ControlOutput {

@@ -13,7 +13,7 @@ use gtrack::observer::{
     certify, optimize, Certification, ObserverSpec, OptimizeSettings, SpecError,
 };
 use gtrack::report::write_atomic;
-use gtrack::sim::{ControllerKind, Mode, RealizationKind, RunSummary, Sample};
+use gtrack::sim::{ControllerKind, Estimator, Mode, RealizationKind, RunSummary, Sample};
 use gtrack::VerdictLabel;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -118,6 +118,15 @@ enum Command {
         /// Realization family: smooth, bangbang or adversarial.
         #[arg(long = "realization", default_value = "smooth")]
         kind: String,
+        /// Multiply every slip, disturbance and noise bound by this exact scale (e.g. 1/4 or
+        /// 0.25; the sweep of `gtrack paper`); the realization is drawn from the scaled bounds.
+        #[arg(long, default_value = "1")]
+        scale: String,
+        /// The point GFBTC consumes in certified mode: luenberger-in-envelope (a Luenberger
+        /// estimate clamped into the certified envelope) or centre (the envelope's centre, the
+        /// paper's (43)). Paper mode always uses the centre.
+        #[arg(long, default_value = "luenberger-in-envelope")]
+        estimator: String,
         /// Output directory for the log and figures.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -162,7 +171,7 @@ enum Command {
 }
 
 /// Writes one run's log.csv, xy.svg, xy.png and summary.json into `dir` (atomically).
-fn write_run_outputs(dir: &Path, title: &str, log: &[Sample], sum: &RunSummary) -> Result<()> {
+fn write_run_outputs(dir: &Path, title: &str, log: &[Sample], sum: &RunReport<'_>) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| BadInput(format!("{}: {e}", dir.display())))?;
     gtrack::paper::write_log(&dir.join("log.csv"), log)?;
     let svg = gtrack::paper::xy_figure(title, log, log).to_svg()?;
@@ -547,9 +556,20 @@ fn run(cli: Cli) -> Result<Outcome> {
             controller,
             seed,
             kind,
+            scale,
+            estimator,
             out,
             replay: None,
-        } => simulate_command(sim, &mode, &controller, seed, &kind, out.as_deref()),
+        } => simulate_command(&SimulateArgs {
+            sim,
+            mode: &mode,
+            controller: &controller,
+            seed,
+            kind: &kind,
+            scale: &scale,
+            estimator: &estimator,
+            out: out.as_deref(),
+        }),
     }
 }
 
@@ -705,7 +725,12 @@ fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
             r.sim,
             s.seed,
             format!("{:?}", s.mode).to_lowercase(),
-            format!("{:?}", s.controller).to_uppercase(),
+            match (s.mode, s.controller) {
+                (Mode::Certified | Mode::PaperNoise, ControllerKind::Gfbtc)
+                    if s.estimator != Estimator::default() =>
+                    format!("GFBTC/{}", s.estimator.label()),
+                _ => format!("{:?}", s.controller).to_uppercase(),
+            },
             s.final_error,
             s.max_error,
             s.end_widths[0],
@@ -864,6 +889,19 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
         pick("worst_margin")?,
         pick("complete")?
     );
+    let inf = &result.tally.theta_v_informative;
+    if inf.samples > 0 {
+        let pct = |n: u64| 100.0 * n as f64 / inf.samples as f64;
+        println!(
+            "θ/v checks: heading informative at {} of {} samples ({:.1} %), speed at {} ({:.1} %); \
+             an uninformative enclosure cannot be left and is not counted as a pass",
+            inf.heading,
+            inf.samples,
+            pct(inf.heading),
+            inf.speed,
+            pct(inf.speed)
+        );
+    }
     let verdict = result.verdict();
     match verdict {
         CampaignVerdict::NoEscape { .. } => {}
@@ -899,7 +937,11 @@ fn replay_command(wpath: &Path, out: Option<&Path>) -> Result<Outcome> {
         println!("{}", serde_json::to_string_pretty(sum)?);
         print_reproduced(&w, &rep);
         if let Some(dir) = out {
-            write_run_outputs(dir, "Replayed witness", &log, sum)?;
+            let report = RunReport {
+                summary: sum,
+                after_transient: gtrack::sim::log_stats(&log, gtrack::sim::STATS_FROM),
+            };
+            write_run_outputs(dir, "Replayed witness", &log, &report)?;
         }
         rep
     } else {
@@ -944,39 +986,93 @@ fn print_reproduced(w: &Witness, rep: &Replay) {
     );
 }
 
-/// `gtrack simulate`.
-fn simulate_command(
+/// The options of `gtrack simulate` (without `--replay`).
+struct SimulateArgs<'a> {
     sim: u32,
-    mode: &str,
-    controller: &str,
+    mode: &'a str,
+    controller: &'a str,
     seed: u64,
-    kind: &str,
-    out: Option<&Path>,
-) -> Result<Outcome> {
-    check_sim(sim)?;
-    let mode = parse_mode(mode)?;
-    let controller = parse_controller(controller)?;
-    let kind = parse_realization(kind)?;
+    kind: &'a str,
+    scale: &'a str,
+    estimator: &'a str,
+    out: Option<&'a Path>,
+}
+
+/// `--estimator`: centre or luenberger-in-envelope (in any case).
+fn parse_estimator(s: &str) -> Result<Estimator> {
+    match s.to_lowercase().as_str() {
+        "centre" | "center" => Ok(Estimator::Centre),
+        "luenberger-in-envelope" | "luenberger" => Ok(Estimator::LuenbergerInEnvelope),
+        _ => Err(BadInput(format!(
+            "--estimator must be centre or luenberger-in-envelope, got {s}"
+        ))
+        .into()),
+    }
+}
+
+/// The paper's scenario with its bounds scaled by `--scale`.
+fn scaled_scenario(sim: u32, scale: &str) -> Result<gtrack::sim::Scenario> {
+    let q = gtrack::exact::parse_rational(scale)
+        .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
+    let mut s = gtrack::sim::Scenario::paper(sim);
+    s.bounds = s
+        .bounds
+        .scaled(&q)
+        .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
+    Ok(s)
+}
+
+/// `gtrack simulate`.
+fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
+    check_sim(a.sim)?;
+    let mode = parse_mode(a.mode)?;
+    let controller = parse_controller(a.controller)?;
+    let kind = parse_realization(a.kind)?;
+    let opts = gtrack::sim::RunOptions {
+        estimator: parse_estimator(a.estimator)?,
+        ..Default::default()
+    };
+    let s = scaled_scenario(a.sim, a.scale)?;
     let reference = gtrack::reference::design(
         &gtrack::reference::ReferenceSpec::paper(),
         &gtrack::reference::DesignOptions::default(),
     )
     .map_err(|e| anyhow::Error::new(e).context("reference"))?
     .reference;
-    let s = gtrack::sim::Scenario::paper(sim);
-    let r = gtrack::sim::Realization::draw(kind, seed, &s.bounds);
+    let r = gtrack::sim::Realization::draw(kind, a.seed, &s.bounds);
     let mut log = Vec::new();
-    let sum = gtrack::sim::run(&s, &reference, &r, mode, controller, Some(&mut log))?;
-    println!("{}", serde_json::to_string_pretty(&sum)?);
-    if let Some(dir) = out {
-        let title = format!("Simulation {sim}, {mode:?}, {controller:?}, seed {seed}");
-        write_run_outputs(dir, &title, &log, &sum)?;
+    let sum = gtrack::sim::run_with(&s, &reference, &r, mode, controller, Some(&mut log), opts)?;
+    let report = RunReport {
+        summary: &sum,
+        after_transient: gtrack::sim::log_stats(&log, gtrack::sim::STATS_FROM),
+    };
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    if let Some(dir) = a.out {
+        let title = format!(
+            "Simulation {}, {mode:?}, {controller:?}, seed {}, scale {}",
+            a.sim, a.seed, a.scale
+        );
+        write_run_outputs(dir, &title, &log, &report)?;
     }
     if let Some(why) = &sum.inadmissible {
         eprintln!("no verdict: this realization is not admissible: {why}");
         return Ok(Outcome::NoVerdict);
     }
+    if sum.heading_informative == 0 {
+        eprintln!(
+            "note: the heading enclosure was uninformative (≥ 2π) at every sample: its containment tested nothing"
+        );
+    }
     Ok(Outcome::of(sum.contained()))
+}
+
+/// A run's summary with its figures after the transient (`summary.json` of `simulate`).
+#[derive(serde::Serialize)]
+struct RunReport<'a> {
+    #[serde(flatten)]
+    summary: &'a RunSummary,
+    /// Median widths and informative shares over t ≥ 1 s.
+    after_transient: Option<gtrack::sim::LogStats>,
 }
 
 /// A bad-input error: exit code 2.

@@ -13,16 +13,22 @@ use crate::observer::{
 };
 use crate::reference::{design, DesignOptions, Reference, ReferenceError, ReferenceSpec};
 use crate::report::{
-    svg_to_png, Badge, Cell, Color, Csv, Figure, Grid, HtmlReport, LegendPos, Style, Table,
+    svg_to_png, Badge, Cell, Color, Figure, Grid, HtmlReport, LegendPos, Style, Table,
 };
 use crate::report::{write_atomic, ReportError};
 use crate::sim::{
-    first_admissible_seed, run, ControllerKind, Mode, Realization, RealizationKind, RunSummary,
-    Sample, Scenario, SimError,
+    first_admissible_seed, log_stats, run_with, ControllerKind, Estimator, LogStats, Mode,
+    Realization, RealizationKind, RunOptions, RunSummary, Sample, Scenario, SimError, STATS_FROM,
 };
 use serde_json::{json, Value};
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+mod log;
+mod sweep;
+
+pub use log::{log_schema, write_log};
+pub use sweep::{largest_informative_scale, uncertainty_sweep, SweepEntry, SWEEP_SCALES};
 
 /// Why the job failed (nothing is left half-written: every file is written atomically).
 #[derive(Debug, thiserror::Error)]
@@ -37,6 +43,9 @@ pub enum PaperError {
     /// A simulation failed.
     #[error("simulation")]
     Sim(#[source] SimError),
+    /// The uncertainty sweep could not be set up or ran no admissible realization.
+    #[error("uncertainty sweep: {0}")]
+    Sweep(String),
 }
 
 /// One simulation/mode/controller row of the summary.
@@ -46,6 +55,9 @@ pub struct Row {
     pub sim: u32,
     /// The run's summary.
     pub summary: RunSummary,
+    /// Median widths and informative shares over t ≥ 1 s (`None` for a run that stopped
+    /// before).
+    pub after_transient: Option<LogStats>,
 }
 
 /// How a written certificate fared when re-verified by [`verify`].
@@ -211,82 +223,6 @@ fn col(log: &[Sample], f: impl Fn(&Sample) -> f64) -> Vec<f64> {
     log.iter().map(f).collect()
 }
 
-/// Writes one run's log as CSV.
-pub fn write_log(path: &Path, log: &[Sample]) -> Result<(), PaperError> {
-    let mut csv = Csv::new(&[
-        "t",
-        "x",
-        "y",
-        "v",
-        "theta",
-        "xdot",
-        "ydot",
-        "x_ref",
-        "y_ref",
-        "xdot_ref",
-        "ydot_ref",
-        "x_lo",
-        "x_hi",
-        "xdot_lo",
-        "xdot_hi",
-        "y_lo",
-        "y_hi",
-        "ydot_lo",
-        "ydot_hi",
-        "theta_lo",
-        "theta_hi",
-        "v_lo",
-        "v_hi",
-        "u1",
-        "u2",
-        "delta_x_lo",
-        "delta_x_hi",
-        "delta_y_lo",
-        "delta_y_hi",
-        "margin",
-        "theta_v_ok",
-        "saturated",
-    ]);
-    for s in log {
-        csv.push_f64(&[
-            s.t,
-            s.truth[0],
-            s.truth[1],
-            s.truth[2],
-            s.truth[3],
-            s.truth_vel[0],
-            s.truth_vel[1],
-            s.reference[0],
-            s.reference[1],
-            s.reference[2],
-            s.reference[3],
-            s.env_lo[0],
-            s.env_hi[0],
-            s.env_lo[1],
-            s.env_hi[1],
-            s.env_lo[2],
-            s.env_hi[2],
-            s.env_lo[3],
-            s.env_hi[3],
-            s.theta[0],
-            s.theta[1],
-            s.speed[0],
-            s.speed[1],
-            s.u[0],
-            s.u[1],
-            s.delta_x[0],
-            s.delta_x[1],
-            s.delta_y[0],
-            s.delta_y[1],
-            s.margin,
-            f64::from(u8::from(s.theta_v_ok)),
-            f64::from(u8::from(s.saturated)),
-        ])?;
-    }
-    csv.write(path)?;
-    Ok(())
-}
-
 /// The x–y plane figure (the analogue of the paper's Fig. 2 / Fig. 3).
 pub fn xy_figure(title: &str, gfbtc: &[Sample], fbtc: &[Sample]) -> Figure {
     // Envelope boxes every 0.25 s after the initial transient (the first boxes span the whole
@@ -362,8 +298,9 @@ struct Progress<'a> {
 }
 
 impl Progress<'_> {
-    /// Steps of the job: the reference, two simulations' certificates, eight runs, the report.
-    const TOTAL: u64 = 14;
+    /// Steps of the job: the reference, two simulations' certificates, ten runs, the
+    /// sweep's scales, the report.
+    const TOTAL: u64 = 1 + 2 + 10 + SWEEP_SCALES.len() as u64 + 1;
 
     fn tick(&mut self, what: &str) {
         self.done += 1;
@@ -467,12 +404,26 @@ pub fn run_paper(
          (its ultimate width is certified exactly, erratum E6).",
     );
     report.table(widths_table(&widths)?);
+    // 5. The uncertainty sweep of simulation 1.
+    let sweep = uncertainty_sweep(&reference, seed, &mut |what| progress.tick(what))?;
+    let largest = largest_informative_scale(&sweep);
+    let grid = sweep::sweep_figure(&sweep);
+    o.figure("sweep", &grid.to_svg()?)?;
+    report.section("Uncertainty sweep");
+    report.figure(&grid, "Simulation 1, certified GFBTC, every slip, disturbance and noise bound times s: median widths over t ≥ 1 s and the heading enclosure's informativeness.")?;
+    report.table(sweep::sweep_table(&sweep)?);
+    report.paragraph(match largest {
+        Some(s) => format!("The heading enclosure is narrower than 2π at ≥ 90 % of the samples after t = 1 s up to s = {s} (the largest such scale of the sweep)."),
+        None => "At no scale of the sweep is the heading enclosure narrower than 2π at ≥ 90 % of the samples after t = 1 s.".to_string(),
+    });
     let summary = json!({
         "seed": seed,
         "realization_seeds": seeds,
         "rows": rows,
         "certificates": certs,
         "observer_widths": widths.iter().map(AxisWidths::to_json).collect::<Vec<_>>(),
+        "sweep": sweep,
+        "sweep_largest_informative_scale": largest,
     });
     report.details("summary.json", pretty(&summary));
     o.write_json(out.join("summary.json"), &summary)?;
@@ -598,15 +549,18 @@ fn runs_table() -> Table {
         "controller",
         "final err (m)",
         "max err (m)",
-        "RMS err (m)",
-        "width x (m)",
-        "width y (m)",
+        "x (m)",
+        "ẋ (m/s)",
+        "y (m)",
+        "ẏ (m/s)",
+        "θ (rad)",
+        "θ informative",
         "min margin",
         "σ violations",
         "θ/v violations",
         "admissible",
     ])
-    .caption("Tracking error, envelope widths at t = 5 s, and containment of the true state")
+    .caption("Tracking error, median envelope widths over t ≥ 1 s, the share of samples whose heading enclosure is narrower than 2π, and containment of the true state (a θ/v check counts only where its enclosure is informative)")
 }
 
 /// The four runs of one simulation (one realization).
@@ -621,6 +575,8 @@ struct SimRuns {
     paper_gfbtc: Vec<Sample>,
     /// The summary rows, in run order.
     rows: Vec<Row>,
+    /// Why the certified GFBTC run with the centre estimate failed, if it did.
+    centre_failure: Option<String>,
 }
 
 /// Runs simulation `sim` in certified and paper mode with GFBTC and FBTC on the first
@@ -640,32 +596,67 @@ fn simulate(
         .unwrap_or(seed);
     let r = Realization::draw(RealizationKind::Smooth, used, &s.bounds);
     let mut rows = Vec::new();
-    let mut one = |mode: Mode, ctl: ControllerKind| -> Result<Vec<Sample>, PaperError> {
+    let mut one = |mode: Mode, ctl: ControllerKind, estimator: Estimator| {
         let mut log = Vec::new();
-        let sum = run(&s, reference, &r, mode, ctl, Some(&mut log)).map_err(PaperError::Sim)?;
+        let opts = RunOptions {
+            estimator,
+            ..RunOptions::default()
+        };
+        let result = run_with(&s, reference, &r, mode, ctl, Some(&mut log), opts);
+        progress.tick(&format!(
+            "simulation {sim} {mode:?} {ctl:?} {}",
+            estimator.label()
+        ));
+        let sum = result.map_err(PaperError::Sim)?;
+        let suffix = if estimator == Estimator::default() {
+            String::new()
+        } else {
+            format!("-{}", estimator.label())
+        };
         let name = format!(
-            "sim{sim}-{}-{}.csv",
+            "sim{sim}-{}-{}{suffix}.csv",
             format!("{mode:?}").to_lowercase(),
             format!("{ctl:?}").to_lowercase()
         );
         let path = o.logs.join(&name);
         write_log(&path, &log)?;
         o.files.push(path);
-        table.row(run_cells(sim, used, mode, ctl, &sum))?;
-        rows.push(Row { sim, summary: sum });
-        progress.tick(&format!("simulation {sim} {mode:?} {ctl:?}"));
-        Ok(log)
+        let after_transient = log_stats(&log, STATS_FROM);
+        table.row(run_cells(
+            sim,
+            used,
+            mode,
+            ctl,
+            &sum,
+            after_transient.as_ref(),
+        ))?;
+        rows.push(Row {
+            sim,
+            summary: sum,
+            after_transient,
+        });
+        Ok::<_, PaperError>(log)
     };
-    let certified_gfbtc = one(Mode::Certified, ControllerKind::Gfbtc)?;
-    let certified_fbtc = one(Mode::Certified, ControllerKind::Fbtc)?;
-    let paper_gfbtc = one(Mode::Paper, ControllerKind::Gfbtc)?;
-    one(Mode::Paper, ControllerKind::Fbtc)?;
+    let (lie, centre) = (Estimator::LuenbergerInEnvelope, Estimator::Centre);
+    let certified_gfbtc = one(Mode::Certified, ControllerKind::Gfbtc, lie)?;
+    // The paper's estimate (the envelope's centre) in the certified loop, for comparison; a
+    // run that fails (its envelope grew past what the error hull's rounding budget allows) is
+    // reported, not fatal.
+    let centre_failure = match one(Mode::Certified, ControllerKind::Gfbtc, centre) {
+        Ok(_) => None,
+        Err(PaperError::Sim(e)) => Some(e.to_string()),
+        Err(e) => return Err(e),
+    };
+    let certified_fbtc = one(Mode::Certified, ControllerKind::Fbtc, lie)?;
+    let paper_gfbtc = one(Mode::Paper, ControllerKind::Gfbtc, lie)?;
+    one(Mode::Paper, ControllerKind::Fbtc, lie)?;
     Ok(SimRuns {
         seed: used,
         certified_gfbtc,
         certified_fbtc,
         paper_gfbtc,
         rows,
+        centre_failure,
     })
 }
 
@@ -677,21 +668,52 @@ fn count_badge(n: usize) -> Cell {
     )
 }
 
+/// The θ/v containment cell: a count of violations means something only where an enclosure
+/// was informative, so a run whose heading and speed enclosures never were is "not tested".
+fn theta_v_cell(sum: &RunSummary) -> Cell {
+    let n = sum.theta_v_violations;
+    if n > 0 {
+        Cell::badge(Badge::Fail, n.to_string())
+    } else if sum.heading_informative == 0 && sum.speed_informative == 0 {
+        Cell::badge(Badge::Inconclusive, "not tested (uninformative)")
+    } else if sum.heading_informative == 0 {
+        Cell::badge(Badge::Pass, "0 (v only; θ uninformative)")
+    } else {
+        Cell::badge(Badge::Pass, "0")
+    }
+}
+
 /// One row of the runs table.
-fn run_cells(sim: u32, seed: u64, mode: Mode, ctl: ControllerKind, sum: &RunSummary) -> Vec<Cell> {
+fn run_cells(
+    sim: u32,
+    seed: u64,
+    mode: Mode,
+    ctl: ControllerKind,
+    sum: &RunSummary,
+    stats: Option<&LogStats>,
+) -> Vec<Cell> {
+    let med = |f: fn(&LogStats) -> f64| stats.map_or(Cell::text("—"), |s| Cell::num(f(s), 3));
     vec![
         Cell::int(i64::from(sim)),
         Cell::int(seed as i64),
         Cell::text(format!("{mode:?}").to_lowercase()),
-        Cell::text(format!("{ctl:?}").to_uppercase()),
+        Cell::text(match (mode, ctl) {
+            (Mode::Paper, _) | (_, ControllerKind::Fbtc) => format!("{ctl:?}").to_uppercase(),
+            _ => format!("GFBTC, {}", sum.estimator.label()),
+        }),
         Cell::num(sum.final_error, 3),
         Cell::num(sum.max_error, 3),
-        Cell::num(sum.rms_error, 3),
-        Cell::num(sum.end_widths[0], 3),
-        Cell::num(sum.end_widths[2], 3),
+        med(|s| s.median_width.x),
+        med(|s| s.median_width.xdot),
+        med(|s| s.median_width.y),
+        med(|s| s.median_width.ydot),
+        med(|s| s.median_width.theta),
+        stats.map_or(Cell::text("—"), |s| {
+            Cell::text(format!("{:.1} %", 100.0 * s.heading_informative_fraction))
+        }),
         Cell::num(sum.min_margin, 3),
         count_badge(sum.violations),
-        count_badge(sum.theta_v_violations),
+        theta_v_cell(sum),
         match &sum.inadmissible {
             None => Cell::badge(Badge::Pass, "yes"),
             Some(why) => Cell::badge(Badge::Inconclusive, why.clone()),
@@ -724,6 +746,9 @@ fn simulation_section(
     let heading = heading_grid(sim, cg, pg);
     o.figure(&format!("sim{sim}-heading"), &heading.to_svg()?)?;
     report.section(format!("Simulation {sim}"));
+    if let Some(why) = &runs.centre_failure {
+        report.paragraph(format!("The certified GFBTC run with the envelope's centre as the estimate (the paper's (43)) failed: {why}. The table's centre row is missing for this simulation."));
+    }
     report.figure(&xy, format!("Simulation {sim}: reference, GFBTC and FBTC paths, and the certified position envelope of the GFBTC run (boxes every 0.25 s from t = 0.5 s)."))?;
     report.figure(
         &states,

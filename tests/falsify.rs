@@ -531,6 +531,7 @@ fn result_json_lists_its_fields_in_order() {
             "escapes",
             "sigma_escapes",
             "theta_v_escapes",
+            "theta_v_informative",
             "worst_margin",
             "worst",
             "witnesses",

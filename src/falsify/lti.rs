@@ -7,8 +7,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::target::{
-    normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, Outcome, RunSettings,
-    Signal, TargetKind,
+    normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, InformativeSamples,
+    Outcome, RunSettings, Signal, TargetKind,
 };
 use super::FalsifyError;
 use crate::exact::Rational;
@@ -231,6 +231,7 @@ impl CampaignTarget for LtiTarget {
                     margin: c.worst_margin,
                     sigma_violations: c.violations as u64,
                     theta_v_violations: 0,
+                    informative: InformativeSamples::default(),
                     inadmissible: None,
                     failure: None,
                 },

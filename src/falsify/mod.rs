@@ -42,7 +42,7 @@ use target::{CampaignTarget, Evaluation, RunSettings};
 pub use lti::{LtiRealization, SignalSpec};
 pub use names::{parse_controller, parse_mode};
 pub use tally::Tally;
-pub use target::{Candidate, Class, Inadmissible, Outcome, Signal, TargetKind};
+pub use target::{Candidate, Class, Inadmissible, InformativeSamples, Outcome, Signal, TargetKind};
 pub use witness::{replay, replay_robot, Replay, Witness};
 
 /// Format tag of results and witnesses.

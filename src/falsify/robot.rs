@@ -4,8 +4,8 @@
 //! reference (63)–(64) (DESIGN.md §7).
 
 use super::target::{
-    normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, Outcome, RunSettings,
-    TargetKind,
+    normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, InformativeSamples,
+    Outcome, RunSettings, TargetKind,
 };
 use super::FalsifyError;
 use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
@@ -212,6 +212,11 @@ pub(super) fn outcome(s: &RunSummary) -> Outcome {
         margin: s.min_margin,
         sigma_violations: s.violations as u64,
         theta_v_violations: s.theta_v_violations as u64,
+        informative: InformativeSamples {
+            samples: s.samples as u64,
+            heading: s.heading_informative as u64,
+            speed: s.speed_informative as u64,
+        },
         inadmissible,
         failure: None,
     }

@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-use super::target::{CampaignTarget, Class, Outcome, Status};
+use super::target::{CampaignTarget, Class, InformativeSamples, Outcome, Status};
 use super::{float, ConfigSummary, SearchStats, Witness, MAX_WITNESSES};
 
 /// The counts and selected runs of a campaign or shard (embedded in `CampaignResult`, whose
@@ -38,6 +38,10 @@ pub struct Tally {
     pub sigma_escapes: u64,
     /// Admissible runs where θ or v left its enclosure.
     pub theta_v_escapes: u64,
+    /// The samples of the admissible runs at which the θ/v containment could fail (robot;
+    /// zero for LTI): θ/v escapes are evidence only in proportion to these.
+    #[serde(default)]
+    pub theta_v_informative: InformativeSamples,
     /// Smallest σ margin over the admissible runs (`None` if there were none): the margin of
     /// `worst`.
     #[serde(with = "float::option")]
@@ -98,6 +102,7 @@ impl Tally {
             escapes: 0,
             sigma_escapes: 0,
             theta_v_escapes: 0,
+            theta_v_informative: InformativeSamples::default(),
             worst_margin: None,
             worst: None,
             witnesses: Vec::new(),
@@ -129,6 +134,7 @@ impl Tally {
             Status::Contained | Status::Escape => {}
         }
         self.admissible += 1;
+        self.theta_v_informative.add(&out.informative);
         let witness = || Witness::new(cfg, run, T::witness_candidate(cand), out);
         if self.is_better_than_worst(out.margin, run) {
             self.set_worst(witness());
@@ -183,6 +189,7 @@ impl Tally {
         self.escapes += o.escapes;
         self.sigma_escapes += o.sigma_escapes;
         self.theta_v_escapes += o.theta_v_escapes;
+        self.theta_v_informative.add(&o.theta_v_informative);
         for (k, v) in o.inadmissible_reasons {
             *self.inadmissible_reasons.entry(k).or_default() += v;
         }

@@ -207,6 +207,29 @@ impl Serialize for Inadmissible {
     }
 }
 
+/// The samples of admissible runs at which the θ and v enclosures were informative: the heading
+/// arc narrower than 2π, the speed interval bounded. A containment check of an uninformative
+/// enclosure cannot fail, so it is no evidence; a campaign reports these counts beside its
+/// θ/v escapes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InformativeSamples {
+    /// Samples checked.
+    pub samples: u64,
+    /// Of those, samples whose heading enclosure was informative.
+    pub heading: u64,
+    /// Of those, samples whose speed enclosure was informative.
+    pub speed: u64,
+}
+
+impl InformativeSamples {
+    /// Adds another count.
+    pub fn add(&mut self, o: &InformativeSamples) {
+        self.samples += o.samples;
+        self.heading += o.heading;
+        self.speed += o.speed;
+    }
+}
+
 /// How one run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
@@ -216,6 +239,8 @@ pub struct Outcome {
     pub sigma_violations: u64,
     /// Samples where θ or v left its enclosure (robot only).
     pub theta_v_violations: u64,
+    /// How many samples the θ/v containment could test (robot only; zero for LTI).
+    pub informative: InformativeSamples,
     /// `None` if the realization is admissible, else the reason.
     pub inadmissible: Option<Inadmissible>,
     /// The run could not be completed (observer error), with the reason.
@@ -284,6 +309,7 @@ impl Outcome {
             margin: f64::NAN,
             sigma_violations: 0,
             theta_v_violations: 0,
+            informative: InformativeSamples::default(),
             inadmissible: None,
             failure: Some(reason),
         }
@@ -296,6 +322,7 @@ impl Outcome {
             margin: f64::NAN,
             sigma_violations: 0,
             theta_v_violations: 0,
+            informative: InformativeSamples::default(),
             inadmissible: Some(reason),
             failure: None,
         }

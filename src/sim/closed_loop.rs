@@ -10,7 +10,10 @@
 
 use super::observers::{AxisObserver, AxisObservers};
 use super::realization::{NoiseSequence, Realization};
-use crate::control::{fbtc, gfbtc, ControlOutput, EnvelopeEstimate, FlatReference, TrackingGains};
+use crate::control::{
+    envelope_centre, fbtc, gfbtc_at, ControlOutput, EnvelopeCentre, EnvelopeEstimate,
+    FlatReference, TrackingGains,
+};
 use crate::exact::{parse_rational, RMat, Rational};
 use crate::interval::{from_rational, point, Heading, Interval};
 use crate::observer::{Formulas, IntervalObserver, Observer, ObserverError, RBox, TightObserver};
@@ -203,8 +206,29 @@ pub struct Sample {
     pub delta_y: [f64; 2],
     /// Containment margin (min over σ components; negative = outside).
     pub margin: f64,
-    /// Heading and speed contained?
+    /// Heading and speed contained? (Vacuously true where an enclosure is uninformative: read
+    /// it with `theta_informative` and `speed_informative`.)
     pub theta_v_ok: bool,
+    /// The heading enclosure excludes some angle (narrower than 2π): only then does its
+    /// containment test anything.
+    pub theta_informative: bool,
+    /// The speed enclosure is bounded.
+    pub speed_informative: bool,
+    /// The true ground speed v + v_t along the heading (the wheel speed v with forward slip).
+    pub ground_speed: f64,
+    /// Its enclosure [v]·[1 − γ₁, 1 + γ₁] (|v_t| ≤ γ₁|v|, (22)), checked with θ and v.
+    pub ground_speed_enc: [f64; 2],
+    /// The measured outputs y_k = (x, y) + η_k the observers receive at this sample.
+    pub y_meas: [f64; 2],
+    /// The point the controller consumes [x̂, ẋ̂, ŷ, ẏ̂, θ̂] ([`Estimator`]; FBTC: its nominal
+    /// model's flat state).
+    pub estimate: [f64; 5],
+    /// Lower ends [x, ẋ, y, ẏ] of a box containing σ(t) for every t in the period that ended
+    /// at this sample (the between-sample enclosure; NaN at t = 0 and where the observer has
+    /// none: the paper's modes).
+    pub period_lo: [f64; 4],
+    /// Upper ends of the between-sample enclosure (see `period_lo`).
+    pub period_hi: [f64; 4],
     /// v̂ saturated at v_min in B̂⁻¹ (E11).
     pub saturated: bool,
 }
@@ -216,6 +240,8 @@ pub struct RunSummary {
     pub mode: Mode,
     /// Controller.
     pub controller: ControllerKind,
+    /// The point estimate GFBTC consumed (certified and paper-noise modes).
+    pub estimator: Estimator,
     /// Realization seed.
     pub seed: u64,
     /// Final position error ‖(x, y) − (x_d, y_d)‖ (m).
@@ -232,8 +258,15 @@ pub struct RunSummary {
     pub min_margin_t: f64,
     /// Samples where σ left the envelope by more than the tolerance.
     pub violations: usize,
-    /// Samples where θ or v left its enclosure.
+    /// Samples where θ or v left its enclosure (only an informative enclosure can be left).
     pub theta_v_violations: usize,
+    /// Samples checked (t_0 … t_N, or up to the stop).
+    pub samples: usize,
+    /// Samples whose heading enclosure was informative (narrower than 2π): the heading
+    /// containment was tested at these only.
+    pub heading_informative: usize,
+    /// Samples whose speed enclosure was bounded.
+    pub speed_informative: usize,
     /// Steps with v̂ saturated (E11).
     pub saturations: usize,
     /// Steps where a heading/speed intersection was empty (assumptions contradicted).
@@ -265,7 +298,42 @@ pub struct RunOptions {
     /// A sample violates containment when the truth is outside σ's envelope, or θ, v outside
     /// their enclosures, by more than this. Default [`TOLERANCE`].
     pub tolerance: f64,
+    /// The point estimate GFBTC consumes in certified and paper-noise modes (paper mode always
+    /// uses the centre (43)).
+    pub estimator: Estimator,
 }
+
+/// The point estimate GFBTC consumes, a documented function of the certified envelope. It is
+/// not certified and needs not be: the certificate is the envelope, and the control law only
+/// needs some point of it. θ̂ is the centre of the heading enclosure when that is narrower
+/// than [`HEADING_ESTIMATE_WIDTH`], otherwise the heading filter's value; v̂ is the centre of
+/// the speed enclosure.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum Estimator {
+    /// σ̂ is the centre of the envelope (the paper's choice (43)).
+    Centre,
+    /// σ̂ is a Luenberger observer of each axis (gain `Scenario::estimator_l`) clamped into the
+    /// envelope: a point of the envelope that follows the measurements, not the envelope's
+    /// shape.
+    #[default]
+    LuenbergerInEnvelope,
+}
+
+impl Estimator {
+    /// The name on the command line and in reports: `centre`, `luenberger-in-envelope`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Estimator::Centre => "centre",
+            Estimator::LuenbergerInEnvelope => "luenberger-in-envelope",
+        }
+    }
+}
+
+/// Below this width (rad) the heading enclosure's centre is the controller's θ̂; above it the
+/// centre of the arc says little and the heading filter's value is used.
+pub const HEADING_ESTIMATE_WIDTH: f64 = 0.5;
 
 impl Default for RunOptions {
     fn default() -> Self {
@@ -273,6 +341,7 @@ impl Default for RunOptions {
             stop_when_inadmissible: false,
             arithmetic: Arithmetic::Outward,
             tolerance: TOLERANCE,
+            estimator: Estimator::default(),
         }
     }
 }
@@ -555,13 +624,12 @@ trait HeadingFormulas {
         vel: [Interval; 2],
         b: &UncertaintyBounds,
     ) -> (HeadingSpeed, bool);
-    /// GFBTC (48) with this mode's estimate of σ, θ, v.
-    fn gfbtc(
-        rf: &FlatReference,
+    /// The point GFBTC (48) consumes: this mode's estimate of σ, θ, v from the envelope.
+    fn estimate(
         env: &EnvelopeEstimate,
         est: &PointEstimate,
-        s: &Scenario,
-    ) -> ControlOutput;
+        estimator: Estimator,
+    ) -> EnvelopeCentre;
 }
 
 /// The sound enclosures of DESIGN.md §5 (certified and paper-noise modes).
@@ -600,36 +668,40 @@ impl HeadingFormulas for SoundEnclosures {
         (next, empty)
     }
 
-    /// The centre (43) of σ, and θ̂, v̂ from it through (5)–(6). The midpoint of a sound but
-    /// wide heading arc is no estimate (it is 0 for the full circle); the point estimate is not
-    /// certified anyway, only the envelope is.
-    fn gfbtc(
-        rf: &FlatReference,
+    /// [`Estimator`]: σ̂ the envelope's centre or the clamped Luenberger estimate, θ̂ the
+    /// heading enclosure's centre when it is narrow, v̂ the speed enclosure's centre. The
+    /// midpoint of a sound but wide heading arc is no estimate (it is 0 for the full circle).
+    fn estimate(
         env: &EnvelopeEstimate,
         est: &PointEstimate,
-        s: &Scenario,
-    ) -> ControlOutput {
+        estimator: Estimator,
+    ) -> EnvelopeCentre {
+        let centre = envelope_centre(env);
         let clamp = |x: f64, i: Interval| x.clamp(i.inf(), i.sup().max(i.inf()));
-        let sx = [
-            clamp(est.sigma[0][0], env.sigma_x[0]),
-            clamp(est.sigma[0][1], env.sigma_x[1]),
-        ];
-        let sy = [
-            clamp(est.sigma[1][0], env.sigma_y[0]),
-            clamp(est.sigma[1][1], env.sigma_y[1]),
-        ];
-        let theta_hat = if env.theta.wid() < 0.5 {
-            env.theta.mid()
+        let (sigma_x, sigma_y) = match estimator {
+            Estimator::Centre => (centre.sigma_x, centre.sigma_y),
+            Estimator::LuenbergerInEnvelope => (
+                [
+                    clamp(est.sigma[0][0], env.sigma_x[0]),
+                    clamp(est.sigma[0][1], env.sigma_x[1]),
+                ],
+                [
+                    clamp(est.sigma[1][0], env.sigma_y[0]),
+                    clamp(est.sigma[1][1], env.sigma_y[1]),
+                ],
+            ),
+        };
+        let theta = if env.theta.wid() < HEADING_ESTIMATE_WIDTH {
+            centre.theta
         } else {
             est.theta
         };
-        let point_env = EnvelopeEstimate {
-            sigma_x: [point(sx[0]), point(sx[1])],
-            sigma_y: [point(sy[0]), point(sy[1])],
-            theta: point(theta_hat),
-            v: point(env.v.mid()),
-        };
-        gfbtc(rf, &point_env, &s.gains, V_MIN)
+        EnvelopeCentre {
+            sigma_x,
+            sigma_y,
+            theta,
+            v: centre.v,
+        }
     }
 }
 
@@ -667,13 +739,12 @@ impl HeadingFormulas for PaperCorners {
     }
 
     /// The paper: θ̂, v̂ are the midpoints of (44)–(45), σ̂ the envelope's centre (43).
-    fn gfbtc(
-        rf: &FlatReference,
+    fn estimate(
         env: &EnvelopeEstimate,
         _est: &PointEstimate,
-        s: &Scenario,
-    ) -> ControlOutput {
-        gfbtc(rf, env, &s.gains, V_MIN)
+        _estimator: Estimator,
+    ) -> EnvelopeCentre {
+        envelope_centre(env)
     }
 }
 
@@ -776,6 +847,7 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
     RunSummary {
         mode: setup.mode,
         controller: setup.controller,
+        estimator: setup.opts.estimator,
         seed: setup.r.seed,
         final_error: 0.0,
         max_error: 0.0,
@@ -785,6 +857,9 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
         min_margin_t: 0.0,
         violations: 0,
         theta_v_violations: 0,
+        samples: 0,
+        heading_informative: 0,
+        speed_informative: 0,
         saturations: 0,
         inconsistent: 0,
         inadmissible: None,
@@ -805,6 +880,10 @@ struct LoopState<O: IntervalObserver> {
     hi: [f64; 4],
     /// Heading/speed enclosure.
     hs: HeadingSpeed,
+    /// The between-sample enclosure of the period that ended at the current sample (NaN when
+    /// there is none).
+    period_lo: [f64; 4],
+    period_hi: [f64; 4],
     /// The controller's point estimate.
     est: PointEstimate,
     observers: AxisObservers<O>,
@@ -835,6 +914,8 @@ impl<O: AxisObserver> LoopState<O> {
             lo,
             hi,
             hs,
+            period_lo: [f64::NAN; 4],
+            period_hi: [f64::NAN; 4],
             est: PointEstimate::start(s),
             observers,
         };
@@ -857,78 +938,117 @@ impl<O: AxisObserver> LoopState<O> {
         margin
     }
 
-    /// The controller's output at a sample.
+    /// The controller's output at a sample and the point estimate it used [x̂, ẋ̂, ŷ, ẏ̂, θ̂].
     fn control<H: HeadingFormulas>(
         &self,
         setup: &RunSetup<'_>,
         rf: &FlatReference,
         (theta_iv, v_iv): (Interval, Interval),
-    ) -> ControlOutput {
+    ) -> (ControlOutput, [f64; 5]) {
         let s = setup.s;
-        let env = EnvelopeEstimate {
-            sigma_x: [iv(self.lo[0], self.hi[0]), iv(self.lo[1], self.hi[1])],
-            sigma_y: [iv(self.lo[2], self.hi[2]), iv(self.lo[3], self.hi[3])],
-            theta: theta_iv,
-            v: v_iv,
-        };
         match setup.controller {
-            ControllerKind::Gfbtc => H::gfbtc(rf, &env, &self.est, s),
+            ControllerKind::Gfbtc => {
+                let env = EnvelopeEstimate {
+                    sigma_x: [iv(self.lo[0], self.hi[0]), iv(self.lo[1], self.hi[1])],
+                    sigma_y: [iv(self.lo[2], self.hi[2]), iv(self.lo[3], self.hi[3])],
+                    theta: theta_iv,
+                    v: v_iv,
+                };
+                let c = H::estimate(&env, &self.est, setup.opts.estimator);
+                let out = gfbtc_at(rf, &c, &s.gains, V_MIN);
+                let e = [
+                    c.sigma_x[0],
+                    c.sigma_x[1],
+                    c.sigma_y[0],
+                    c.sigma_y[1],
+                    c.theta,
+                ];
+                (out, e)
+            }
             ControllerKind::Fbtc => {
                 let o = fbtc(rf, &self.x_nom, &s.gains, V_MIN);
+                let [x, y, v, th] = self.x_nom;
+                let e = [x, v * th.cos(), y, v * th.sin(), th];
                 // The observer is told B(θ̂, v̂)·u at the envelope centre.
-                ControlOutput {
+                let out = ControlOutput {
                     v_cmd: b_apply(theta_iv.mid(), v_iv.mid(), o.u),
                     ..o
-                }
+                };
+                (out, e)
             }
         }
     }
 }
 
-/// One logged sample from the loop's values at t_k.
-#[allow(clippy::too_many_arguments)]
-fn sample_row<O: AxisObserver>(
+/// The containment figures of the truth at one sample.
+#[derive(Clone, Copy, Debug)]
+struct SampleCheck {
+    /// σ margin (min over components; −∞ for NaN).
+    margin: f64,
+    /// θ, v and the ground speed contained within the tolerance (vacuous for an
+    /// uninformative enclosure).
+    theta_v_ok: bool,
+    /// The true ground speed v + v_t and its enclosure.
+    ground: (f64, Interval),
+    /// The heading enclosure is narrower than 2π.
+    theta_informative: bool,
+    /// The speed enclosure is bounded.
+    speed_informative: bool,
+}
+
+/// What the loop knows at t_k besides its state, for the log.
+struct Logged<'a> {
     t: f64,
-    st: &LoopState<O>,
     vel: [f64; 2],
-    rf: &FlatReference,
-    (theta_iv, v_iv): (Interval, Interval),
-    out: &ControlOutput,
-    lb: &LumpedBounds,
-    (margin, theta_v_ok): (f64, bool),
-) -> Sample {
+    rf: &'a FlatReference,
+    th_v: (Interval, Interval),
+    out: &'a ControlOutput,
+    estimate: [f64; 5],
+    lb: &'a LumpedBounds,
+    check: SampleCheck,
+    eta: [f64; 2],
+}
+
+/// One logged sample from the loop's values at t_k.
+fn sample_row<O: AxisObserver>(st: &LoopState<O>, l: &Logged<'_>) -> Sample {
+    let (theta_iv, v_iv) = l.th_v;
     Sample {
-        t,
+        t: l.t,
         truth: st.x,
-        truth_vel: vel,
-        reference: [rf.x[0], rf.y[0], rf.x[1], rf.y[1]],
+        truth_vel: l.vel,
+        reference: [l.rf.x[0], l.rf.y[0], l.rf.x[1], l.rf.y[1]],
         env_lo: st.lo,
         env_hi: st.hi,
         theta: [theta_iv.inf(), theta_iv.sup()],
         speed: [v_iv.inf(), v_iv.sup()],
-        u: out.u,
-        delta_x: [lb.delta_x.inf(), lb.delta_x.sup()],
-        delta_y: [lb.delta_y.inf(), lb.delta_y.sup()],
-        margin,
-        theta_v_ok,
-        saturated: out.saturated,
+        u: l.out.u,
+        delta_x: [l.lb.delta_x.inf(), l.lb.delta_x.sup()],
+        delta_y: [l.lb.delta_y.inf(), l.lb.delta_y.sup()],
+        margin: l.check.margin,
+        theta_v_ok: l.check.theta_v_ok,
+        ground_speed: l.check.ground.0,
+        ground_speed_enc: [l.check.ground.1.inf(), l.check.ground.1.sup()],
+        theta_informative: l.check.theta_informative,
+        speed_informative: l.check.speed_informative,
+        y_meas: [st.x[0] + l.eta[0], st.x[1] + l.eta[1]],
+        estimate: l.estimate,
+        period_lo: st.period_lo,
+        period_hi: st.period_hi,
+        saturated: l.out.saturated,
     }
 }
 
 /// Folds one sample's containment and tracking figures into the summary.
-fn tally_sample(
-    sum: &mut RunSummary,
-    t: f64,
-    (margin, theta_v_ok): (f64, bool),
-    err: f64,
-    tol: f64,
-) {
-    if margin < sum.min_margin {
-        sum.min_margin = margin;
+fn tally_sample(sum: &mut RunSummary, t: f64, c: SampleCheck, err: f64, tol: f64) {
+    if c.margin < sum.min_margin {
+        sum.min_margin = c.margin;
         sum.min_margin_t = t;
     }
-    sum.violations += usize::from(margin < -tol);
-    sum.theta_v_violations += usize::from(!theta_v_ok);
+    sum.violations += usize::from(c.margin < -tol);
+    sum.theta_v_violations += usize::from(!c.theta_v_ok);
+    sum.samples += 1;
+    sum.heading_informative += usize::from(c.theta_informative);
+    sum.speed_informative += usize::from(c.speed_informative);
     sum.max_error = sum.max_error.max(err);
     sum.final_error = err;
 }
@@ -968,7 +1088,12 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         let sc0 = st.x[3].sin_cos();
         let vel = flat_velocity_values(&st.x, &slip.values(), sc0.0, sc0.1);
         let th_v = H::at_sample(&st.hs, st.velocity_box());
-        let contained = containment(&st, vel, th_v, setup.opts.tolerance);
+        let contained = containment(
+            &st,
+            (vel, slip.v_t),
+            th_v,
+            (setup.opts.tolerance, &s.bounds),
+        );
         let rf = flat_ref(setup.reference, t, s.horizon);
         let err = ((st.x[0] - rf.x[0]).powi(2) + (st.x[1] - rf.y[0]).powi(2)).sqrt();
         tally_sample(&mut sum, t, contained, err, setup.opts.tolerance);
@@ -984,11 +1109,23 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
                 }
             }
         }
-        let out = st.control::<H>(setup, &rf, th_v);
+        let (out, estimate) = st.control::<H>(setup, &rf, th_v);
         sum.saturations += usize::from(out.saturated);
         let lb = delta_bounds::<H, O>(setup, &st, th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {
-            l.push(sample_row(t, &st, vel, &rf, th_v, &out, &lb, contained));
+            let (out, lb, check, rf) = (&out, &lb, contained, &rf);
+            let logged = Logged {
+                t,
+                vel,
+                rf,
+                th_v,
+                out,
+                estimate,
+                lb,
+                check,
+                eta,
+            };
+            l.push(sample_row(&st, &logged));
         }
         if k == steps {
             sum.end_widths = std::array::from_fn(|i| st.hi[i] - st.lo[i]);
@@ -1023,19 +1160,36 @@ fn noise_sequence(s: &Scenario, r: &Realization) -> NoiseSequence {
     NoiseSequence::new(r, eta_lo, eta_hi)
 }
 
-/// (σ margin, θ and v contained within `tol`) of the truth at a sample.
+/// The containment of the truth at a sample: σ margin, θ and v contained within `tol`, and
+/// whether the θ and v enclosures are informative (an enclosure of every heading cannot be
+/// left, so its containment is no evidence and is reported apart).
 fn containment<O: AxisObserver>(
     st: &LoopState<O>,
-    vel: [f64; 2],
+    (vel, v_t): ([f64; 2], f64),
     (theta_iv, v_iv): (Interval, Interval),
-    tol: f64,
-) -> (f64, bool) {
+    (tol, b): (f64, &UncertaintyBounds),
+) -> SampleCheck {
     let truth_sigma = [st.x[0], vel[0], st.x[1], vel[1]];
     let margin = st.margin(&truth_sigma);
     // Same tolerance as for σ: it absorbs the truth integrator's own rounding.
     let widen = |i: Interval| iv(i.inf() - tol, i.sup() + tol);
-    let theta_v_ok = heading_contains(widen(theta_iv), st.x[3]) && widen(v_iv).contains(st.x[2]);
-    (margin, theta_v_ok)
+    let ground = (st.x[2] + v_t, v_iv * b.intervals().forward_factor);
+    let theta_v_ok = heading_contains(widen(theta_iv), st.x[3])
+        && widen(v_iv).contains(st.x[2])
+        && widen(ground.1).contains(ground.0);
+    SampleCheck {
+        margin,
+        theta_v_ok,
+        ground,
+        theta_informative: heading_informative(theta_iv),
+        speed_informative: !v_iv.is_empty() && v_iv.inf().is_finite() && v_iv.sup().is_finite(),
+    }
+}
+
+/// A heading enclosure excludes some angle: it is not empty and narrower than 2π (its width
+/// rounded up, so an arc of exactly 2π is uninformative).
+pub(crate) fn heading_informative(theta: Interval) -> bool {
+    !theta.is_empty() && (theta.sup() - theta.inf()) < std::f64::consts::TAU
 }
 
 /// The Δ enclosure over the coming period (erratum E7).
@@ -1081,6 +1235,13 @@ fn advance<H: HeadingFormulas, O: AxisObserver>(
     st.observers.step(y, out.v_cmd, [lb.delta_x, lb.delta_y])?;
     st.est.advance(s, y, out, p.h);
     st.observers.bounds(&mut st.lo, &mut st.hi);
+    if !st
+        .observers
+        .period_bounds(&mut st.period_lo, &mut st.period_hi)
+    {
+        st.period_lo = [f64::NAN; 4];
+        st.period_hi = [f64::NAN; 4];
+    }
     let (next, empty) = H::next(st.hs, out.u, p.h_iv, st.velocity_box(), &s.bounds);
     st.hs = next;
     st.x = truth_step(&st.x, out.u, p.h, p.grid, p.sc0);

@@ -31,6 +31,12 @@ pub(crate) trait AxisObserver: IntervalObserver + Sized {
     /// The observer of `axis` (0 = x, 1 = y) for the scenario and mode; `nearest` asks for the
     /// round-to-nearest benchmark twin where there is one.
     fn build(s: &Scenario, mode: Mode, nearest: bool, axis: usize) -> Result<Self, ObserverError>;
+
+    /// A box containing σ(t) over the last period (`lo`, `hi` of length 2), when the observer
+    /// has one; `false` otherwise.
+    fn period_bounds(&self, _state: &Self::State, _lo: &mut [f64], _hi: &mut [f64]) -> bool {
+        false
+    }
 }
 
 impl AxisObserver for Observer {
@@ -77,6 +83,19 @@ impl AxisObserver for TightObserver {
             _ => None,
         };
         TightObserver::new(hull, metzler)
+    }
+
+    /// The error hull's period box (empty before the first step).
+    fn period_bounds(&self, state: &Self::State, lo: &mut [f64], hi: &mut [f64]) -> bool {
+        let b = self.period_enclosure(state);
+        if b.len() != lo.len() || b.iter().any(|i| i.is_empty()) {
+            return false;
+        }
+        for (k, i) in b.iter().enumerate() {
+            lo[k] = i.inf();
+            hi[k] = i.sup();
+        }
+        true
     }
 }
 
@@ -150,6 +169,18 @@ impl<O: AxisObserver> AxisObservers<O> {
             lo[2 * axis..2 * axis + 2].copy_from_slice(&l);
             hi[2 * axis..2 * axis + 2].copy_from_slice(&h);
         }
+    }
+
+    /// The between-sample boxes of both axes as [x, ẋ, y, ẏ] ends; `false` when an axis has
+    /// none.
+    pub(crate) fn period_bounds(&self, lo: &mut [f64; 4], hi: &mut [f64; 4]) -> bool {
+        (0..2).all(|axis| {
+            let (l, h) = (
+                &mut lo[2 * axis..2 * axis + 2],
+                &mut hi[2 * axis..2 * axis + 2],
+            );
+            self.obs[axis].period_bounds(&self.state[axis], l, h)
+        })
     }
 
     /// One period on both axes (measurement, commanded flat acceleration, Δ box per axis).
