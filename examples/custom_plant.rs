@@ -7,7 +7,7 @@
 
 use gtrack::certificate::{observer_certificate, verify};
 use gtrack::exact::{parse_rational, RMat};
-use gtrack::observer::{certify, ObserverSpec, RBox};
+use gtrack::observer::{certify, ObserverSpec, Pole, RBox};
 
 fn q(s: &str) -> gtrack::exact::Rational {
     parse_rational(s).expect("exact decimal")
@@ -19,7 +19,7 @@ fn main() {
         b: RMat::parse(&[&["0"], &["0"], &["1"]]).expect("B"),
         c: RMat::parse(&[&["1", "0", "0"]]).expect("C"),
         l: None,
-        poles: Some(vec![q("-4"), q("-5"), q("-6")]),
+        poles: Some(["-4", "-5", "-6"].map(|p| Pole::real(q(p))).to_vec()),
         g: None,
         sample_period: q("0.001"),
         disturbance: RBox::new(vec![q("-0.5")], vec![q("0.5")]).expect("box"),

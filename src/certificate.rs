@@ -8,12 +8,12 @@
 
 use crate::exact::{
     char_poly, check_hurwitz_witness, metzler, parse_rational, rational_to_decimal,
-    rational_to_string, routh_hurwitz_poly, ExactError, Poly, RMat, Rational,
+    rational_to_string, routh_hurwitz_poly, ExactError, RMat, Rational,
 };
 use crate::lmi::{derived_gamma, infeasible_for_every_p, verify_exact, LmiClaim};
 use crate::observer::{
-    certify, initial_z_box, lmi_problem, observability_matrix, rank, width_input, Certification,
-    Design, GammaChoice, LmiSection, ObserverSpec, RBox, StructureChoice,
+    certify, initial_z_box, lmi_problem, observability_matrix, pole_polynomial, rank, width_input,
+    Certification, Design, GammaChoice, LmiSection, ObserverSpec, Pole, RBox, StructureChoice,
 };
 use crate::verdict::{Verdict, VerdictLabel};
 use serde::Serialize;
@@ -210,7 +210,10 @@ pub fn inputs_json(spec: &ObserverSpec) -> Value {
         o.insert("L".into(), mat_json(l));
     }
     if let Some(p) = &spec.poles {
-        o.insert("poles".into(), vec_json(p));
+        o.insert(
+            "poles".into(),
+            json!(p.iter().map(Pole::to_string).collect::<Vec<_>>()),
+        );
     }
     if let Some(g) = &spec.g {
         o.insert("G".into(), mat_json(g));
@@ -396,6 +399,25 @@ fn rbox(v: &Value, what: &str) -> Result<RBox, CertificateError> {
     })
 }
 
+/// The `poles` of a certificate's inputs (strings `re` or `re±imi`, closed under conjugation).
+fn poles_of(v: &Value) -> Result<Vec<Pole>, CertificateError> {
+    let strings = v
+        .as_array()
+        .ok_or_else(|| CertificateError::Malformed("poles: expected an array".into()))?;
+    let poles = strings
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let s = x.as_str().ok_or_else(|| {
+                CertificateError::Malformed(format!("poles[{i}]: expected a string"))
+            })?;
+            Pole::parse(s).map_err(|e| CertificateError::Malformed(format!("poles[{i}]: {e}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    pole_polynomial(&poles).map_err(|e| CertificateError::Malformed(format!("poles: {e}")))?;
+    Ok(poles)
+}
+
 /// Rebuilds the spec from a certificate's `inputs`.
 pub fn spec_from_inputs(inputs: &Value) -> Result<ObserverSpec, CertificateError> {
     let bounds = get(inputs, "bounds")?;
@@ -406,7 +428,7 @@ pub fn spec_from_inputs(inputs: &Value) -> Result<ObserverSpec, CertificateError
         b: rmat(get(inputs, "B")?, "B")?,
         c: rmat(get(inputs, "C")?, "C")?,
         l: opt_mat("L")?,
-        poles: opt(inputs, "poles").map(|v| rvec(v, "poles")).transpose()?,
+        poles: opt(inputs, "poles").map(poles_of).transpose()?,
         g: opt_mat("G")?,
         sample_period: rat(get(inputs, "sample_period")?, "sample_period")?,
         disturbance: rbox(get(bounds, "disturbance")?, "disturbance")?,
@@ -659,7 +681,7 @@ fn gain_and_transform_checks(spec: &ObserverSpec, wt: &Witnesses, rep: &mut Veri
             wt.l.mul(&spec.c)
                 .and_then(|lc| spec.a.sub(&lc))
                 .and_then(|h| char_poly(&h))
-                .map(|p| p == Poly::from_roots(poles)),
+                .map(|p| pole_polynomial(poles).is_ok_and(|q| q == p)),
         ),
         (None, None) => false,
     };

@@ -13,6 +13,7 @@ mod claim;
 
 pub use claim::{Claim, ClaimDetail, ClaimName};
 
+use super::poles::{pole_polynomial, Pole, PoleError};
 use super::spec::{ObserverSpec, RBox};
 use super::transform::{Transform, TransformError};
 use crate::exact::{
@@ -38,8 +39,8 @@ pub enum GSource {
 pub enum LSource {
     /// Given in the spec.
     Given,
-    /// Placed exactly at the requested poles (Ackermann's formula).
-    Placed(Vec<Rational>),
+    /// Placed exactly at the requested poles ([`place_poles`]).
+    Placed(Vec<Pole>),
 }
 
 /// A verified observer design: the exact matrices of (30)–(34) and the witnesses.
@@ -143,12 +144,6 @@ pub fn observability_matrix(a: &RMat, c: &RMat) -> Result<RMat, ExactError> {
 #[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
 pub enum PlaceError {
-    /// Ackermann's formula needs a single output.
-    #[error("pole placement needs a single output (p = 1), C has {rows} rows")]
-    NotSingleOutput {
-        /// Rows of C.
-        rows: usize,
-    },
     /// The number of poles is not n.
     #[error("need {n} poles, got {got}")]
     PoleCount {
@@ -157,6 +152,9 @@ pub enum PlaceError {
         /// Poles given.
         got: usize,
     },
+    /// The poles are not closed under conjugation.
+    #[error(transparent)]
+    Poles(#[from] PoleError),
     /// The observability matrix is singular.
     #[error("(A, C) is not observable: O is singular")]
     NotObservable {
@@ -164,44 +162,100 @@ pub enum PlaceError {
         #[source]
         source: ExactError,
     },
+    /// p > 1 and no output combination of the list tried observes (A, wᵀC).
+    #[error(
+        "no output combination w among the {tried} tried makes (A, wᵀC) observable (rank-one \
+         placement needs a cyclic A); give L instead"
+    )]
+    NoObservableCombination {
+        /// How many combinations were tried.
+        tried: usize,
+    },
     /// A shape that does not fit (the exact layer says which).
     #[error(transparent)]
     Exact(#[from] ExactError),
 }
 
-/// Exact pole placement for a single-output pair (A, C) by Ackermann's formula for observers:
-/// L = p(A)·O⁻¹·e_n with p(s) = ∏(s − pᵢ) and O the observability matrix. Then
-/// det(sI − (A − LC)) = p(s) exactly (checked by the caller's claim).
+/// Exact pole placement: L with det(sI − (A − LC)) = ∏(s − pᵢ) for real poles and conjugate
+/// pairs (the claim `gain` checks this identity exactly on the result).
+///
+/// - p = 1: Ackermann's formula for observers, L = q(A)·O⁻¹·e_n with q(s) = ∏(s − pᵢ) (real
+///   coefficients: a pair a ± bi contributes s² − 2as + a² + b², [`pole_polynomial`]) and O the
+///   observability matrix of (A, C).
+/// - p > 1: a rank-one gain L = L₁wᵀ. w is the first of [`output_combinations`] for which
+///   (A, wᵀC) is observable (the exact rank of its observability matrix), and L₁ is placed by
+///   Ackermann's formula for the single output wᵀy. Then A − LC = A − L₁(wᵀC), so the
+///   characteristic polynomial is q. The list is deterministic, so a spec's poles always give
+///   the same L.
 ///
 /// ## Reference
 /// J. Ackermann, "Der Entwurf linearer Regelungssysteme im Zustandsraum", *Regelungstechnik* 20
 /// (1972) 297–300; the observer form is the dual of the state-feedback formula.
-pub fn place_poles(a: &RMat, c: &RMat, poles: &[Rational]) -> Result<RMat, PlaceError> {
+pub fn place_poles(a: &RMat, c: &RMat, poles: &[Pole]) -> Result<RMat, PlaceError> {
     let n = a.rows();
-    if c.rows() != 1 {
-        return Err(PlaceError::NotSingleOutput { rows: c.rows() });
-    }
     if poles.len() != n {
         return Err(PlaceError::PoleCount {
             n,
             got: poles.len(),
         });
     }
+    let q = pole_polynomial(poles)?;
+    if c.rows() == 1 {
+        return ackermann(a, c, &q);
+    }
+    let combinations = output_combinations(c.rows(), n);
+    for w in &combinations {
+        let row = RMat::from_rows(vec![w.clone()])?;
+        let cw = row.mul(c)?;
+        if rank(&observability_matrix(a, &cw)?) == n {
+            return Ok(ackermann(a, &cw, &q)?.mul(&row)?);
+        }
+    }
+    Err(PlaceError::NoObservableCombination {
+        tried: combinations.len(),
+    })
+}
+
+/// Ackermann's formula for one output row `c` (1×n): L = q(A)·O⁻¹·e_n.
+fn ackermann(a: &RMat, c: &RMat, q: &Poly) -> Result<RMat, PlaceError> {
+    let n = a.rows();
     let o = observability_matrix(a, c)?;
     let oinv = o
         .inverse()
         .map_err(|source| PlaceError::NotObservable { source })?;
-    let p = Poly::from_roots(poles);
-    // p(A) = Σ c_k A^k
-    let mut pa = RMat::zeros(n, n);
+    // q(A) = Σ q_k A^k
+    let mut qa = RMat::zeros(n, n);
     let mut ak = RMat::identity(n);
-    for ck in &p.coeffs {
-        pa = pa.add(&ak.scale(ck))?;
+    for qk in &q.coeffs {
+        qa = qa.add(&ak.scale(qk))?;
         ak = ak.mul(a)?;
     }
     let mut en = RMat::zeros(n, 1);
     en[(n - 1, 0)] = Rational::from(1);
-    Ok(pa.mul(&oinv)?.mul(&en)?)
+    Ok(qa.mul(&oinv)?.mul(&en)?)
+}
+
+/// The output combinations w ∈ ℚᵖ tried by [`place_poles`] for p > 1, in order: the unit
+/// vectors e₁, …, e_p (one output alone), the sum of all outputs, then the moment vectors
+/// (1, k, k², …, k^{p−1}) for k = 2, …, np + 1. For a cyclic A with (A, C) observable, the
+/// combinations that fail are the zeros of det O(w), a nonzero polynomial of degree n in w;
+/// along the moment vectors it is a polynomial of degree ≤ n(p − 1) in k, so one of the np
+/// values of k succeeds unless it vanishes on the whole moment curve. The list is a heuristic;
+/// [`PlaceError::NoObservableCombination`] reports when it is exhausted.
+pub fn output_combinations(p: usize, n: usize) -> Vec<Vec<Rational>> {
+    let mut out: Vec<Vec<Rational>> = (0..p)
+        .map(|i| (0..p).map(|j| Rational::from(u32::from(i == j))).collect())
+        .collect();
+    out.push(vec![Rational::from(1); p]);
+    for k in 2..=(n * p + 1) {
+        let k = Rational::from(k as u64);
+        let mut w = vec![Rational::from(1)];
+        for j in 1..p {
+            w.push(Rational::from(&w[j - 1] * &k));
+        }
+        out.push(w);
+    }
+    out
 }
 
 /// The rational number with the smallest denominator ≤ `max_den` nearest to `x` among the
@@ -853,7 +907,10 @@ mod tests {
     fn name_and_verdict_are_derived_from_the_data() {
         let placed = Claim::new(ClaimDetail::GainPlaced {
             l: RMat::zeros(2, 1),
-            poles: vec![Rational::from(-1), Rational::from(-2)],
+            poles: vec![
+                Pole::real(Rational::from(-1)),
+                Pole::real(Rational::from(-2)),
+            ],
             char_poly: Poly::from_roots(&[Rational::from(-1), Rational::from(-3)]),
         });
         assert_eq!(

@@ -6,20 +6,25 @@ pub mod hull;
 mod kernel;
 mod lmi_claims;
 mod optimize;
+mod poles;
 mod sampled;
 mod spec;
 mod transform;
 
 pub use design::{
-    certify, place_poles, Certification, Claim, ClaimDetail, ClaimName, Design, GRefusal, GSource,
-    LSource, PlaceError, SampledWidthError,
+    certify, output_combinations, place_poles, Certification, Claim, ClaimDetail, ClaimName,
+    Design, GRefusal, GSource, LSource, PlaceError, SampledWidthError,
 };
 pub(crate) use design::{initial_z_box, observability_matrix, rank, width_input};
 pub use kernel::{Apriori, Formulas, Integration, NoiseTerm};
 pub use lmi_claims::{
     lmi_problem, lmi_record, DerivedGammaNote, LmiDecision, LmiDetail, LmiRecord,
 };
-pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
+pub use optimize::{
+    optimize, optimize_with_progress, ComponentWidths, GainReport, OptimizeError, OptimizeSettings,
+    Optimized, Progress,
+};
+pub use poles::{pole_polynomial, Pole, PoleError};
 pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};
 pub use spec::{to_toml, GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
 pub use transform::{Transform, TransformError};

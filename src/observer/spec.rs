@@ -19,6 +19,7 @@
 //! initial     = { lower = ["-2", "0.2"], upper = ["4", "4.2"] }
 //! ```
 
+use super::poles::{pole_polynomial, Pole};
 use crate::exact::{parse_rational, RMat, Rational};
 use crate::lmi::PStructure;
 use serde::Deserialize;
@@ -253,8 +254,9 @@ pub struct ObserverSpec {
     pub c: RMat,
     /// Observer gain L (n×p); `None` when `poles` are given instead.
     pub l: Option<RMat>,
-    /// Desired real poles of A − LC (pole placement), if L is not given.
-    pub poles: Option<Vec<Rational>>,
+    /// Desired poles of A − LC (pole placement), if L is not given: real poles and complex
+    /// conjugate pairs (validated: every complex pole has its conjugate).
+    pub poles: Option<Vec<Pole>>,
     /// Transformation G (n×n), optional: proposed and verified if absent.
     pub g: Option<RMat>,
     /// Sample period h > 0 (s).
@@ -401,7 +403,7 @@ impl Cx<'_> {
         raw: &RawObserver,
         n: usize,
         p: usize,
-    ) -> Result<(Option<RMat>, Option<Vec<Rational>>), SpecError> {
+    ) -> Result<(Option<RMat>, Option<Vec<Pole>>), SpecError> {
         let l = match &raw.L {
             Some(rows) => Some(self.sized("observer.L", rows, n, p)?),
             None => None,
@@ -415,7 +417,7 @@ impl Cx<'_> {
                         "give either L or poles, not both",
                     ));
                 }
-                let v = self.vector("observer.poles", row)?;
+                let v = self.poles(row)?;
                 if v.len() != n {
                     return Err(self.invalid(
                         "observer.poles",
@@ -431,6 +433,30 @@ impl Cx<'_> {
             return Err(self.invalid("observer", "{}".into(), "needs `L` or `poles`"));
         }
         Ok((l, poles))
+    }
+
+    /// The poles, each a number (a real pole) or a string `re`, `re+imi`, `re-imi`, closed
+    /// under conjugation.
+    fn poles(&self, row: &Row) -> Result<Vec<Pole>, SpecError> {
+        let mut out = Vec::with_capacity(row.len());
+        for (j, x) in row.iter().enumerate() {
+            let key = format!("observer.poles[{j}]");
+            out.push(match x.get_ref() {
+                Lit::Text(t) => {
+                    Pole::parse(t).map_err(|e| self.invalid(&key, self.lit(x), &e.to_string()))?
+                }
+                Lit::Int(_) | Lit::Float(_) => Pole::real(self.number(&key, x)?),
+            });
+        }
+        if let Err(e) = pole_polynomial(&out) {
+            let written: Vec<String> = row.iter().map(|x| self.lit(x)).collect();
+            return Err(self.invalid(
+                "observer.poles",
+                format!("[{}]", written.join(", ")),
+                &e.to_string(),
+            ));
+        }
+        Ok(out)
     }
 
     /// The literal as written in the file.
@@ -625,8 +651,35 @@ fn toml_box(b: &RBox) -> String {
     )
 }
 
-/// Renders a spec back to TOML with exact strings (`p/q`); [`ObserverSpec::from_toml`] reads it
-/// back to an equal spec (the `[lmi]` table is omitted).
+/// The `[lmi]` table with exact strings; every key is written that the section sets (γ and the
+/// structure always), so it reads back to an equal [`LmiSection`].
+fn toml_lmi(l: &LmiSection) -> String {
+    let mut out = String::from("\n[lmi]\n");
+    if let Some(d) = &l.delta {
+        out.push_str(&format!(
+            "delta = \"{}\"\n",
+            crate::exact::rational_to_string(d)
+        ));
+    }
+    match &l.gamma {
+        GammaChoice::Given(g) => out.push_str(&format!(
+            "gamma = \"{}\"\n",
+            crate::exact::rational_to_string(g)
+        )),
+        GammaChoice::Derived => out.push_str("gamma = \"derived\"\n"),
+    }
+    if let Some(q) = &l.q {
+        out.push_str(&format!("Q = {}\n", toml_mat(q)));
+    }
+    if let Some(p) = &l.p {
+        out.push_str(&format!("P = {}\n", toml_mat(p)));
+    }
+    out.push_str(&format!("structure = \"{}\"\n", l.structure.as_str()));
+    out
+}
+
+/// Renders a spec back to TOML with exact strings (`p/q`, poles as `re±imi`);
+/// [`ObserverSpec::from_toml`] reads it back to an equal spec, `[lmi]` table included.
 pub fn to_toml(s: &ObserverSpec) -> String {
     let mut out = String::new();
     out.push_str("[plant]\n");
@@ -640,7 +693,8 @@ pub fn to_toml(s: &ObserverSpec) -> String {
         out.push_str(&format!("L = {}\n", toml_mat(l)));
     }
     if let Some(p) = &s.poles {
-        out.push_str(&format!("poles = {}\n", toml_vec(p)));
+        let text: Vec<String> = p.iter().map(|x| format!("\"{x}\"")).collect();
+        out.push_str(&format!("poles = [{}]\n", text.join(", ")));
     }
     if let Some(g) = &s.g {
         out.push_str(&format!("G = {}\n", toml_mat(g)));
@@ -660,6 +714,9 @@ pub fn to_toml(s: &ObserverSpec) -> String {
     }
     if let Some(b) = &s.rate {
         out.push_str(&format!("rate = {}\n", toml_box(b)));
+    }
+    if let Some(l) = &s.lmi {
+        out.push_str(&toml_lmi(l));
     }
     out
 }
@@ -738,5 +795,87 @@ initial     = { lower = ["-2", "0.2"], upper = ["4", "4.2"] }
             let e = parse(&text).unwrap_err().to_string();
             assert!(e.contains("spec.toml") && e.contains(needle), "{e}");
         }
+    }
+
+    #[test]
+    fn complex_poles_are_read_validated_and_written_back() {
+        let with_poles = |list: &str| {
+            PAPER_X
+                .replace("L = [[25], [150]]", &format!("poles = {list}"))
+                .replace("G = [[-2, 0.2], [3, -0.2]]\n", "")
+        };
+        let s = parse(&with_poles(r#"["-6.35+3.7i", "-6.35 - 3.7i"]"#)).unwrap();
+        let poles = s.poles.clone().unwrap();
+        assert_eq!(
+            poles[0],
+            Pole::complex(Rational::from((-127, 20)), Rational::from((37, 10)))
+        );
+        assert_eq!(poles[1], poles[0].conjugate());
+        // Written back with exact parts, and read back to an equal spec, [lmi] included.
+        let mut with_lmi = s.clone();
+        with_lmi.lmi = Some(LmiSection {
+            delta: Some(Rational::from((1, 2))),
+            gamma: GammaChoice::Given(Rational::from(2)),
+            q: Some(RMat::identity(4)),
+            p: None,
+            structure: StructureChoice::Block,
+        });
+        for spec in [s, with_lmi] {
+            let text = to_toml(&spec);
+            assert!(
+                text.contains(r#"poles = ["-127/20+37/10i", "-127/20-37/10i"]"#),
+                "{text}"
+            );
+            assert_eq!(parse(&text).unwrap(), spec, "{text}");
+        }
+        // Bare numbers are real poles; mixed with a pair.
+        let s = parse(
+            &with_poles(r#"[-200, "-1+2i", "-1-2i"]"#)
+                .replace(
+                    r#"A = [["0", "1"], ["0", "0"]]"#,
+                    r#"A = [["0", "1", "0"], ["0", "0", "1"], ["0", "0", "0"]]"#,
+                )
+                .replace(r#"B = [["0"], ["1"]]"#, r#"B = [["0"], ["0"], ["1"]]"#)
+                .replace(r#"C = [["1", "0"]]"#, r#"C = [["1", "0", "0"]]"#)
+                .replace(r#"upper = ["4", "4.2"]"#, r#"upper = ["4", "4.2", "1"]"#)
+                .replace(r#"lower = ["-2", "0.2"]"#, r#"lower = ["-2", "0.2", "0"]"#),
+        )
+        .unwrap();
+        assert_eq!(s.poles.unwrap()[0], Pole::real(Rational::from(-200)));
+        for (list, key, needle) in [
+            (
+                r#"["-6.35+3.7i", "-6.35+3.7i"]"#,
+                "observer.poles",
+                "has no conjugate -127/20-37/10i",
+            ),
+            (
+                r#"["-6.35+3.7i", "-6.3-3.7i"]"#,
+                "observer.poles",
+                "no conjugate",
+            ),
+            (
+                r#"["-1", "-6.35+3.7j"]"#,
+                "observer.poles[1]",
+                "is not a pole",
+            ),
+            (
+                r#"["-1", "3.7i"]"#,
+                "observer.poles[1]",
+                "needs a real part",
+            ),
+        ] {
+            let e = parse(&with_poles(list)).unwrap_err().to_string();
+            assert!(
+                e.contains("spec.toml")
+                    && e.contains(&format!("key `{key}`"))
+                    && e.contains(needle),
+                "{list}: {e}"
+            );
+        }
+        // The offending list is named as written.
+        let e = parse(&with_poles(r#"["-1+1i", "-2"]"#))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(r#"= ["-1+1i", "-2"]"#), "{e}");
     }
 }

@@ -10,7 +10,7 @@ use crate::exact::{
     rational_to_decimal, ExactError, HurwitzWitness, MetzlerCertificate, NegativeOffDiagonal,
     NotHurwitz, Poly, RMat, Rational, RouthCertificate, RouthRefutation,
 };
-use crate::observer::{LmiDetail, RBox};
+use crate::observer::{pole_polynomial, LmiDetail, Pole, RBox};
 use crate::verdict::{Verdict, VerdictLabel};
 use std::fmt;
 
@@ -107,8 +107,8 @@ pub enum ClaimDetail {
     GainPlaced {
         /// The placed gain.
         l: RMat,
-        /// The requested poles.
-        poles: Vec<Rational>,
+        /// The requested poles (real, and conjugate pairs).
+        poles: Vec<Pole>,
         /// det(sI − (A − LC)), exactly.
         char_poly: Poly,
     },
@@ -203,7 +203,7 @@ impl ClaimDetail {
             D::GainNotPlaced(_) | D::TransformSingular { .. } => Refuted,
             D::GainPlaced {
                 poles, char_poly, ..
-            } => certified_if(*char_poly == Poly::from_roots(poles)),
+            } => certified_if(pole_polynomial(poles).is_ok_and(|q| q == *char_poly)),
             D::AMinusLcHurwitz { routh, .. } => routh.label(),
             D::TransformInvertible { .. }
             | D::InitialZBox(_)
@@ -248,8 +248,12 @@ impl fmt::Display for ClaimDetail {
             D::GainNotPlaced(why) => write!(f, "{why}"),
             D::GainPlaced { l, poles, .. } => write!(
                 f,
-                "L = {l} places the poles of A − LC exactly at {}",
-                dec_vec(poles)
+                "L = {l} places the poles of A − LC exactly at [{}]",
+                poles
+                    .iter()
+                    .map(|p| p.to_decimal(10))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             D::AMinusLcHurwitz { char_poly, routh } => fmt_routh(f, char_poly, routh),
             D::TransformNotProposed(why) => write!(f, "not certified: {why}"),
