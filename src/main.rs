@@ -7,7 +7,8 @@ use gtrack::certificate::{observer_certificate, verify, Conclusion};
 use gtrack::exact::{rational_to_decimal, rational_to_string};
 use gtrack::falsify::{merge as merge_results, run_campaign, CampaignConfig, CampaignResult};
 use gtrack::observer::{
-    certify, optimize, Certification, ObserverSpec, OptimizeSettings, SpecError,
+    certify, optimize_with_progress, Certification, ObserverSpec, OptimizeError, OptimizeSettings,
+    Optimized, Progress, SpecError,
 };
 use gtrack::report::write_atomic;
 use gtrack::sim::{ControllerKind, Mode, RealizationKind, RunSummary, Sample};
@@ -55,30 +56,14 @@ enum Command {
         /// The certificate JSON.
         cert: PathBuf,
     },
-    /// Optimize the observer poles to minimize the certified ultimate width.
+    /// Optimize the observer gain on the certified error hull of the spec.
     ///
-    /// Searches real distinct poles of A − LC with |λ|·h ≤ --max-pole-step (single-output
-    /// plants), certifies every candidate exactly, prints the given gains' width beside the
-    /// optimized one, and writes the optimized spec and its certificate.
-    Design {
-        /// The spec file.
-        spec: PathBuf,
-        /// Run the gain optimizer (required for now: it is what `design` does).
-        #[arg(long)]
-        optimize: bool,
-        /// Index of the σ component whose width is minimized (0 = position).
-        #[arg(long, default_value_t = 0)]
-        component: usize,
-        /// Largest |λ|·h allowed, an exact decimal.
-        #[arg(long, default_value = "0.2")]
-        max_pole_step: String,
-        /// Where to write the optimized spec (TOML).
-        #[arg(long)]
-        out_spec: Option<PathBuf>,
-        /// Where to write the optimized design's certificate (JSON).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    /// Searches real poles and complex conjugate pairs of A − LC with |λ|·h ≤ --max-pole-step
+    /// (any number of outputs; p > 1 by a rank-one gain), certifies every candidate's error
+    /// hull, and minimizes Σ wᵢ·Wᵢ/Wᵢ(given gain) over the σ components (--weights, default
+    /// all 1). Prints, per component, the floor and the certified width at the given and at
+    /// the optimized gain; writes the optimized spec, its certificate and its hull record.
+    Design(DesignArgs),
     /// One closed-loop run of the paper's simulation 1 or 2.
     ///
     /// Prints the run summary (JSON); with --out writes log.csv, xy.svg/png and summary.json.
@@ -285,22 +270,7 @@ fn run(cli: Cli) -> Result<Outcome> {
     match cli.command {
         Command::Certify { spec, out } => certify_command(&spec, out.as_deref()),
         Command::Verify { cert } => verify_command(&cert),
-        Command::Design {
-            spec,
-            optimize: opt,
-            component,
-            max_pole_step,
-            out_spec,
-            out,
-        } => {
-            if !opt {
-                return Err(BadInput(
-                    "`gtrack design` needs --optimize (the only design mode so far)".into(),
-                )
-                .into());
-            }
-            design_command(&spec, component, &max_pole_step, out_spec, out)
-        }
+        Command::Design(args) => design_command(&args),
         Command::Paper { out, seed } => paper_command(&out, seed),
         Command::Falsify {
             campaign: args,
@@ -369,65 +339,205 @@ fn verify_command(cert: &Path) -> Result<Outcome> {
     Ok(Outcome::of(conclusion == Conclusion::Verified))
 }
 
-/// `gtrack design --optimize`.
-fn design_command(
-    spec: &Path,
-    component: usize,
-    max_pole_step: &str,
+/// The options of `gtrack design`.
+#[derive(clap::Args)]
+struct DesignArgs {
+    /// The spec file.
+    spec: PathBuf,
+    /// Run the gain optimizer (required for now: it is what `design` does).
+    #[arg(long)]
+    optimize: bool,
+    /// Weights of the σ components in the objective, comma separated (n values ≥ 0, not all
+    /// 0), e.g. `1,0` for the position alone. Default: all 1.
+    #[arg(long, value_delimiter = ',')]
+    weights: Option<Vec<String>>,
+    /// Largest |λ|·h allowed, an exact decimal.
+    #[arg(long, default_value = "0.2")]
+    max_pole_step: String,
+    /// Where to write the optimized spec (TOML).
+    #[arg(long)]
     out_spec: Option<PathBuf>,
+    /// Where to write the optimized design's observer certificate (JSON).
+    #[arg(long)]
     out: Option<PathBuf>,
-) -> Result<Outcome> {
-    let s = load_spec(spec).map_err(BadInput::from)?;
-    let step = gtrack::exact::parse_rational(max_pole_step)
+    /// Where to write the optimized gain's error-hull record (JSON, `HullCertificate`).
+    #[arg(long)]
+    out_hull: Option<PathBuf>,
+}
+
+/// `gtrack design --optimize`.
+fn design_command(args: &DesignArgs) -> Result<Outcome> {
+    if !args.optimize {
+        return Err(BadInput(
+            "`gtrack design` needs --optimize (the only design mode so far)".into(),
+        )
+        .into());
+    }
+    let s = load_spec(&args.spec).map_err(BadInput::from)?;
+    let step = gtrack::exact::parse_rational(&args.max_pole_step)
         .map_err(|e| BadInput(format!("--max-pole-step: {e}")))?;
+    let weights = match &args.weights {
+        None => None,
+        Some(list) => Some(parse_weights(list)?),
+    };
     let settings = OptimizeSettings {
-        component,
+        weights,
         max_pole_step: step,
         ..OptimizeSettings::default()
     };
-    let given = certify(&s);
-    let given_w = given
-        .design
-        .as_ref()
-        .and_then(|d| d.width_sigma.get(component));
-    let res = optimize(&s, &settings).map_err(|e| BadInput(e.to_string()))?;
-    println!(
-        "gtrack design --optimize {} ({} candidates certified)",
-        spec.display(),
-        res.evaluated
-    );
-    match given_w {
-        Some(w) => println!(
-            "  given gains:     width σ[{component}] = {} ≈ {}",
-            rational_to_string(w),
-            rational_to_decimal(w, 8)
-        ),
-        None => println!("  given gains:     not certified"),
+    // Settings errors are input errors, before any search.
+    settings
+        .resolved_weights(s.n())
+        .map_err(|e| BadInput(e.to_string()))?;
+    let t0 = std::time::Instant::now();
+    let mut progress = DesignProgress::new();
+    let res = optimize_with_progress(&s, &settings, &mut |p| progress.update(p));
+    progress.finish();
+    let res = match res {
+        Ok(r) => r,
+        Err(e @ OptimizeError::NothingCertified(_)) => {
+            println!("gtrack design --optimize {}: {e}", args.spec.display());
+            return Ok(Outcome::NotCertified);
+        }
+        Err(e) => return Err(BadInput(e.to_string()).into()),
+    };
+    print_optimized(&args.spec, &res, t0.elapsed().as_secs_f64());
+    if let Some(path) = &args.out_spec {
+        write_atomic(path, res.spec_toml().as_bytes())?;
+        println!("optimized spec: {}", path.display());
     }
+    if let Some(path) = &args.out {
+        write_certificate(path, &observer_certificate(&res.spec, &res.certification))?;
+    }
+    if let Some(path) = &args.out_hull {
+        let doc = serde_json::to_string_pretty(&res.hull.certificate())?;
+        write_atomic(path, doc.as_bytes())?;
+        println!("error-hull record: {}", path.display());
+    }
+    Ok(Outcome::Ok)
+}
+
+/// `--weights`: each entry a finite decimal.
+fn parse_weights(list: &[String]) -> Result<Vec<f64>> {
+    list.iter()
+        .map(|w| {
+            w.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| BadInput(format!("--weights: `{w}` is not a finite number")).into())
+        })
+        .collect()
+}
+
+/// The progress of the search on stderr: an indicatif bar over the starts on a terminal,
+/// else one line every 3 s.
+struct DesignProgress {
+    bar: Option<indicatif::ProgressBar>,
+    last: std::time::Instant,
+}
+
+impl DesignProgress {
+    fn new() -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = progress_bar(0);
+            b.enable_steady_tick(std::time::Duration::from_millis(200));
+            b
+        });
+        DesignProgress {
+            bar,
+            last: std::time::Instant::now(),
+        }
+    }
+
+    fn update(&mut self, p: &Progress) {
+        let best = p.best.map_or("—".to_string(), |b| format!("{b:.6}"));
+        let msg = format!("{} candidates, best objective {best}", p.evaluated);
+        match &self.bar {
+            Some(b) => {
+                b.set_length(p.starts as u64);
+                b.set_position(p.starts_done as u64);
+                b.set_message(msg);
+            }
+            None if self.last.elapsed().as_secs_f64() >= 3.0 => {
+                let start = (p.starts_done + 1).min(p.starts);
+                eprintln!("design: start {start}/{}, {msg}", p.starts);
+                self.last = std::time::Instant::now();
+            }
+            None => {}
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// The result table: per component the floor and the certified width at both gains.
+fn print_optimized(spec: &Path, res: &Optimized, seconds: f64) {
+    println!(
+        "gtrack design --optimize {} ({} candidates certified, {} refused, {seconds:.1} s{})",
+        spec.display(),
+        res.evaluated - res.rejected,
+        res.rejected,
+        if res.budget_exhausted {
+            ", budget exhausted"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "  objective Σ wᵢ·Wᵢ/Wᵢ(given), weights {:?}: given {:.6}, optimized {:.6} (best found, not a proven optimum)",
+        res.weights, res.reference.objective, res.winner.objective
+    );
+    println!(
+        "  {:<10} {:>12} {:>14} {:>12} {:>14}",
+        "component", "floor given", "given gain", "floor opt.", "optimized"
+    );
+    for (i, (g, o)) in res
+        .reference
+        .components
+        .iter()
+        .zip(&res.winner.components)
+        .enumerate()
+    {
+        println!(
+            "  σ[{i}]{:<6} {:>12.6} {:>14.6} {:>12.6} {:>14.6}",
+            "", g.floor, g.upper, o.floor, o.upper
+        );
+    }
+    println!("  (certified upper bounds of the error-hull ultimate width; floors are binary64 reference values)");
     let poles: Vec<String> = res
         .spec
         .poles
         .iter()
         .flatten()
-        .map(|q| rational_to_decimal(q, 8))
+        .map(|p| p.to_decimal(6))
         .collect();
+    println!("  given L = {}", res.reference.l);
     println!(
-        "  optimized gains: width σ[{component}] = {} ≈ {} (poles {})",
-        rational_to_string(&res.width),
-        rational_to_decimal(&res.width, 8),
-        poles.join(", ")
+        "  optimized poles [{}], L = {}",
+        poles.join(", "),
+        res.winner.l
     );
-    if let Some(d) = &res.certification.design {
-        println!("  L = {}", d.l);
+    if res.lmi_p_dropped {
+        println!("  note: the spec's [lmi] P belonged to the given gain's E and is dropped; the LMI is re-proposed");
     }
-    if let Some(path) = out_spec {
-        write_atomic(&path, gtrack::observer::to_toml(&res.spec).as_bytes())?;
-        println!("optimized spec: {}", path.display());
+    let first = res
+        .certification
+        .claims
+        .iter()
+        .find(|c| c.verdict != VerdictLabel::Certified);
+    if let Some(c) = first {
+        println!(
+            "  note: the Metzler-transform claims of `certify` do not all hold for the optimized \
+             gain (first: {}); the error-hull widths above are certified",
+            c.name
+        );
     }
-    if let Some(path) = out {
-        write_certificate(&path, &observer_certificate(&res.spec, &res.certification))?;
-    }
-    Ok(Outcome::Ok)
 }
 
 /// `gtrack paper`.

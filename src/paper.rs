@@ -502,8 +502,9 @@ fn reference_step(o: &mut Outputs) -> Result<(Reference, CertificateOutcome), Pa
     Ok((d.reference, outcome))
 }
 
-/// The certified ultimate position width of one axis with the paper's gains and with the gain
-/// optimizer's (γ = 2 spec; the LMI does not enter the width).
+/// The certified ultimate position width of one axis with the paper's gains (the Metzler
+/// envelope, γ = 2 spec) and the gain optimizer's position-only search on the error hull (the
+/// paper's gains and the winner; the LMI does not enter the widths).
 struct AxisWidths {
     sim: u32,
     axis: &'static str,
@@ -511,12 +512,21 @@ struct AxisWidths {
     optimized: Result<Optimized, OptimizeError>,
 }
 
+/// A certified binary64 width as an 8-digit decimal.
+fn width_decimal(x: f64) -> Option<String> {
+    Rational::from_f64(x).map(|q| rational_to_decimal(&q, 8))
+}
+
 impl AxisWidths {
+    /// The error-hull position width of the paper's gains (the optimizer's reference).
+    fn paper_gains_hull(&self) -> Option<String> {
+        let o = self.optimized.as_ref().ok()?;
+        width_decimal(o.reference.components[0].upper)
+    }
+
     fn optimized_width(&self) -> Option<String> {
-        match &self.optimized {
-            Ok(o) => Some(rational_to_decimal(&o.width, 8)),
-            Err(_) => None,
-        }
+        let o = self.optimized.as_ref().ok()?;
+        width_decimal(o.winner.components[0].upper)
     }
 
     fn optimized_poles(&self) -> Option<Vec<String>> {
@@ -525,7 +535,7 @@ impl AxisWidths {
             return None;
         };
         let poles = o.spec.poles.as_ref()?;
-        Some(poles.iter().map(|q| rational_to_decimal(q, 8)).collect())
+        Some(poles.iter().map(|p| p.to_decimal(8)).collect())
     }
 
     /// The entry of `summary.json` (`null` where there is no certified width).
@@ -533,9 +543,18 @@ impl AxisWidths {
         json!({
             "sim": self.sim, "axis": self.axis,
             "paper_gains_position_width": self.paper_gains.as_ref().map(|w| rational_to_decimal(w, 8)),
+            "paper_gains_hull_position_width": self.paper_gains_hull(),
             "optimized_position_width": self.optimized_width(),
             "optimized_poles": self.optimized_poles(),
         })
+    }
+}
+
+/// The optimizer's settings for the width table: the position width alone.
+fn position_only() -> OptimizeSettings {
+    OptimizeSettings {
+        weights: Some(vec![1.0, 0.0]),
+        ..OptimizeSettings::default()
     }
 }
 
@@ -572,7 +591,7 @@ fn observer_certificates(
                     sim,
                     axis: name,
                     paper_gains: c.design.as_ref().map(|d| d.width_sigma[0].clone()),
-                    optimized: optimize(&spec, &OptimizeSettings::default()),
+                    optimized: optimize(&spec, &position_only()),
                 });
             }
         }
@@ -830,8 +849,8 @@ fn certificates_table(certs: &[CertificateOutcome]) -> Result<Table, PaperError>
 
 /// The certified ultimate position widths, paper gains vs optimized.
 fn widths_table(widths: &[AxisWidths]) -> Result<Table, PaperError> {
-    let mut wt = Table::new(&["sim", "axis", "position width, paper gains (m)", "optimized (m)", "optimized poles"])
-        .caption("Certified ultimate position width (|Δ| ≤ 1 stand-in) with the paper's gains and with the gain optimizer's");
+    let mut wt = Table::new(&["sim", "axis", "Metzler envelope, paper gains (m)", "error hull, paper gains (m)", "error hull, optimized (m)", "optimized poles"])
+        .caption("Certified ultimate position width (|Δ| ≤ 1 stand-in): the Metzler envelope with the paper's gains, and the error hull with the paper's gains and with the gain optimizer's (position only)");
     let or_dash = |w: Option<String>| w.unwrap_or_else(|| "—".to_string());
     for w in widths {
         wt.row(vec![
@@ -840,6 +859,7 @@ fn widths_table(widths: &[AxisWidths]) -> Result<Table, PaperError> {
             Cell::text(or_dash(
                 w.paper_gains.as_ref().map(|q| rational_to_decimal(q, 8)),
             )),
+            Cell::text(or_dash(w.paper_gains_hull())),
             Cell::text(or_dash(w.optimized_width())),
             // As in summary.json: the JSON array of the poles, or `null`.
             Cell::text(json!(w.optimized_poles()).to_string()),

@@ -1,9 +1,13 @@
 //! Observer issue: exact design claims, refusals, containment, erratum E2.
 
+use gtrack::exact::char_poly;
 use gtrack::exact::{RMat, Rational};
 use gtrack::interval::{from_rational, Interval};
+use gtrack::observer::hull::{certify_hull, check_hull_certificate, HullSettings, HullSpec};
 use gtrack::observer::{
-    certify, Formulas, IntervalObserver, Observer, ObserverMatrices, ObserverSpec, RBox,
+    certify, optimize, place_poles, pole_polynomial, Formulas, IntervalObserver, Observer,
+    ObserverMatrices, ObserverSpec, OptimizeError, OptimizeSettings, Optimized, PlaceError, Pole,
+    RBox,
 };
 use gtrack::sim::{run_containment, BoxSignal, LinearPlant, Pattern, TOLERANCE};
 use gtrack::VerdictLabel;
@@ -348,28 +352,301 @@ proptest! {
     }
 }
 
+/// The optimizer on `s` with `weights`, and the checks every winner must pass: its poles
+/// keep |λ|·h ≤ 1/5 exactly, its L has exactly those poles, its hull record passes the
+/// independent checker with the majorant, and its objective is below the reference gain's.
+fn optimized(s: &ObserverSpec, weights: Option<Vec<f64>>) -> Optimized {
+    let settings = OptimizeSettings {
+        weights,
+        ..OptimizeSettings::default()
+    };
+    let opt = optimize(s, &settings).unwrap();
+    let poles = opt.spec.poles.clone().unwrap();
+    let limit = q("0.2") / &s.sample_period;
+    for p in &poles {
+        assert!(
+            p.re < 0 && p.modulus_squared() <= Rational::from(&limit * &limit),
+            "{p}"
+        );
+    }
+    assert_eq!(opt.winner.poles.as_ref(), Some(&poles));
+    let h = s.a.sub(&opt.winner.l.mul(&s.c).unwrap()).unwrap();
+    assert_eq!(char_poly(&h).unwrap(), pole_polynomial(&poles).unwrap());
+    assert_eq!(opt.hull.spec().l, opt.winner.l);
+    assert!(opt.hull.majorant().is_some());
+    let hull_spec = HullSpec::from_observer_spec(&ObserverSpec {
+        l: Some(opt.winner.l.clone()),
+        poles: None,
+        ..s.clone()
+    })
+    .unwrap();
+    let checked = check_hull_certificate(&hull_spec, &opt.hull.certificate());
+    assert!(checked.is_certified(), "{checked:?}");
+    for c in opt
+        .reference
+        .components
+        .iter()
+        .chain(&opt.winner.components)
+    {
+        assert!(c.lower <= c.upper && c.floor > 0.0, "{c:?}");
+    }
+    assert!(
+        opt.winner.objective < opt.reference.objective,
+        "{} vs {}",
+        opt.winner.objective,
+        opt.reference.objective
+    );
+    opt
+}
+
 #[test]
 fn optimizer_beats_the_paper_gains_on_the_paper_bounds() {
     let s = spec(PAPER_X);
-    let paper_w = certify(&s).design.unwrap().width_sigma[0].clone();
-    let opt =
-        gtrack::observer::optimize(&s, &gtrack::observer::OptimizeSettings::default()).unwrap();
-    assert!(opt.certification.all_certified());
+    // The reference is the paper's gain, certified at its error hull (0.26644 / 2.11840).
+    let opt = optimized(&s, None);
+    assert_eq!(opt.reference.l, s.l.clone().unwrap());
+    let r = &opt.reference.components;
+    assert!((r[0].upper - 0.26644).abs() < 1e-5 && (r[1].upper - 2.11840).abs() < 1e-5);
+    assert_eq!(opt.reference.objective, 2.0);
+    // The default objective weighs both components: both widths shrink here.
+    let w = &opt.winner.components;
+    assert!(w[0].upper < r[0].upper && w[1].upper < r[1].upper, "{w:?}");
     assert!(
-        opt.width < paper_w,
-        "optimized {} vs paper {}",
-        opt.width,
-        paper_w
+        opt.certification.all_certified(),
+        "{:#?}",
+        opt.certification.claims
     );
-    // Poles respect |λ|·h ≤ 0.2.
-    for p in opt.spec.poles.as_ref().unwrap() {
-        assert!(Rational::from(-p) * &s.sample_period <= q("0.2"));
+    // Every other section is kept; the [lmi] table keeps δ, γ, Q and its structure, not P.
+    assert!(opt.lmi_p_dropped);
+    let lmi = opt.spec.lmi.as_ref().unwrap();
+    assert!(lmi.p.is_none() && lmi.delta == s.lmi.as_ref().unwrap().delta);
+    assert_eq!(
+        (&opt.spec.disturbance, &opt.spec.noise, &opt.spec.initial),
+        (&s.disturbance, &s.noise, &s.initial)
+    );
+    assert_eq!((&opt.spec.rate, &opt.spec.input), (&s.rate, &s.input));
+    let text = opt.spec_toml();
+    assert!(text.contains("the given P belonged to the old E"), "{text}");
+    assert_eq!(spec(&text), opt.spec);
+    // Position alone, velocity alone: each beats the paper gain on its own component.
+    for (i, weights) in [(0, vec![1.0, 0.0]), (1, vec![0.0, 1.0])] {
+        let o = optimized(&s, Some(weights));
+        let (wi, ri) = (
+            o.winner.components[i].upper,
+            o.reference.components[i].upper,
+        );
+        assert!(wi < ri, "component {i}: optimized {wi} vs paper {ri}");
+        assert_eq!(o.winner.objective, wi / ri);
     }
-    println!(
-        "position width: paper gains {paper_w} ≈ {:.4}, optimized {:.4}",
-        paper_w.to_f64(),
-        opt.width.to_f64()
+}
+#[test]
+fn the_velocity_optimum_of_paper_x_is_an_underdamped_pair() {
+    let s = spec(PAPER_X);
+    let opt = optimized(&s, Some(vec![0.0, 1.0]));
+    let poles = opt.spec.poles.clone().unwrap();
+    assert!(poles.iter().all(|p| !p.is_real()), "{poles:?}");
+    // The imaginary part matters: the real double pole with the same real part is wider.
+    let alpha = poles[0].re.clone();
+    let double = ObserverSpec {
+        l: Some(place_poles(&s.a, &s.c, &[Pole::real(alpha.clone()), Pole::real(alpha)]).unwrap()),
+        poles: None,
+        g: None,
+        ..s.clone()
+    };
+    let settings = HullSettings {
+        majorant: None,
+        ..HullSettings::default()
+    };
+    let real = certify_hull(&HullSpec::from_observer_spec(&double).unwrap(), &settings).unwrap();
+    let (pair_w, real_w) = (
+        opt.winner.components[1].upper,
+        real.widths().ultimate_upper[1],
     );
+    assert!(
+        pair_w < real_w,
+        "pair {pair_w} vs double real pole {real_w}"
+    );
+    // The optimized spec writes the pair back and reads it back to an equal spec.
+    let text = opt.spec_toml();
+    assert!(text.contains("i\", \""), "{text}");
+    assert_eq!(spec(&text), opt.spec);
+    // certify places the same L exactly (claim `gain`); for a 2 × 2 complex spectrum no
+    // Metzler transform exists, and the claim says so.
+    let c = &opt.certification;
+    assert_eq!(claim(c, "gain").verdict, VerdictLabel::Certified);
+    let gain = claim(c, "gain").detail.to_string();
+    assert!(gain.contains(&poles[1].to_decimal(10)), "{gain}");
+    assert!(claim(c, "transform")
+        .detail
+        .to_string()
+        .contains("complex spectrum"));
+}
+
+const CHAIN3: &str = include_str!("../examples/specs/chain3-two-outputs.toml");
+
+#[test]
+fn two_output_chain_certifies_end_to_end_with_a_placed_rank_one_gain() {
+    let s = spec(CHAIN3);
+    assert_eq!((s.n(), s.c.rows()), (3, 2));
+    let c = certify(&s);
+    assert!(c.all_certified(), "{:#?}", c.claims);
+    let d = c.design.as_ref().unwrap();
+    // w = e₁ observes the chain alone, so L = L₁e₁ᵀ: the velocity column is 0.
+    assert!((0..3).all(|i| d.l[(i, 1)] == 0), "{}", d.l);
+    assert_eq!(claim(&c, "gain").verdict, VerdictLabel::Certified);
+    let h = s.a.sub(&d.l.mul(&s.c).unwrap()).unwrap();
+    assert_eq!(
+        char_poly(&h).unwrap(),
+        pole_polynomial(s.poles.as_ref().unwrap()).unwrap()
+    );
+    // The certificate records the poles and re-verifies from its inputs alone.
+    let doc = gtrack::certificate::observer_certificate(&s, &c);
+    let rep = gtrack::certificate::verify(&doc).unwrap();
+    assert!(rep.ok(), "{:?}", rep.checks);
+    // Its error hull certifies as well.
+    let hull_spec = HullSpec::from_observer_spec(&ObserverSpec {
+        l: Some(d.l.clone()),
+        poles: None,
+        ..s.clone()
+    })
+    .unwrap();
+    assert!(certify_hull(&hull_spec, &HullSettings::default()).is_ok());
+}
+
+#[test]
+fn placement_with_several_outputs_is_exact_for_real_and_complex_poles() {
+    let p = |list: &[&str]| -> Vec<Pole> { list.iter().map(|x| Pole::parse(x).unwrap()).collect() };
+    let chain = spec(CHAIN3);
+    for poles in [
+        p(&["-1", "-2", "-3"]),
+        p(&["-7", "-2+3i", "-2-3i"]),
+        p(&["-4", "-4", "-4"]),
+    ] {
+        let l = place_poles(&chain.a, &chain.c, &poles).unwrap();
+        let h = chain.a.sub(&l.mul(&chain.c).unwrap()).unwrap();
+        assert_eq!(
+            char_poly(&h).unwrap(),
+            pole_polynomial(&poles).unwrap(),
+            "{poles:?}"
+        );
+    }
+    // Velocity measured first, position second: velocity alone does not observe the position,
+    // so w = e₂ and the first column of L is 0.
+    let a = RMat::parse(&[&["0", "1"], &["0", "0"]]).unwrap();
+    let c = RMat::parse(&[&["0", "1"], &["1", "0"]]).unwrap();
+    let poles = p(&["-3+1/2i", "-3-1/2i"]);
+    let l = place_poles(&a, &c, &poles).unwrap();
+    assert!(l[(0, 0)] == 0 && l[(1, 0)] == 0 && l[(0, 1)] == 6, "{l}");
+    let h = a.sub(&l.mul(&c).unwrap()).unwrap();
+    assert_eq!(char_poly(&h).unwrap(), pole_polynomial(&poles).unwrap());
+    // Two decoupled integrators each measured: observable, but no single combination
+    // observes them (A = 0 is not cyclic), so rank-one placement is refused, by name.
+    let zero = RMat::zeros(2, 2);
+    let e = place_poles(&zero, &RMat::identity(2), &p(&["-1", "-2"])).unwrap_err();
+    assert!(
+        matches!(e, PlaceError::NoObservableCombination { .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("give L instead"));
+    // Unpaired complex poles are refused before anything is placed.
+    let e = place_poles(&a, &c, &p(&["-1+1i", "-2"])).unwrap_err();
+    assert!(e.to_string().contains("no conjugate"), "{e}");
+}
+
+#[test]
+fn the_optimizer_handles_two_outputs() {
+    let s = spec(CHAIN3);
+    let settings = OptimizeSettings {
+        max_evaluations: 40,
+        ..OptimizeSettings::default()
+    };
+    let opt = optimize(&s, &settings).unwrap();
+    assert!(opt.budget_exhausted && opt.evaluated == 40);
+    assert!(opt.winner.objective < opt.reference.objective);
+    let poles = opt.winner.poles.clone().unwrap();
+    let h = s.a.sub(&opt.winner.l.mul(&s.c).unwrap()).unwrap();
+    assert_eq!(char_poly(&h).unwrap(), pole_polynomial(&poles).unwrap());
+    assert!((0..3).all(|i| opt.winner.l[(i, 1)] == 0));
+    assert_eq!(opt.winner.components.len(), 3);
+}
+
+#[test]
+fn bad_weights_are_refused_by_name() {
+    let s = spec(PAPER_X);
+    for (weights, needle) in [
+        (vec![1.0], "1 weights given, the state has n = 2"),
+        (vec![1.0, -0.5], "weight 1 = -0.5"),
+        (vec![f64::NAN, 1.0], "weight 0 = NaN"),
+        (vec![0.0, 0.0], "every weight is 0"),
+    ] {
+        let settings = OptimizeSettings {
+            weights: Some(weights),
+            ..OptimizeSettings::default()
+        };
+        let e = optimize(&s, &settings).unwrap_err();
+        assert!(
+            matches!(e, OptimizeError::Weights(_)) && e.to_string().contains(needle),
+            "{e}"
+        );
+    }
+    // The command line: exit 2 with the reason, before any search.
+    let gtrack = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_gtrack"))
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/specs/paper-x.toml");
+    for (weights, needle) in [
+        ("1,x", "--weights: `x` is not a finite number"),
+        ("1,0,1", "weights: 3 weights given, the state has n = 2"),
+        ("0,0", "every weight is 0"),
+        ("1,-1", "weight 1 = -1"),
+    ] {
+        let (code, err) = gtrack(&["design", path, "--optimize", "--weights", weights]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains(needle), "{weights}: {err}");
+    }
+}
+
+#[test]
+fn bad_complex_pole_syntax_is_refused_with_file_key_and_value() {
+    let base = without_lmi(PAPER_X).replace(r#"G = [["-2", "0.2"], ["3", "-0.2"]]"#, "");
+    for (poles, key, needle) in [
+        (
+            r#"["-6.35+3.7j", "-6.35-3.7i"]"#,
+            "observer.poles[0]",
+            "is not a pole",
+        ),
+        (
+            r#"["-6.35+3.7i", "-6.35+3.7i"]"#,
+            "observer.poles",
+            "no conjugate",
+        ),
+        (
+            r#"["-6.35+0i", "-6.35-0i"]"#,
+            "observer.poles[0]",
+            "imaginary part is 0",
+        ),
+        (
+            r#"["3.7i", "-3.7i"]"#,
+            "observer.poles[0]",
+            "needs a real part",
+        ),
+    ] {
+        let text = base.replace(r#"L = [["25"], ["150"]]"#, &format!("poles = {poles}"));
+        let e = ObserverSpec::from_toml(&text, Path::new("c.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("c.toml: ") && e.contains(&format!("key `{key}`")) && e.contains(needle),
+            "{poles}: {e}"
+        );
+    }
 }
 
 #[test]

@@ -1,209 +1,498 @@
-//! Gain optimization (the paper's stated future work, DESIGN.md §6): search real distinct
-//! poles of A − LC, respecting |λ|·h ≤ `max_pole_step`, to minimize the *certified* ultimate
-//! width of one σ component. Every candidate is certified exactly by [`super::certify`]; the
-//! search itself is a heuristic (coordinate moves on a multiplicative grid), so the result is
-//! "the best certified design found", never a claim of global optimality.
+//! Gain optimization on the certified error hull (the paper's stated future work;
+//! DESIGN.md §6 and §9, `proofs/error-hull.md`).
+//!
+//! The objective weighs every σ component of the certified ultimate width of the error hull
+//! (`WidthBounds::ultimate_upper` of [`certify_hull`]), each divided by its value at the
+//! reference gain (the spec's own L or poles):
+//!
+//! ```text
+//! J(L) = Σᵢ wᵢ · Wᵢ(L) / Wᵢ(L_ref),   wᵢ ≥ 0 (default 1), so J(L_ref) = Σᵢ wᵢ.
+//! ```
+//!
+//! Candidates are sets of real poles and conjugate pairs with rational parts and
+//! |λ|·h ≤ `max_pole_step`. Each one is placed exactly ([`place_poles`]; p > 1 by a rank-one
+//! gain), its characteristic polynomial is checked exactly against ∏(s − pᵢ), and its widths
+//! come from [`certify_hull`] (without the time-varying majorant while searching, which does
+//! not change the widths); the winner is certified again with the full settings. The search
+//! is a heuristic (a compass search on the pole magnitudes from a few starts,
+//! [`search`]), so the answer is "the best certified design found", never a claim of
+//! optimality.
 
-use super::design::{certify, Certification};
-use super::spec::ObserverSpec;
-use crate::exact::Rational;
+mod search;
 
-/// Search settings.
+use super::design::{certify, place_poles, Certification, PlaceError};
+use super::hull::{
+    certify_hull, continuous_floor_reference, HullDesign, HullError, HullSettings, HullSpec,
+};
+use super::poles::{pole_polynomial, Pole};
+use super::spec::{to_toml, ObserverSpec};
+use crate::exact::{char_poly, RMat, Rational};
+use search::{pattern_search, reference_point, starts, Evaluate, Point};
+use std::collections::BTreeMap;
+use thiserror::Error;
+
+/// Search settings (checked by [`optimize`] before anything is computed).
 #[derive(Clone, Debug, PartialEq)]
 pub struct OptimizeSettings {
-    /// Index of the σ component whose ultimate width is minimized (default 0, the position).
-    pub component: usize,
-    /// Largest allowed |λ|·h (default 1/5).
+    /// Weights wᵢ of the objective J, one per σ component: finite, ≥ 0, not all 0. Default
+    /// `None`: every wᵢ = 1.
+    pub weights: Option<Vec<f64>>,
+    /// Largest allowed |λ|·h for every pole (default 1/5); must be > 0.
     pub max_pole_step: Rational,
-    /// Number of coordinate-descent sweeps (default 60).
-    pub sweeps: usize,
+    /// Most candidates evaluated in the whole search (default 4000); must be ≥ 1.
+    pub max_evaluations: usize,
+    /// Hull settings while searching. Default: [`HullSettings::default`] without the majorant
+    /// and with at most 2¹⁷ lags (a candidate too slow for that is not certified).
+    pub search_hull: HullSettings,
+    /// Hull settings of the winner's final certification (default [`HullSettings::default`],
+    /// the time-varying majorant included).
+    pub final_hull: HullSettings,
 }
 
 impl Default for OptimizeSettings {
     fn default() -> Self {
         OptimizeSettings {
-            component: 0,
+            weights: None,
             max_pole_step: Rational::from((1, 5)),
-            sweeps: 60,
+            max_evaluations: 4000,
+            search_hull: HullSettings {
+                majorant: None,
+                max_lags: 1 << 17,
+                ..HullSettings::default()
+            },
+            final_hull: HullSettings::default(),
         }
     }
 }
 
-/// The optimizer's answer.
+impl OptimizeSettings {
+    /// The weights for state dimension `n` (all 1 when none are set), validated.
+    pub fn resolved_weights(&self, n: usize) -> Result<Vec<f64>, OptimizeError> {
+        let w = match &self.weights {
+            None => return Ok(vec![1.0; n]),
+            Some(w) => w,
+        };
+        if w.len() != n {
+            return Err(OptimizeError::Weights(format!(
+                "{} weights given, the state has n = {n} components",
+                w.len()
+            )));
+        }
+        if let Some((i, x)) = w
+            .iter()
+            .enumerate()
+            .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
+        {
+            return Err(OptimizeError::Weights(format!(
+                "weight {i} = {x}: every weight must be finite and ≥ 0"
+            )));
+        }
+        if w.iter().all(|x| *x == 0.0) {
+            return Err(OptimizeError::Weights("every weight is 0".into()));
+        }
+        Ok(w.clone())
+    }
+
+    fn validate(&self) -> Result<(), OptimizeError> {
+        if self.max_pole_step <= 0 {
+            return Err(OptimizeError::Settings(format!(
+                "max_pole_step = {} must be > 0",
+                self.max_pole_step
+            )));
+        }
+        if self.max_evaluations == 0 {
+            return Err(OptimizeError::Settings("max_evaluations = 0".into()));
+        }
+        self.search_hull.validate().map_err(OptimizeError::Hull)?;
+        self.final_hull.validate().map_err(OptimizeError::Hull)
+    }
+}
+
+/// One σ component of a gain's report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComponentWidths {
+    /// Certified upper bound of the ultimate width of the error hull.
+    pub upper: f64,
+    /// Certified lower bound of the sampled-data hull width.
+    pub lower: f64,
+    /// The continuous-time floor of the same gain (a binary64 reference value, not
+    /// certified; [`continuous_floor_reference`]).
+    pub floor: f64,
+}
+
+/// The certified numbers of one gain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GainReport {
+    /// The gain L (n×p).
+    pub l: RMat,
+    /// The poles it was placed at (the reference gain: the spec's poles, `None` for a given L).
+    pub poles: Option<Vec<Pole>>,
+    /// Per σ component.
+    pub components: Vec<ComponentWidths>,
+    /// The objective J of the certified upper widths.
+    pub objective: f64,
+}
+
+/// The optimizer's answer: the best certified design found.
 #[derive(Clone, Debug)]
 pub struct Optimized {
-    /// The spec with the winning poles (L placed, G proposed and verified).
+    /// The input spec with the winning poles: no L, no G, every other section kept; a given
+    /// `[lmi]` P is dropped (it belonged to the old E), see [`Optimized::lmi_p_dropped`].
     pub spec: ObserverSpec,
-    /// Its full certification.
+    /// [`certify`] of that spec (the Metzler-transform claims; for a complex spectrum of a
+    /// 2 × 2 plant no transform exists and its `transform` claim says so).
     pub certification: Certification,
-    /// The certified width of the chosen component.
-    pub width: Rational,
-    /// Candidates certified during the search.
+    /// The winner's error hull, certified with [`OptimizeSettings::final_hull`].
+    pub hull: HullDesign,
+    /// The reference gain (the spec's own).
+    pub reference: GainReport,
+    /// The winner.
+    pub winner: GainReport,
+    /// The weights wᵢ of J.
+    pub weights: Vec<f64>,
+    /// Distinct candidates evaluated.
     pub evaluated: usize,
+    /// Candidates whose hull could not be certified.
+    pub rejected: usize,
+    /// `true` when the search stopped at [`OptimizeSettings::max_evaluations`].
+    pub budget_exhausted: bool,
+    /// `true` when the input's `[lmi]` table gave a P, dropped from [`Optimized::spec`].
+    pub lmi_p_dropped: bool,
 }
 
-/// Why the optimizer could not run.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+impl Optimized {
+    /// The optimized spec as TOML ([`to_toml`]) under comment lines that state the objective,
+    /// the widths and, when it applies, that the given LMI P was dropped.
+    pub fn spec_toml(&self) -> String {
+        let fmt = |r: &GainReport| {
+            let w: Vec<String> = r
+                .components
+                .iter()
+                .map(|c| format!("{:.6}", c.upper))
+                .collect();
+            format!("[{}]", w.join(", "))
+        };
+        let mut out = format!(
+            "# Optimized gain (gtrack design --optimize): the best certified design found, not a\n\
+             # proven optimum. Objective sum_i w_i W_i / W_i(given) = {:.6} (given gain {:.6}),\n\
+             # weights {:?}. Certified error-hull ultimate widths {} (given gain {}).\n",
+            self.winner.objective,
+            self.reference.objective,
+            self.weights,
+            fmt(&self.winner),
+            fmt(&self.reference),
+        );
+        if self.lmi_p_dropped {
+            out.push_str(
+                "# [lmi]: the given P belonged to the old E = G(A - LC)G^-1 and was dropped; the \
+                 LMI is re-proposed for this design.\n",
+            );
+        }
+        out.push_str(&to_toml(&self.spec));
+        out
+    }
+}
+
+/// Where the search stands (passed to the progress callback after every candidate and every
+/// finished start).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Progress {
+    /// Starts finished.
+    pub starts_done: usize,
+    /// Starts in all.
+    pub starts: usize,
+    /// Candidates evaluated so far.
+    pub evaluated: usize,
+    /// The best objective so far (`None` before the first certified candidate).
+    pub best: Option<f64>,
+}
+
+/// Why the optimizer could not run or found nothing.
+#[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
 pub enum OptimizeError {
-    /// Pole placement needs a single output.
-    #[error("gain optimization needs a single-output plant (p = 1), got p = {0}")]
-    NotSingleOutput(usize),
-    /// The component index is out of range.
-    #[error("component {0} is out of range (n = {1})")]
-    Component(usize, usize),
-    /// No candidate certified.
-    #[error("no candidate pole set could be certified")]
-    NothingCertified,
+    /// Weights of the wrong length, negative, non-finite or all 0.
+    #[error("weights: {0}")]
+    Weights(String),
+    /// A setting outside its documented range.
+    #[error("settings: {0}")]
+    Settings(String),
+    /// Hull settings or shapes the hull refuses.
+    #[error("{0}")]
+    Hull(HullError),
+    /// The spec's own poles or a candidate could not be placed.
+    #[error("pole placement: {0}")]
+    Placement(#[from] PlaceError),
+    /// The exact check det(sI − (A − LC)) = ∏(s − pᵢ) failed for a placed candidate.
+    #[error("the gain placed at {poles:?} does not have these poles exactly")]
+    PlacementMismatch {
+        /// The candidate.
+        poles: Vec<Pole>,
+    },
+    /// The reference gain's hull could not be certified (A − LC not Hurwitz?).
+    #[error("the spec's own gain has no certified error hull, so J cannot be normalised: {0}")]
+    Reference(HullError),
+    /// A weighted component has width 0 at the reference gain.
+    #[error("component {component} has weight {weight} but certified width 0 at the given gain")]
+    ZeroReference {
+        /// The component.
+        component: usize,
+        /// Its weight.
+        weight: f64,
+    },
+    /// No candidate could be certified (fully, for the best few).
+    #[error("no candidate pole set could be certified: {0}")]
+    NothingCertified(String),
 }
 
-fn width_of(
-    spec: &ObserverSpec,
-    poles: &[Rational],
-    component: usize,
-) -> Option<(Rational, Certification)> {
-    let mut s = spec.clone();
-    s.l = None;
-    s.g = None;
-    // The LMI table refers to the given design (its P, δ); candidates are judged on the width.
-    s.lmi = None;
-    s.poles = Some(poles.to_vec());
-    let c = certify(&s);
-    if !c.all_certified() {
-        return None;
-    }
-    let w = c.design.as_ref()?.width_sigma.get(component)?.clone();
-    Some((w, c))
-}
-
-/// Minimizes the certified ultimate width of `settings.component` over real distinct poles.
+/// [`optimize_with_progress`] without progress reports.
 pub fn optimize(
     spec: &ObserverSpec,
     settings: &OptimizeSettings,
 ) -> Result<Optimized, OptimizeError> {
+    optimize_with_progress(spec, settings, &mut |_| {})
+}
+
+/// Minimizes J (module docs) over real poles and conjugate pairs with |λ|·h ≤
+/// `settings.max_pole_step`, for any number of outputs. `progress` is called after every
+/// candidate and every finished start.
+pub fn optimize_with_progress(
+    spec: &ObserverSpec,
+    settings: &OptimizeSettings,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Optimized, OptimizeError> {
+    settings.validate()?;
     let n = spec.n();
-    if spec.c.rows() != 1 {
-        return Err(OptimizeError::NotSingleOutput(spec.c.rows()));
+    let weights = settings.resolved_weights(n)?;
+    let limit = Rational::from(&settings.max_pole_step / &spec.sample_period);
+    let (ref_l, ref_start) = reference_gain(spec)?;
+    let ref_hull = certify_hull(&hull_spec(spec, &ref_l), &settings.search_hull)
+        .map_err(OptimizeError::Reference)?;
+    let ref_widths = ref_hull.widths().ultimate_upper;
+    if let Some(i) = (0..n).find(|&i| weights[i] > 0.0 && ref_widths[i] == 0.0) {
+        return Err(OptimizeError::ZeroReference {
+            component: i,
+            weight: weights[i],
+        });
     }
-    if settings.component >= n {
-        return Err(OptimizeError::Component(settings.component, n));
-    }
-    let search = Search {
+    let all = starts(n, &limit, ref_start);
+    let mut eval = Evaluator {
         spec,
-        component: settings.component,
-        limit: Rational::from(&settings.max_pole_step / &spec.sample_period),
+        settings,
+        weights: &weights,
+        reference: &ref_widths,
+        seen: BTreeMap::new(),
+        rejected: 0,
+        progress,
+        at: Progress {
+            starts_done: 0,
+            starts: all.len(),
+            evaluated: 0,
+            best: None,
+        },
     };
-    let mut evaluated = 0;
-    let (mut poles, mut best) = search.first_certified(&mut evaluated)?;
-    for _ in 0..settings.sweeps {
-        if !search.sweep(&mut poles, &mut best, &mut evaluated) {
+    for start in &all {
+        if eval.exhausted() {
             break;
         }
+        pattern_search(start.clone(), &limit, &mut eval)?;
+        eval.at.starts_done += 1;
+        (eval.progress)(&eval.at);
     }
-    let mut s = spec.clone();
-    s.l = None;
-    s.g = None;
-    s.lmi = None;
-    s.poles = Some(poles);
+    let (poles, hull) = eval.final_certification()?;
+    let reference = report(
+        spec,
+        &ref_l,
+        spec.poles.clone(),
+        &ref_hull,
+        &weights,
+        &ref_widths,
+    )?;
+    let winner = report(
+        spec,
+        &hull.spec().l,
+        Some(poles.clone()),
+        &hull,
+        &weights,
+        &ref_widths,
+    )?;
+    let (out_spec, lmi_p_dropped) = optimized_spec(spec, poles);
     Ok(Optimized {
-        spec: s,
-        width: best.0,
-        certification: best.1,
-        evaluated,
+        certification: certify(&out_spec),
+        spec: out_spec,
+        hull,
+        reference,
+        winner,
+        weights: weights.clone(),
+        evaluated: eval.seen.len(),
+        rejected: eval.rejected,
+        budget_exhausted: eval.exhausted(),
+        lmi_p_dropped,
     })
 }
 
-/// The pole search for one spec and component: |λ| ≤ `limit` = max_pole_step / h.
-struct Search<'a> {
+/// The spec's gain (given, or placed at its poles) and the search start it suggests (its
+/// poles, or the rounded spectrum of A − LC for a given L).
+fn reference_gain(spec: &ObserverSpec) -> Result<(RMat, Option<Point>), OptimizeError> {
+    match (&spec.l, &spec.poles) {
+        (Some(l), _) => {
+            let h = spec
+                .a
+                .sub(&l.mul(&spec.c).map_err(PlaceError::from)?)
+                .map_err(PlaceError::from)?;
+            Ok((l.clone(), reference_point(&h)))
+        }
+        (None, Some(poles)) => Ok((
+            place_poles(&spec.a, &spec.c, poles)?,
+            Point::of_poles(poles),
+        )),
+        (None, None) => Err(OptimizeError::Settings(
+            "the spec gives neither L nor poles".into(),
+        )),
+    }
+}
+
+/// The hull inputs of `spec` with gain `l`.
+fn hull_spec(spec: &ObserverSpec, l: &RMat) -> HullSpec {
+    HullSpec {
+        a: spec.a.clone(),
+        b: spec.b.clone(),
+        c: spec.c.clone(),
+        l: l.clone(),
+        h: spec.sample_period.clone(),
+        disturbance: spec.disturbance.clone(),
+        noise: spec.noise.clone(),
+        initial: spec.initial.clone(),
+    }
+}
+
+/// J of certified upper widths `w`.
+fn objective(weights: &[f64], reference: &[f64], w: &[f64]) -> f64 {
+    (0..w.len())
+        .filter(|&i| weights[i] > 0.0)
+        .map(|i| weights[i] * w[i] / reference[i])
+        .sum()
+}
+
+/// The report of one certified gain, its floor included.
+fn report(
+    spec: &ObserverSpec,
+    l: &RMat,
+    poles: Option<Vec<Pole>>,
+    hull: &HullDesign,
+    weights: &[f64],
+    reference: &[f64],
+) -> Result<GainReport, OptimizeError> {
+    let floor = continuous_floor_reference(&hull_spec(spec, l)).map_err(OptimizeError::Hull)?;
+    let w = hull.widths();
+    let components = (0..spec.n())
+        .map(|i| ComponentWidths {
+            upper: w.ultimate_upper[i],
+            lower: w.ultimate_lower[i],
+            floor: floor.widths[i],
+        })
+        .collect();
+    Ok(GainReport {
+        l: l.clone(),
+        poles,
+        components,
+        objective: objective(weights, reference, &w.ultimate_upper),
+    })
+}
+
+/// The input spec with the winning poles (no L, no G) and its `[lmi]` table without a given
+/// P; `true` when a P was dropped.
+fn optimized_spec(spec: &ObserverSpec, poles: Vec<Pole>) -> (ObserverSpec, bool) {
+    let mut s = spec.clone();
+    s.l = None;
+    s.g = None;
+    s.poles = Some(poles);
+    let dropped = s.lmi.as_mut().and_then(|l| l.p.take()).is_some();
+    (s, dropped)
+}
+
+/// How many of the best candidates are tried for the final certification.
+const FINAL_TRIES: usize = 3;
+
+/// Places, checks and certifies candidates, remembering each one's objective.
+struct Evaluator<'a, 'p> {
     spec: &'a ObserverSpec,
-    component: usize,
-    limit: Rational,
+    settings: &'a OptimizeSettings,
+    weights: &'a [f64],
+    reference: &'a [f64],
+    /// Every candidate evaluated (sorted poles) with its objective (`None`: not certified).
+    seen: BTreeMap<Vec<Pole>, Option<f64>>,
+    rejected: usize,
+    progress: &'p mut dyn FnMut(&Progress),
+    at: Progress,
 }
 
-impl Search<'_> {
-    /// Real, distinct, negative and within the limit.
-    fn admissible(&self, p: &[Rational]) -> bool {
-        let mut sorted: Vec<&Rational> = p.iter().collect();
-        sorted.sort();
-        sorted.windows(2).all(|w| w[0] != w[1])
-            && p.iter().all(|x| *x < 0 && Rational::from(-x) <= self.limit)
+impl Evaluator<'_, '_> {
+    /// L placed exactly at `poles`, its characteristic polynomial checked exactly.
+    fn placed(&self, poles: &[Pole]) -> Result<RMat, OptimizeError> {
+        let l = place_poles(&self.spec.a, &self.spec.c, poles)?;
+        let exact = l
+            .mul(&self.spec.c)
+            .and_then(|lc| self.spec.a.sub(&lc))
+            .and_then(|h| char_poly(&h))
+            .map_err(PlaceError::from)?;
+        if pole_polynomial(poles).map_err(PlaceError::from)? != exact {
+            return Err(OptimizeError::PlacementMismatch {
+                poles: poles.to_vec(),
+            });
+        }
+        Ok(l)
     }
 
-    /// The start: −1, −2, …, −n scaled to a tenth of the limit, halved until a candidate
-    /// certifies (at most 41 tries).
-    fn first_certified(
-        &self,
-        evaluated: &mut usize,
-    ) -> Result<(Vec<Rational>, (Rational, Certification)), OptimizeError> {
-        let n = self.spec.n();
-        let base = Rational::from(&self.limit / 10u32);
-        let mut poles: Vec<Rational> = (1..=n)
-            .map(|k| -Rational::from(&base * (k as u32)) / (n as u32))
+    /// The best few certified candidates, certified again with the final settings; the first
+    /// that certifies wins.
+    fn final_certification(&self) -> Result<(Vec<Pole>, HullDesign), OptimizeError> {
+        let mut ranked: Vec<(&Vec<Pole>, f64)> = self
+            .seen
+            .iter()
+            .filter_map(|(p, v)| v.map(|v| (p, v)))
             .collect();
-        loop {
-            *evaluated += 1;
-            if let Some(b) = width_of(self.spec, &poles, self.component) {
-                return Ok((poles, b));
-            }
-            for p in poles.iter_mut() {
-                *p = Rational::from(&*p / 2u32);
-            }
-            if *evaluated > 40 {
-                return Err(OptimizeError::NothingCertified);
+        ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let mut why = String::from("every candidate's hull was refused");
+        for (poles, _) in ranked.into_iter().take(FINAL_TRIES) {
+            let l = self.placed(poles)?;
+            match certify_hull(&hull_spec(self.spec, &l), &self.settings.final_hull) {
+                Ok(h) => return Ok((poles.clone(), h)),
+                Err(e) => why = format!("final certification of {poles:?}: {e}"),
             }
         }
-    }
-
-    /// One coordinate-descent sweep: each pole times each factor of [`FACTORS`], rounded to 6
-    /// significant digits (clamped to the limit when the move overshoots it); a candidate
-    /// replaces the best when its certified width is smaller. `true` when something improved.
-    fn sweep(
-        &self,
-        poles: &mut Vec<Rational>,
-        best: &mut (Rational, Certification),
-        evaluated: &mut usize,
-    ) -> bool {
-        let mut improved = false;
-        for i in 0..poles.len() {
-            for (num, den) in FACTORS {
-                let mut cand = poles.clone();
-                cand[i] = round_sig(&(&cand[i] * Rational::from((num, den))), 6);
-                if !self.admissible(&cand) {
-                    cand[i] = -self.limit.clone();
-                    if !self.admissible(&cand) {
-                        continue;
-                    }
-                }
-                *evaluated += 1;
-                if let Some((w, c)) = width_of(self.spec, &cand, self.component) {
-                    if w < best.0 {
-                        *best = (w, c);
-                        *poles = cand;
-                        improved = true;
-                    }
-                }
-            }
-        }
-        improved
+        Err(OptimizeError::NothingCertified(why))
     }
 }
 
-/// The multiplicative moves of a sweep, as exact fractions.
-const FACTORS: [(u32, u32); 6] = [(3, 2), (2, 3), (11, 10), (10, 11), (101, 100), (100, 101)];
+impl Evaluate for Evaluator<'_, '_> {
+    fn value(&mut self, p: &Point) -> Result<Option<f64>, OptimizeError> {
+        let poles = p.poles();
+        if let Some(v) = self.seen.get(&poles) {
+            return Ok(*v);
+        }
+        let l = self.placed(&poles)?;
+        let v = match certify_hull(&hull_spec(self.spec, &l), &self.settings.search_hull) {
+            Ok(h) => Some(objective(
+                self.weights,
+                self.reference,
+                &h.widths().ultimate_upper,
+            )),
+            Err(_) => {
+                self.rejected += 1;
+                None
+            }
+        };
+        self.seen.insert(poles, v);
+        self.at.evaluated = self.seen.len();
+        if let Some(v) = v {
+            self.at.best = Some(self.at.best.map_or(v, |b| b.min(v)));
+        }
+        (self.progress)(&self.at);
+        Ok(v)
+    }
 
-/// `q` rounded to `digits` significant decimal digits (to keep the numbers of a candidate
-/// short; the rounding is a search move, every candidate is certified as it is). A `q` beyond
-/// the binary64 range is kept exact.
-fn round_sig(q: &Rational, digits: u32) -> Rational {
-    let f = q.to_f64();
-    if f == 0.0 {
-        return Rational::new();
+    fn exhausted(&self) -> bool {
+        self.seen.len() >= self.settings.max_evaluations
     }
-    if !f.is_finite() {
-        return q.clone();
-    }
-    let txt = format!("{:.*e}", (digits - 1) as usize, f);
-    crate::exact::parse_rational(&txt).expect(
-        "`{:e}` of a finite f64 is a decimal with an exponent within ±324, which parses exactly",
-    )
 }
