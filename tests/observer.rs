@@ -5,9 +5,9 @@ use gtrack::exact::{RMat, Rational};
 use gtrack::interval::{from_rational, Interval};
 use gtrack::observer::hull::{certify_hull, check_hull_certificate, HullSettings, HullSpec};
 use gtrack::observer::{
-    certify, optimize, place_poles, pole_polynomial, Formulas, IntervalObserver, Observer,
-    ObserverMatrices, ObserverSpec, OptimizeError, OptimizeSettings, Optimized, PlaceError, Pole,
-    RBox,
+    certify, optimize, optimized_gain, place_poles, pole_polynomial, Formulas, IntervalObserver,
+    Observer, ObserverMatrices, ObserverSpec, OptimizeError, OptimizeSettings, Optimized,
+    PlaceError, Pole, RBox,
 };
 use gtrack::sim::{run_containment, BoxSignal, LinearPlant, Pattern, TOLERANCE};
 use gtrack::VerdictLabel;
@@ -551,6 +551,50 @@ fn placement_with_several_outputs_is_exact_for_real_and_complex_poles() {
     // Unpaired complex poles are refused before anything is placed.
     let e = place_poles(&a, &c, &p(&["-1+1i", "-2"])).unwrap_err();
     assert!(e.to_string().contains("no conjugate"), "{e}");
+}
+
+#[test]
+fn optimized_gain_returns_the_certified_winner_without_the_spec() {
+    // A mixed objective; the library entry point for a closed loop that picks its gain.
+    let s = spec(PAPER_X);
+    let settings = OptimizeSettings {
+        weights: Some(vec![1.0, 0.5]),
+        ..OptimizeSettings::default()
+    };
+    let g = optimized_gain(&s, &settings).unwrap();
+    assert_eq!(g.weights, vec![1.0, 0.5]);
+    assert_eq!(g.winner.poles.as_ref(), Some(&g.poles));
+    assert_eq!((&g.winner.l, &g.hull.spec().l), (&g.l, &g.l));
+    let limit = q("0.2") / &s.sample_period;
+    assert!(g
+        .poles
+        .iter()
+        .all(|p| p.re < 0 && p.modulus_squared() <= Rational::from(&limit * &limit)));
+    let h = s.a.sub(&g.l.mul(&s.c).unwrap()).unwrap();
+    assert_eq!(char_poly(&h).unwrap(), pole_polynomial(&g.poles).unwrap());
+    // The hull is the fully certified one and passes the independent checker.
+    assert!(g.hull.majorant().is_some());
+    let hull_spec = HullSpec::from_observer_spec(&ObserverSpec {
+        l: Some(g.l.clone()),
+        poles: None,
+        ..s.clone()
+    })
+    .unwrap();
+    assert!(check_hull_certificate(&hull_spec, &g.hull.certificate()).is_certified());
+    // The objective is J of the hull's own widths, below the paper gain's 1.5.
+    let (w, r) = (&g.winner.components, &g.reference.components);
+    let j = w[0].upper / r[0].upper + 0.5 * w[1].upper / r[1].upper;
+    assert!(
+        (g.winner.objective - j).abs() < 1e-12,
+        "{} vs {j}",
+        g.winner.objective
+    );
+    assert_eq!(g.reference.objective, 1.5);
+    assert!(g.winner.objective < 1.5, "{}", g.winner.objective);
+    assert_eq!(w[0].upper, g.hull.widths().ultimate_upper[0]);
+    // The same search as `optimize`: the same winner.
+    let o = optimize(&s, &settings).unwrap();
+    assert_eq!((o.winner.l, o.evaluated), (g.l, g.evaluated));
 }
 
 #[test]

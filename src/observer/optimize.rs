@@ -14,9 +14,13 @@
 //! gain), its characteristic polynomial is checked exactly against ∏(s − pᵢ), and its widths
 //! come from [`certify_hull`] (without the time-varying majorant while searching, which does
 //! not change the widths); the winner is certified again with the full settings. The search
-//! is a heuristic (a compass search on the pole magnitudes from a few starts,
+//! is a heuristic (a Hooke–Jeeves pattern search on the pole magnitudes from a few starts,
 //! [`search`]), so the answer is "the best certified design found", never a claim of
 //! optimality.
+//!
+//! [`optimize`] returns the optimized spec with its [`certify`] claims ([`Optimized`], used by
+//! `gtrack design --optimize`); [`optimized_gain`] returns only the gain and its certified
+//! hull ([`CertifiedGain`]), for callers that choose a gain per run.
 
 mod search;
 
@@ -164,28 +168,37 @@ impl Optimized {
     /// The optimized spec as TOML ([`to_toml`]) under comment lines that state the objective,
     /// the widths and, when it applies, that the given LMI P was dropped.
     pub fn spec_toml(&self) -> String {
-        let fmt = |r: &GainReport| {
+        let widths = |r: &GainReport| {
             let w: Vec<String> = r
                 .components
                 .iter()
                 .map(|c| format!("{:.6}", c.upper))
                 .collect();
-            format!("[{}]", w.join(", "))
+            w.join(", ")
         };
+        let poles: Vec<String> = self
+            .winner
+            .poles
+            .iter()
+            .flatten()
+            .map(|p| p.to_decimal(6))
+            .collect();
         let mut out = format!(
             "# Optimized gain (gtrack design --optimize): the best certified design found, not a\n\
-             # proven optimum. Objective sum_i w_i W_i / W_i(given) = {:.6} (given gain {:.6}),\n\
-             # weights {:?}. Certified error-hull ultimate widths {} (given gain {}).\n",
+             # proven optimum. Poles ≈ [{}].\n\
+             # Objective sum_i w_i W_i / W_i(given gain) = {:.6} (given gain: {:.6}), weights {:?}.\n\
+             # Certified error-hull ultimate widths [{}] (given gain: [{}]).\n",
+            poles.join(", "),
             self.winner.objective,
             self.reference.objective,
             self.weights,
-            fmt(&self.winner),
-            fmt(&self.reference),
+            widths(&self.winner),
+            widths(&self.reference),
         );
         if self.lmi_p_dropped {
             out.push_str(
-                "# [lmi]: the given P belonged to the old E = G(A - LC)G^-1 and was dropped; the \
-                 LMI is re-proposed for this design.\n",
+                "# [lmi]: the given P belonged to the old E = G(A - LC)G^-1 and was dropped; the\n\
+                 # LMI is re-proposed for this design.\n",
             );
         }
         out.push_str(&to_toml(&self.spec));
@@ -245,6 +258,38 @@ pub enum OptimizeError {
     NothingCertified(String),
 }
 
+/// A gain chosen by the optimizer and what is certified about it: the library entry point for
+/// callers that need only the gain (for example a closed loop choosing a gain per simulation),
+/// without the optimized spec and the Metzler-transform claims of [`Optimized`].
+///
+/// Guarantee: `l` is placed exactly at `poles` and det(sI − (A − LC)) = ∏(s − pᵢ) was checked
+/// exactly; every |pᵢ|·h ≤ `max_pole_step` exactly; `hull` is the error hull of `l` certified
+/// with [`OptimizeSettings::final_hull`], and `winner.components[i].upper` / `.lower` are its
+/// certified ultimate widths. `winner.objective` is J of those widths; `floor`s are binary64
+/// reference values. The choice among candidates is a heuristic: "best certified found", not
+/// a proven optimum.
+#[derive(Clone, Debug)]
+pub struct CertifiedGain {
+    /// The winning gain L (n×p); the same as `winner.l` and `hull.spec().l`.
+    pub l: RMat,
+    /// The poles L was placed at (sorted; conjugate pairs as two poles).
+    pub poles: Vec<Pole>,
+    /// The winner's certified widths and objective.
+    pub winner: GainReport,
+    /// The reference gain (the spec's own L or poles), which normalises J.
+    pub reference: GainReport,
+    /// The winner's error hull, certified with [`OptimizeSettings::final_hull`].
+    pub hull: HullDesign,
+    /// The weights wᵢ of J (all 1 when none were set).
+    pub weights: Vec<f64>,
+    /// Distinct candidates evaluated.
+    pub evaluated: usize,
+    /// Candidates whose hull could not be certified.
+    pub rejected: usize,
+    /// `true` when the search stopped at [`OptimizeSettings::max_evaluations`].
+    pub budget_exhausted: bool,
+}
+
 /// [`optimize_with_progress`] without progress reports.
 pub fn optimize(
     spec: &ObserverSpec,
@@ -254,13 +299,61 @@ pub fn optimize(
 }
 
 /// Minimizes J (module docs) over real poles and conjugate pairs with |λ|·h ≤
-/// `settings.max_pole_step`, for any number of outputs. `progress` is called after every
-/// candidate and every finished start.
+/// `settings.max_pole_step`, for any number of outputs, and returns the winner as an
+/// optimized spec with its [`certify`] claims. `progress` is called after every candidate and
+/// every finished start.
 pub fn optimize_with_progress(
     spec: &ObserverSpec,
     settings: &OptimizeSettings,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Optimized, OptimizeError> {
+    let gain = optimized_gain_with_progress(spec, settings, progress)?;
+    let (out_spec, lmi_p_dropped) = optimized_spec(spec, gain.poles);
+    Ok(Optimized {
+        certification: certify(&out_spec),
+        spec: out_spec,
+        hull: gain.hull,
+        reference: gain.reference,
+        winner: gain.winner,
+        weights: gain.weights,
+        evaluated: gain.evaluated,
+        rejected: gain.rejected,
+        budget_exhausted: gain.budget_exhausted,
+        lmi_p_dropped,
+    })
+}
+
+/// [`optimized_gain_with_progress`] without progress reports: the certified gain that
+/// minimises J for `spec` (weights in `settings.weights`, default all 1). See
+/// [`CertifiedGain`] for what is certified.
+///
+/// ```no_run
+/// # use gtrack::observer::{optimized_gain, ObserverSpec, OptimizeSettings};
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// let spec = ObserverSpec::from_file(std::path::Path::new("examples/specs/paper-x.toml"))?;
+/// let settings = OptimizeSettings {
+///     weights: Some(vec![1.0, 0.5]),
+///     ..OptimizeSettings::default()
+/// };
+/// let gain = optimized_gain(&spec, &settings)?;
+/// println!("L = {}, poles {:?}", gain.l, gain.poles);
+/// # Ok(())
+/// # }
+/// ```
+pub fn optimized_gain(
+    spec: &ObserverSpec,
+    settings: &OptimizeSettings,
+) -> Result<CertifiedGain, OptimizeError> {
+    optimized_gain_with_progress(spec, settings, &mut |_| {})
+}
+
+/// The search of [`optimize_with_progress`], returning only the winning gain and its
+/// certified hull (no optimized spec, no [`certify`] claims).
+pub fn optimized_gain_with_progress(
+    spec: &ObserverSpec,
+    settings: &OptimizeSettings,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<CertifiedGain, OptimizeError> {
     settings.validate()?;
     let n = spec.n();
     let weights = settings.resolved_weights(n)?;
@@ -300,34 +393,21 @@ pub fn optimize_with_progress(
         (eval.progress)(&eval.at);
     }
     let (poles, hull) = eval.final_certification()?;
-    let reference = report(
-        spec,
-        &ref_l,
-        spec.poles.clone(),
-        &ref_hull,
-        &weights,
-        &ref_widths,
-    )?;
-    let winner = report(
-        spec,
-        &hull.spec().l,
-        Some(poles.clone()),
-        &hull,
-        &weights,
-        &ref_widths,
-    )?;
-    let (out_spec, lmi_p_dropped) = optimized_spec(spec, poles);
-    Ok(Optimized {
-        certification: certify(&out_spec),
-        spec: out_spec,
-        hull,
-        reference,
+    let report_of = |l: &RMat, poles: Option<Vec<Pole>>, hull: &HullDesign| {
+        report(spec, l, poles, hull, &weights, &ref_widths)
+    };
+    let reference = report_of(&ref_l, spec.poles.clone(), &ref_hull)?;
+    let winner = report_of(&hull.spec().l, Some(poles.clone()), &hull)?;
+    Ok(CertifiedGain {
+        l: winner.l.clone(),
+        poles,
         winner,
+        reference,
+        hull,
         weights: weights.clone(),
         evaluated: eval.seen.len(),
         rejected: eval.rejected,
         budget_exhausted: eval.exhausted(),
-        lmi_p_dropped,
     })
 }
 

@@ -90,7 +90,7 @@ impl Pole {
             return Ok(Pole::real(number(&t, "real pole")?));
         };
         let split = split_point(body).ok_or_else(|| {
-            syntax("a complex pole needs a real part, then + or − and the imaginary part")
+            syntax("a complex pole needs a real part, then + or - and the imaginary part")
         })?;
         let (re, im) = body.split_at(split);
         let negative = im.starts_with('-');

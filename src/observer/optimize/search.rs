@@ -87,6 +87,16 @@ impl Point {
         (c != *self && c.admissible(limit)).then_some(c)
     }
 
+    /// Every coordinate times its factor (rounded to six digits); `None` when the result is the
+    /// point itself or a coordinate is not a positive finite number.
+    fn scaled(&self, factors: &[f64]) -> Option<Point> {
+        let mut c = self.clone();
+        for (v, f) in c.x.iter_mut().zip(factors) {
+            *v = round_sig(v.to_f64() * f, 6)?;
+        }
+        (c != *self).then_some(c)
+    }
+
     /// Scales the pair at `j` (α at j, β at j + 1) radially to just inside |λ| = `limit`.
     fn onto_limit(&mut self, j: usize, limit: &Rational) -> Option<()> {
         let (a, b) = (self.x[j].to_f64(), self.x[j + 1].to_f64());
@@ -191,40 +201,99 @@ const FIRST_STEP: f64 = 2.0;
 /// The search of one start ends when the step factor falls below this.
 const LAST_STEP: f64 = 1.001;
 
-/// Compass search on the magnitudes: each coordinate times and divided by the step factor,
-/// the first improving move taken; the factor is square-rooted after a sweep without
-/// improvement, from [`FIRST_STEP`] down to [`LAST_STEP`]. Returns the best point and value
-/// found from `start`, `None` when `start` itself is not certified.
+/// Hooke–Jeeves pattern search on the magnitudes. An exploratory sweep tries each coordinate
+/// times and divided by the step factor and takes the first improving move; after a sweep that
+/// improved, pattern moves repeat the sweep's change (the ratio new/old per coordinate, squared
+/// after each success) while they improve; after a sweep without improvement the step factor
+/// is square-rooted, from [`FIRST_STEP`] down to [`LAST_STEP`]. Returns the best point and
+/// value found from `start`, `None` when `start` itself is not certified.
+///
+/// ## Reference
+/// R. Hooke, T. A. Jeeves, "'Direct search' solution of numerical and statistical problems",
+/// *J. ACM* 8 (1961) 212–229.
 pub(super) fn pattern_search(
     start: Point,
     limit: &Rational,
     eval: &mut dyn Evaluate,
 ) -> Result<Option<(Point, f64)>, OptimizeError> {
-    let Some(mut value) = eval.value(&start)? else {
+    let Some(value) = eval.value(&start)? else {
         return Ok(None);
     };
-    let mut best = start;
+    let mut best = (start, value);
     let mut step = FIRST_STEP;
     while step > LAST_STEP && !eval.exhausted() {
-        let mut improved = false;
-        for i in 0..best.x.len() {
-            for factor in [step, 1.0 / step] {
-                let Some(cand) = best.moved(i, factor, limit) else {
-                    continue;
-                };
-                if let Some(v) = eval.value(&cand)? {
-                    if v < value {
-                        (best, value, improved) = (cand, v, true);
-                        break;
-                    }
-                }
-            }
-        }
-        if !improved {
+        let base = best.0.clone();
+        if explore(&mut best, step, limit, eval)? {
+            pattern_moves(&base, &mut best, limit, eval)?;
+        } else {
             step = step.sqrt();
         }
     }
-    Ok(Some((best, value)))
+    Ok(Some(best))
+}
+
+/// One exploratory sweep around `best` with step factor `step`; `true` when it improved. The
+/// sweep stops early once the evaluation budget is spent.
+fn explore(
+    best: &mut (Point, f64),
+    step: f64,
+    limit: &Rational,
+    eval: &mut dyn Evaluate,
+) -> Result<bool, OptimizeError> {
+    let mut improved = false;
+    for i in 0..best.0.x.len() {
+        for factor in [step, 1.0 / step] {
+            if eval.exhausted() {
+                return Ok(improved);
+            }
+            let Some(cand) = best.0.moved(i, factor, limit) else {
+                continue;
+            };
+            if let Some(v) = eval.value(&cand)? {
+                if v < best.1 {
+                    *best = (cand, v);
+                    improved = true;
+                    break;
+                }
+            }
+        }
+    }
+    Ok(improved)
+}
+
+/// Most pattern moves after one sweep (the stride squares each time).
+const MAX_PATTERN_MOVES: usize = 6;
+
+/// Pattern moves from `base` through `best`: the ratio best/base per coordinate applied again,
+/// squared after each improving move, until one does not improve, leaves the region or the
+/// evaluation budget is spent.
+fn pattern_moves(
+    base: &Point,
+    best: &mut (Point, f64),
+    limit: &Rational,
+    eval: &mut dyn Evaluate,
+) -> Result<(), OptimizeError> {
+    let mut ratio: Vec<f64> = best
+        .0
+        .x
+        .iter()
+        .zip(&base.x)
+        .map(|(b, a)| b.to_f64() / a.to_f64())
+        .collect();
+    for _ in 0..MAX_PATTERN_MOVES {
+        if eval.exhausted() {
+            break;
+        }
+        let Some(cand) = best.0.scaled(&ratio).filter(|c| c.admissible(limit)) else {
+            break;
+        };
+        match eval.value(&cand)? {
+            Some(v) if v < best.1 => *best = (cand, v),
+            _ => break,
+        }
+        ratio.iter_mut().for_each(|r| *r *= *r);
+    }
+    Ok(())
 }
 
 /// `x` rounded to `digits` significant decimal digits, as an exact rational (a search move;
