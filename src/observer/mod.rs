@@ -9,6 +9,7 @@ mod optimize;
 mod poles;
 mod sampled;
 mod spec;
+mod tight;
 mod transform;
 
 pub use design::{
@@ -27,6 +28,7 @@ pub use optimize::{
 pub use poles::{pole_polynomial, Pole, PoleError};
 pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};
 pub use spec::{to_toml, GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
+pub use tight::{TightObserver, TightState};
 pub use transform::{Transform, TransformError};
 
 use crate::interval::Interval;

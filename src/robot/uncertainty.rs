@@ -16,6 +16,12 @@ use thiserror::Error;
 #[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
 pub enum BoundsError {
+    /// An uncertainty scale is negative.
+    #[error("uncertainty scale {value} is negative; bounds scale by s >= 0")]
+    NegativeScale {
+        /// The offending scale, exact.
+        value: String,
+    },
     /// A slip bound γᵢ is negative.
     #[error("gamma{index} = {value} is negative; (22)-(23) need gamma >= 0")]
     NegativeGamma {
@@ -153,6 +159,24 @@ impl UncertaintyBounds {
             eta_upper,
             iv,
         })
+    }
+
+    /// Every slip, disturbance and noise bound multiplied by the exact scale `s` ≥ 0 (the
+    /// uncertainty sweeps: s = 1 is `self`). Fails as [`Self::new`] does, e.g. when s·γ₁ ≥ 1.
+    pub fn scaled(&self, s: &Rational) -> Result<Self, BoundsError> {
+        if *s < 0 {
+            return Err(BoundsError::NegativeScale {
+                value: s.to_string(),
+            });
+        }
+        let m = |v: &Rational| Rational::from(v * s);
+        Self::new(
+            self.gamma.each_ref().map(m),
+            self.d_lower.each_ref().map(m),
+            self.d_upper.each_ref().map(m),
+            self.eta_lower.each_ref().map(m),
+            self.eta_upper.each_ref().map(m),
+        )
     }
 
     /// Parses decimal strings exactly (never through f64) and validates, as [`Self::new`].
@@ -355,8 +379,9 @@ pub enum ViolationKind {
 
 /// The first violation found in a realization: which quantity, where, its value and the allowed
 /// range. `value` is the sample (or, for [`ViolationKind::Slope`], the difference of consecutive
-/// samples, rounded to nearest); `allowed_*` are outward roundings of the exact allowed range.
-/// The decision itself was exact.
+/// samples, rounded to nearest); `allowed_*` are outward roundings of the exact allowed range:
+/// [−b, b] for a symmetric bound |value| ≤ b (the slip bounds (22) with b = γᵢ|v|, the constant
+/// γ₃–γ₆ bounds and the γ₄–γ₆ slope limits), the box otherwise. The decision itself was exact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdmissibilityViolation {
     /// The offending quantity.
@@ -577,7 +602,7 @@ impl<'a> Limits<'a> {
                 }
             });
             if !ok {
-                return Err(amplitude(q, val, bound.to_interval()));
+                return Err(amplitude(q, val, symmetric(bound.to_interval())));
             }
         }
         // Symmetric constant bounds: w_s (γ₃), v̇_t (γ₄), v̇_s (γ₅), ẇ_s (γ₆).
@@ -592,7 +617,7 @@ impl<'a> Limits<'a> {
                 exact_f64(val).is_some_and(|x| x.abs() <= bounds.gamma[gi])
             });
             if !ok {
-                return Err(amplitude(q, val, g.to_interval()));
+                return Err(amplitude(q, val, symmetric(g.to_interval())));
             }
         }
         // Boxes (24), (25) and the noise boxes.
@@ -649,7 +674,7 @@ impl<'a> Limits<'a> {
                     ViolationKind::Slope,
                     i,
                     b - a,
-                    self.sym_slope[k],
+                    symmetric(self.sym_slope[k]),
                 ));
             }
         }
@@ -691,6 +716,12 @@ fn in_box(
     dec.within(Ends::point(val), lo_iv, hi_iv, || {
         exact_f64(val).is_some_and(|x| *lo <= x && x <= *hi)
     })
+}
+
+/// The allowed range [−b, b] of a symmetric bound |value| ≤ b, from an enclosure
+/// [b̲, b̄] ∋ b ≥ 0: the hull of −[b̲, b̄] and [b̲, b̄] is [−b̄, b̄] ⊇ [−b, b] (negation is exact).
+fn symmetric(bound: Interval) -> Interval {
+    (-bound).convex_hull(bound)
 }
 
 fn violation(
