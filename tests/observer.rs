@@ -5,9 +5,9 @@ use gtrack::exact::{RMat, Rational};
 use gtrack::interval::{from_rational, Interval};
 use gtrack::observer::hull::{certify_hull, check_hull_certificate, HullSettings, HullSpec};
 use gtrack::observer::{
-    certify, optimize, optimized_gain, place_poles, pole_polynomial, Formulas, IntervalObserver,
-    Observer, ObserverMatrices, ObserverSpec, OptimizeError, OptimizeSettings, Optimized,
-    PlaceError, Pole, RBox,
+    certify, optimize, optimized_gain, optimized_hull_gain, place_poles, pole_polynomial, Formulas,
+    IntervalObserver, Observer, ObserverMatrices, ObserverSpec, OptimizeError, OptimizeSettings,
+    Optimized, PlaceError, Pole, RBox,
 };
 use gtrack::sim::{run_containment, BoxSignal, LinearPlant, Pattern, TOLERANCE};
 use gtrack::VerdictLabel;
@@ -613,7 +613,19 @@ fn optimized_gain_returns_the_certified_winner_without_the_spec() {
     assert_eq!(w[0].upper, g.hull.widths().ultimate_upper[0]);
     // The same search as `optimize`: the same winner.
     let o = optimize(&s, &settings).unwrap();
-    assert_eq!((o.winner.l, o.evaluated), (g.l, g.evaluated));
+    assert_eq!((&o.winner.l, o.evaluated), (&g.l, g.evaluated));
+    // From the hull inputs alone (G, rate and [lmi] play no part in the search): the same
+    // winner, its hull certified for the same plant and boxes.
+    let reference = HullSpec::from_observer_spec(&s).unwrap();
+    let from_hull = optimized_hull_gain(&reference, &settings).unwrap();
+    assert_eq!(from_hull.l, g.l);
+    assert_eq!(
+        from_hull.hull.spec(),
+        &HullSpec {
+            l: g.l.clone(),
+            ..reference
+        }
+    );
 }
 
 #[test]

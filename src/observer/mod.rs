@@ -22,8 +22,9 @@ pub use lmi_claims::{
     lmi_problem, lmi_record, DerivedGammaNote, LmiDecision, LmiDetail, LmiRecord,
 };
 pub use optimize::{
-    optimize, optimize_with_progress, optimized_gain, optimized_gain_with_progress, CertifiedGain,
-    ComponentWidths, GainReport, OptimizeError, OptimizeSettings, Optimized, Progress,
+    optimize, optimize_with_progress, optimized_gain, optimized_gain_with_progress,
+    optimized_hull_gain, CertifiedGain, ComponentWidths, GainReport, OptimizeError,
+    OptimizeSettings, Optimized, Progress,
 };
 pub use poles::{pole_polynomial, Pole, PoleError};
 pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};

@@ -20,7 +20,8 @@
 //!
 //! [`optimize`] returns the optimized spec with its [`certify`] claims ([`Optimized`], used by
 //! `gtrack design --optimize`); [`optimized_gain`] returns only the gain and its certified
-//! hull ([`CertifiedGain`]), for callers that choose a gain per run.
+//! hull ([`CertifiedGain`]), for callers that choose a gain per run; [`optimized_hull_gain`]
+//! does the same from a [`HullSpec`].
 
 mod search;
 
@@ -345,6 +346,32 @@ pub fn optimized_gain(
     settings: &OptimizeSettings,
 ) -> Result<CertifiedGain, OptimizeError> {
     optimized_gain_with_progress(spec, settings, &mut |_| {})
+}
+
+/// [`optimized_gain`] for the inputs of an error hull: `reference.l` is the reference gain
+/// that normalises J, and every other field (A, B, C, h and the Δ, η, σ(0) boxes) is the
+/// plant the candidates are certified for. The same guarantee as [`optimized_gain`]; the
+/// winner's `hull.spec()` equals `reference` with L replaced by the winning gain.
+pub fn optimized_hull_gain(
+    reference: &HullSpec,
+    settings: &OptimizeSettings,
+) -> Result<CertifiedGain, OptimizeError> {
+    let spec = ObserverSpec {
+        a: reference.a.clone(),
+        b: reference.b.clone(),
+        c: reference.c.clone(),
+        l: Some(reference.l.clone()),
+        poles: None,
+        g: None,
+        sample_period: reference.h.clone(),
+        disturbance: reference.disturbance.clone(),
+        noise: reference.noise.clone(),
+        initial: reference.initial.clone(),
+        input: None,
+        rate: None,
+        lmi: None,
+    };
+    optimized_gain(&spec, settings)
 }
 
 /// The search of [`optimize_with_progress`], returning only the winning gain and its
