@@ -522,6 +522,9 @@ fn verify_observer(doc: &Value) -> Result<VerifyReport, CertificateError> {
         let label = recheck_lmi(doc, sec, d, &spec, &mut rep)?;
         derived.push(("lmi".to_owned(), label.to_string()));
         all_certified &= label == VerdictLabel::Certified;
+    } else if spec.lmi.is_some() && recert.design.is_none() && recert.hull.is_some() {
+        // As `certify` records it: an LMI asked for on a gain without a Metzler design.
+        derived.push(("lmi".to_owned(), VerdictLabel::NotAvailable.to_string()));
     }
     claims_check(doc, &derived, &mut rep)?;
     verdict_check(doc, DocumentVerdict::of(all_certified), &mut rep)?;

@@ -134,12 +134,14 @@ pub struct PaperOutput {
 }
 
 impl PaperOutput {
-    /// The job's success: every certified-mode run contained the truth and every certificate
-    /// that is re-verified did verify.
+    /// The job's success: every admissible certified-mode run contained the truth and every
+    /// certificate that is re-verified did verify. (A realization that turns out inadmissible
+    /// along a run, e.g. the centre-estimate run on the shared realization, is no evidence
+    /// either way: its slip leaves the bounds the envelopes assume.)
     pub fn succeeded(&self) -> bool {
         self.rows
             .iter()
-            .filter(|r| r.summary.mode == Mode::Certified)
+            .filter(|r| r.summary.mode == Mode::Certified && r.summary.inadmissible.is_none())
             .all(|r| r.summary.contained())
             && self.certificates.iter().all(CertificateOutcome::verifies)
     }

@@ -98,7 +98,14 @@ fn not_certified_specs_give_consistent_not_certified_documents() {
     let doc = observer_certificate(&s, &certify(&s));
     assert_eq!(doc["verdict"], "not_certified");
     // The document is internally consistent (verify re-derives the same refusals) …
-    assert!(verify(&doc).unwrap().ok());
+    let rep = verify(&doc).unwrap();
+    let failed: Vec<String> = rep
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| format!("{c:?}"))
+        .collect();
+    assert!(rep.ok(), "{failed:?}\n{}", doc["claims"]);
     // … and claiming it certified is rejected.
     let mut lie = doc.clone();
     lie["verdict"] = Value::String("certified".into());

@@ -440,7 +440,14 @@ fn an_inadmissible_simulation_has_no_verdict() {
         "Smooth",
     ]);
     assert_eq!(code, 0, "{out}{err}");
-    assert!(err.is_empty(), "{err}");
+    // Contained, and the one remark is that the heading check tested nothing at this
+    // uncertainty (its enclosure is wider than 2π throughout).
+    assert_eq!(
+        err.trim_end(),
+        "note: the heading enclosure was uninformative (≥ 2π) at every sample: its containment tested nothing",
+        "{err}"
+    );
+    assert!(out.contains("\"heading_informative\": 0,"), "{out}");
 }
 
 #[test]
@@ -509,14 +516,14 @@ fn a_spec_without_lmi_says_lmi_not_requested() {
     assert_eq!(code, 0, "{out}");
     assert!(out.contains("\nlmi: not requested"), "{out}");
     assert!(
-        out.contains("verdict: certified (8/8 claims certified; lmi not requested)"),
+        out.contains("verdict: certified (9/9 claims certified; lmi not requested)"),
         "{out}"
     );
     let (code, out, _) = gtrack(&["certify", SPEC]);
     assert_eq!(code, 0, "{out}");
     assert!(!out.contains("not requested"), "{out}");
     assert!(
-        out.contains("verdict: certified (9/9 claims certified)\n"),
+        out.contains("verdict: certified (10/10 claims certified)\n"),
         "{out}"
     );
 }

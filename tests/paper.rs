@@ -65,5 +65,38 @@ fn paper_job_writes_everything_and_its_certificates_verify() {
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["rows"].as_array().unwrap().len(), 8);
+    // Eight runs plus the certified GFBTC run with the centre estimate, per simulation.
+    let rows = summary["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 10);
+    for r in rows {
+        let s = &r["summary"];
+        assert!(s["heading_informative"].as_u64().unwrap() <= s["samples"].as_u64().unwrap());
+        assert!(r["after_transient"]["median_width"]["x"].as_f64().unwrap() > 0.0);
+    }
+    assert!(p.join("logs/sim1-certified-gfbtc-centre.csv").exists());
+    // The sweep: one entry per scale, widths growing with the uncertainty, and the largest
+    // informative scale one of the sweep's (or null).
+    let sweep = summary["sweep"].as_array().unwrap();
+    let scales: Vec<f64> = sweep.iter().map(|e| e["scale"].as_f64().unwrap()).collect();
+    assert_eq!(scales.len(), 5);
+    assert!(
+        (scales[0] - 0.1).abs() < 1e-12 && scales[4] == 1.0,
+        "{scales:?}"
+    );
+    let x: Vec<f64> = sweep
+        .iter()
+        .map(|e| e["median_width"]["x"].as_f64().unwrap())
+        .collect();
+    assert!(x.windows(2).all(|w| w[0] < w[1]), "{x:?}");
+    for e in sweep {
+        for k in ["x", "xdot", "y", "ydot", "theta"] {
+            assert!(e["median_width"][k].is_number(), "{k}");
+        }
+        let f = e["heading_informative_fraction"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&f));
+        assert_eq!(e["violations"].as_u64(), Some(0));
+    }
+    let largest = &summary["sweep_largest_informative_scale"];
+    assert!(largest.is_null() || scales.contains(&largest.as_f64().unwrap()));
+    assert!(p.join("figures/sweep.svg").exists() && p.join("figures/sweep.png").exists());
 }

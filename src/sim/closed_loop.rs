@@ -296,7 +296,8 @@ pub struct RunOptions {
     /// The arithmetic of the observer step and the Δ bounds (certified and paper-noise modes).
     pub arithmetic: Arithmetic,
     /// A sample violates containment when the truth is outside σ's envelope, or θ, v outside
-    /// their enclosures, by more than this. Default [`TOLERANCE`].
+    /// their enclosures, by more than this (θ, v and the ground speed: this times 1 + |value|,
+    /// as the truth integrator's rounding grows with the magnitude). Default [`TOLERANCE`].
     pub tolerance: f64,
     /// The point estimate GFBTC consumes in certified and paper-noise modes (paper mode always
     /// uses the centre (43)).
@@ -1171,12 +1172,16 @@ fn containment<O: AxisObserver>(
 ) -> SampleCheck {
     let truth_sigma = [st.x[0], vel[0], st.x[1], vel[1]];
     let margin = st.margin(&truth_sigma);
-    // Same tolerance as for σ: it absorbs the truth integrator's own rounding.
-    let widen = |i: Interval| iv(i.inf() - tol, i.sup() + tol);
+    // The tolerance absorbs the truth integrator's own rounding, which is relative to the
+    // magnitude (a run whose speed grows to 10⁵ m/s drifts by more than 1e−9 absolute).
+    let widen = |i: Interval, x: f64| {
+        let t = tol * (1.0 + x.abs());
+        iv(i.inf() - t, i.sup() + t)
+    };
     let ground = (st.x[2] + v_t, v_iv * b.intervals().forward_factor);
-    let theta_v_ok = heading_contains(widen(theta_iv), st.x[3])
-        && widen(v_iv).contains(st.x[2])
-        && widen(ground.1).contains(ground.0);
+    let theta_v_ok = heading_contains(widen(theta_iv, st.x[3]), st.x[3])
+        && widen(v_iv, st.x[2]).contains(st.x[2])
+        && widen(ground.1, ground.0).contains(ground.0);
     SampleCheck {
         margin,
         theta_v_ok,
