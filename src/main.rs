@@ -14,7 +14,9 @@ use gtrack::observer::{
     Optimized, SpecError,
 };
 use gtrack::report::write_atomic;
-use gtrack::sim::{ControllerKind, Estimator, Mode, RealizationKind, RunSummary, Sample};
+use gtrack::sim::{
+    ControllerKind, Estimator, Mode, ObserverGains, RealizationKind, RunSummary, Sample,
+};
 use gtrack::VerdictLabel;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -112,6 +114,11 @@ enum Command {
         /// paper's (43)). Paper mode always uses the centre.
         #[arg(long, default_value = "luenberger-in-envelope")]
         estimator: String,
+        /// Observer gains of certified mode: optimized (per axis, the error-hull optimizer's
+        /// choice for the loop, see Scenario::certified) or paper (L = [25, 150] with its G,
+        /// envelope = error hull ∩ Metzler). Paper modes always run the paper's gains.
+        #[arg(long, default_value = "optimized")]
+        gains: String,
         /// Output directory for the log and figures.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -496,6 +503,7 @@ fn run(cli: Cli) -> Result<Outcome> {
             kind,
             scale,
             estimator,
+            gains,
             out,
             replay: None,
         } => simulate_command(&SimulateArgs {
@@ -506,6 +514,7 @@ fn run(cli: Cli) -> Result<Outcome> {
             kind: &kind,
             scale: &scale,
             estimator: &estimator,
+            gains: &gains,
             out: out.as_deref(),
         }),
     }
@@ -779,11 +788,15 @@ fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
             r.sim,
             s.seed,
             format!("{:?}", s.mode).to_lowercase(),
-            match (s.mode, s.controller) {
-                (Mode::Certified | Mode::PaperNoise, ControllerKind::Gfbtc)
-                    if s.estimator != Estimator::default() =>
-                    format!("GFBTC/{}", s.estimator.label()),
-                _ => format!("{:?}", s.controller).to_uppercase(),
+            {
+                let mut ctl = format!("{:?}", s.controller).to_uppercase();
+                if s.mode != Mode::Paper && s.estimator != Estimator::default() {
+                    ctl = format!("{ctl}/{}", s.estimator.label());
+                }
+                if s.mode == Mode::Certified && s.observer_gains == ObserverGains::Paper {
+                    ctl.push_str("/paper-gains");
+                }
+                ctl
             },
             s.final_error,
             s.max_error,
@@ -1049,7 +1062,14 @@ struct SimulateArgs<'a> {
     kind: &'a str,
     scale: &'a str,
     estimator: &'a str,
+    gains: &'a str,
     out: Option<&'a Path>,
+}
+
+/// `--gains`: optimized or paper (in any case).
+fn parse_gains(s: &str) -> Result<gtrack::sim::ObserverGains> {
+    gtrack::sim::ObserverGains::parse(s)
+        .ok_or_else(|| BadInput(format!("--gains must be optimized or paper, got {s}")).into())
 }
 
 /// `--estimator`: centre or luenberger-in-envelope (in any case).
@@ -1064,11 +1084,16 @@ fn parse_estimator(s: &str) -> Result<Estimator> {
     }
 }
 
-/// The paper's scenario with its bounds scaled by `--scale`.
-fn scaled_scenario(sim: u32, scale: &str) -> Result<gtrack::sim::Scenario> {
+/// The scenario of `sim` for `mode` and `gains`, its bounds scaled by `--scale`.
+fn scaled_scenario(
+    sim: u32,
+    mode: Mode,
+    gains: gtrack::sim::ObserverGains,
+    scale: &str,
+) -> Result<gtrack::sim::Scenario> {
     let q = gtrack::exact::parse_rational(scale)
         .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
-    let mut s = gtrack::sim::Scenario::paper(sim);
+    let mut s = gtrack::sim::Scenario::for_mode(sim, mode, gains);
     s.bounds = s
         .bounds
         .scaled(&q)
@@ -1086,7 +1111,7 @@ fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
         estimator: parse_estimator(a.estimator)?,
         ..Default::default()
     };
-    let s = scaled_scenario(a.sim, a.scale)?;
+    let s = scaled_scenario(a.sim, mode, parse_gains(a.gains)?, a.scale)?;
     let reference = gtrack::reference::design(
         &gtrack::reference::ReferenceSpec::paper(),
         &gtrack::reference::DesignOptions::default(),

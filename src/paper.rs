@@ -18,7 +18,8 @@ use crate::report::{
 use crate::report::{write_atomic, ReportError};
 use crate::sim::{
     first_admissible_seed, log_stats, run_with, ControllerKind, Estimator, LogStats, Mode,
-    Realization, RealizationKind, RunOptions, RunSummary, Sample, Scenario, SimError, STATS_FROM,
+    ObserverGains, Realization, RealizationKind, RunOptions, RunSummary, Sample, Scenario,
+    SimError, STATS_FROM,
 };
 use serde_json::{json, Value};
 use std::fmt;
@@ -300,9 +301,9 @@ struct Progress<'a> {
 }
 
 impl Progress<'_> {
-    /// Steps of the job: the reference, two simulations' certificates, ten runs, the
+    /// Steps of the job: the reference, two simulations' certificates, twelve runs, the
     /// sweep's scales, the report.
-    const TOTAL: u64 = 1 + 2 + 10 + SWEEP_SCALES.len() as u64 + 1;
+    const TOTAL: u64 = 1 + 2 + 12 + SWEEP_SCALES.len() as u64 + 1;
 
     fn tick(&mut self, what: &str) {
         self.done += 1;
@@ -596,13 +597,96 @@ struct SimRuns {
     paper_gfbtc: Vec<Sample>,
     /// The summary rows, in run order.
     rows: Vec<Row>,
-    /// Why the certified GFBTC run with the centre estimate failed, if it did.
-    centre_failure: Option<String>,
+    /// The certified GFBTC runs that failed, with why.
+    failures: Vec<String>,
 }
 
-/// Runs simulation `sim` in certified and paper mode with GFBTC and FBTC on the first
-/// admissible realization from `seed` on (or `seed` itself when none of the next 100 is: its
-/// rows then say it is not admissible), writing each log and table row.
+/// One run of the job: mode, controller, the estimate GFBTC consumes, the observer gains.
+#[derive(Clone, Copy)]
+struct RunKind {
+    mode: Mode,
+    ctl: ControllerKind,
+    estimator: Estimator,
+    gains: ObserverGains,
+}
+
+impl RunKind {
+    /// The log's file name: `sim{sim}-{mode}-{controller}[-centre][-paper-gains].csv`.
+    fn log_name(&self, sim: u32) -> String {
+        let mut name = format!(
+            "sim{sim}-{}-{}",
+            format!("{:?}", self.mode).to_lowercase(),
+            format!("{:?}", self.ctl).to_lowercase()
+        );
+        if self.estimator != Estimator::default() {
+            name.push_str(&format!("-{}", self.estimator.label()));
+        }
+        if self.mode == Mode::Certified && self.gains == ObserverGains::Paper {
+            name.push_str("-paper-gains");
+        }
+        name + ".csv"
+    }
+}
+
+/// The shared inputs of a simulation's runs.
+struct SimContext<'a> {
+    sim: u32,
+    seed: u64,
+    reference: &'a Reference,
+    r: Realization,
+}
+
+/// Runs `kind`, writes its log and table row; the log, or the run's error.
+fn run_one(
+    c: &SimContext<'_>,
+    kind: RunKind,
+    o: &mut Outputs,
+    table: &mut Table,
+    rows: &mut Vec<Row>,
+) -> Result<Vec<Sample>, PaperError> {
+    let s = Scenario::for_mode(c.sim, kind.mode, kind.gains);
+    let opts = RunOptions {
+        estimator: kind.estimator,
+        ..RunOptions::default()
+    };
+    let mut log = Vec::new();
+    let sum = run_with(
+        &s,
+        c.reference,
+        &c.r,
+        kind.mode,
+        kind.ctl,
+        Some(&mut log),
+        opts,
+    )
+    .map_err(PaperError::Sim)?;
+    let path = o.logs.join(kind.log_name(c.sim));
+    write_log(&path, &log)?;
+    o.files.push(path);
+    let after_transient = log_stats(&log, STATS_FROM);
+    let cells = run_cells(
+        c.sim,
+        c.seed,
+        kind.mode,
+        kind.ctl,
+        &sum,
+        after_transient.as_ref(),
+    );
+    table.row(cells)?;
+    rows.push(Row {
+        sim: c.sim,
+        summary: sum,
+        after_transient,
+    });
+    Ok(log)
+}
+
+/// Runs simulation `sim` on the first admissible realization from `seed` on (or `seed` itself
+/// when none of the next 100 is: its rows then say it is not admissible): certified mode with
+/// the optimized gains (GFBTC with both estimates, FBTC), certified GFBTC with the paper's
+/// gains, and paper mode (GFBTC, FBTC), writing each log and table row. A certified run that
+/// fails (its envelope grew past what the error hull's rounding budget allows) is reported,
+/// not fatal.
 fn simulate(
     sim: u32,
     seed: u64,
@@ -611,73 +695,58 @@ fn simulate(
     table: &mut Table,
     progress: &mut Progress<'_>,
 ) -> Result<SimRuns, PaperError> {
-    let s = Scenario::paper(sim);
+    let s = Scenario::certified(sim);
     let used = first_admissible_seed(&s, reference, RealizationKind::Smooth, seed, 100)
         .map_err(PaperError::Sim)?
         .unwrap_or(seed);
-    let r = Realization::draw(RealizationKind::Smooth, used, &s.bounds);
-    let mut rows = Vec::new();
-    let mut one = |mode: Mode, ctl: ControllerKind, estimator: Estimator| {
-        let mut log = Vec::new();
-        let opts = RunOptions {
-            estimator,
-            ..RunOptions::default()
-        };
-        let result = run_with(&s, reference, &r, mode, ctl, Some(&mut log), opts);
-        progress.tick(&format!(
-            "simulation {sim} {mode:?} {ctl:?} {}",
-            estimator.label()
-        ));
-        let sum = result.map_err(PaperError::Sim)?;
-        let suffix = if estimator == Estimator::default() {
-            String::new()
-        } else {
-            format!("-{}", estimator.label())
-        };
-        let name = format!(
-            "sim{sim}-{}-{}{suffix}.csv",
-            format!("{mode:?}").to_lowercase(),
-            format!("{ctl:?}").to_lowercase()
-        );
-        let path = o.logs.join(&name);
-        write_log(&path, &log)?;
-        o.files.push(path);
-        let after_transient = log_stats(&log, STATS_FROM);
-        table.row(run_cells(
-            sim,
-            used,
-            mode,
-            ctl,
-            &sum,
-            after_transient.as_ref(),
-        ))?;
-        rows.push(Row {
-            sim,
-            summary: sum,
-            after_transient,
-        });
-        Ok::<_, PaperError>(log)
+    let c = SimContext {
+        sim,
+        seed: used,
+        reference,
+        r: Realization::draw(RealizationKind::Smooth, used, &s.bounds),
     };
     let (lie, centre) = (Estimator::LuenbergerInEnvelope, Estimator::Centre);
-    let certified_gfbtc = one(Mode::Certified, ControllerKind::Gfbtc, lie)?;
-    // The paper's estimate (the envelope's centre) in the certified loop, for comparison; a
-    // run that fails (its envelope grew past what the error hull's rounding budget allows) is
-    // reported, not fatal.
-    let centre_failure = match one(Mode::Certified, ControllerKind::Gfbtc, centre) {
-        Ok(_) => None,
-        Err(PaperError::Sim(e)) => Some(e.to_string()),
-        Err(e) => return Err(e),
+    let (opt, paper) = (ObserverGains::Optimized, ObserverGains::Paper);
+    let kind = |mode, ctl, estimator, gains| RunKind {
+        mode,
+        ctl,
+        estimator,
+        gains,
     };
-    let certified_fbtc = one(Mode::Certified, ControllerKind::Fbtc, lie)?;
-    let paper_gfbtc = one(Mode::Paper, ControllerKind::Gfbtc, lie)?;
-    one(Mode::Paper, ControllerKind::Fbtc, lie)?;
+    let (cert, pap) = (Mode::Certified, Mode::Paper);
+    let (g, f) = (ControllerKind::Gfbtc, ControllerKind::Fbtc);
+    let kinds = [
+        kind(cert, g, lie, opt),
+        kind(cert, g, centre, opt),
+        kind(cert, g, lie, paper),
+        kind(cert, f, lie, opt),
+        kind(pap, g, lie, paper),
+        kind(pap, f, lie, paper),
+    ];
+    let (mut rows, mut logs, mut failures) = (Vec::new(), Vec::new(), Vec::new());
+    for k in kinds {
+        let result = run_one(&c, k, o, table, &mut rows);
+        progress.tick(&format!("simulation {sim} {}", k.log_name(sim)));
+        match result {
+            Ok(log) => logs.push(log),
+            Err(PaperError::Sim(e)) if k.mode == Mode::Certified && k.ctl == g => {
+                failures.push(format!("{}: {e}", k.log_name(sim)));
+                logs.push(Vec::new());
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let mut logs = logs.into_iter();
+    let mut next = || logs.next().unwrap_or_default();
+    let (certified_gfbtc, _centre, _paper_gains, certified_fbtc, paper_gfbtc) =
+        (next(), next(), next(), next(), next());
     Ok(SimRuns {
         seed: used,
         certified_gfbtc,
         certified_fbtc,
         paper_gfbtc,
         rows,
-        centre_failure,
+        failures,
     })
 }
 
@@ -719,8 +788,13 @@ fn run_cells(
         Cell::int(seed as i64),
         Cell::text(format!("{mode:?}").to_lowercase()),
         Cell::text(match (mode, ctl) {
-            (Mode::Paper, _) | (_, ControllerKind::Fbtc) => format!("{ctl:?}").to_uppercase(),
-            _ => format!("GFBTC, {}", sum.estimator.label()),
+            (Mode::Paper, _) => format!("{ctl:?}").to_uppercase(),
+            (_, ControllerKind::Fbtc) => format!("FBTC; {} gains", sum.observer_gains.label()),
+            _ => format!(
+                "GFBTC, {}; {} gains",
+                sum.estimator.label(),
+                sum.observer_gains.label()
+            ),
         }),
         Cell::num(sum.final_error, 3),
         Cell::num(sum.max_error, 3),
@@ -767,8 +841,10 @@ fn simulation_section(
     let heading = heading_grid(sim, cg, pg);
     o.figure(&format!("sim{sim}-heading"), &heading.to_svg()?)?;
     report.section(format!("Simulation {sim}"));
-    if let Some(why) = &runs.centre_failure {
-        report.paragraph(format!("The certified GFBTC run with the envelope's centre as the estimate (the paper's (43)) failed: {why}. The table's centre row is missing for this simulation."));
+    for why in &runs.failures {
+        report.paragraph(format!(
+            "A certified GFBTC run failed and has no row in the table: {why}."
+        ));
     }
     report.figure(&xy, format!("Simulation {sim}: reference, GFBTC and FBTC paths, and the certified position envelope of the GFBTC run (boxes every 0.25 s from t = 0.5 s)."))?;
     report.figure(

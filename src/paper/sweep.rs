@@ -1,4 +1,5 @@
-//! The uncertainty sweep of `gtrack paper`: simulation 1 in certified mode (GFBTC) with every
+//! The uncertainty sweep of `gtrack paper`: simulation 1 in certified mode (GFBTC, the
+//! optimized gains of [`Scenario::certified`]) with every
 //! slip, disturbance and noise bound multiplied by a scale s, and what the envelope says at
 //! each s (median widths after the transient, the fraction of informative headings).
 //!
@@ -55,7 +56,7 @@ pub fn uncertainty_sweep(
     let mut out = Vec::new();
     for exact in SWEEP_SCALES {
         let scale = parse_rational(exact).map_err(|e| PaperError::Sweep(e.to_string()))?;
-        let mut s = Scenario::paper(1);
+        let mut s = Scenario::certified(1);
         s.bounds = s
             .bounds
             .scaled(&scale)

@@ -90,11 +90,13 @@ pub struct Scenario {
     pub sigma0: [RBox; 2],
     /// The true initial state [x, y, v, θ] (θ in radians).
     pub x0: [f64; 4],
-    /// Observer gain (both axes).
-    pub l: RMat,
-    /// Cooperative transformation (both axes), when the gain has one: the Metzler envelope
+    /// Observer gain per axis (x, y).
+    pub l: [RMat; 2],
+    /// Cooperative transformation (both axes), when the gains have one: the Metzler envelope
     /// (and the paper's modes) need it; the error hull does not.
     pub g: Option<RMat>,
+    /// Which observer gains these are (a label for reports and witnesses).
+    pub observer_gains: ObserverGains,
     /// Sample period.
     pub h: Rational,
     /// RK4 sub-steps of the truth per period.
@@ -116,6 +118,61 @@ pub struct Scenario {
     /// Correction gain (1/s) of the controller's heading estimate toward the direction of the
     /// estimated velocity (a complementary filter; not certified). Default [`HEADING_GAIN`].
     pub heading_gain: f64,
+}
+
+/// The observer gains of a scenario.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum ObserverGains {
+    /// The paper's L = [25, 150]ᵀ on both axes with its G (section VII).
+    #[default]
+    Paper,
+    /// Per simulation and axis, the error-hull gain optimizer's choice for the closed loop
+    /// ([`Scenario::certified`]); no cooperative transform (complex poles), so the envelope
+    /// is the error hull alone.
+    Optimized,
+}
+
+impl ObserverGains {
+    /// The name on the command line: `paper`, `optimized`.
+    pub fn label(self) -> &'static str {
+        match self {
+            ObserverGains::Paper => "paper",
+            ObserverGains::Optimized => "optimized",
+        }
+    }
+
+    /// Parses `paper` or `optimized` (any case).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.to_lowercase().as_str() {
+            "paper" => Some(ObserverGains::Paper),
+            "optimized" | "optimised" => Some(ObserverGains::Optimized),
+            _ => None,
+        }
+    }
+}
+
+/// The optimized observer gains [L_x, L_y] of simulation `k`, as exact literals: the winners
+/// of `gtrack design examples/specs/loop-sim{k}-{x,y}.toml --optimize --weights 0.2,1` (the
+/// loop's typical Δ box, the axis's noise and initial boxes; velocity weighted first, as the
+/// velocity widths feed the heading enclosure and the Δ bound). Re-certified (error hull)
+/// whenever a run builds its observers.
+fn optimized_gains(k: u32) -> [RMat; 2] {
+    let col = |a: &str, b: &str| RMat::column(vec![q(a), q(b)]);
+    if k == 2 {
+        [
+            col("111097/5000", "11688280537/80000000"),
+            col("30569/1250", "27917574029/156250000"),
+        ]
+    } else {
+        [
+            col("142297/5000", "304650672577/1250000000"),
+            col("103941/5000", "1273058151781/10000000000"),
+        ]
+    }
 }
 
 /// A decimal literal of this file (each is a valid exact decimal, so parsing cannot fail).
@@ -149,7 +206,11 @@ impl Scenario {
                 rbox(&["-2", "0.2"], &["4", "7.47"]),
             ],
             x0: [1.0, 1.0, 7.74, 60f64.to_radians()],
-            l: RMat::column(vec![q("25"), q("150")]),
+            l: [
+                RMat::column(vec![q("25"), q("150")]),
+                RMat::column(vec![q("25"), q("150")]),
+            ],
+            observer_gains: ObserverGains::Paper,
             g: Some(
                 RMat::from_rows(vec![vec![q("-2"), q("0.2")], vec![q("3"), q("-0.2")]])
                     .expect("two rows of two entries"),
@@ -162,6 +223,26 @@ impl Scenario {
             v_known: true,
             estimator_l: [18.0, 80.0],
             heading_gain: HEADING_GAIN,
+        }
+    }
+
+    /// Simulation `k` with the optimized observer gains ([`ObserverGains::Optimized`]): the
+    /// certified configuration of `gtrack simulate`, `paper` and `falsify`.
+    pub fn certified(k: u32) -> Self {
+        Scenario {
+            l: optimized_gains(k),
+            g: None,
+            observer_gains: ObserverGains::Optimized,
+            ..Scenario::paper(k)
+        }
+    }
+
+    /// Simulation `k` with `gains` for certified mode; the paper's modes run the paper's
+    /// gains whatever `gains` says (their formulas need the paper's cooperative transform).
+    pub fn for_mode(k: u32, mode: Mode, gains: ObserverGains) -> Self {
+        match (mode, gains) {
+            (Mode::Certified, ObserverGains::Optimized) => Scenario::certified(k),
+            _ => Scenario::paper(k),
         }
     }
 
@@ -242,6 +323,8 @@ pub struct RunSummary {
     pub controller: ControllerKind,
     /// The point estimate GFBTC consumed (certified and paper-noise modes).
     pub estimator: Estimator,
+    /// The observer gains of the run.
+    pub observer_gains: ObserverGains,
     /// Realization seed.
     pub seed: u64,
     /// Final position error ‖(x, y) − (x_d, y_d)‖ (m).
@@ -849,6 +932,7 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
         mode: setup.mode,
         controller: setup.controller,
         estimator: setup.opts.estimator,
+        observer_gains: setup.s.observer_gains,
         seed: setup.r.seed,
         final_error: 0.0,
         max_error: 0.0,

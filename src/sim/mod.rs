@@ -9,9 +9,9 @@ mod rng;
 mod stats;
 
 pub use closed_loop::{
-    first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Estimator, Mode, RunOptions,
-    RunSummary, Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, HEADING_ESTIMATE_WIDTH,
-    HEADING_GAIN, TOLERANCE,
+    first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Estimator, Mode,
+    ObserverGains, RunOptions, RunSummary, Sample, Scenario, SimError, ADMISSIBILITY_WINDOW,
+    HEADING_ESTIMATE_WIDTH, HEADING_GAIN, TOLERANCE,
 };
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
 pub use realization::{

@@ -55,7 +55,7 @@ impl AxisObserver for Observer {
                 a: &a,
                 b: &b,
                 c: &c,
-                l: &s.l,
+                l: &s.l[axis],
                 g,
                 h: &s.h,
                 noise: &noise,
@@ -108,7 +108,7 @@ fn axis_hull_spec(s: &Scenario, axis: usize) -> HullSpec {
         a,
         b,
         c,
-        l: s.l.clone(),
+        l: s.l[axis].clone(),
         h: s.h.clone(),
         disturbance: RBox {
             lower: vec![Rational::from(-1)],
