@@ -17,7 +17,9 @@ use crate::observer::{
     certify, Design, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverSpec,
     RBox,
 };
-use crate::sim::{run_containment, BoxSignal, Containment, LinearPlant, Mode, Pattern, SplitMix64};
+use crate::sim::{
+    run_containment, BoundCoverage, BoxSignal, Containment, LinearPlant, Mode, Pattern, SplitMix64,
+};
 
 /// One signal of an LTI realization: a pattern and the seed of its random values.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -233,6 +235,7 @@ impl CampaignTarget for LtiTarget {
                     theta_v_violations: 0,
                     inadmissible: None,
                     failure: None,
+                    coverage: BoundCoverage::default(),
                 },
                 Err(e) => Outcome::failed(e.to_string()),
             },

@@ -39,7 +39,7 @@ use robot::RobotTarget;
 use target::{CampaignTarget, Evaluation, RunSettings};
 
 pub use lti::{LtiRealization, SignalSpec};
-pub use tally::Tally;
+pub use tally::{Coverage, NearBound, Tally};
 pub use target::{Candidate, Class, Inadmissible, Outcome, Signal, TargetKind};
 pub use witness::{replay, replay_robot, Replay, Witness};
 

@@ -214,6 +214,7 @@ fn outcome(s: &RunSummary) -> Outcome {
         theta_v_violations: s.theta_v_violations as u64,
         inadmissible,
         failure: None,
+        coverage: s.coverage,
     }
 }
 

@@ -10,6 +10,9 @@ use std::collections::BTreeMap;
 
 use super::target::{CampaignTarget, Class, Outcome, Status};
 use super::{float, ConfigSummary, SearchStats, Witness, MAX_WITNESSES};
+use crate::robot::Quantity;
+use crate::sim::BoundCoverage;
+use std::fmt;
 
 /// The counts and selected runs of a campaign or shard (embedded in `CampaignResult`, whose
 /// JSON lists these fields in this order).
@@ -48,6 +51,109 @@ pub struct Tally {
     pub witnesses: Vec<Witness>,
     /// Adversarial search counters.
     pub search: SearchStats,
+    /// How close the admissible runs' samples came to the bounds (robot; empty for LTI).
+    #[serde(default)]
+    pub coverage: Coverage,
+}
+
+/// How close the admissible runs came to the bounds (22)–(25) and the noise bounds: per
+/// quantity, the samples within 5 % of its bound ([`crate::sim::bound_coverage`]) among all
+/// samples of the admissible robot runs. A statistic of the generators' reach, not a claim.
+/// Counts add over runs and shards, and each `fraction` is recomputed from them, so the
+/// reduction is order independent like the rest of the tally. Empty for LTI campaigns.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Coverage {
+    /// Samples of admissible runs counted.
+    pub samples: u64,
+    /// Per quantity, in [`Quantity::ALL`] order (`v_t`, `v_s`, `w_s`, `dv_t/dt`, …, `eta_y`).
+    pub near_bound: Vec<NearBound>,
+}
+
+/// The near-bound count of one quantity in a [`Coverage`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NearBound {
+    /// The quantity as [`Quantity`] displays it (`v_t`, `d_x`, `eta_y`, …).
+    pub quantity: String,
+    /// Samples within 5 % of the bound.
+    pub samples: u64,
+    /// `samples` over the coverage's samples.
+    pub fraction: f64,
+}
+
+impl Coverage {
+    /// Adds the counts of one run.
+    fn add_run(&mut self, c: &BoundCoverage) {
+        if c.samples == 0 {
+            return;
+        }
+        let names = Quantity::ALL.map(|q| q.to_string());
+        self.add(c.samples, names.iter().map(String::as_str).zip(c.near));
+    }
+
+    /// Adds `samples` samples with the given near-bound counts per quantity name (a quantity
+    /// not listed yet is appended), then recomputes the fractions.
+    fn add<'a>(&mut self, samples: u64, near: impl Iterator<Item = (&'a str, u64)>) {
+        self.samples += samples;
+        for (name, n) in near {
+            match self.near_bound.iter_mut().find(|e| e.quantity == name) {
+                Some(e) => e.samples += n,
+                None => self.near_bound.push(NearBound {
+                    quantity: name.to_owned(),
+                    samples: n,
+                    fraction: 0.0,
+                }),
+            }
+        }
+        let total = self.samples as f64;
+        for e in &mut self.near_bound {
+            e.fraction = if self.samples > 0 {
+                e.samples as f64 / total
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// Adds another tally's coverage.
+    fn absorb(&mut self, o: &Coverage) {
+        let near = o
+            .near_bound
+            .iter()
+            .map(|e| (e.quantity.as_str(), e.samples));
+        self.add(o.samples, near);
+    }
+
+    /// The fraction of quantity `name` (`None` if it was not counted).
+    pub fn fraction(&self, name: &str) -> Option<f64> {
+        self.near_bound
+            .iter()
+            .find(|e| e.quantity == name)
+            .map(|e| e.fraction)
+    }
+}
+
+/// The amplitude quantities of the one-line summary (the rates are in the JSON).
+const SUMMARY_QUANTITIES: [&str; 8] = [
+    "v_t", "v_s", "w_s", "d_x", "d_y", "d_theta", "eta_x", "eta_y",
+];
+
+impl fmt::Display for Coverage {
+    /// `within 5 % of the bound: v_t 3.1 %, v_s 2.0 %, …` over the amplitude quantities, or
+    /// `no admissible robot samples`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.samples == 0 {
+            return f.write_str("no admissible robot samples");
+        }
+        f.write_str("within 5 % of the bound:")?;
+        let mut sep = " ";
+        for name in SUMMARY_QUANTITIES {
+            if let Some(x) = self.fraction(name) {
+                write!(f, "{sep}{name} {:.1} %", 100.0 * x)?;
+                sep = ", ";
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Order of runs: smaller margin first, then smaller index (a total order).
@@ -102,6 +208,7 @@ impl Tally {
             worst: None,
             witnesses: Vec::new(),
             search: SearchStats::default(),
+            coverage: Coverage::default(),
         }
     }
 
@@ -129,6 +236,7 @@ impl Tally {
             Status::Contained | Status::Escape => {}
         }
         self.admissible += 1;
+        self.coverage.add_run(&out.coverage);
         let witness = || Witness::new(cfg, run, T::witness_candidate(cand), out);
         if self.is_better_than_worst(out.margin, run) {
             self.set_worst(witness());
@@ -190,6 +298,7 @@ impl Tally {
             *self.failures.entry(k).or_default() += v;
         }
         self.search.add(&o.search);
+        self.coverage.absorb(&o.coverage);
         if let Some(w) = o.worst {
             if self.is_better_than_worst(w.margin, w.run) {
                 self.set_worst(w);

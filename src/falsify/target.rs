@@ -15,7 +15,9 @@ use serde::{Deserialize, Serialize, Serializer};
 use super::lti::LtiRealization;
 use super::FalsifyError;
 use crate::robot::{AdmissibilityViolation, ViolationKind};
-use crate::sim::{ControllerKind, Mode, Pattern, Realization, RunSummary, SplitMix64};
+use crate::sim::{
+    BoundCoverage, ControllerKind, Mode, Pattern, Realization, RunSummary, SplitMix64,
+};
 
 /// A target prepared once per campaign (reference design, observers, limits) and shared by
 /// every run. Each run is a deterministic function of the target, the candidate and the
@@ -220,6 +222,9 @@ pub struct Outcome {
     pub inadmissible: Option<Inadmissible>,
     /// The run could not be completed (observer error), with the reason.
     pub failure: Option<String>,
+    /// Robot: how often the samples of an admissible run came within 5 % of their bounds
+    /// (zero samples for LTI runs and inadmissible or failed runs).
+    pub coverage: BoundCoverage,
 }
 
 /// The classification of an [`Outcome`] under a tolerance.
@@ -286,6 +291,7 @@ impl Outcome {
             theta_v_violations: 0,
             inadmissible: None,
             failure: Some(reason),
+            coverage: BoundCoverage::default(),
         }
     }
 
@@ -298,6 +304,7 @@ impl Outcome {
             theta_v_violations: 0,
             inadmissible: Some(reason),
             failure: None,
+            coverage: BoundCoverage::default(),
         }
     }
 }

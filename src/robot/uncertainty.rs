@@ -320,6 +320,27 @@ pub enum Quantity {
     NoiseY,
 }
 
+impl Quantity {
+    /// Every quantity, in declaration order (the order in which [`check_admissible`] checks
+    /// the amplitudes of a sample).
+    pub const ALL: [Quantity; 14] = [
+        Quantity::SlipForward,
+        Quantity::SlipLateral,
+        Quantity::SlipAngular,
+        Quantity::SlipForwardRate,
+        Quantity::SlipLateralRate,
+        Quantity::SlipAngularRate,
+        Quantity::DisturbanceX,
+        Quantity::DisturbanceY,
+        Quantity::DisturbanceTheta,
+        Quantity::DisturbanceXRate,
+        Quantity::DisturbanceYRate,
+        Quantity::DisturbanceThetaRate,
+        Quantity::NoiseX,
+        Quantity::NoiseY,
+    ];
+}
+
 impl fmt::Display for Quantity {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {

@@ -8,6 +8,7 @@
 //! as printed (E2, E12) and the corner formulas (44)–(45) (E3), also where they feed Δ.
 //! The per-step loop allocates nothing (the log is preallocated).
 
+use super::coverage::{bound_coverage, BoundCoverage};
 use super::realization::{NoiseSequence, Realization};
 use crate::control::{fbtc, gfbtc, ControlOutput, EnvelopeEstimate, FlatReference, TrackingGains};
 use crate::exact::{parse_rational, RMat, Rational};
@@ -240,6 +241,11 @@ pub struct RunSummary {
     /// inadmissible ([`RunOptions::stop_when_inadmissible`]); the other figures then cover
     /// [0, t] only.
     pub stopped_at: Option<f64>,
+    /// How often the realization's samples came within 5 % of their bounds
+    /// ([`super::bound_coverage`]); counted for admissible runs only (zero samples otherwise).
+    /// A statistic of the generator's reach, not a claim; not serialized.
+    #[serde(skip)]
+    pub coverage: BoundCoverage,
 }
 
 /// How [`run_with`] runs.
@@ -855,6 +861,7 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
         violation: None,
         arithmetic: setup.opts.arithmetic,
         stopped_at: None,
+        coverage: BoundCoverage::default(),
     }
 }
 
@@ -1070,6 +1077,9 @@ fn run_loop<H: HeadingFormulas>(
         sum.inconsistent += usize::from(empty);
     }
     sum.rms_error = (sq / samples.max(1) as f64).sqrt();
+    if sum.inadmissible.is_none() {
+        sum.coverage = bound_coverage(&s.bounds, &adm.slips, &adm.speeds, &adm.etas);
+    }
     Ok(sum)
 }
 

@@ -2,6 +2,7 @@
 //! realizations of the uncertainty.
 
 mod closed_loop;
+mod coverage;
 mod linear;
 mod realization;
 mod rng;
@@ -10,6 +11,7 @@ pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary,
     Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, HEADING_GAIN, TOLERANCE,
 };
+pub use coverage::{bound_coverage, BoundCoverage, NEAR_BOUND};
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
 pub use realization::{
     Channel, GridPlan, NoiseSequence, Realization, RealizationKind, PLANNING_SPEED, RESYNC_PERIODS,

@@ -1,0 +1,143 @@
+//! How close a sampled realization comes to the bounds (22)–(25) and the noise bounds: per
+//! quantity, the number of samples within [`NEAR_BOUND`] (5 %) of its bound.
+//!
+//! A falsifier that never drives slip, disturbance or noise near their bounds tests little; this
+//! figure says how much of the admissible set a campaign reached. It is a float statistic of the
+//! generator's reach, computed in round-to-nearest from the bounds rounded to binary64: it
+//! certifies nothing (admissibility itself is decided exactly by [`crate::robot::check_admissible`]).
+
+use crate::robot::{Quantity, SlipDisturbance, UncertaintyBounds};
+
+/// A sample is *near* its bound when it lies within this fraction of the bound's magnitude:
+/// |q| ≥ 0.95·B for a symmetric bound |q| ≤ B, q ≥ d̄ − 0.05|d̄| or q ≤ d̲ + 0.05|d̲| for a box.
+pub const NEAR_BOUND: f64 = 0.05;
+
+/// Per [`Quantity`] (in [`Quantity::ALL`] order), how many of `samples` samples were near
+/// their bound.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BoundCoverage {
+    /// Samples counted.
+    pub samples: u64,
+    /// Samples near the bound, per quantity in [`Quantity::ALL`] order.
+    pub near: [u64; Quantity::ALL.len()],
+}
+
+impl BoundCoverage {
+    /// Adds the counts of `o` (the counts of disjoint sample sets add).
+    pub fn add(&mut self, o: &BoundCoverage) {
+        self.samples += o.samples;
+        for (a, b) in self.near.iter_mut().zip(o.near) {
+            *a += b;
+        }
+    }
+
+    /// The near-bound fraction of quantity `q` (`None` when no sample was counted).
+    pub fn fraction(&self, q: Quantity) -> Option<f64> {
+        let i = Quantity::ALL.iter().position(|x| *x == q)?;
+        (self.samples > 0).then(|| self.near[i] as f64 / self.samples as f64)
+    }
+}
+
+/// The limits [lo, hi] of every quantity at one sample, in [`Quantity::ALL`] order, from
+/// the bounds rounded to binary64 (`speed` is the true v, which scales the slip bounds (22)).
+struct Limits {
+    gamma: [f64; 6],
+    d: [(f64, f64); 6],
+    eta: [(f64, f64); 2],
+}
+
+impl Limits {
+    fn new(b: &UncertaintyBounds) -> Self {
+        Limits {
+            gamma: std::array::from_fn(|i| b.gamma(i + 1).to_f64()),
+            d: std::array::from_fn(|i| (b.d_lower(i + 1).to_f64(), b.d_upper(i + 1).to_f64())),
+            eta: std::array::from_fn(|i| (b.eta_lower(i).to_f64(), b.eta_upper(i).to_f64())),
+        }
+    }
+
+    /// (value, lo, hi) of every quantity at one sample, in [`Quantity::ALL`] order.
+    fn at(&self, s: &SlipDisturbance, speed: f64, eta: [f64; 2]) -> [(f64, f64, f64); 14] {
+        let g = self.gamma;
+        let sym = |v: f64, b: f64| (v, -b, b);
+        let boxed = |v: f64, (lo, hi): (f64, f64)| (v, lo, hi);
+        [
+            sym(s.v_t, g[0] * speed.abs()),
+            sym(s.v_s, g[1] * speed.abs()),
+            sym(s.w_s, g[2]),
+            sym(s.dv_t, g[3]),
+            sym(s.dv_s, g[4]),
+            sym(s.dw_s, g[5]),
+            boxed(s.d_x, self.d[0]),
+            boxed(s.d_y, self.d[1]),
+            boxed(s.d_theta, self.d[2]),
+            boxed(s.dd_x, self.d[3]),
+            boxed(s.dd_y, self.d[4]),
+            boxed(s.dd_theta, self.d[5]),
+            boxed(eta[0], self.eta[0]),
+            boxed(eta[1], self.eta[1]),
+        ]
+    }
+}
+
+/// `value` within [`NEAR_BOUND`] of the end `lo` or `hi` of its range (relative to that end's
+/// magnitude).
+#[inline]
+fn near(value: f64, lo: f64, hi: f64) -> bool {
+    value >= hi - NEAR_BOUND * hi.abs() || value <= lo + NEAR_BOUND * lo.abs()
+}
+
+/// The coverage of one sampled realization: `slip[i]`, `speed[i]` (the true v) and `noise[i]`
+/// at sample i, as [`crate::robot::check_admissible`] takes them. Series of different lengths
+/// are counted over the shortest.
+pub fn bound_coverage(
+    bounds: &UncertaintyBounds,
+    slip: &[SlipDisturbance],
+    speed: &[f64],
+    noise: &[[f64; 2]],
+) -> BoundCoverage {
+    let lim = Limits::new(bounds);
+    let mut c = BoundCoverage::default();
+    for ((s, &v), &eta) in slip.iter().zip(speed).zip(noise) {
+        c.samples += 1;
+        for (n, (value, lo, hi)) in c.near.iter_mut().zip(lim.at(s, v, eta)) {
+            *n += u64::from(near(value, lo, hi));
+        }
+    }
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn near_counts_the_last_five_percent_of_each_end() {
+        assert!(near(0.95, -1.0, 1.0) && near(-0.96, -1.0, 1.0));
+        assert!(!near(0.94, -1.0, 1.0) && !near(0.0, -1.0, 1.0));
+        // Asymmetric box [−0.2, 0.4]: 0.38 is near 0.4, −0.19 near −0.2, 0.3 near neither.
+        assert!(near(0.38, -0.2, 0.4) && near(-0.19, -0.2, 0.4) && !near(0.3, -0.2, 0.4));
+    }
+
+    #[test]
+    fn slip_is_measured_against_gamma_times_the_true_speed() {
+        let b = UncertaintyBounds::simulation_1();
+        // γ₁ = 0.4: at v = 2, v_t = 0.78 is near 0.8; at v = 3 it is not near 1.2.
+        let s = SlipDisturbance {
+            v_t: 0.78,
+            ..SlipDisturbance::ZERO
+        };
+        let c = bound_coverage(&b, &[s, s], &[2.0, 3.0], &[[0.1, 0.0], [0.0, 0.0]]);
+        assert_eq!(c.samples, 2);
+        assert_eq!(c.fraction(Quantity::SlipForward), Some(0.5));
+        assert_eq!(c.fraction(Quantity::SlipLateral), Some(0.0));
+        // η_x = 0.1 is at its bound in the first sample.
+        assert_eq!(c.fraction(Quantity::NoiseX), Some(0.5));
+        let mut sum = c;
+        sum.add(&c);
+        assert_eq!((sum.samples, sum.near[0]), (4, 2));
+        assert_eq!(
+            BoundCoverage::default().fraction(Quantity::SlipForward),
+            None
+        );
+    }
+}
