@@ -67,10 +67,34 @@ impl RobotTarget {
         )
     }
 
-    /// One local move of `r` (see [`CampaignTarget::perturb`]).
+    /// The move limits of channel `j` of `r`: a speed-proportional shape's target ranges over
+    /// [−1, 1] with no rate limit (the generator enforces the rates), any other channel has
+    /// the planned limits.
+    fn limit(&self, r: &Realization, j: usize) -> ChannelLimit {
+        if j < 2 && r.speed_slip.is_some() {
+            SHAPE_LIMIT
+        } else {
+            self.limits[j]
+        }
+    }
+
+    /// One local move of `r` (see [`CampaignTarget::perturb`]). A speed-proportional
+    /// realization stays speed-proportional: its shapes' targets move within [−1, 1] and its
+    /// headroom U within [[`MIN_HEADROOM`], [`MAX_HEADROOM`]].
     fn perturb_once(&self, r: &mut Realization, rng: &mut SplitMix64) {
         let s = scale(rng);
-        match rng.below(11) {
+        match rng.below(12) {
+            // The headroom U of speed-proportional slip (a no-op for time-function slip).
+            11 => {
+                if let Some(sp) = &mut r.speed_slip {
+                    let moved = sp.headroom * (2.0 * s * normal(rng)).exp();
+                    sp.headroom = if moved.is_finite() {
+                        moved.clamp(MIN_HEADROOM, MAX_HEADROOM)
+                    } else {
+                        MAX_HEADROOM
+                    };
+                }
+            }
             // Switch a speed-proportional slip channel (v_t or v_s) off.
             10 => {
                 let ch = &mut r.channels[rng.below(2) as usize];
@@ -80,7 +104,7 @@ impl RobotTarget {
             // Channel parameters (most moves).
             0..=6 => {
                 let j = rng.below(6) as usize;
-                let lim = self.limits[j];
+                let lim = self.limit(r, j);
                 let span = lim.hi - lim.lo;
                 let ch = &mut r.channels[j];
                 match rng.below(5) {
@@ -100,8 +124,9 @@ impl RobotTarget {
             }
             7 => {
                 r.ramp = (r.ramp * (s * normal(rng)).exp()).clamp(0.5, 4.5);
-                for (ch, lim) in r.channels.iter_mut().zip(self.limits) {
-                    project(ch, lim, r.ramp);
+                for j in 0..6 {
+                    let lim = self.limit(r, j);
+                    project(&mut r.channels[j], lim, r.ramp);
                 }
             }
             8 => {
@@ -144,24 +169,16 @@ impl CampaignTarget for RobotTarget {
 
     fn draw(&self, rng: &mut SplitMix64) -> Realization {
         let u = rng.unit();
-        let kind = if u < 0.4 {
+        let kind = if u < 0.35 {
             RealizationKind::Smooth
-        } else if u < 0.8 {
+        } else if u < 0.75 {
             RealizationKind::BangBang
         } else {
             RealizationKind::Adversarial
         };
-        let mut r = Realization::draw(kind, rng.next_u64(), &self.scenario.bounds);
-        // (22) bounds v_t, v_s by γ|v|: a run whose true speed passes through zero (the
-        // paper-mode loop reverses) is admissible only if these two channels vanish there. A
-        // third of the draws therefore switch them off; w_s, d and η stay.
-        if rng.unit() < SPEED_SLIP_OFF {
-            for ch in &mut r.channels[..2] {
-                ch.centre = 0.0;
-                ch.amplitude = 0.0;
-            }
-        }
-        r
+        // Slip v_t, v_s proportional to the true speed, admissible by construction (also
+        // where the speed passes through zero, as in the paper-mode loop).
+        Realization::draw_speed_proportional(kind, rng.next_u64(), &self.scenario.bounds)
     }
 
     fn perturb(&self, cand: &Realization, rng: &mut SplitMix64) -> Realization {
@@ -228,8 +245,19 @@ struct ChannelLimit {
     rate: f64,
 }
 
-/// Fraction of robot draws with the speed-proportional slip channels v_t, v_s switched off.
-const SPEED_SLIP_OFF: f64 = 1.0 / 3.0;
+/// The move limits of a speed-proportional shape's target: the range [−1, 1] (the gains
+/// already keep a margin to γ₁, γ₂) and no rate limit (the generator enforces (23)).
+const SHAPE_LIMIT: ChannelLimit = ChannelLimit {
+    lo: -1.0,
+    hi: 1.0,
+    rate: f64::INFINITY,
+};
+
+/// Range of the headroom U (m/s²) under the moves: wider than the draws' ranges, so a chain can
+/// trade admissibility for reach.
+const MIN_HEADROOM: f64 = 0.02;
+/// Upper end of the headroom range under the moves (m/s²).
+const MAX_HEADROOM: f64 = 500.0;
 
 /// Slip amplitude caps use this speed (m/s): above the planning speed of the generators, so
 /// moves can push slip toward γ|v|; whether it stays below γ|v| is decided by the run.

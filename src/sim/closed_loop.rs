@@ -9,7 +9,7 @@
 //! The per-step loop allocates nothing (the log is preallocated).
 
 use super::coverage::{bound_coverage, BoundCoverage};
-use super::realization::{NoiseSequence, Realization};
+use super::realization::{GridPlan, NoiseSequence, Realization};
 use crate::control::{fbtc, gfbtc, ControlOutput, EnvelopeEstimate, FlatReference, TrackingGains};
 use crate::exact::{parse_rational, RMat, Rational};
 use crate::interval::{from_rational, point, Heading, Interval};
@@ -830,14 +830,17 @@ impl Admissibility {
     }
 }
 
-/// σ(0) of the realization outside the initial box (the realization is then inadmissible).
-fn start_outside_box(s: &Scenario, r: &Realization) -> bool {
+/// σ(0) of the realization outside the initial box (the realization is then inadmissible);
+/// `plan` is the run's fresh grid cursor (it sets speed-proportional slip at t = 0).
+fn start_outside_box(s: &Scenario, r: &Realization, plan: &GridPlan) -> bool {
     let in_box = |b: &RBox, vals: [f64; 2]| {
         vals.iter()
             .zip(b.lower.iter().zip(&b.upper))
             .all(|(v, (l, u))| Rational::from_f64(*v).is_some_and(|q| q >= *l && q <= *u))
     };
-    let v0 = flat_velocity(&s.x0, &r.slip(0.0));
+    let mut slip0 = r.slip(0.0);
+    plan.start_sample(&mut slip0);
+    let v0 = flat_velocity(&s.x0, &slip0);
     !in_box(&s.sigma0[0], [s.x0[0], v0[0]]) || !in_box(&s.sigma0[1], [s.x0[1], v0[1]])
 }
 
@@ -1024,7 +1027,7 @@ fn run_loop<H: HeadingFormulas>(
     let mut st = LoopState::new::<H>(setup)?;
     let mut sum = new_summary(setup);
     // Admissibility: σ(0) in its box, then (22)–(25) on windows as the samples accumulate.
-    if start_outside_box(s, setup.r) {
+    if start_outside_box(s, setup.r, &plan) {
         sum.inadmissible = Some("σ(0) outside the initial box".into());
         if setup.opts.stop_when_inadmissible {
             sum.stopped_at = Some(0.0);
@@ -1034,8 +1037,10 @@ fn run_loop<H: HeadingFormulas>(
     let (mut sq, mut samples) = (0.0, 0usize);
     for k in 0..=steps {
         let t = k as f64 * h;
-        // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid.
-        let slip = setup.r.sample_with_grid(t, &mut plan, &mut grid);
+        // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid;
+        // speed-proportional slip is set now and steered once the period's input is known.
+        let mut slip = setup.r.sample_with_grid(t, &mut plan, &mut grid);
+        plan.start_sample(&mut slip);
         let sc0 = st.x[3].sin_cos();
         let vel = flat_velocity_values(&st.x, &slip.values(), sc0.0, sc0.1);
         let th_v = H::at_sample(&st.hs, st.velocity_box());
@@ -1046,6 +1051,8 @@ fn run_loop<H: HeadingFormulas>(
         sq += err * err;
         let eta = noise.next_sample();
         samples = k + 1;
+        let out = st.control::<H>(setup, &rf, th_v);
+        plan.steer(&mut slip, &mut grid, st.x[2], out.u[0]);
         if sum.inadmissible.is_none() {
             if let Some(verdict) = adm.record(slip, st.x[2], eta, k == steps, s) {
                 (sum.inadmissible, sum.violation) = verdict;
@@ -1055,7 +1062,6 @@ fn run_loop<H: HeadingFormulas>(
                 }
             }
         }
-        let out = st.control::<H>(setup, &rf, th_v);
         sum.saturations += usize::from(out.saturated);
         let lb = delta_bounds::<H>(setup, &st, th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {

@@ -6,6 +6,7 @@ mod coverage;
 mod linear;
 mod realization;
 mod rng;
+mod speed_slip;
 
 pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary,
@@ -14,6 +15,8 @@ pub use closed_loop::{
 pub use coverage::{bound_coverage, BoundCoverage, NEAR_BOUND};
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
 pub use realization::{
-    Channel, GridPlan, NoiseSequence, Realization, RealizationKind, PLANNING_SPEED, RESYNC_PERIODS,
+    Channel, GridPlan, NoiseSequence, Realization, RealizationKind, HEADROOM_REACH, HEADROOM_SAFE,
+    PLANNING_SPEED, REACH_SHARE, RESYNC_PERIODS,
 };
 pub use rng::SplitMix64;
+pub use speed_slip::{PeriodStart, SpeedSlip, PLAN_MARGIN};

@@ -13,8 +13,15 @@
 //! speed v_ref, d in its box) and slopes from (23), (25) with |q̇| ≤ 1.5/T_r·max|s| + max|ṡ|.
 //! Because |v_t| ≤ γ₁|v| depends on the true speed, the realization is *checked after the run*
 //! (`robot::check_admissible`); only admissible runs count (erratum E8).
+//!
+//! [`Realization::draw_speed_proportional`] (the falsifier's draws) makes v_t and v_s
+//! state-dependent instead, admissible by construction: the closed loop steers them along the
+//! true speed once per period ([`GridPlan::start_sample`], [`GridPlan::steer`],
+//! [`SpeedSlip`]), and channels 0 and 1 are only the shapes they aim at. The exact check after
+//! the run stays the judge.
 
 use super::rng::SplitMix64;
+use super::speed_slip::{PeriodStart, SpeedSlip};
 use crate::robot::{SlipDisturbance, UncertaintyBounds};
 
 /// The family of a realization.
@@ -112,6 +119,12 @@ pub struct Realization {
     pub noise_hold: u32,
     /// Noise bang-bang period in steps (0 = off): switches between ±bound.
     pub noise_switch: u32,
+    /// `Some`: v_t, v_s are speed-proportional, admissible by construction
+    /// ([`Realization::draw_speed_proportional`]); channels 0 and 1 are then the shapes'
+    /// dimensionless targets. `None` (and absent from the JSON): v_t, v_s are time functions
+    /// like the other channels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_slip: Option<SpeedSlip>,
 }
 
 /// (magnitude bound, rate bound) per channel v_t, v_s, w_s, d_x, d_y, d_θ, planned inside
@@ -181,13 +194,54 @@ impl Channel {
     }
 }
 
+/// Share of the speed-proportional draws that reach for the slip bounds: their headroom U
+/// ([`SpeedSlip::headroom`]) is log-uniform in [`HEADROOM_REACH`], the others' in
+/// [`HEADROOM_SAFE`]. A shape can stay near |s| = 1 only while |u₁| + U < γ₄/γ₁, and a
+/// hard deceleration that starts then makes the run inadmissible (about half of these draws
+/// in simulation 2, a quarter in simulation 1); with the safe headroom nearly every run is
+/// admissible but the shapes stay below (γ₄/γ₁)/U. The share keeps the campaigns above 98 %
+/// admissible (docs/falsify.md has the measurements).
+pub const REACH_SHARE: f64 = 0.02;
+
+/// Headroom range U (m/s²) of the draws that reach for the bounds.
+pub const HEADROOM_REACH: [f64; 2] = [0.05, 1.0];
+
+/// Headroom range U (m/s²) of the other draws.
+pub const HEADROOM_SAFE: [f64; 2] = [30.0, 100.0];
+
 /// Largest slip angle rate etc. are planned against this speed (m/s): slip bounds scale with
 /// |v|, and the reference speed stays in [√2, 1.75] after the initial transient.
 pub const PLANNING_SPEED: f64 = 0.7;
 
 impl Realization {
-    /// Draws a realization of `kind` from `seed`, planned inside `bounds`.
+    /// Draws a realization of `kind` from `seed`, planned inside `bounds`, with v_t and v_s
+    /// time functions planned at [`PLANNING_SPEED`] (admissibility is decided by the run).
     pub fn draw(kind: RealizationKind, seed: u64, bounds: &UncertaintyBounds) -> Self {
+        Self::draw_from(kind, seed, bounds, false)
+    }
+
+    /// Draws a realization of `kind` from `seed` whose slip v_t, v_s is speed-proportional
+    /// and admissible by construction ([`SpeedSlip`], docs/falsify.md): the shapes' targets
+    /// are the family's shapes at full scale (|c| + a ≤ 1, no ramp: the unit slips start at 0
+    /// and are slope-limited), the gains and rates [`SpeedSlip::planned`] inside `bounds`, the
+    /// headroom U as [`REACH_SHARE`] says. The other channels and the noise are drawn as by
+    /// [`Realization::draw`] (the stream differs from the first draw on).
+    pub fn draw_speed_proportional(
+        kind: RealizationKind,
+        seed: u64,
+        bounds: &UncertaintyBounds,
+    ) -> Self {
+        Self::draw_from(kind, seed, bounds, true)
+    }
+
+    /// [`Realization::draw`] (`speed` false: the original stream, unchanged) or
+    /// [`Realization::draw_speed_proportional`].
+    fn draw_from(
+        kind: RealizationKind,
+        seed: u64,
+        bounds: &UncertaintyBounds,
+        speed: bool,
+    ) -> Self {
         let mut rng = SplitMix64::new(seed ^ 0xA5A5_5A5A_0F0F_F0F0);
         let ramp = 1.0 + 2.0 * rng.unit();
         let mut channels = [Channel {
@@ -197,9 +251,13 @@ impl Realization {
             phase: 0.0,
             sat_gain: 0.0,
         }; 6];
-        for (ch, (mag, rate)) in channels.iter_mut().zip(planned_limits(bounds)) {
-            *ch = Channel::draw(kind, &mut rng, mag);
-            ch.limit_rate(rate, ramp);
+        for (i, (ch, (mag, rate))) in channels.iter_mut().zip(planned_limits(bounds)).enumerate() {
+            if speed && i < 2 {
+                *ch = Channel::draw(kind, &mut rng, 1.0);
+            } else {
+                *ch = Channel::draw(kind, &mut rng, mag);
+                ch.limit_rate(rate, ramp);
+            }
         }
         let (noise_hold, noise_switch) = match kind {
             RealizationKind::Smooth => (1 + rng.below(200) as u32, 0),
@@ -208,6 +266,14 @@ impl Realization {
         };
         let nsign = |r: &mut SplitMix64| if r.unit() < 0.5 { -1.0 } else { 1.0 };
         let noise_level = [nsign(&mut rng), nsign(&mut rng)];
+        let speed_slip = speed.then(|| {
+            let [lo, hi] = if rng.unit() < REACH_SHARE {
+                HEADROOM_REACH
+            } else {
+                HEADROOM_SAFE
+            };
+            SpeedSlip::planned(bounds, lo * (hi / lo).powf(rng.unit()))
+        });
         Realization {
             kind,
             seed,
@@ -216,6 +282,7 @@ impl Realization {
             noise_level,
             noise_hold,
             noise_switch,
+            speed_slip,
         }
     }
 
@@ -226,6 +293,10 @@ impl Realization {
             dt,
             rot: self.channels.map(|ch| (ch.omega * dt).sin_cos()),
             carried: None,
+            speed: self.speed_slip.map(|params| SpeedState {
+                params,
+                unit: [0.0; 2],
+            }),
         }
     }
 
@@ -240,6 +311,8 @@ impl Realization {
     /// same times up to the rounding of ≤ 64·`out.len()` rotations (about 1e−13 relative);
     /// after a resynchronization the sample at t₀ is exactly `slip(t₀)`. Derivatives are
     /// computed at t₀ only: the plant (20) needs the values, the admissibility record the sample.
+    /// For a speed-proportional realization the v_t, v_s columns and fields hold the shapes'
+    /// targets (unramped) until [`GridPlan::start_sample`] and [`GridPlan::steer`] replace them.
     pub fn sample_with_grid(
         &self,
         t0: f64,
@@ -277,6 +350,8 @@ impl Realization {
         let amp_sine = lane(&|ch| if ch.sat_gain > 0.0 { 0.0 } else { ch.amplitude });
         let amp_bang = lane(&|ch| if ch.sat_gain > 0.0 { ch.amplitude } else { 0.0 });
         let gain = lane(&|ch| ch.sat_gain);
+        // Speed-proportional targets (lanes 0, 1) are not ramped: their shapes start at 0.
+        let unramped: [bool; 8] = std::array::from_fn(|i| i < 2 && plan.speed.is_some());
         let rs: [f64; 8] = std::array::from_fn(|i| plan.rot.get(i).map_or(0.0, |r| r.0));
         let rc: [f64; 8] = std::array::from_fn(|i| plan.rot.get(i).map_or(1.0, |r| r.1));
         let mut s8: [f64; 8] = std::array::from_fn(|i| sn.get(i).copied().unwrap_or(0.0));
@@ -284,10 +359,11 @@ impl Realization {
         let last = out.len().saturating_sub(1);
         for (j, o) in out.iter_mut().enumerate() {
             let (r, _) = ramp(t0 + j as f64 * plan.dt, self.ramp);
+            let r8: [f64; 8] = std::array::from_fn(|i| if unramped[i] { 1.0 } else { r });
             let mut q = [0.0f64; 8];
             for i in 0..8 {
                 let sat = (gain[i] * s8[i]).clamp(-1.0, 1.0);
-                q[i] = r * (centre[i] + (amp_sine[i] * s8[i] + amp_bang[i] * sat));
+                q[i] = r8[i] * (centre[i] + (amp_sine[i] * s8[i] + amp_bang[i] * sat));
             }
             o.copy_from_slice(&q[..6]);
             if j < last {
@@ -310,10 +386,18 @@ impl Realization {
         slip_from(q0)
     }
 
-    /// Slip and disturbance (and their derivatives) at time t.
+    /// Slip and disturbance (and their derivatives) at time t. For a speed-proportional
+    /// realization ([`Realization::speed_slip`]) the v_t and v_s fields are the shapes'
+    /// targets (dimensionless, as on the grid of [`Realization::sample_with_grid`]): the slip
+    /// itself depends on the run, and only the closed loop knows it
+    /// ([`GridPlan::start_sample`], [`GridPlan::steer`]).
     #[inline]
     pub fn slip(&self, t: f64) -> SlipDisturbance {
-        slip_from(self.channels.map(|ch| ch.eval(t, self.ramp)))
+        let speed = self.speed_slip.is_some();
+        slip_from(std::array::from_fn(|i| {
+            let tr = if speed && i < 2 { 0.0 } else { self.ramp };
+            self.channels[i].eval(t, tr)
+        }))
     }
 }
 
@@ -327,6 +411,57 @@ pub struct GridPlan {
     dt: f64,
     rot: [(f64, f64); 6],
     carried: Option<Carried>,
+    /// The speed-proportional slip generator and its unit slips' current values.
+    speed: Option<SpeedState>,
+}
+
+/// The speed-proportional slip of a run: its parameters and the unit slips P₀, P₁ at the
+/// current period start (0 at t = 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SpeedState {
+    params: SpeedSlip,
+    unit: [f64; 2],
+}
+
+impl GridPlan {
+    /// Speed-proportional slip: sets the sample's v_t = a₀·P₀ and v_s = a₁·P₁ at the current
+    /// period start, and their rates to NaN until [`GridPlan::steer`] has chosen the period's
+    /// slopes (a sample recorded before that is inadmissible, never silently admissible). Does
+    /// nothing for time-function slip.
+    pub fn start_sample(&self, sample: &mut SlipDisturbance) {
+        if let Some(sp) = &self.speed {
+            sample.v_t = sp.params.gain[0] * sp.unit[0];
+            sample.v_s = sp.params.gain[1] * sp.unit[1];
+            sample.dv_t = f64::NAN;
+            sample.dv_s = f64::NAN;
+        }
+    }
+
+    /// Speed-proportional slip, once the input of the coming period is known: chooses the unit
+    /// slips' slopes ρᵢ ([`SpeedSlip::slope`], toward the targets at the period end, which
+    /// [`Realization::sample_with_grid`] left in the grid's v_t, v_s columns), writes the slip
+    /// aᵢ(Pᵢ + ρᵢτ) on the grid times into those columns, the rates aᵢρᵢ into the sample, and
+    /// advances the unit slips to the period end. `v` is the true speed at the period start
+    /// and `u1` the input held over the period. Does nothing for time-function slip.
+    pub fn steer(&mut self, sample: &mut SlipDisturbance, grid: &mut [[f64; 6]], v: f64, u1: f64) {
+        let dt = self.dt;
+        let (Some(sp), Some(last)) = (&mut self.speed, grid.len().checked_sub(1)) else {
+            return;
+        };
+        let h = last as f64 * dt;
+        let p = PeriodStart { v, u1, h };
+        let mut rates = [0.0; 2];
+        for i in 0..2 {
+            let (a, unit) = (sp.params.gain[i], sp.unit[i]);
+            let rho = sp.params.slope(i, p, unit, grid[last][i]);
+            for (j, g) in grid.iter_mut().enumerate() {
+                g[i] = a * (unit + rho * (j as f64 * dt));
+            }
+            rates[i] = a * rho;
+            sp.unit[i] = unit + rho * h;
+        }
+        (sample.dv_t, sample.dv_s) = (rates[0], rates[1]);
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
