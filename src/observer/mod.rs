@@ -2,11 +2,13 @@
 //! propagation and the paper's versions for comparison, as parameters of one observer.
 
 mod design;
+pub mod hull;
 mod kernel;
 mod lmi_claims;
 mod optimize;
 mod sampled;
 mod spec;
+mod tight;
 mod transform;
 
 pub use design::{
@@ -21,6 +23,7 @@ pub use lmi_claims::{
 pub use optimize::{optimize, OptimizeError, OptimizeSettings, Optimized};
 pub use sampled::{Observer, ObserverError, ObserverMatrices, ObserverState};
 pub use spec::{to_toml, GammaChoice, LmiSection, ObserverSpec, RBox, SpecError, StructureChoice};
+pub use tight::{TightObserver, TightState};
 pub use transform::{Transform, TransformError};
 
 use crate::interval::Interval;
