@@ -57,8 +57,8 @@ pub struct Tally {
 }
 
 /// How close the admissible runs came to the bounds (22)–(25) and the noise bounds: per
-/// quantity, the samples within 5 % of its bound ([`crate::sim::bound_coverage`]) among all
-/// samples of the admissible robot runs. A statistic of the generators' reach, not a claim.
+/// quantity, the samples within 5 % of its bound and those at half of it or beyond
+/// ([`crate::sim::bound_coverage`]) among all samples of the admissible robot runs. A statistic of the generators' reach, not a claim.
 /// Counts add over runs and shards, and each `fraction` is recomputed from them, so the
 /// reduction is order independent like the rest of the tally. Empty for LTI campaigns.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -78,6 +78,13 @@ pub struct NearBound {
     pub samples: u64,
     /// `samples` over the coverage's samples.
     pub fraction: f64,
+    /// Samples at half the bound or beyond ([`crate::sim::HALF_BOUND`]; 0 in results written
+    /// before this count existed).
+    #[serde(default)]
+    pub half_samples: u64,
+    /// `half_samples` over the coverage's samples.
+    #[serde(default)]
+    pub half_fraction: f64,
 }
 
 impl Coverage {
@@ -87,40 +94,54 @@ impl Coverage {
             return;
         }
         let names = Quantity::ALL.map(|q| q.to_string());
-        self.add(c.samples, names.iter().map(String::as_str).zip(c.near));
+        let counts = names.iter().enumerate().map(|(i, name)| Counts {
+            name,
+            near: c.near[i],
+            half: c.half[i],
+        });
+        self.add(c.samples, counts);
     }
 
-    /// Adds `samples` samples with the given near-bound counts per quantity name (a quantity
-    /// not listed yet is appended), then recomputes the fractions.
-    fn add<'a>(&mut self, samples: u64, near: impl Iterator<Item = (&'a str, u64)>) {
+    /// Adds `samples` samples with the given counts per quantity name (a quantity not listed
+    /// yet is appended), then recomputes the fractions.
+    fn add<'a>(&mut self, samples: u64, counts: impl Iterator<Item = Counts<'a>>) {
         self.samples += samples;
-        for (name, n) in near {
-            match self.near_bound.iter_mut().find(|e| e.quantity == name) {
-                Some(e) => e.samples += n,
+        for c in counts {
+            match self.near_bound.iter_mut().find(|e| e.quantity == c.name) {
+                Some(e) => {
+                    e.samples += c.near;
+                    e.half_samples += c.half;
+                }
                 None => self.near_bound.push(NearBound {
-                    quantity: name.to_owned(),
-                    samples: n,
+                    quantity: c.name.to_owned(),
+                    samples: c.near,
                     fraction: 0.0,
+                    half_samples: c.half,
+                    half_fraction: 0.0,
                 }),
             }
         }
-        let total = self.samples as f64;
-        for e in &mut self.near_bound {
-            e.fraction = if self.samples > 0 {
-                e.samples as f64 / total
+        let total = self.samples;
+        let of_total = |n: u64| {
+            if total > 0 {
+                n as f64 / total as f64
             } else {
                 0.0
-            };
+            }
+        };
+        for e in &mut self.near_bound {
+            (e.fraction, e.half_fraction) = (of_total(e.samples), of_total(e.half_samples));
         }
     }
 
     /// Adds another tally's coverage.
     fn absorb(&mut self, o: &Coverage) {
-        let near = o
-            .near_bound
-            .iter()
-            .map(|e| (e.quantity.as_str(), e.samples));
-        self.add(o.samples, near);
+        let counts = o.near_bound.iter().map(|e| Counts {
+            name: &e.quantity,
+            near: e.samples,
+            half: e.half_samples,
+        });
+        self.add(o.samples, counts);
     }
 
     /// The fraction of quantity `name` (`None` if it was not counted).
@@ -132,25 +153,39 @@ impl Coverage {
     }
 }
 
+/// One quantity's counts, as [`Coverage::add`] takes them.
+struct Counts<'a> {
+    name: &'a str,
+    near: u64,
+    half: u64,
+}
+
 /// The amplitude quantities of the one-line summary (the rates are in the JSON).
 const SUMMARY_QUANTITIES: [&str; 8] = [
     "v_t", "v_s", "w_s", "d_x", "d_y", "d_theta", "eta_x", "eta_y",
 ];
 
 impl fmt::Display for Coverage {
-    /// `within 5 % of the bound: v_t 3.1 %, v_s 2.0 %, …` over the amplitude quantities, or
-    /// `no admissible robot samples`.
+    /// `within 5 % of the bound: v_t 3.12 %, v_s 2.00 %, …; at half of it or beyond: v_t
+    /// 40.1 %, …` over the amplitude quantities, or `no admissible robot samples`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.samples == 0 {
             return f.write_str("no admissible robot samples");
         }
+        let entries = || {
+            SUMMARY_QUANTITIES
+                .iter()
+                .filter_map(|name| self.near_bound.iter().find(|e| e.quantity == *name))
+        };
         f.write_str("within 5 % of the bound:")?;
-        let mut sep = " ";
-        for name in SUMMARY_QUANTITIES {
-            if let Some(x) = self.fraction(name) {
-                write!(f, "{sep}{name} {:.1} %", 100.0 * x)?;
-                sep = ", ";
-            }
+        for (i, e) in entries().enumerate() {
+            let sep = if i == 0 { " " } else { ", " };
+            write!(f, "{sep}{} {:.2} %", e.quantity, 100.0 * e.fraction)?;
+        }
+        f.write_str("; at half of it or beyond:")?;
+        for (i, e) in entries().enumerate() {
+            let sep = if i == 0 { " " } else { ", " };
+            write!(f, "{sep}{} {:.1} %", e.quantity, 100.0 * e.half_fraction)?;
         }
         Ok(())
     }
@@ -307,5 +342,63 @@ impl Tally {
         for w in o.witnesses {
             self.push_witness(w);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(samples: u64, near_vt: u64, half_vt: u64) -> BoundCoverage {
+        let mut c = BoundCoverage {
+            samples,
+            ..BoundCoverage::default()
+        };
+        (c.near[0], c.half[0]) = (near_vt, half_vt);
+        c
+    }
+
+    #[test]
+    fn coverage_counts_add_over_runs_and_shards_in_any_order() {
+        let (a, b) = (run(100, 1, 40), run(300, 3, 20));
+        let mut ab = Coverage::default();
+        ab.add_run(&a);
+        ab.add_run(&b);
+        // An inadmissible run (no samples) adds nothing.
+        ab.add_run(&BoundCoverage::default());
+        let vt = &ab.near_bound[0];
+        assert_eq!((ab.samples, vt.samples, vt.half_samples), (400, 4, 60));
+        assert_eq!((vt.fraction, vt.half_fraction), (0.01, 0.15));
+        assert_eq!(ab.fraction("v_t"), Some(0.01));
+        // Shards merge to the same tally whichever comes first.
+        let (mut sa, mut sb) = (Coverage::default(), Coverage::default());
+        sa.add_run(&a);
+        sb.add_run(&b);
+        let mut ba = sb.clone();
+        ba.absorb(&sa);
+        sa.absorb(&sb);
+        assert_eq!(sa, ab);
+        assert_eq!(ba, ab);
+        let line = ab.to_string();
+        assert!(
+            line.starts_with("within 5 % of the bound: v_t 1.00 %, v_s 0.00 %"),
+            "{line}"
+        );
+        assert!(
+            line.contains("; at half of it or beyond: v_t 15.0 %, v_s 0.0 %"),
+            "{line}"
+        );
+        assert_eq!(
+            Coverage::default().to_string(),
+            "no admissible robot samples"
+        );
+    }
+
+    #[test]
+    fn coverage_written_before_the_half_counts_still_parses() {
+        let old = r#"{"samples":10,"near_bound":[{"quantity":"v_t","samples":1,"fraction":0.1}]}"#;
+        let c: Coverage = serde_json::from_str(old).unwrap();
+        assert_eq!(c.near_bound[0].half_samples, 0);
+        assert_eq!(c.fraction("v_t"), Some(0.1));
     }
 }

@@ -1,8 +1,11 @@
 //! How close a sampled realization comes to the bounds (22)–(25) and the noise bounds: per
-//! quantity, the number of samples within [`NEAR_BOUND`] (5 %) of its bound.
+//! quantity, the number of samples within [`NEAR_BOUND`] (5 %) of its bound, and the number
+//! at [`HALF_BOUND`] (half) of it or beyond.
 //!
-//! A falsifier that never drives slip, disturbance or noise near their bounds tests little; this
-//! figure says how much of the admissible set a campaign reached. It is a float statistic of the
+//! A falsifier that never drives slip, disturbance or noise near their bounds tests little; the
+//! first figure says how much of the admissible set's edge a campaign reached, the second how
+//! strong its realizations are in bulk (a generator can reach the edge in a few runs and stay
+//! weak in all others). It is a float statistic of the
 //! generator's reach, computed in round-to-nearest from the bounds rounded to binary64: it
 //! certifies nothing (admissibility itself is decided exactly by [`crate::robot::check_admissible`]).
 
@@ -12,14 +15,21 @@ use crate::robot::{Quantity, SlipDisturbance, UncertaintyBounds};
 /// |q| ≥ 0.95·B for a symmetric bound |q| ≤ B, q ≥ d̄ − 0.05|d̄| or q ≤ d̲ + 0.05|d̲| for a box.
 pub const NEAR_BOUND: f64 = 0.05;
 
+/// A sample is at *half* its bound or beyond when |q| ≥ 0.5·B for a symmetric bound |q| ≤ B,
+/// q ≥ d̄/2 or q ≤ d̲/2 for a box (d̲ < 0 < d̄ in the paper's boxes).
+pub const HALF_BOUND: f64 = 0.5;
+
 /// Per [`Quantity`] (in [`Quantity::ALL`] order), how many of `samples` samples were near
-/// their bound.
+/// their bound, and how many at half of it or beyond.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BoundCoverage {
     /// Samples counted.
     pub samples: u64,
     /// Samples near the bound, per quantity in [`Quantity::ALL`] order.
     pub near: [u64; Quantity::ALL.len()],
+    /// Samples at [`HALF_BOUND`] of the bound or beyond, per quantity in [`Quantity::ALL`]
+    /// order.
+    pub half: [u64; Quantity::ALL.len()],
 }
 
 impl BoundCoverage {
@@ -29,12 +39,21 @@ impl BoundCoverage {
         for (a, b) in self.near.iter_mut().zip(o.near) {
             *a += b;
         }
+        for (a, b) in self.half.iter_mut().zip(o.half) {
+            *a += b;
+        }
     }
 
     /// The near-bound fraction of quantity `q` (`None` when no sample was counted).
     pub fn fraction(&self, q: Quantity) -> Option<f64> {
         let i = Quantity::ALL.iter().position(|x| *x == q)?;
         (self.samples > 0).then(|| self.near[i] as f64 / self.samples as f64)
+    }
+
+    /// The at-half-the-bound fraction of quantity `q` (`None` when no sample was counted).
+    pub fn half_fraction(&self, q: Quantity) -> Option<f64> {
+        let i = Quantity::ALL.iter().position(|x| *x == q)?;
+        (self.samples > 0).then(|| self.half[i] as f64 / self.samples as f64)
     }
 }
 
@@ -86,6 +105,12 @@ fn near(value: f64, lo: f64, hi: f64) -> bool {
     value >= hi - NEAR_BOUND * hi.abs() || value <= lo + NEAR_BOUND * lo.abs()
 }
 
+/// `value` at [`HALF_BOUND`] of the end `lo` or `hi` of its range or beyond.
+#[inline]
+fn at_half(value: f64, lo: f64, hi: f64) -> bool {
+    value >= HALF_BOUND * hi || value <= HALF_BOUND * lo
+}
+
 /// The coverage of one sampled realization: `slip[i]`, `speed[i]` (the true v) and `noise[i]`
 /// at sample i, as [`crate::robot::check_admissible`] takes them. Series of different lengths
 /// are counted over the shortest.
@@ -99,8 +124,9 @@ pub fn bound_coverage(
     let mut c = BoundCoverage::default();
     for ((s, &v), &eta) in slip.iter().zip(speed).zip(noise) {
         c.samples += 1;
-        for (n, (value, lo, hi)) in c.near.iter_mut().zip(lim.at(s, v, eta)) {
-            *n += u64::from(near(value, lo, hi));
+        for (i, (value, lo, hi)) in lim.at(s, v, eta).into_iter().enumerate() {
+            c.near[i] += u64::from(near(value, lo, hi));
+            c.half[i] += u64::from(at_half(value, lo, hi));
         }
     }
     c
@@ -116,6 +142,9 @@ mod tests {
         assert!(!near(0.94, -1.0, 1.0) && !near(0.0, -1.0, 1.0));
         // Asymmetric box [−0.2, 0.4]: 0.38 is near 0.4, −0.19 near −0.2, 0.3 near neither.
         assert!(near(0.38, -0.2, 0.4) && near(-0.19, -0.2, 0.4) && !near(0.3, -0.2, 0.4));
+        // Half: 0.2 of [−0.2, 0.4] is at half, −0.1 too, 0.19 and −0.09 are not.
+        assert!(at_half(0.2, -0.2, 0.4) && at_half(-0.1, -0.2, 0.4));
+        assert!(!at_half(0.19, -0.2, 0.4) && !at_half(-0.09, -0.2, 0.4));
     }
 
     #[test]
@@ -132,9 +161,12 @@ mod tests {
         assert_eq!(c.fraction(Quantity::SlipLateral), Some(0.0));
         // η_x = 0.1 is at its bound in the first sample.
         assert_eq!(c.fraction(Quantity::NoiseX), Some(0.5));
+        // 0.78 is more than half of both 0.8 and 1.2.
+        assert_eq!(c.half_fraction(Quantity::SlipForward), Some(1.0));
+        assert_eq!(c.half_fraction(Quantity::SlipLateral), Some(0.0));
         let mut sum = c;
         sum.add(&c);
-        assert_eq!((sum.samples, sum.near[0]), (4, 2));
+        assert_eq!((sum.samples, sum.near[0], sum.half[0]), (4, 2, 4));
         assert_eq!(
             BoundCoverage::default().fraction(Quantity::SlipForward),
             None

@@ -12,7 +12,7 @@ pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary,
     Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, HEADING_GAIN, TOLERANCE,
 };
-pub use coverage::{bound_coverage, BoundCoverage, NEAR_BOUND};
+pub use coverage::{bound_coverage, BoundCoverage, HALF_BOUND, NEAR_BOUND};
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
 pub use realization::{
     Channel, GridPlan, NoiseSequence, Realization, RealizationKind, HEADROOM_REACH, HEADROOM_SAFE,
