@@ -138,9 +138,13 @@ fn robot_certified_small_campaign_has_no_escape() {
         "robot sim 1 certified: {} runs, {} admissible, reasons {:?}, worst {:?}",
         r.tally.runs, r.tally.admissible, r.tally.inadmissible_reasons, r.tally.worst_margin
     );
-    assert!(r.tally.admissible >= 10, "{r:#?}");
+    // Speed-proportional slip: the draws are admissible by construction (the exact check
+    // after the run still judges; docs/falsify.md measures ≥ 98 % over 2,000 draws).
+    assert!(r.tally.admissible >= 38, "{r:#?}");
     assert_eq!(r.tally.escapes, 0, "{:#?}", r.tally.witnesses);
     assert!(r.tally.worst_margin.unwrap() >= 0.0);
+    // The admissible runs' samples are counted by the coverage.
+    assert_eq!(r.tally.coverage.samples, r.tally.admissible * 5001);
 }
 
 /// Erratum E2 alone in the robot loop (`paper-noise`): the same campaign as the certified one
@@ -188,6 +192,50 @@ fn robot_paper_mode_escapes_through_theta_v_and_replays() {
     assert!(logged.reproduced && logged.escape);
     assert!(logged.summary.as_ref().unwrap().stopped_at.is_none());
     assert!(log.len() > 1000, "{}", log.len());
+}
+
+/// The falsifier's robot draws are speed-proportional (admissible by construction): a witness
+/// stores the slip generator's parameters (`speed_slip`: gains, rates, headroom; channels 0
+/// and 1 are the shapes' targets) and replays bit for bit through JSON. A realization without
+/// them (time-function slip, as in witnesses written before) has no `speed_slip` key, parses
+/// back to the same value and runs as before.
+#[test]
+fn robot_witnesses_store_the_speed_slip_and_replay_bit_for_bit() {
+    let r = go(&robot(2, Mode::Paper, 6, 9));
+    let w = &r.tally.witnesses[0];
+    let Candidate::Robot(real) = &w.candidate else {
+        panic!("a robot witness holds a robot candidate: {w:?}");
+    };
+    let sp = real
+        .speed_slip
+        .expect("the campaign's draws are speed-proportional");
+    let bounds = Scenario::paper(2).bounds;
+    assert!(sp.gain[0] < bounds.gamma(1).to_f64() && sp.rate[0] < bounds.gamma(4).to_f64());
+    let text = w.to_json();
+    assert!(text.contains("\"speed_slip\"") && text.contains("\"headroom\""));
+    let back = Witness::from_json(&text).unwrap();
+    assert_eq!(&back, w);
+    let rep = replay(&back).unwrap();
+    assert!(rep.reproduced, "{rep:?}");
+    assert_eq!(rep.margin.to_bits(), w.margin.to_bits());
+    // The same realization without the generator: v_t, v_s are time functions again.
+    let mut old = real.clone();
+    old.speed_slip = None;
+    for ch in &mut old.channels[..2] {
+        (ch.centre, ch.amplitude) = (0.0, 0.0);
+    }
+    let old_w = Witness {
+        candidate: Candidate::Robot(old.clone()),
+        ..w.clone()
+    };
+    let old_text = old_w.to_json();
+    assert!(!old_text.contains("speed_slip"));
+    assert_eq!(Witness::from_json(&old_text).unwrap(), old_w);
+    let cfg = robot(2, Mode::Paper, 1, 0);
+    let a = evaluate(&cfg, &Candidate::Robot(old.clone())).unwrap();
+    let b = evaluate(&cfg, &Candidate::Robot(old)).unwrap();
+    assert!(a.inadmissible.is_none(), "{a:?}");
+    assert_eq!(a.margin.to_bits(), b.margin.to_bits());
 }
 
 #[test]
