@@ -4,13 +4,16 @@
 mod closed_loop;
 mod coverage;
 mod linear;
+mod observers;
 mod realization;
 mod rng;
 mod speed_slip;
+mod stats;
 
 pub use closed_loop::{
-    first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Mode, RunOptions, RunSummary,
-    Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, HEADING_GAIN, TOLERANCE,
+    first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Estimator, Mode, RunOptions,
+    RunSummary, Sample, Scenario, SimError, ADMISSIBILITY_WINDOW, HEADING_ESTIMATE_WIDTH,
+    HEADING_GAIN, TOLERANCE,
 };
 pub use coverage::{bound_coverage, BoundCoverage, HALF_BOUND, NEAR_BOUND};
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
@@ -20,3 +23,4 @@ pub use realization::{
 };
 pub use rng::SplitMix64;
 pub use speed_slip::{PeriodStart, SpeedSlip, PLAN_MARGIN};
+pub use stats::{log_stats, median, LogStats, MedianWidths, STATS_FROM};
