@@ -99,6 +99,9 @@ impl fmt::Display for TargetKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
+// A robot realization (336 bytes with its speed-proportional slip) is several times an LTI
+// one; a candidate is built and moved once per run of milliseconds, so boxing buys nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Candidate {
     /// A robot realization of slip, disturbance and noise (src/sim/realization.rs).
     Robot(Realization),
