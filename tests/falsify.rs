@@ -584,6 +584,7 @@ fn result_json_lists_its_fields_in_order() {
             "worst",
             "witnesses",
             "search",
+            "coverage",
             "timing",
         ]
     );
