@@ -15,7 +15,9 @@ use serde::{Deserialize, Serialize, Serializer};
 use super::lti::LtiRealization;
 use super::FalsifyError;
 use crate::robot::{AdmissibilityViolation, ViolationKind};
-use crate::sim::{ControllerKind, Mode, Pattern, Realization, RunSummary, SplitMix64};
+use crate::sim::{
+    BoundCoverage, ControllerKind, Mode, Pattern, Realization, RunSummary, SplitMix64,
+};
 
 /// A target prepared once per campaign (reference design, observers, limits) and shared by
 /// every run. Each run is a deterministic function of the target, the candidate and the
@@ -97,6 +99,9 @@ impl fmt::Display for TargetKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
+// A robot realization (336 bytes with its speed-proportional slip) is several times an LTI
+// one; a candidate is built and moved once per run of milliseconds, so boxing buys nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Candidate {
     /// A robot realization of slip, disturbance and noise (src/sim/realization.rs).
     Robot(Realization),
@@ -245,6 +250,9 @@ pub struct Outcome {
     pub inadmissible: Option<Inadmissible>,
     /// The run could not be completed (observer error), with the reason.
     pub failure: Option<String>,
+    /// Robot: how often the samples of an admissible run came within 5 % of their bounds
+    /// (zero samples for LTI runs and inadmissible or failed runs).
+    pub coverage: BoundCoverage,
 }
 
 /// The classification of an [`Outcome`] under a tolerance.
@@ -312,6 +320,7 @@ impl Outcome {
             informative: InformativeSamples::default(),
             inadmissible: None,
             failure: Some(reason),
+            coverage: BoundCoverage::default(),
         }
     }
 
@@ -325,6 +334,7 @@ impl Outcome {
             informative: InformativeSamples::default(),
             inadmissible: Some(reason),
             failure: None,
+            coverage: BoundCoverage::default(),
         }
     }
 }

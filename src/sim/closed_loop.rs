@@ -8,8 +8,9 @@
 //! as printed (E2, E12) and the corner formulas (44)–(45) (E3), also where they feed Δ.
 //! The per-step loop allocates nothing (the log is preallocated).
 
+use super::coverage::{bound_coverage, BoundCoverage};
 use super::observers::{AxisObserver, AxisObservers};
-use super::realization::{NoiseSequence, Realization};
+use super::realization::{GridPlan, NoiseSequence, Realization};
 use crate::control::{
     envelope_centre, fbtc, gfbtc_at, ControlOutput, EnvelopeCentre, EnvelopeEstimate,
     FlatReference, TrackingGains,
@@ -367,6 +368,11 @@ pub struct RunSummary {
     /// inadmissible ([`RunOptions::stop_when_inadmissible`]); the other figures then cover
     /// [0, t] only.
     pub stopped_at: Option<f64>,
+    /// How often the realization's samples came within 5 % of their bounds
+    /// ([`super::bound_coverage`]); counted for admissible runs only (zero samples otherwise).
+    /// A statistic of the generator's reach, not a claim; not serialized.
+    #[serde(skip)]
+    pub coverage: BoundCoverage,
 }
 
 /// How [`run_with`] runs.
@@ -915,14 +921,17 @@ impl Admissibility {
     }
 }
 
-/// σ(0) of the realization outside the initial box (the realization is then inadmissible).
-fn start_outside_box(s: &Scenario, r: &Realization) -> bool {
+/// σ(0) of the realization outside the initial box (the realization is then inadmissible);
+/// `plan` is the run's fresh grid cursor (it sets speed-proportional slip at t = 0).
+fn start_outside_box(s: &Scenario, r: &Realization, plan: &GridPlan) -> bool {
     let in_box = |b: &RBox, vals: [f64; 2]| {
         vals.iter()
             .zip(b.lower.iter().zip(&b.upper))
             .all(|(v, (l, u))| Rational::from_f64(*v).is_some_and(|q| q >= *l && q <= *u))
     };
-    let v0 = flat_velocity(&s.x0, &r.slip(0.0));
+    let mut slip0 = r.slip(0.0);
+    plan.start_sample(&mut slip0);
+    let v0 = flat_velocity(&s.x0, &slip0);
     !in_box(&s.sigma0[0], [s.x0[0], v0[0]]) || !in_box(&s.sigma0[1], [s.x0[1], v0[1]])
 }
 
@@ -951,6 +960,7 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
         violation: None,
         arithmetic: setup.opts.arithmetic,
         stopped_at: None,
+        coverage: BoundCoverage::default(),
     }
 }
 
@@ -1158,7 +1168,7 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
     let mut st = LoopState::<O>::new::<H>(setup)?;
     let mut sum = new_summary(setup);
     // Admissibility: σ(0) in its box, then (22)–(25) on windows as the samples accumulate.
-    if start_outside_box(s, setup.r) {
+    if start_outside_box(s, setup.r, &plan) {
         sum.inadmissible = Some("σ(0) outside the initial box".into());
         if setup.opts.stop_when_inadmissible {
             sum.stopped_at = Some(0.0);
@@ -1168,8 +1178,10 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
     let (mut sq, mut samples) = (0.0, 0usize);
     for k in 0..=steps {
         let t = k as f64 * h;
-        // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid.
-        let slip = setup.r.sample_with_grid(t, &mut plan, &mut grid);
+        // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid;
+        // speed-proportional slip is set now and steered once the period's input is known.
+        let mut slip = setup.r.sample_with_grid(t, &mut plan, &mut grid);
+        plan.start_sample(&mut slip);
         let sc0 = st.x[3].sin_cos();
         let vel = flat_velocity_values(&st.x, &slip.values(), sc0.0, sc0.1);
         let th_v = H::at_sample(&st.hs, st.velocity_box());
@@ -1185,6 +1197,8 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         sq += err * err;
         let eta = noise.next_sample();
         samples = k + 1;
+        let (out, estimate) = st.control::<H>(setup, &rf, th_v);
+        plan.steer(&mut slip, &mut grid, st.x[2], out.u[0]);
         if sum.inadmissible.is_none() {
             if let Some(verdict) = adm.record(slip, st.x[2], eta, k == steps, s) {
                 (sum.inadmissible, sum.violation) = verdict;
@@ -1194,7 +1208,6 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
                 }
             }
         }
-        let (out, estimate) = st.control::<H>(setup, &rf, th_v);
         sum.saturations += usize::from(out.saturated);
         let lb = delta_bounds::<H, O>(setup, &st, th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {
@@ -1228,6 +1241,9 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         sum.inconsistent += usize::from(empty);
     }
     sum.rms_error = (sq / samples.max(1) as f64).sqrt();
+    if sum.inadmissible.is_none() {
+        sum.coverage = bound_coverage(&s.bounds, &adm.slips, &adm.speeds, &adm.etas);
+    }
     Ok(sum)
 }
 

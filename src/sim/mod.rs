@@ -2,10 +2,12 @@
 //! realizations of the uncertainty.
 
 mod closed_loop;
+mod coverage;
 mod linear;
 mod observers;
 mod realization;
 mod rng;
+mod speed_slip;
 mod stats;
 
 pub use closed_loop::{
@@ -13,9 +15,12 @@ pub use closed_loop::{
     ObserverGains, RunOptions, RunSummary, Sample, Scenario, SimError, ADMISSIBILITY_WINDOW,
     HEADING_ESTIMATE_WIDTH, HEADING_GAIN, TOLERANCE,
 };
+pub use coverage::{bound_coverage, BoundCoverage, HALF_BOUND, NEAR_BOUND};
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
 pub use realization::{
-    Channel, GridPlan, NoiseSequence, Realization, RealizationKind, PLANNING_SPEED, RESYNC_PERIODS,
+    Channel, GridPlan, NoiseSequence, Realization, RealizationKind, HEADROOM_REACH, HEADROOM_SAFE,
+    PLANNING_SPEED, REACH_SHARE, RESYNC_PERIODS,
 };
 pub use rng::SplitMix64;
+pub use speed_slip::{PeriodStart, SpeedSlip, PLAN_MARGIN};
 pub use stats::{log_stats, median, LogStats, MedianWidths, STATS_FROM};
