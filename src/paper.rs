@@ -29,7 +29,10 @@ mod log;
 mod sweep;
 
 pub use log::{log_schema, write_log};
-pub use sweep::{largest_informative_scale, uncertainty_sweep, SweepEntry, SWEEP_SCALES};
+pub use sweep::{
+    largest_informative_scale, uncertainty_sweep, SweepEntry, INFORMATIVE_SHARE, SWEEP_RUNS,
+    SWEEP_SCALES,
+};
 
 /// Why the job failed (nothing is left half-written: every file is written atomically).
 #[derive(Debug, thiserror::Error)]

@@ -34,7 +34,7 @@ use std::str::FromStr;
 use std::sync::atomic::AtomicBool;
 
 use crate::observer::ObserverSpec;
-use crate::sim::{ControllerKind, Mode};
+use crate::sim::{ControllerKind, Mode, ObserverGains};
 use lti::LtiTarget;
 use robot::RobotTarget;
 use target::{CampaignTarget, Evaluation, RunSettings};
@@ -143,6 +143,8 @@ pub enum Target {
     Robot {
         /// 1 or 2.
         sim: u32,
+        /// The observer gains of certified mode (the paper's modes always run the paper's).
+        gains: ObserverGains,
     },
     /// An LTI observer spec (the observer issue's containment case).
     Lti {
@@ -157,7 +159,10 @@ impl Target {
     /// The target as recorded in results and witnesses.
     pub fn summary(&self) -> TargetSummary {
         match self {
-            Target::Robot { sim } => TargetSummary::Robot { sim: *sim },
+            Target::Robot { sim, gains } => TargetSummary::Robot {
+                sim: *sim,
+                gains: *gains,
+            },
             Target::Lti { spec, steps } => TargetSummary::Lti {
                 spec: crate::observer::to_toml(spec),
                 steps: *steps,
@@ -168,7 +173,10 @@ impl Target {
     /// The target a result or witness records (an LTI spec's text is parsed again).
     pub(crate) fn from_summary(s: &TargetSummary) -> Result<Self, FalsifyError> {
         Ok(match s {
-            TargetSummary::Robot { sim } => Target::Robot { sim: *sim },
+            TargetSummary::Robot { sim, gains } => Target::Robot {
+                sim: *sim,
+                gains: *gains,
+            },
             TargetSummary::Lti { spec, steps } => Target::Lti {
                 spec: Box::new(
                     ObserverSpec::from_toml(spec, Path::new("<witness>"))
@@ -310,7 +318,10 @@ impl CampaignConfig {
     /// whole campaign, tolerance 1e−9.
     pub fn robot(sim: u32, mode: Mode) -> Self {
         CampaignConfig {
-            target: Target::Robot { sim },
+            target: Target::Robot {
+                sim,
+                gains: ObserverGains::Optimized,
+            },
             mode,
             controller: ControllerKind::Gfbtc,
             runs: 1000,
@@ -395,6 +406,10 @@ pub enum TargetSummary {
     Robot {
         /// 1 or 2.
         sim: u32,
+        /// The observer gains of certified mode (`paper` in results written before the
+        /// optimized gains existed).
+        #[serde(default)]
+        gains: ObserverGains,
     },
     /// An LTI spec, as exact TOML (`observer::to_toml`, read back to an equal spec).
     Lti {
@@ -649,7 +664,7 @@ fn evaluate_target(
         Ok(t.evaluate(T::candidate_of(cand)?, how))
     }
     match target {
-        Target::Robot { sim } => on(&RobotTarget::prepare(*sim)?, cand, how),
+        Target::Robot { sim, gains } => on(&RobotTarget::prepare(*sim, *gains)?, cand, how),
         Target::Lti { spec, steps } => on(&LtiTarget::prepare(spec, *steps)?, cand, how),
     }
 }
@@ -671,8 +686,8 @@ pub fn run_campaign(
 ) -> Result<CampaignResult, FalsifyError> {
     let (shard, strategy) = cfg.checked()?;
     Ok(match &cfg.target {
-        Target::Robot { sim } => {
-            let t = RobotTarget::prepare(*sim)?;
+        Target::Robot { sim, gains } => {
+            let t = RobotTarget::prepare(*sim, *gains)?;
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
         Target::Lti { spec, steps } => {

@@ -11,14 +11,17 @@ use super::FalsifyError;
 use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use crate::robot::UncertaintyBounds;
 use crate::sim::{
-    run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, RunSummary, Sample,
-    Scenario, SimError, SplitMix64,
+    run_with, ControllerKind, Mode, ObserverGains, Realization, RealizationKind, RunOptions,
+    RunSummary, Sample, Scenario, SimError, SplitMix64,
 };
 
 /// Robot simulation 1 or 2, prepared: its scenario, the certified reference and the limits of
 /// the local moves.
 pub(crate) struct RobotTarget {
+    /// The paper's gains (the paper's modes, and certified mode with `gains = paper`).
     scenario: Scenario,
+    /// The scenario of certified mode.
+    certified: Scenario,
     reference: Reference,
     limits: [ChannelLimit; 6],
 }
@@ -26,9 +29,12 @@ pub(crate) struct RobotTarget {
 impl RobotTarget {
     /// The scenario of simulation `sim` (1 or 2) and the paper's reference (63)–(64),
     /// designed and certified once.
-    pub(crate) fn prepare(sim: u32) -> Result<Self, FalsifyError> {
-        let scenario = match sim {
-            1 | 2 => Scenario::paper(sim),
+    pub(crate) fn prepare(sim: u32, gains: ObserverGains) -> Result<Self, FalsifyError> {
+        let (scenario, certified) = match sim {
+            1 | 2 => (
+                Scenario::paper(sim),
+                Scenario::for_mode(sim, Mode::Certified, gains),
+            ),
             other => return Err(FalsifyError::BadSimulation(other)),
         };
         let reference = design(&ReferenceSpec::paper(), &DesignOptions::default())
@@ -37,6 +43,7 @@ impl RobotTarget {
         let limits = channel_limits(&scenario.bounds);
         Ok(RobotTarget {
             scenario,
+            certified,
             reference,
             limits,
         })
@@ -56,15 +63,11 @@ impl RobotTarget {
             tolerance,
             ..RunOptions::default()
         };
-        run_with(
-            &self.scenario,
-            &self.reference,
-            r,
-            mode,
-            controller,
-            log,
-            opts,
-        )
+        let s = match mode {
+            Mode::Certified => &self.certified,
+            _ => &self.scenario,
+        };
+        run_with(s, &self.reference, r, mode, controller, log, opts)
     }
 
     /// The move limits of channel `j` of `r`: a speed-proportional shape's target ranges over
