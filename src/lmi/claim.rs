@@ -1,7 +1,9 @@
 //! The serializable LMI claim of a certificate (DESIGN.md §6): inputs and witnesses as exact
-//! `p/q` strings, re-checked exactly by [`LmiClaim::recheck`] from those strings alone.
+//! `p/q` strings, re-checked exactly by [`LmiClaim::recheck`] from those strings alone; and the
+//! serializable refutation [`LmiRefutationClaim`] (δ and the exact witness vector x), re-checked
+//! by [`LmiRefutationClaim::recheck`].
 
-use super::schur::n_matrix;
+use super::schur::{infeasibility_matrix, n_matrix};
 use super::verify::verify_exact;
 use super::{
     shifted_by, LmiCertificate, LmiError, LmiProblem, LmiRefutation, PStructure, VerifyPath,
@@ -59,6 +61,10 @@ pub enum ClaimError {
     /// Unknown layout version.
     #[error("unsupported claim version {0}")]
     UnsupportedVersion(u32),
+    /// A stored refutation does not refute: x = 0, a wrong length, a stored value or flag that
+    /// differs from the recomputed one, or xᵀMx > 0.
+    #[error("not a refutation: {0}")]
+    NotARefutation(String),
 }
 
 /// The LMI (41) claim as stored in a certificate: inputs (E, δ, γ, Q, structure) and witnesses
@@ -272,5 +278,131 @@ impl LmiClaim {
             &margin_pivots,
         )?;
         Ok((margin, margin_pivots))
+    }
+}
+
+/// Which matrix a stored refutation of (41) proves not positive definite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum RefutationKind {
+    /// P itself: xᵀPx ≤ 0 ([`LmiRefutation::PNotPositiveDefinite`]).
+    PNotPositiveDefinite,
+    /// N for the given P: xᵀNx ≤ 0 ([`LmiRefutation::NNotPositiveDefinite`]).
+    NNotPositiveDefinite,
+    /// E_zᵀE_z − γI − δQ: (41) is infeasible for every P at δ
+    /// ([`LmiRefutation::InfeasibleForEveryP`]).
+    InfeasibleForEveryP,
+}
+
+/// A refutation of (41) as stored in a certificate: the δ it is made at and the exact witness
+/// vector x with its value xᵀMx ≤ 0. The problem (E, γ, Q, structure) and, for the first two
+/// kinds, the refuted P are not stored here: they are the certificate's inputs and witnesses,
+/// which [`LmiRefutationClaim::recheck`] is given.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LmiRefutationClaim {
+    /// Which matrix is refuted.
+    pub kind: RefutationKind,
+    /// δ > 0 of the refutation (exact).
+    pub delta: String,
+    /// The witness vector x ≠ 0 (exact, 2n entries).
+    pub x: Vec<String>,
+    /// xᵀMx ≤ 0 (exact).
+    pub value: String,
+    /// For [`RefutationKind::InfeasibleForEveryP`]: xᵀ(E_zᵀE_z − γI)x ≤ 0, so (41) is infeasible
+    /// for every δ > 0 as well; `false` for the other kinds.
+    pub every_delta: bool,
+}
+
+impl LmiRefutationClaim {
+    /// The stored form of `r`, a refutation of `problem` (at its δ).
+    pub fn new(problem: &LmiProblem, r: &LmiRefutation) -> Self {
+        let (kind, x, value, every_delta) = match r {
+            LmiRefutation::PNotPositiveDefinite { witness, value } => {
+                (RefutationKind::PNotPositiveDefinite, witness, value, false)
+            }
+            LmiRefutation::NNotPositiveDefinite { witness, value } => {
+                (RefutationKind::NNotPositiveDefinite, witness, value, false)
+            }
+            LmiRefutation::InfeasibleForEveryP {
+                witness,
+                value,
+                every_delta,
+            } => (
+                RefutationKind::InfeasibleForEveryP,
+                witness,
+                value,
+                *every_delta,
+            ),
+        };
+        LmiRefutationClaim {
+            kind,
+            delta: rational_to_string(problem.delta()),
+            x: strings(x),
+            value: rational_to_string(value),
+            every_delta,
+        }
+    }
+
+    /// Re-checks the refutation exactly against `problem` (its δ replaced by the stored one) and
+    /// the refuted `p` (required for the first two kinds): recomputes M (P, N, or
+    /// E_zᵀE_z − γI − δQ), requires x ≠ 0, xᵀMx = the stored value ≤ 0 and the stored
+    /// every-δ flag. xᵀMx ≤ 0 for some x ≠ 0 proves M is not positive definite, and for the
+    /// third kind that N ⊁ 0 for every P (`proofs/lmi.md` §2). Returns the problem at the stored
+    /// δ and the refutation.
+    pub fn recheck(
+        &self,
+        problem: &LmiProblem,
+        p: Option<&RMat>,
+    ) -> Result<(LmiProblem, LmiRefutation), ClaimError> {
+        let delta = parse(|| "delta".into(), &self.delta)?;
+        let problem = problem.clone().with_delta(delta)?;
+        let x = parse_list("x", &self.x)?;
+        let value = parse(|| "value".into(), &self.value)?;
+        let not = |why: String| ClaimError::NotARefutation(why);
+        if x.len() != problem.size() || x.iter().all(|v| *v == 0) {
+            return Err(not(format!("x must be a non-zero vector of {} entries", problem.size())));
+        }
+        let m = match (self.kind, p) {
+            (RefutationKind::PNotPositiveDefinite, Some(p)) => {
+                problem.check_candidate(p)?;
+                p.clone()
+            }
+            (RefutationKind::NNotPositiveDefinite, Some(p)) => {
+                problem.check_candidate(p)?;
+                n_matrix(&problem, p)?
+            }
+            (RefutationKind::InfeasibleForEveryP, _) => infeasibility_matrix(&problem)?,
+            (_, None) => return Err(not("a refutation of a given P without a P".into())),
+        };
+        let got = quadratic_form(&m, &x).map_err(LmiError::from)?;
+        if got != value || got > 0 {
+            return Err(not(format!(
+                "xᵀMx = {} (stored {}) must equal the stored value and be ≤ 0",
+                rational_to_string(&got),
+                self.value
+            )));
+        }
+        let every_delta = match self.kind {
+            RefutationKind::InfeasibleForEveryP => {
+                let s0 = m.add(&problem.q().scale(problem.delta())).map_err(LmiError::from)?;
+                quadratic_form(&s0, &x).map_err(LmiError::from)? <= 0
+            }
+            _ => false,
+        };
+        if every_delta != self.every_delta {
+            return Err(not(format!("every_delta is {every_delta}, stored {}", self.every_delta)));
+        }
+        let refutation = match self.kind {
+            RefutationKind::PNotPositiveDefinite => LmiRefutation::PNotPositiveDefinite { witness: x, value },
+            RefutationKind::NNotPositiveDefinite => LmiRefutation::NNotPositiveDefinite { witness: x, value },
+            RefutationKind::InfeasibleForEveryP => LmiRefutation::InfeasibleForEveryP {
+                witness: x,
+                value,
+                every_delta,
+            },
+        };
+        Ok((problem, refutation))
     }
 }

@@ -31,7 +31,7 @@ mod rump;
 mod schur;
 mod verify;
 
-pub use claim::{ClaimError, LmiClaim, CLAIM_VERSION};
+pub use claim::{ClaimError, LmiClaim, LmiRefutationClaim, RefutationKind, CLAIM_VERSION};
 pub use lyapunov::{certify_lyapunov, lyapunov_exact, LyapunovCertificate};
 pub use propose::{propose, Proposal, ProposalSettings, ProposalStatus};
 pub use rump::{cholesky_error_bound, rump_positive_definite, IntervalPd};

@@ -10,15 +10,16 @@
 //! only when every structural claim holds.
 
 mod claim;
+mod sampled_width;
 
-pub use claim::{Claim, ClaimDetail, ClaimName, HullWidths};
+pub use claim::{no_witness_text, Claim, ClaimDetail, ClaimName, HullWidths, MetzlerUnavailable};
+pub use sampled_width::{width_recursion, SampledWidth, SampledWidthError, WidthRecursion};
 
 use super::spec::{ObserverSpec, RBox};
 use super::transform::{Transform, TransformError};
 use crate::exact::{
     char_poly, metzler, metzler_hurwitz, routh_hurwitz_poly, ExactError, Poly, RMat, Rational,
 };
-use crate::interval::{from_rational, point, sampled_data_matrices, ExpmError, IMat, Interval};
 use crate::verdict::VerdictLabel;
 use std::sync::Arc;
 use thiserror::Error;
@@ -75,6 +76,8 @@ pub struct Design {
     /// Certified upper bound of the sampled-data ultimate width (σ coordinates), when the spec
     /// gives `bounds.rate`.
     pub sampled_width_sigma: Option<Vec<f64>>,
+    /// The invariant Z width Ŵ_Z that proves `sampled_width_sigma` (M·Ŵ_Z + d ≤ Ŵ_Z).
+    pub sampled_width_z: Option<Vec<f64>>,
 }
 
 /// The outcome of [`certify`]: every claim with its verdict, the certified error hull and,
@@ -598,11 +601,14 @@ fn metzler_claims(
         Some(g) => (g.clone(), GSource::Given),
         None => match propose_g(&h, &p) {
             Ok(found) => found,
-            Err(why) if hull_certified => {
-                rec.push(ClaimDetail::MetzlerNotAvailable(why));
-                return Ok(None);
-            }
-            Err(why) => return Err(rec.stop(ClaimDetail::TransformNotProposed(why))),
+            // Not available only when the inputs justify it (MetzlerUnavailable::of).
+            Err(why) => match MetzlerUnavailable::of(&p).filter(|_| hull_certified) {
+                Some(reason) => {
+                    rec.push(ClaimDetail::MetzlerNotAvailable(reason));
+                    return Ok(None);
+                }
+                None => return Err(rec.stop(ClaimDetail::TransformNotProposed(why))),
+            },
         },
     };
     let t = transform_claim(spec, &l, &g, g_source, rec)?;
@@ -610,7 +616,7 @@ fn metzler_claims(
     let z0 = rec.exact(ClaimName::InitialZBox, initial_z_box(&t.g, &spec.initial))?;
     rec.push(ClaimDetail::InitialZBox(z0.clone()));
     let w = width_claims(spec, &t, rec)?;
-    let sampled_width_sigma = sampled_claim(spec, &t, &w.input, rec);
+    let sampled = sampled_claim(spec, &t, &w.input, rec);
     let design = Design {
         l,
         l_source,
@@ -624,7 +630,8 @@ fn metzler_claims(
         z0,
         width_z: w.z,
         width_sigma: w.sigma,
-        sampled_width_sigma,
+        sampled_width_sigma: sampled.as_ref().map(|s| s.width_sigma.clone()),
+        sampled_width_z: sampled.map(|s| s.width_z),
     };
     Ok(Some((design, w.input)))
 }
@@ -759,13 +766,14 @@ fn sampled_claim(
     t: &Transform,
     input: &[Rational],
     rec: &mut Record<'_>,
-) -> Option<Vec<f64>> {
+) -> Option<SampledWidth> {
     let rate = spec.rate.as_ref()?;
-    match sampled_width(spec, t, input, rate) {
+    match sampled_width::sampled_width(spec, t, input, rate) {
         Ok(w) => {
             rec.push(ClaimDetail::SampledUltimateWidth {
                 h: spec.sample_period.clone(),
-                width_sigma: w.clone(),
+                width_z: w.width_z.clone(),
+                width_sigma: w.width_sigma.clone(),
             });
             Some(w)
         }
@@ -774,161 +782,6 @@ fn sampled_claim(
             None
         }
     }
-}
-
-/// Why the sampled-data width bound could not be established.
-#[derive(Clone, Debug, PartialEq, Error)]
-#[non_exhaustive]
-pub enum SampledWidthError {
-    /// The interval enclosures of Φ, Γ₀, Γ₁ failed.
-    #[error(transparent)]
-    Expm(#[from] ExpmError),
-    /// h‖A‖∞ ≥ 1/2: the a-priori enclosure's Neumann bound does not apply.
-    #[error("h·‖A‖∞ = {norm} ≥ 1/2: the sample period is too long for the a-priori enclosure")]
-    StepTooLong {
-        /// An upper bound of h‖A‖∞.
-        norm: f64,
-    },
-    /// No Ŵ with M Ŵ + d ≤ Ŵ (and M Ŵ < Ŵ) was found.
-    #[error("no invariant width bound found: M·Ŵ + d = {check:?} exceeds Ŵ = {candidate:?}")]
-    NoInvariant {
-        /// Upper bounds of M Ŵ + d.
-        check: Vec<f64>,
-        /// The candidate Ŵ.
-        candidate: Vec<f64>,
-    },
-}
-
-/// Certified bound of the sampled-data ultimate width (σ coordinates).
-///
-/// Width recursion of the observer step (`proofs/observer.md`): with S the a-priori enclosure
-/// of σ over a step, w(S) ≤ (I − h|A|)⁻¹(|R|W + h·(r + |B|w_Δ)) and
-/// W_{k+1} ≤ Φ W_k + Γ₀ c + Γ₁ |GL| (|CA| w(S) + |CB| w_Δ) =: M W_k + d with M ≥ 0.
-/// A vector Ŵ > 0 with M Ŵ + d ≤ Ŵ (checked in interval arithmetic) bounds the limit of every
-/// width sequence: W_k ≤ M^k W_0 + Ŵ, and M^k → 0 because M Ŵ < Ŵ strictly.
-fn sampled_width(
-    spec: &ObserverSpec,
-    t: &Transform,
-    cw: &[Rational],
-    rate: &RBox,
-) -> Result<Vec<f64>, SampledWidthError> {
-    let m = sampled_data_matrices(&t.e, &spec.sample_period)?;
-    let hi = from_rational(&spec.sample_period);
-    let inv_bound = apriori_inverse_bound(&IMat::from_exact(&t.a.abs()), hi)?;
-    let wd: Vec<Interval> = spec
-        .disturbance
-        .widths()
-        .iter()
-        .map(from_rational)
-        .collect();
-    let abs_r = IMat::from_exact(&t.r.abs());
-    let abs_gl = IMat::from_exact(&t.gl.abs());
-    let abs_ca = IMat::from_exact(&t.ca.abs());
-    let abs_cb = IMat::from_exact(&t.cb.abs());
-    let abs_b = IMat::from_exact(&t.b.abs());
-    // S-width affine part: K_s·W + s0, with K_s = inv_bound·|R|, s0 = inv_bound·h(r + |B|w_Δ).
-    let bwd = abs_b.mul_vec(&wd);
-    let s_in: Vec<Interval> = rate_magnitudes(rate)
-        .iter()
-        .zip(&bwd)
-        .map(|(x, y)| hi * (*x + *y))
-        .collect();
-    let k_s = inv_bound.mul(&abs_r);
-    let s0 = inv_bound.mul_vec(&s_in);
-    // M = Φ + Γ₁|GL||CA| K_s ; d = Γ₀c + Γ₁|GL|(|CA|s0 + |CB|w_Δ).
-    let g1gl = m.gamma1.mul(&abs_gl);
-    let mm = m.phi.add(&g1gl.mul(&abs_ca).mul(&k_s));
-    let c_i: Vec<Interval> = cw.iter().map(from_rational).collect();
-    let mut inner = abs_ca.mul_vec(&s0);
-    let cbw = abs_cb.mul_vec(&wd);
-    for (x, y) in inner.iter_mut().zip(&cbw) {
-        *x += *y;
-    }
-    let d: Vec<Interval> = m
-        .gamma0
-        .mul_vec(&c_i)
-        .iter()
-        .zip(g1gl.mul_vec(&inner))
-        .map(|(a, b)| *a + b)
-        .collect();
-    let ci = invariant_width(&mm, &d)?;
-    Ok(abs_r.mul_vec(&ci).iter().map(|x| x.sup()).collect())
-}
-
-/// An entrywise upper bound (as point intervals) of (I − h|A|)⁻¹, given |A| and h.
-///
-/// With q = ‖h|A|‖∞ < 1/2: Σ_{k≥1}(h|A|)^k ≤ h|A|·Σ_{j≥0}(h|A|)^j ≤ h|A|·(I + (h|A|)/(1 − q))
-/// ≤ h|A|(I + 2h|A|), so (I − h|A|)⁻¹ ≤ I + h|A|(I + 2h|A|) entrywise.
-fn apriori_inverse_bound(abs_a: &IMat, hi: Interval) -> Result<IMat, SampledWidthError> {
-    let n = abs_a.rows();
-    let ha = abs_a.scale(hi);
-    let norm = ha.norm_inf_upper();
-    if norm >= 0.5 {
-        return Err(SampledWidthError::StepTooLong { norm });
-    }
-    let mut inv_bound = identity(n).add(&ha.mul(&identity(n).add(&ha.scale(point(2.0)))));
-    for x in 0..n * n {
-        let (i, j) = (x / n, x % n);
-        inv_bound[(i, j)] = point(inv_bound[(i, j)].sup());
-    }
-    Ok(inv_bound)
-}
-
-/// max(|r̲ᵢ|, |r̄ᵢ|) of the rate box, as point intervals.
-fn rate_magnitudes(rate: &RBox) -> Vec<Interval> {
-    rate.upper
-        .iter()
-        .zip(&rate.lower)
-        .map(|(u, l)| {
-            let mag = if u.clone().abs() > l.clone().abs() {
-                u.clone().abs()
-            } else {
-                l.clone().abs()
-            };
-            from_rational(&mag)
-        })
-        .collect()
-}
-
-/// A vector Ŵ (as point intervals) with M Ŵ + d ≤ Ŵ and M Ŵ < Ŵ, checked in interval
-/// arithmetic. The candidate is the floating fixed point of W ← sup(M W + d) from 0, inflated
-/// by a relative 10⁻⁹; it only proposes, the interval check decides.
-fn invariant_width(mm: &IMat, d: &[Interval]) -> Result<Vec<Interval>, SampledWidthError> {
-    let mut w: Vec<f64> = vec![0.0; d.len()];
-    for _ in 0..200_000 {
-        let wi: Vec<Interval> = w.iter().map(|&x| point(x)).collect();
-        let next: Vec<f64> = mm
-            .mul_vec(&wi)
-            .iter()
-            .zip(d)
-            .map(|(a, b)| (*a + *b).sup())
-            .collect();
-        let done = next
-            .iter()
-            .zip(&w)
-            .all(|(a, b)| (a - b).abs() <= 1e-15 * a.abs().max(1e-300));
-        w = next;
-        if done {
-            break;
-        }
-    }
-    let candidate: Vec<f64> = w.iter().map(|x| x * (1.0 + 1e-9) + 1e-300).collect();
-    let ci: Vec<Interval> = candidate.iter().map(|&x| point(x)).collect();
-    let m_ci = mm.mul_vec(&ci);
-    let check: Vec<f64> = m_ci.iter().zip(d).map(|(a, b)| (*a + *b).sup()).collect();
-    let strict = m_ci.iter().zip(&candidate).all(|(a, c)| a.sup() < *c);
-    if !(check.iter().zip(&candidate).all(|(a, c)| a <= c) && strict) {
-        return Err(SampledWidthError::NoInvariant { check, candidate });
-    }
-    Ok(ci)
-}
-
-fn identity(n: usize) -> IMat {
-    let mut m = IMat::zeros(n, n);
-    for i in 0..n {
-        m[(i, i)] = point(1.0);
-    }
-    m
 }
 
 #[cfg(test)]

@@ -7,13 +7,13 @@
 //! γ_z = 2‖c‖², c = |GB|w_Δ + |GL|w_η (`proofs/lmi.md`): it is always evaluated too, and its
 //! verdict is reported beside the requested one (E5).
 
-use super::design::{Claim, ClaimDetail};
+use super::design::{no_witness_text, Claim, ClaimDetail, ClaimName};
 use super::spec::{GammaChoice, LmiSection};
 use crate::exact::{rational_to_decimal, RMat, Rational};
 use crate::lmi::{
     certify, derived_gamma, infeasible_for_every_p, search_delta, verify_exact, CertifySettings,
     ClaimError, DeltaSearch, DeltaSearchSettings, LmiCertificate, LmiClaim, LmiError, LmiProblem,
-    LmiRefutation,
+    LmiRefutation, VerifyPath,
 };
 use crate::verdict::{Verdict, VerdictLabel};
 use std::fmt;
@@ -40,8 +40,13 @@ pub enum LmiDecision {
         /// The exact (or interval) certificate.
         certificate: Box<LmiCertificate>,
     },
-    /// (41) is false (for the given P, or for every P).
-    Refuted(LmiRefutation),
+    /// (41) is false for `problem` (for the given P, or for every P at its δ).
+    Refuted {
+        /// The problem refuted, with the δ of the refutation.
+        problem: Box<LmiProblem>,
+        /// The exact refutation (with its witness vector x).
+        refutation: LmiRefutation,
+    },
     /// Not decided; the reason says why.
     Inconclusive {
         /// Why.
@@ -63,7 +68,10 @@ impl LmiDecision {
                 problem: Box::new(problem),
                 certificate: Box::new(certificate),
             },
-            Verdict::Refuted(r) => LmiDecision::Refuted(r),
+            Verdict::Refuted(refutation) => LmiDecision::Refuted {
+                problem: Box::new(problem),
+                refutation,
+            },
             Verdict::Inconclusive { reason } => LmiDecision::Inconclusive { reason },
         }
     }
@@ -72,7 +80,7 @@ impl LmiDecision {
     pub fn label(&self) -> VerdictLabel {
         match self {
             LmiDecision::Certified { .. } => VerdictLabel::Certified,
-            LmiDecision::Refuted(_) => VerdictLabel::Refuted,
+            LmiDecision::Refuted { .. } => VerdictLabel::Refuted,
             LmiDecision::Inconclusive { .. } => VerdictLabel::Inconclusive,
         }
     }
@@ -117,10 +125,28 @@ fn dec(q: &Rational, digits: u32) -> String {
     rational_to_decimal(q, digits)
 }
 
-impl fmt::Display for LmiDetail {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl LmiDetail {
+    /// The detail as a certificate states it (`ClaimDetail::certificate_text`): a decision
+    /// without a stored exact witness (inconclusive, or certified on the interval path) is
+    /// written as [`no_witness_text`], without the solver's reason.
+    pub fn certificate_text(&self) -> String {
+        struct Text<'a>(&'a LmiDetail);
+        impl fmt::Display for Text<'_> {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                self.0.render(f, true)
+            }
+        }
+        Text(self).to_string()
+    }
+
+    /// The text; `certificate` leaves out what no checker can re-derive.
+    fn render(&self, f: &mut fmt::Formatter<'_>, certificate: bool) -> fmt::Result {
         let gamma = dec(&self.gamma, 8);
+        let no_witness = || no_witness_text(ClaimName::Lmi);
         match &self.decision {
+            LmiDecision::Certified { .. } if certificate && self.not_storable.is_some() => {
+                write!(f, "γ = {gamma}: {}", no_witness())?
+            }
             LmiDecision::Certified {
                 problem,
                 certificate,
@@ -136,7 +162,13 @@ impl fmt::Display for LmiDetail {
                 },
                 dec(&certificate.margin, 6)
             )?,
-            LmiDecision::Refuted(r) => write!(f, "γ = {gamma}: {}", RefutationText(r))?,
+            LmiDecision::Refuted {
+                problem,
+                refutation,
+            } => write!(f, "γ = {gamma}: {}", RefutationText(problem, refutation))?,
+            LmiDecision::Inconclusive { .. } if certificate => {
+                write!(f, "γ = {gamma}: {}", no_witness())?
+            }
             LmiDecision::Inconclusive { reason } => {
                 write!(f, "γ = {gamma}: not certified: {reason}")?
             }
@@ -148,42 +180,73 @@ impl fmt::Display for LmiDetail {
                 dec(&note.gamma, 8)
             )?;
             match &note.decision {
-                LmiDecision::Certified { .. } => f.write_str("certified")?,
-                LmiDecision::Refuted(r) => write!(f, "refuted — {}", RefutationText(r))?,
-                LmiDecision::Inconclusive { reason } => write!(f, "inconclusive — {reason}")?,
+                LmiDecision::Certified { certificate: c, .. }
+                    if !certificate || c.path == VerifyPath::Exact =>
+                {
+                    f.write_str("certified")?
+                }
+                LmiDecision::Refuted {
+                    problem,
+                    refutation,
+                } => write!(f, "refuted — {}", RefutationText(problem, refutation))?,
+                LmiDecision::Inconclusive { reason } if !certificate => {
+                    write!(f, "inconclusive — {reason}")?
+                }
+                _ => write!(f, "inconclusive — {}", no_witness())?,
             }
         }
         Ok(())
     }
 }
 
-/// The human-readable text of a refutation of (41).
-struct RefutationText<'a>(&'a LmiRefutation);
+impl fmt::Display for LmiDetail {
+    /// The full text, with the solver's reasons (what `gtrack certify` prints).
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.render(f, false)
+    }
+}
+
+/// `[a, b, …]` of 6-digit decimals.
+fn dec_vec(v: &[Rational]) -> String {
+    let s: Vec<String> = v.iter().map(|q| dec(q, 6)).collect();
+    format!("[{}]", s.join(", "))
+}
+
+/// The human-readable text of a refutation of (41) for its problem (δ named, witness x shown).
+struct RefutationText<'a>(&'a LmiProblem, &'a LmiRefutation);
 
 impl fmt::Display for RefutationText<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.0 {
-            LmiRefutation::PNotPositiveDefinite { value, .. } => write!(
+        let delta = dec(self.0.delta(), 8);
+        match self.1 {
+            LmiRefutation::PNotPositiveDefinite { witness, value } => write!(
                 f,
-                "P is not positive definite: xᵀPx = {} ≤ 0 for an exact x",
+                "P is not positive definite: x = {} gives xᵀPx = {} ≤ 0",
+                dec_vec(witness),
                 dec(value, 6)
             ),
-            LmiRefutation::NNotPositiveDefinite { value, .. } => write!(
+            LmiRefutation::NNotPositiveDefinite { witness, value } => write!(
                 f,
-                "the LMI fails for this P: xᵀNx = {} ≤ 0 for an exact x",
+                "the LMI fails for this P at δ = {delta}: x = {} gives xᵀNx = {} ≤ 0",
+                dec_vec(witness),
                 dec(value, 6)
             ),
             LmiRefutation::InfeasibleForEveryP {
-                value, every_delta, ..
+                witness,
+                value,
+                every_delta,
             } => write!(
                 f,
-                "infeasible for every P{}: xᵀ(E_zᵀE_z − γI − δQ)x = {} ≤ 0",
+                "infeasible for every P{}: at δ = {delta}, x = {} gives \
+                 xᵀ(E_zᵀE_z − γI − δQ)x = {} ≤ 0{}",
+                if *every_delta { " and every δ > 0" } else { "" },
+                dec_vec(witness),
+                dec(value, 6),
                 if *every_delta {
-                    " and every δ > 0"
+                    " (and xᵀ(E_zᵀE_z − γI)x ≤ 0)"
                 } else {
                     ""
-                },
-                dec(value, 6)
+                }
             ),
         }
     }
@@ -218,12 +281,36 @@ fn decide(e: &RMat, sec: &LmiSection, gamma: &Rational) -> LmiDecision {
         };
     }
     if sec.delta.is_some() {
-        decide_at_delta(base)
-    } else {
-        match search_delta(&base, &DeltaSearchSettings::default()) {
-            Ok(s) => of_search(s),
-            Err(err) => LmiDecision::inconclusive(err),
-        }
+        return decide_at_delta(base);
+    }
+    let settings = DeltaSearchSettings::default();
+    if let Some(refuted) = every_delta_refutation(&base) {
+        return refuted;
+    }
+    match search_delta(&base, &settings) {
+        Ok(s) => of_search(s, &base, settings.lo),
+        Err(err) => LmiDecision::inconclusive(err),
+    }
+}
+
+/// δ of the every-δ test before a δ search: 10⁻³, the lower end of the default search range.
+fn every_delta_test_delta() -> Rational {
+    Rational::from((1, 1000))
+}
+
+/// The exact every-P, every-δ refutation of (41) at δ = 10⁻³ (no solver), when it exists.
+fn every_delta_refutation(base: &LmiProblem) -> Option<LmiDecision> {
+    let problem = base.clone().with_delta(every_delta_test_delta()).ok()?;
+    match infeasible_for_every_p(&problem) {
+        Ok(Some(
+            refutation @ LmiRefutation::InfeasibleForEveryP {
+                every_delta: true, ..
+            },
+        )) => Some(LmiDecision::Refuted {
+            problem: Box::new(problem),
+            refutation,
+        }),
+        _ => None,
     }
 }
 
@@ -233,7 +320,10 @@ fn decide_at_delta(base: LmiProblem) -> LmiDecision {
     match certify(&base, &CertifySettings::default()) {
         Ok(out) => match out.verdict {
             Verdict::Inconclusive { reason } => match infeasible_for_every_p(&base) {
-                Ok(Some(r)) => LmiDecision::Refuted(r),
+                Ok(Some(refutation)) => LmiDecision::Refuted {
+                    problem: Box::new(base),
+                    refutation,
+                },
                 // No every-P refutation (or it could not be computed): the solver's reason stands.
                 _ => LmiDecision::Inconclusive { reason },
             },
@@ -243,8 +333,9 @@ fn decide_at_delta(base: LmiProblem) -> LmiDecision {
     }
 }
 
-/// The decision of a δ search: certified with the winning δ's problem.
-fn of_search(s: DeltaSearch) -> LmiDecision {
+/// The decision of a δ search: certified with the winning δ's problem; a refutation (the
+/// search's every-δ test) with the problem at the search's lower end `lo`.
+fn of_search(s: DeltaSearch, base: &LmiProblem, lo: f64) -> LmiDecision {
     match (s.verdict, s.best_problem) {
         (Verdict::Certified(certificate), Some(problem)) => {
             LmiDecision::of_verdict(Verdict::Certified(certificate), problem)
@@ -252,7 +343,18 @@ fn of_search(s: DeltaSearch) -> LmiDecision {
         (Verdict::Certified(_), None) => LmiDecision::Inconclusive {
             reason: "the δ search certified without naming its δ".into(),
         },
-        (Verdict::Refuted(r), _) => LmiDecision::Refuted(r),
+        (Verdict::Refuted(refutation), _) => {
+            let at_lo = Rational::from_f64(lo).map(|d| base.clone().with_delta(d));
+            match at_lo {
+                Some(Ok(problem)) => LmiDecision::Refuted {
+                    problem: Box::new(problem),
+                    refutation,
+                },
+                _ => LmiDecision::Inconclusive {
+                    reason: "the δ search refuted at a δ that is not a problem".into(),
+                },
+            }
+        }
         (Verdict::Inconclusive { reason }, _) => LmiDecision::Inconclusive { reason },
     }
 }

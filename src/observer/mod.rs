@@ -11,8 +11,9 @@ mod spec;
 mod transform;
 
 pub use design::{
-    certify, place_poles, Certification, Claim, ClaimDetail, ClaimName, Design, GRefusal, GSource,
-    LSource, PlaceError, SampledWidthError,
+    certify, no_witness_text, place_poles, width_recursion, Certification, Claim, ClaimDetail,
+    ClaimName, Design, GRefusal, GSource, HullWidths, LSource, MetzlerUnavailable, PlaceError,
+    SampledWidth, SampledWidthError, WidthRecursion,
 };
 pub(crate) use design::{initial_z_box, observability_matrix, rank, width_input};
 pub use kernel::{Apriori, Formulas, Integration, NoiseTerm};

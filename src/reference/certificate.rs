@@ -1,6 +1,11 @@
 //! The serializable reference certificate (DESIGN.md §6): inputs and control points as exact
 //! strings, the claims about (62), and [`ReferenceCertificate::recheck`], which re-derives every
 //! claim from the stored text alone, exactly, without any solver.
+//!
+//! The control points are the QP's (untrusted) proposal, snapped to exact rationals; they are
+//! the witness. Everything else in the record is an exact, deterministic function of the spec,
+//! the control points and the two budgets (`max_pieces`, `range_tol`), so the re-check
+//! recomputes it and requires equality: an edited bound, piece count, time or value fails.
 
 use super::bernstein::Bernstein;
 use super::certify::{check_lower, check_upper, Extreme, LowerBound};
@@ -13,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Schema tag of [`ReferenceCertificate`].
-pub const SCHEMA: &str = "gtrack.reference/1";
+pub const SCHEMA: &str = "gtrack.reference/2";
 
 /// A polynomial quantity of the reference on which a bound is proved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -358,6 +363,8 @@ pub struct ReferenceCertificate {
     pub spec: SpecText,
     /// Subdivision budget used by (and for re-checking) the bound checks.
     pub max_pieces: usize,
+    /// Target tightness of the range enclosures (exact), used by (and for re-checking) them.
+    pub range_tol: String,
     /// Control points α_{x0} … α_{xn} (exact).
     pub control_x: Vec<String>,
     /// Control points α_{y0} … α_{yn} (exact).
@@ -507,6 +514,7 @@ impl ReferenceCertificate {
             schema: SCHEMA.to_owned(),
             spec: spec.into(),
             max_pieces: opts.max_pieces,
+            range_tol: s(&opts.range_tol),
             control_x: x.coeffs().iter().map(s).collect(),
             control_y: y.coeffs().iter().map(s).collect(),
             objective: s(&reference.acceleration_cost()),
@@ -548,13 +556,12 @@ impl ReferenceCertificate {
         Ok((spec, Reference::new(x, y)?))
     }
 
-    /// Re-verifies every claim from the stored strings alone, exactly:
-    /// the end conditions (position and velocity at t₀, t_f), the objective, one claim per
-    /// applicable constraint with the spec's bound — a `Certified` claim must re-certify its
-    /// `certified_bound` (which must be at least as strong as the bound) by hull + subdivision,
-    /// a `Refuted` claim's witness must evaluate exactly to the stored value and violate the
-    /// bound — and every range claim (attained values exact at the stored times, certified
-    /// bounds re-proved).
+    /// Re-verifies every claim from the stored strings alone, exactly: the end conditions
+    /// (position and velocity at t₀, t_f), the objective, and then every constraint claim and
+    /// every range claim recomputed from the stored curve with the stored budgets
+    /// ([`ReferenceCertificate::build`]: hull + subdivision, deterministic, no solver) must
+    /// equal the stored one — the certified bound and its number of pieces, the refutation's
+    /// time and value, the enclosures' bounds, values and times.
     pub fn recheck(&self) -> Result<RecheckSummary, RecheckError> {
         if self.schema != SCHEMA {
             return Err(RecheckError::Schema {
@@ -573,30 +580,49 @@ impl ReferenceCertificate {
                 recomputed: s(&recomputed),
             });
         }
-        let expected = ConstraintKind::applicable(&spec.constraints);
-        let found: Vec<ConstraintKind> = self.constraints.iter().map(|c| c.kind).collect();
+        let opts = DesignOptions {
+            max_pieces: self.max_pieces,
+            range_tol: parse_text(&self.range_tol, "range_tol")?,
+            ..DesignOptions::default()
+        };
+        let rebuilt = ReferenceCertificate::build(&spec, &r, &opts);
+        self.compare_claims(&rebuilt)?;
+        let count = |l: VerdictLabel| {
+            self.constraints
+                .iter()
+                .filter(|c| c.verdict.label() == l)
+                .count()
+        };
+        Ok(RecheckSummary {
+            certified: count(VerdictLabel::Certified),
+            refuted: count(VerdictLabel::Refuted),
+            inconclusive: count(VerdictLabel::Inconclusive),
+            ranges: self.ranges.len(),
+        })
+    }
+
+    /// The stored claims equal the recomputed ones, one by one.
+    fn compare_claims(&self, rebuilt: &ReferenceCertificate) -> Result<(), RecheckError> {
+        let kinds = |c: &ReferenceCertificate| c.constraints.iter().map(|x| x.kind).collect();
+        let (expected, found): (Vec<_>, Vec<_>) = (kinds(rebuilt), kinds(self));
         if expected != found {
             return Err(RecheckError::ClaimSet { expected, found });
         }
-        let mut summary = RecheckSummary {
-            certified: 0,
-            refuted: 0,
-            inconclusive: 0,
-            ranges: 0,
-        };
-        for claim in &self.constraints {
-            match recheck_constraint(claim, &spec, &r, self.max_pieces)? {
-                VerdictLabel::Certified => summary.certified += 1,
-                VerdictLabel::Refuted => summary.refuted += 1,
-                _ => summary.inconclusive += 1,
+        for (stored, want) in self.constraints.iter().zip(&rebuilt.constraints) {
+            if stored.bound != want.bound {
+                return Err(RecheckError::Bound {
+                    kind: stored.kind,
+                    stored: stored.bound.clone(),
+                    expected: want.bound.clone(),
+                });
+            }
+            if stored.verdict != want.verdict {
+                return Err(RecheckError::Claim {
+                    kind: stored.kind,
+                    reason: format!("stored {:?}, recomputed {:?}", stored.verdict, want.verdict),
+                });
             }
         }
-        summary.ranges = self.recheck_ranges(&r)?;
-        Ok(summary)
-    }
-
-    /// Every range claim, in [`Quantity::ALL`] order, re-verified; their number.
-    fn recheck_ranges(&self, r: &Reference) -> Result<usize, RecheckError> {
         let found: Vec<Quantity> = self.ranges.iter().map(|c| c.quantity).collect();
         if found != Quantity::ALL {
             return Err(RecheckError::Range {
@@ -604,166 +630,20 @@ impl ReferenceCertificate {
                 reason: format!("ranges {found:?} are not {:?}", Quantity::ALL),
             });
         }
-        for range in &self.ranges {
-            let p = range.quantity.polynomial(r);
-            for (side, e) in [(Side::AtLeast, &range.min), (Side::AtMost, &range.max)] {
-                recheck_extreme(&p, side, e, self.max_pieces).map_err(|reason| {
-                    RecheckError::Range {
-                        quantity: range.quantity,
-                        reason,
-                    }
-                })?;
+        for (stored, want) in self.ranges.iter().zip(&rebuilt.ranges) {
+            if stored != want {
+                return Err(RecheckError::Range {
+                    quantity: stored.quantity,
+                    reason: format!("stored {stored:?}, recomputed {want:?}"),
+                });
             }
         }
-        Ok(self.ranges.len())
+        Ok(())
     }
-}
-
-/// One constraint claim re-verified against the spec's bound: a certified bound at least as
-/// strong as the bound and re-proved, or a refutation witness that evaluates exactly to the
-/// stored value and violates the bound. Returns the claim's verdict.
-fn recheck_constraint(
-    claim: &ConstraintClaim,
-    spec: &ReferenceSpec,
-    r: &Reference,
-    max_pieces: usize,
-) -> Result<VerdictLabel, RecheckError> {
-    let kind = claim.kind;
-    let (quantity, side, bound) = polynomial_bound(&spec.constraints, kind);
-    if parse_text(&claim.bound, "bound")? != bound {
-        return Err(RecheckError::Bound {
-            kind,
-            stored: claim.bound.clone(),
-            expected: s(&bound),
-        });
-    }
-    let p = quantity.polynomial(r);
-    let fail = |reason: String| RecheckError::Claim { kind, reason };
-    match &claim.verdict {
-        ClaimVerdict::Certified {
-            certified_bound, ..
-        } => {
-            let cb = parse_text(certified_bound, "certified_bound")?;
-            let strong_enough = match side {
-                Side::AtLeast => cb >= bound,
-                Side::AtMost => cb <= bound,
-            };
-            if !strong_enough {
-                return Err(fail(format!(
-                    "certified bound {certified_bound} is weaker than the bound {}",
-                    s(&bound)
-                )));
-            }
-            prove_bound(&p, side, &cb, max_pieces).map_err(fail)?;
-            Ok(VerdictLabel::Certified)
-        }
-        ClaimVerdict::Refuted { t, value } => {
-            let witness = (parse_text(t, "t")?, parse_text(value, "value")?);
-            recheck_violation(&p, side, &bound, witness, r).map_err(fail)?;
-            Ok(VerdictLabel::Refuted)
-        }
-        ClaimVerdict::Inconclusive { .. } => Ok(VerdictLabel::Inconclusive),
-    }
-}
-
-/// A refutation witness (t, value): t in [t₀, t_f], p(t) = value exactly, and the value
-/// violates the bound on `side`.
-fn recheck_violation(
-    p: &Bernstein,
-    side: Side,
-    bound: &Rational,
-    (t, value): (Rational, Rational),
-    r: &Reference,
-) -> Result<(), String> {
-    if t < *r.t0() || t > *r.tf() {
-        return Err(format!("witness time {} outside [t0, tf]", s(&t)));
-    }
-    let exact = p.eval(&t);
-    if exact != value {
-        return Err(format!(
-            "stored value {} but the exact value at t = {} is {}",
-            s(&value),
-            s(&t),
-            s(&exact)
-        ));
-    }
-    let violates = match side {
-        Side::AtLeast => exact < *bound,
-        Side::AtMost => exact > *bound,
-    };
-    if !violates {
-        return Err(format!(
-            "witness value {} does not violate the bound {}",
-            s(&exact),
-            s(bound)
-        ));
-    }
-    Ok(())
 }
 
 fn parse_text(text: &str, field: &str) -> Result<Rational, RecheckError> {
     parse_rational(text).map_err(|e| RecheckError::Input(format!("{field}: {e}")))
-}
-
-fn prove_bound(p: &Bernstein, side: Side, b: &Rational, max_pieces: usize) -> Result<(), String> {
-    let v = match side {
-        Side::AtLeast => check_lower(
-            p,
-            &LowerBound {
-                bound: b.clone(),
-                strict: false,
-            },
-            max_pieces,
-        ),
-        Side::AtMost => check_upper(p, b, false, max_pieces),
-    };
-    match v {
-        Verdict::Certified(_) => Ok(()),
-        Verdict::Refuted(w) => Err(format!(
-            "bound {} fails: value {} at t = {}",
-            s(b),
-            s(&w.value),
-            s(&w.t)
-        )),
-        Verdict::Inconclusive { reason } => Err(format!("bound {} not re-proved: {reason}", s(b))),
-        #[allow(unreachable_patterns)]
-        _ => Err("unknown verdict".to_owned()),
-    }
-}
-
-fn recheck_extreme(
-    p: &Bernstein,
-    side: Side,
-    e: &ExtremeText,
-    max_pieces: usize,
-) -> Result<(), String> {
-    let parse = |t: &str| parse_rational(t).map_err(|e| e.to_string());
-    let certified = parse(&e.certified)?;
-    let attained = parse(&e.attained)?;
-    let at = parse(&e.at)?;
-    if at < *p.t0() || at > *p.tf() {
-        return Err(format!("time {} outside [t0, tf]", e.at));
-    }
-    let exact = p.eval(&at);
-    if exact != attained {
-        return Err(format!(
-            "attained value {} but the exact value at t = {} is {}",
-            e.attained,
-            e.at,
-            s(&exact)
-        ));
-    }
-    let ordered = match side {
-        Side::AtLeast => certified <= attained,
-        Side::AtMost => certified >= attained,
-    };
-    if !ordered {
-        return Err(format!(
-            "certified bound {} is on the wrong side of the attained value {}",
-            e.certified, e.attained
-        ));
-    }
-    prove_bound(p, side, &certified, max_pieces)
 }
 
 /// Exact check that `r` meets the end conditions of `spec` (positions and velocities at t₀ and

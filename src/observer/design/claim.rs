@@ -4,12 +4,21 @@
 //! the typed error) the check produced. The stable machine name ([`ClaimName`]), the verdict and
 //! the human-readable detail text are all functions of that data, so the text printed by
 //! `gtrack certify` and written into the certificate JSON can be regenerated from it.
+//!
+//! Two renderings: `Display` (what `gtrack certify` prints) and
+//! [`ClaimDetail::certificate_text`] (what a certificate states, and what `gtrack verify`
+//! regenerates from the checked data). They differ only where the console text carries
+//! numbers that no checker can re-derive without a proposer: a proposer's reason for finding no
+//! witness (replaced by [`no_witness_text`]) and the binary64 reference floor of the error hull.
+//! Bounds are printed rounded outward (upper bounds up, lower bounds down), so a printed bound
+//! is as true as the exact one.
 
 use super::{GRefusal, GSource, PlaceError, SampledWidthError};
 use crate::exact::{
     rational_to_decimal, ExactError, HurwitzWitness, MetzlerCertificate, NegativeOffDiagonal,
     NotHurwitz, Poly, RMat, Rational, RouthCertificate, RouthRefutation,
 };
+use rug::ops::Pow;
 use crate::observer::hull::HullError;
 use crate::observer::{LmiDetail, RBox};
 use crate::verdict::{Verdict, VerdictLabel};
@@ -130,9 +139,9 @@ pub enum ClaimDetail {
     ErrorHullNotCertified(HullError),
     /// No G was given and none could be proposed.
     TransformNotProposed(GRefusal),
-    /// No G was given and none can be proposed, but the envelope is certified by the error hull:
-    /// the Metzler envelope is not available (its claims are not checked).
-    MetzlerNotAvailable(GRefusal),
+    /// No G was given, none was proposed, the envelope is certified by the error hull, and the
+    /// inputs justify that the Metzler envelope does not apply (its claims are not checked).
+    MetzlerNotAvailable(MetzlerUnavailable),
     /// det G = 0 exactly.
     TransformSingular {
         /// The singular G.
@@ -165,11 +174,13 @@ pub enum ClaimDetail {
         /// W_σ∞.
         width_sigma: Vec<Rational>,
     },
-    /// The sampled-data ultimate width bound (σ coordinates), interval-verified.
+    /// The sampled-data ultimate width bound, interval-verified: Ŵ_Z with M·Ŵ_Z + d ≤ Ŵ_Z.
     SampledUltimateWidth {
         /// The sample period h.
         h: Rational,
-        /// Upper bounds of the σ widths.
+        /// The invariant Z width Ŵ_Z (binary64 values).
+        width_z: Vec<f64>,
+        /// Upper bounds of the σ widths, sup(|R|·Ŵ_Z).
         width_sigma: Vec<f64>,
     },
     /// The sampled-data bound could not be established.
@@ -235,6 +246,103 @@ impl ClaimDetail {
     }
 }
 
+impl ClaimDetail {
+    /// The detail as a certificate states it: the `Display` text, except that a proposer's
+    /// reason for finding no witness is replaced by [`no_witness_text`] and the error hull's
+    /// binary64 reference floor is left out. Everything in it is a function of the inputs and
+    /// the stored witnesses, so `gtrack verify` regenerates it from the checked data.
+    pub fn certificate_text(&self) -> String {
+        use ClaimDetail as D;
+        match self {
+            D::ErrorHullNotCertified(_) | D::TransformNotProposed(_) | D::SampledWidthNotFound(_) => {
+                no_witness_text(self.name())
+            }
+            D::ErrorHullWidth(w) => HullWidths {
+                floor: None,
+                ..w.clone()
+            }
+            .to_string(),
+            D::Lmi(d) => d.certificate_text(),
+            other => other.to_string(),
+        }
+    }
+}
+
+/// The certificate text of a claim whose proposer found no witness (the claim is inconclusive
+/// and asserts nothing; `gtrack certify` prints the proposer's reason, the certificate does not).
+pub fn no_witness_text(name: ClaimName) -> String {
+    let what = match name {
+        ClaimName::ErrorHullWidth => "no certified error-hull record",
+        ClaimName::Transform => "no transformation G given or proposed",
+        ClaimName::SampledUltimateWidth => "no invariant width Ŵ_Z",
+        _ => "no verified witness",
+    };
+    format!("not certified: {what} (the proposer's reason is printed by `gtrack certify`, not stored)")
+}
+
+/// Why the Metzler envelope does not apply, as an exact fact about the inputs (no G is given).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum MetzlerUnavailable {
+    /// n = 2 and det(sI − (A − LC)) = a₂s² + a₁s + a₀ has discriminant a₁² − 4a₀a₂ < 0
+    /// exactly: the spectrum of A − LC is not real, while every 2×2 Metzler matrix M has a real
+    /// spectrum ((m₁₁ − m₂₂)² + 4m₁₂m₂₁ ≥ 0), and E = G(A − LC)G⁻¹ has the spectrum of A − LC,
+    /// so no G makes E Metzler.
+    NotRealSpectrum {
+        /// det(sI − (A − LC)), constant coefficient first.
+        char_poly: Poly,
+        /// a₁² − 4a₀a₂ (< 0).
+        discriminant: Rational,
+    },
+    /// n ≠ 2: no G was given and none was proposed. A Metzler E with this spectrum may exist;
+    /// gtrack claims nothing about it.
+    NoTransformGiven {
+        /// The state dimension.
+        n: usize,
+    },
+}
+
+impl MetzlerUnavailable {
+    /// The justification for a spec without G whose A − LC has the characteristic polynomial
+    /// `p` (degree n). `None` when n = 2 and the discriminant is ≥ 0: the spectrum is real, a
+    /// Metzler E may exist, and its absence is not a fact about the inputs.
+    pub fn of(p: &Poly) -> Option<Self> {
+        if p.degree() != 2 {
+            return Some(MetzlerUnavailable::NoTransformGiven { n: p.degree() });
+        }
+        let (a0, a1, a2) = (&p.coeffs[0], &p.coeffs[1], &p.coeffs[2]);
+        let discriminant =
+            Rational::from(a1 * a1) - Rational::from(4) * Rational::from(a0 * a2);
+        (discriminant < 0).then(|| MetzlerUnavailable::NotRealSpectrum {
+            char_poly: p.clone(),
+            discriminant,
+        })
+    }
+}
+
+impl fmt::Display for MetzlerUnavailable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MetzlerUnavailable::NotRealSpectrum {
+                char_poly,
+                discriminant,
+            } => write!(
+                f,
+                "det(sI − (A − LC)) has coefficients {} (constant first) and discriminant \
+                 a₁² − 4a₀a₂ = {} < 0 exactly: the spectrum of A − LC is not real, and every \
+                 2×2 Metzler matrix has a real spectrum, so no G makes E Metzler",
+                dec_vec(&char_poly.coeffs),
+                dec(discriminant)
+            ),
+            MetzlerUnavailable::NoTransformGiven { n } => write!(
+                f,
+                "no G given and none proposed (for n = {n} a Metzler E with this spectrum may \
+                 exist: supply G to have it verified)"
+            ),
+        }
+    }
+}
+
 fn certified_if(ok: bool) -> VerdictLabel {
     if ok {
         VerdictLabel::Certified
@@ -251,6 +359,60 @@ fn dec(q: &Rational) -> String {
 /// `[a, b, …]` of 10-digit decimals.
 fn dec_vec(v: &[Rational]) -> String {
     format!("[{}]", v.iter().map(dec).collect::<Vec<_>>().join(", "))
+}
+
+/// A box as the product of its component intervals, `[l₁, u₁] × [l₂, u₂] × …`.
+fn box_text(b: &RBox) -> String {
+    b.lower
+        .iter()
+        .zip(&b.upper)
+        .map(|(l, u)| format!("[{}, {}]", dec(l), dec(u)))
+        .collect::<Vec<_>>()
+        .join(" × ")
+}
+
+/// The direction a printed bound is rounded in.
+#[derive(Clone, Copy)]
+enum Rounding {
+    /// Upward (an upper bound stays an upper bound).
+    Up,
+    /// Downward (a lower bound stays a lower bound).
+    Down,
+}
+
+/// `x` rounded in direction `r` to 7 significant decimal digits, exactly (a non-finite `x` is
+/// printed as is). The decimal is computed on the exact rational value of `x`, so an upward
+/// rounding is ≥ x and a downward one ≤ x.
+fn f64_bound(x: f64, r: Rounding) -> String {
+    const DIGITS: i32 = 7;
+    let Some(q) = Rational::from_f64(x) else {
+        return x.to_string();
+    };
+    if q == 0 {
+        return "0".into();
+    }
+    // The exponent estimate may be off by one near a power of ten: the result then carries one
+    // digit more or less, and is still rounded in direction r.
+    let e = x.abs().log10().floor() as i32;
+    let k = DIGITS - 1 - e;
+    let ten = Rational::from(10);
+    let scale = if k >= 0 {
+        ten.pow(k as u32)
+    } else {
+        Rational::from(1) / ten.pow((-k) as u32)
+    };
+    let scaled = Rational::from(&q * &scale);
+    let rounded = match r {
+        Rounding::Up => scaled.ceil(),
+        Rounding::Down => scaled.floor(),
+    };
+    rational_to_decimal(&(rounded / scale), DIGITS as u32 + 2)
+}
+
+/// `[a, b, …]` of binary64 bounds rounded in direction `r`.
+fn f64_vec(v: &[f64], r: Rounding) -> String {
+    let s: Vec<String> = v.iter().map(|x| f64_bound(*x, r)).collect();
+    format!("[{}]", s.join(", "))
 }
 
 impl fmt::Display for ClaimDetail {
@@ -286,9 +448,8 @@ impl fmt::Display for ClaimDetail {
             D::EHurwitz(v) => fmt_hurwitz(f, v),
             D::InitialZBox(z0) => write!(
                 f,
-                "Z(0) ∈ [{}, {}] (image of the σ(0) box under G)",
-                dec_vec(&z0.lower),
-                dec_vec(&z0.upper)
+                "Z(0) ∈ {} (image of the σ(0) box under G)",
+                box_text(z0)
             ),
             D::UltimateWidth {
                 width_z,
@@ -299,11 +460,18 @@ impl fmt::Display for ClaimDetail {
                 dec_vec(width_z),
                 dec_vec(width_sigma)
             ),
-            D::SampledUltimateWidth { h, width_sigma } => write!(
+            D::SampledUltimateWidth {
+                h,
+                width_z,
+                width_sigma,
+            } => write!(
                 f,
-                "h = {}: every Z-box width sequence of the sampled-data observer is ultimately \
-                 ≤ Ŵ_Z, σ widths ≤ {width_sigma:?} (interval-verified invariant)",
-                dec(h)
+                "h = {}: M·Ŵ_Z + d ≤ Ŵ_Z in interval arithmetic for Ŵ_Z ≤ {}, so every Z-box \
+                 width sequence of the sampled-data observer is ultimately ≤ Ŵ_Z and the σ \
+                 widths ≤ |R|·Ŵ_Z ≤ {}",
+                dec(h),
+                f64_vec(width_z, Rounding::Up),
+                f64_vec(width_sigma, Rounding::Up)
             ),
             D::SampledWidthNotFound(why) => write!(f, "{why}"),
             D::Lmi(d) => write!(f, "{d}"),
@@ -386,21 +554,20 @@ pub struct HullWidths {
 }
 
 impl fmt::Display for HullWidths {
+    /// The widths (upper bounds rounded up, lower bounds down) and, when present, the
+    /// reference floor (rounded to nearest: it is not a bound).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let v = |w: &[f64]| {
-            let s: Vec<String> = w.iter().map(|x| format!("{x:.6}")).collect();
-            format!("[{}]", s.join(", "))
-        };
         write!(
             f,
             "h = {}: sampled-data error hull, ultimate widths ≤ {} (the hull itself ≥ {}; {} lags, certified tail)",
             dec(&self.h),
-            v(&self.upper),
-            v(&self.lower),
+            f64_vec(&self.upper, Rounding::Up),
+            f64_vec(&self.lower, Rounding::Down),
             self.lags
         )?;
         if let Some(floor) = &self.floor {
-            write!(f, "; continuous-time floor {} (reference)", v(floor))?;
+            let s: Vec<String> = floor.iter().map(|x| format!("{x:.6}")).collect();
+            write!(f, "; continuous-time floor [{}] (reference)", s.join(", "))?;
         }
         Ok(())
     }
