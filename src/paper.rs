@@ -422,6 +422,19 @@ fn pretty(doc: &Value) -> String {
     format!("{doc:#}")
 }
 
+/// The text of a certificate file as `gtrack paper` writes it (pretty-printed, sorted keys):
+/// the golden certificates in `proofs/certificates/` are these bytes.
+pub fn certificate_text(doc: &Value) -> String {
+    pretty(doc)
+}
+
+/// The observer certificate of simulation `sim`, axis `axis` (0 = x, 1 = y) with γ `gamma`, as
+/// `gtrack paper` writes it (`sim{sim}-{x|y}-gamma-{2|derived}.cert.json`).
+pub fn axis_certificate(sim: u32, axis: usize, gamma: &GammaChoice) -> Value {
+    let spec = axis_spec(sim, axis, gamma);
+    observer_certificate(&spec, &certify(&spec))
+}
+
 /// Runs the whole job into `out`. `progress(done, total, what)` is called as it goes.
 pub fn run_paper(
     out: &Path,
