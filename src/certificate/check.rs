@@ -7,7 +7,7 @@
 //! width and the top-level verdict. Any edited number anywhere fails a check.
 
 use super::format::{
-    binary64s, input_hash, mat, to_value, vec_of, LmiDecisionText, ObserverDocument,
+    binary64s, document_hash, input_hash, mat, to_value, vec_of, LmiDecisionText, ObserverDocument,
     ReferenceDocument, Witnesses, FORMAT, VERSION,
 };
 use super::report::{CertificateError, DocumentVerdict, VerifyReport};
@@ -44,18 +44,24 @@ pub fn verify(doc: &Value) -> Result<VerifyReport, CertificateError> {
         )));
     }
     let typed = |what: &str| CertificateError::Malformed(what.to_owned());
-    match field("kind") {
+    let mut rep = match field("kind") {
         Some("observer") => verify_observer(
             &serde_json::from_value(doc.clone()).map_err(|e| typed(&e.to_string()))?,
-        ),
+        )?,
         Some("reference") => verify_reference(
             doc,
             &serde_json::from_value(doc.clone()).map_err(|e| typed(&e.to_string()))?,
-        ),
-        _ => Err(CertificateError::Unsupported(
-            "kind is not observer or reference".into(),
-        )),
-    }
+        )?,
+        _ => {
+            return Err(CertificateError::Unsupported(
+                "kind is not observer or reference".into(),
+            ))
+        }
+    };
+    let seal = document_hash(doc);
+    let sealed = field("document_sha256") == Some(seal.as_str());
+    rep.push("document_sha256", sealed, format!("recomputed {seal}"));
+    Ok(rep)
 }
 
 /// The stored Metzler witnesses, parsed.

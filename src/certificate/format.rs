@@ -211,7 +211,7 @@ pub struct ObserverDocument {
     pub input_sha256: String,
     /// The inputs.
     pub inputs: Inputs,
-    /// Every claim, in the order `certify` checks them.
+    /// Every claim, in the order the certifier makes them.
     pub claims: Vec<ClaimText>,
     /// The error-hull record, when the error-hull claim holds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -228,6 +228,9 @@ pub struct ObserverDocument {
     pub envelope_sigma_upper: Option<Vec<String>>,
     /// The document verdict.
     pub verdict: DocumentVerdict,
+    /// SHA-256 of the document without this field ([`document_hash`]): the seal over every
+    /// number, witness and text of the file.
+    pub document_sha256: String,
 }
 
 /// A reference-trajectory certificate.
@@ -246,6 +249,9 @@ pub struct ReferenceDocument {
     pub certificate: ReferenceCertificate,
     /// The document verdict.
     pub verdict: DocumentVerdict,
+    /// SHA-256 of the document without this field ([`document_hash`]): the seal over every
+    /// number, witness and text of the file.
+    pub document_sha256: String,
 }
 
 /// `serde_json::to_value` of a certificate part: built only from strings, integers, sequences,
@@ -262,6 +268,26 @@ pub fn input_hash(part: &serde_json::Value) -> String {
     // `Value`'s `Display` is its compact serialization (keys sorted), which cannot fail.
     let digest = Sha256::digest(part.to_string().as_bytes());
     digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The field holding the document seal.
+pub const SEAL: &str = "document_sha256";
+
+/// SHA-256 (hex) of the canonical serialization of `doc` without its [`SEAL`] field.
+pub fn document_hash(doc: &serde_json::Value) -> String {
+    let mut body = doc.clone();
+    if let Some(m) = body.as_object_mut() {
+        m.remove(SEAL);
+    }
+    input_hash(&body)
+}
+
+/// Sets the [`SEAL`] field of `doc` to its [`document_hash`].
+pub fn seal(doc: &mut serde_json::Value) {
+    let hash = document_hash(doc);
+    if let Some(m) = doc.as_object_mut() {
+        m.insert(SEAL.into(), serde_json::Value::String(hash));
+    }
 }
 
 pub(crate) fn strings(v: &[Rational]) -> Vec<String> {

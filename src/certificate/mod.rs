@@ -16,8 +16,8 @@ mod write;
 
 pub use check::verify;
 pub use format::{
-    input_hash, BoundsText, BoxText, ClaimText, DerivedText, Inputs, LmiDecisionText, LmiInputs,
-    LmiText, MatText, ObserverDocument, ReferenceDocument, Witnesses, FORMAT, VERSION,
+    document_hash, input_hash, seal, BoundsText, BoxText, ClaimText, DerivedText, Inputs, LmiDecisionText, LmiInputs,
+    LmiText, MatText, ObserverDocument, ReferenceDocument, Witnesses, FORMAT, SEAL, VERSION,
 };
 pub use report::{
     Check, CheckOutcome, CertificateError, Conclusion, DocumentVerdict, VerifyReport,

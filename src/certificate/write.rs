@@ -1,7 +1,7 @@
 //! The writer: a [`Certification`] (or a reference certificate) as a typed v2 document.
 
 use super::format::{
-    input_hash, strings, to_value, ClaimText, DerivedText, Inputs, LmiDecisionText, LmiText,
+    input_hash, seal, strings, to_value, ClaimText, DerivedText, Inputs, LmiDecisionText, LmiText,
     ObserverDocument, ReferenceDocument, Witnesses, FORMAT, VERSION,
 };
 use super::report::DocumentVerdict;
@@ -22,7 +22,8 @@ pub(crate) fn decimals(v: &[f64]) -> Vec<String> {
     v.iter().map(|x| exact_decimal(*x)).collect()
 }
 
-/// The typed certificate of a spec and its certification.
+/// The typed certificate of a spec and its certification, unsealed (`document_sha256` empty;
+/// [`observer_certificate`] seals it).
 pub fn observer_document(spec: &ObserverSpec, cert: &Certification) -> ObserverDocument {
     let inputs = Inputs::of(spec);
     ObserverDocument {
@@ -45,12 +46,15 @@ pub fn observer_document(spec: &ObserverSpec, cert: &Certification) -> ObserverD
         lmi: cert.lmi.as_ref().and_then(lmi_text),
         envelope_sigma_upper: cert.sampled_sigma_upper().as_deref().map(decimals),
         verdict: DocumentVerdict::of(cert.all_certified()),
+        document_sha256: String::new(),
     }
 }
 
 /// The certificate document (JSON) of a spec and its certification.
 pub fn observer_certificate(spec: &ObserverSpec, cert: &Certification) -> Value {
-    to_value(&observer_document(spec, cert))
+    let mut doc = to_value(&observer_document(spec, cert));
+    seal(&mut doc);
+    doc
 }
 
 fn witnesses(d: &Design) -> Witnesses {
@@ -118,12 +122,15 @@ fn lmi_text(rec: &LmiRecord) -> Option<LmiText> {
 /// Wraps a reference-trajectory certificate (Bézier (63)–(64), constraints (62)) in the common
 /// versioned envelope.
 pub fn reference_certificate(rc: &crate::reference::ReferenceCertificate) -> Value {
-    to_value(&ReferenceDocument {
+    let mut doc = to_value(&ReferenceDocument {
         format: FORMAT.into(),
         version: VERSION,
         kind: "reference".into(),
         input_sha256: input_hash(&to_value(rc)),
         certificate: rc.clone(),
         verdict: DocumentVerdict::of(rc.all_certified()),
-    })
+        document_sha256: String::new(),
+    });
+    seal(&mut doc);
+    doc
 }
