@@ -49,7 +49,10 @@ fn all_docs() -> Vec<(String, Value)> {
         .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("json"))
         .map(|p| {
             let text = std::fs::read_to_string(&p).unwrap();
-            (p.display().to_string(), serde_json::from_str(&text).unwrap())
+            (
+                p.display().to_string(),
+                serde_json::from_str(&text).unwrap(),
+            )
         })
         .collect();
     docs.sort_by(|a, b| a.0.cmp(&b.0));
@@ -79,9 +82,14 @@ fn rejected(doc: &Value) -> bool {
 /// larger invariant is one). The checker re-proves the claims with the edited witness; the seal
 /// is what rejects the edit.
 fn alternative_witness(pointer: &str) -> bool {
-    ["/error_hull/kappa", "/error_hull/residual_radius", "/error_hull/tail_", "/witnesses/sampled_width_Z/"]
-        .iter()
-        .any(|p| pointer.starts_with(p))
+    [
+        "/error_hull/kappa",
+        "/error_hull/residual_radius",
+        "/error_hull/tail_",
+        "/witnesses/sampled_width_Z/",
+    ]
+    .iter()
+    .any(|p| pointer.starts_with(p))
 }
 
 /// JSON pointers of every numeric leaf: strings that parse as exact numbers and JSON numbers.
@@ -146,12 +154,19 @@ fn every_single_number_of_every_certificate_is_tamper_evident() {
     for (name, doc) in all_docs() {
         let mut leaves = Vec::new();
         numeric_leaves(&doc, String::new(), &mut leaves);
-        assert!(leaves.len() > 20, "{name}: only {} numbers found", leaves.len());
+        assert!(
+            leaves.len() > 20,
+            "{name}: only {} numbers found",
+            leaves.len()
+        );
         for p in &leaves {
             for bad_value in tampered(doc.pointer(p).unwrap()) {
                 let mut bad = doc.clone();
                 *bad.pointer_mut(p).unwrap() = bad_value.clone();
-                assert!(rejected_as_is(&bad), "{name}: {p} = {bad_value} passes the seal");
+                assert!(
+                    rejected_as_is(&bad),
+                    "{name}: {p} = {bad_value} passes the seal"
+                );
                 total += 1;
                 if rejected(&bad) {
                     continue;
@@ -164,7 +179,11 @@ fn every_single_number_of_every_certificate_is_tamper_evident() {
             }
         }
     }
-    assert!(missed.is_empty(), "{} of {total} resealed edits verify: {missed:#?}", missed.len());
+    assert!(
+        missed.is_empty(),
+        "{} of {total} resealed edits verify: {missed:#?}",
+        missed.len()
+    );
     assert!(total > 1000, "only {total} tampered documents");
     println!("{total} edits rejected as is; resealed, all but {alternatives} alternative witnesses rejected by the checks");
 }
@@ -179,16 +198,26 @@ fn every_edited_detail_is_rejected() {
             let text = c["detail"].as_str().unwrap();
             // Every digit of the text, changed; and a word appended.
             for (at, ch) in text.char_indices().filter(|(_, ch)| ch.is_ascii_digit()) {
-                let other = if ch == '9' { '8' } else { (ch as u8 + 1) as char };
+                let other = if ch == '9' {
+                    '8'
+                } else {
+                    (ch as u8 + 1) as char
+                };
                 let mut edited = text.to_owned();
                 edited.replace_range(at..at + 1, &other.to_string());
                 let mut bad = doc.clone();
                 bad["claims"][i]["detail"] = Value::String(edited.clone());
-                assert!(rejected(&bad), "{name}: detail {i} edited to {edited:?} verifies");
+                assert!(
+                    rejected(&bad),
+                    "{name}: detail {i} edited to {edited:?} verifies"
+                );
             }
             let mut bad = doc.clone();
             bad["claims"][i]["detail"] = Value::String(format!("{text} (and more)"));
-            assert!(rejected(&bad), "{name}: detail {i} with a word appended verifies");
+            assert!(
+                rejected(&bad),
+                "{name}: detail {i} with a word appended verifies"
+            );
         }
     }
 }
@@ -286,7 +315,10 @@ fn the_checker_imports_no_proposer_or_solver() {
             "place_poles",
             "sampled_width(",
         ] {
-            assert!(!src.contains(banned), "src/certificate/{file} names {banned}");
+            assert!(
+                !src.contains(banned),
+                "src/certificate/{file} names {banned}"
+            );
         }
     }
 }
@@ -319,7 +351,12 @@ fn not_certified_specs_give_consistent_not_certified_documents() {
     assert_eq!(doc["verdict"], "not_certified");
     // The document is internally consistent (verify re-derives the same refusals) …
     let rep = verify(&doc).unwrap();
-    assert_eq!(rep.conclusion(), Conclusion::ConsistentNotCertified, "{:#?}", rep.checks);
+    assert_eq!(
+        rep.conclusion(),
+        Conclusion::ConsistentNotCertified,
+        "{:#?}",
+        rep.checks
+    );
     // … and claiming it certified is rejected.
     let mut lie = doc.clone();
     lie["verdict"] = Value::String("certified".into());

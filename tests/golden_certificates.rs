@@ -39,7 +39,10 @@ fn golden_certificates_verify() {
             rep.ok(),
             "{}: {:#?}",
             path.display(),
-            rep.checks.iter().filter(|c| !c.passed()).collect::<Vec<_>>()
+            rep.checks
+                .iter()
+                .filter(|c| !c.passed())
+                .collect::<Vec<_>>()
         );
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let want = if name.contains("derived") {
@@ -50,7 +53,10 @@ fn golden_certificates_verify() {
         assert_eq!(doc["verdict"], want, "{name}");
         n += 1;
     }
-    assert_eq!(n, 9, "expected the reference and eight observer certificates");
+    assert_eq!(
+        n, 9,
+        "expected the reference and eight observer certificates"
+    );
 }
 
 /// The eight observer certificates, written again from `paper::axis_spec`.
@@ -77,7 +83,10 @@ fn example_spec_reproduces_the_sim1_x_certificate() {
     let spec = ObserverSpec::from_file(&path).unwrap();
     let doc = gtrack::certificate::observer_certificate(&spec, &certify(&spec));
     let golden = std::fs::read_to_string(dir().join("sim1-x-gamma-2.cert.json")).unwrap();
-    assert!(certificate_text(&doc) == golden, "paper-x.toml does not reproduce sim1-x");
+    assert!(
+        certificate_text(&doc) == golden,
+        "paper-x.toml does not reproduce sim1-x"
+    );
 }
 
 /// The reference certificate, written again from the paper's reference spec.

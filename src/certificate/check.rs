@@ -149,7 +149,11 @@ fn verify_observer(doc: &ObserverDocument) -> Result<VerifyReport, CertificateEr
         used_lmi: false,
     };
     let hash = input_hash(&to_value(&doc.inputs));
-    ck.check("input_sha256", hash == doc.input_sha256, format!("recomputed {hash}"));
+    ck.check(
+        "input_sha256",
+        hash == doc.input_sha256,
+        format!("recomputed {hash}"),
+    );
     ck.run();
     ck.finish();
     Ok(ck.rep)
@@ -164,7 +168,8 @@ impl Checker<'_> {
 
     fn claim(&mut self, d: ClaimDetail) {
         let c = Claim::new(d);
-        self.claims.push((c.name, c.verdict, c.detail.certificate_text()));
+        self.claims
+            .push((c.name, c.verdict, c.detail.certificate_text()));
     }
 
     /// A claim without a stored witness: inconclusive, asserting nothing.
@@ -181,11 +186,11 @@ impl Checker<'_> {
 
     /// The claims in the certifier's order, with its stopping rules.
     fn run(&mut self) {
-        let Some((l, h, p, hurwitz)) = self.front() else {
+        let Some((l, p, hurwitz)) = self.front() else {
             return;
         };
         let hull = hurwitz && self.hull(&l);
-        self.metzler_claims(&l, &h, &p, hull);
+        self.metzler_claims(&l, &p, hull);
         if self.spec.lmi.is_some() && !self.metzler && hull {
             self.claim(ClaimDetail::LmiNotAvailable);
         }
@@ -193,9 +198,12 @@ impl Checker<'_> {
 
     /// Observability (exact rank), the gain (given, or the stored L placing the poles exactly:
     /// det(sI − (A − LC)) = ∏(s − pᵢ)), Routh–Hurwitz on det(sI − (A − LC)).
-    fn front(&mut self) -> Option<(RMat, RMat, Poly, bool)> {
+    fn front(&mut self) -> Option<(RMat, Poly, bool)> {
         let spec = self.spec;
-        let o = self.exact(ClaimName::Observable, observability_matrix(&spec.a, &spec.c))?;
+        let o = self.exact(
+            ClaimName::Observable,
+            observability_matrix(&spec.a, &spec.c),
+        )?;
         let (rank, n) = (rank(&o), spec.n());
         self.claim(ClaimDetail::Observable { rank, n });
         let stored_l = self.w.as_ref().map(|w| w.l.clone());
@@ -208,7 +216,11 @@ impl Checker<'_> {
             }
             (None, Some(_), Some(l)) => l,
             (None, Some(_), None) => {
-                self.check("L", false, "poles given but no stored L (placement is not re-run)");
+                self.check(
+                    "L",
+                    false,
+                    "poles given but no stored L (placement is not re-run)",
+                );
                 return None;
             }
             (None, None, _) => {
@@ -235,7 +247,7 @@ impl Checker<'_> {
             routh,
             char_poly: p.clone(),
         });
-        Some((l, h, p, hurwitz))
+        Some((l, p, hurwitz))
     }
 
     /// The error-hull record re-checked in the interval layer (`check_hull_certificate`), its
@@ -258,10 +270,16 @@ impl Checker<'_> {
             initial: s.initial.clone(),
         };
         let (ok, why, widths) = match check_hull_certificate(&hs, record) {
-            Verdict::Certified(c) if c.claimed == c.recomputed => {
-                (true, "re-checked; stored widths = recomputed".into(), Some(c.recomputed))
-            }
-            Verdict::Certified(c) => (false, format!("stored {:?} ≠ {:?}", c.claimed, c.recomputed), None),
+            Verdict::Certified(c) if c.claimed == c.recomputed => (
+                true,
+                "re-checked; stored widths = recomputed".into(),
+                Some(c.recomputed),
+            ),
+            Verdict::Certified(c) => (
+                false,
+                format!("stored {:?} ≠ {:?}", c.claimed, c.recomputed),
+                None,
+            ),
             Verdict::Refuted(r) => (false, format!("refuted: {r:?}"), None),
             Verdict::Inconclusive { reason } => (false, reason, None),
         };
@@ -285,7 +303,7 @@ impl Checker<'_> {
     /// GB equal to it; or, without G, the justified not-available claim.
     fn transform(&mut self, l: &RMat, p: &Poly, hull: bool) -> Option<Transform> {
         let spec = self.spec;
-        let stored = self.w.as_ref().map(|w| (w.g.clone(), w.source.clone()));
+        let stored = self.w.as_ref().map(|w| (w.g.clone(), w.source));
         let (g, source) = match (&spec.g, stored) {
             (Some(g), stored) => {
                 if let Some((sg, src)) = stored {
@@ -336,7 +354,7 @@ impl Checker<'_> {
 
     /// E Metzler, E Hurwitz (the stored witness v > 0 with E·v = −1, or without witnesses the
     /// exact v = (−E)⁻¹·1), Z(0), the exact widths, the sampled-data width, the LMI.
-    fn metzler_claims(&mut self, l: &RMat, _h: &RMat, p: &Poly, hull: bool) {
+    fn metzler_claims(&mut self, l: &RMat, p: &Poly, hull: bool) {
         let Some(t) = self.transform(l, p, hull) else {
             return;
         };
@@ -350,7 +368,9 @@ impl Checker<'_> {
         });
         let hur = match self.w.as_ref().map(|w| w.v.clone()) {
             Some(v) => {
-                let ev = t.e.mul(&RMat::column(v.clone())).map(|x| x.as_slice().to_vec());
+                let ev =
+                    t.e.mul(&RMat::column(v.clone()))
+                        .map(|x| x.as_slice().to_vec());
                 let canonical = matches!(&ev, Ok(ev) if ev.iter().all(|x| *x == -1));
                 let valid = matches!(check_hurwitz_witness(&t.e, &v), Ok(Ok(())));
                 let ok = self.check("hurwitz_v", canonical && valid, "v > 0, E·v = −1 exactly");
@@ -375,7 +395,11 @@ impl Checker<'_> {
     /// invariant, then the LMI.
     fn widths(&mut self, t: &Transform) {
         let Some(w) = self.w.take() else {
-            self.check("witnesses", false, "E is Metzler and Hurwitz but no witnesses");
+            self.check(
+                "witnesses",
+                false,
+                "E is Metzler and Hurwitz but no witnesses",
+            );
             return;
         };
         let spec = self.spec;
@@ -386,13 +410,16 @@ impl Checker<'_> {
         self.check("Z0", z0 == w.z0, "Z(0) = [G⁺σ̲ − G⁻σ̄, G⁺σ̄ − G⁻σ̲]");
         self.claim(ClaimDetail::InitialZBox(z0));
         let (wd, we) = (spec.disturbance.widths(), spec.noise.widths());
-        let Some(c) = self.exact(ClaimName::UltimateWidth, width_input(&t.gb, &t.gl, &wd, &we))
-        else {
+        let Some(c) = self.exact(
+            ClaimName::UltimateWidth,
+            width_input(&t.gb, &t.gl, &wd, &we),
+        ) else {
             return;
         };
         let col = |v: &[Rational]| RMat::column(v.to_vec());
         let z_ok = matches!(t.e.neg().mul(&col(&w.width_z)), Ok(x) if x.as_slice() == c);
-        let s_ok = matches!(t.r.abs().mul(&col(&w.width_z)), Ok(x) if x.as_slice() == w.width_sigma);
+        let s_ok =
+            matches!(t.r.abs().mul(&col(&w.width_z)), Ok(x) if x.as_slice() == w.width_sigma);
         let ok = self.check("width_Z", z_ok, "(−E)·W_Z = |GB|w_Δ + |GL|w_η exactly")
             & self.check("width_sigma", s_ok, "W_σ = |R|·W_Z exactly");
         if !ok {
@@ -416,16 +443,28 @@ impl Checker<'_> {
         let name = ClaimName::SampledUltimateWidth;
         let Some(rate) = &self.spec.rate else {
             let none = w.sampled.is_none() && !w.sampled_partial;
-            self.check("sampled_width_Z", none, "no rate bound: no sampled-data width");
+            self.check(
+                "sampled_width_Z",
+                none,
+                "no rate bound: no sampled-data width",
+            );
             return;
         };
         let Some((z, sigma)) = &w.sampled else {
-            self.check("sampled_width_Z", !w.sampled_partial, "Ŵ_Z and σ widths together");
+            self.check(
+                "sampled_width_Z",
+                !w.sampled_partial,
+                "Ŵ_Z and σ widths together",
+            );
             return self.no_witness(name);
         };
         match width_recursion(self.spec, t, c, rate).and_then(|r| r.check(z)) {
             Ok(sw) if sw.width_sigma == *sigma => {
-                self.check("sampled_width_Z", true, "M·Ŵ_Z + d ≤ Ŵ_Z, M·Ŵ_Z < Ŵ_Z (interval)");
+                self.check(
+                    "sampled_width_Z",
+                    true,
+                    "M·Ŵ_Z + d ≤ Ŵ_Z, M·Ŵ_Z < Ŵ_Z (interval)",
+                );
                 self.metzler_sigma = Some(sw.width_sigma.clone());
                 self.claim(ClaimDetail::SampledUltimateWidth {
                     h: self.spec.sample_period.clone(),
@@ -458,14 +497,22 @@ impl Checker<'_> {
             GammaChoice::Derived => derived.clone(),
         };
         let g_ok = rational_to_string(&gamma) == text.gamma;
-        self.check("lmi_gamma", g_ok, "γ given, or 2‖|GB|w_Δ + |GL|w_η‖² exactly");
+        self.check(
+            "lmi_gamma",
+            g_ok,
+            "γ given, or 2‖|GB|w_Δ + |GL|w_η‖² exactly",
+        );
         let Some(decision) = self.decision(e, sec, &gamma, &text.decision) else {
             return;
         };
         let note = match (&sec.gamma, &text.derived) {
             (GammaChoice::Given(_), Some(dt)) => {
                 let d_ok = rational_to_string(&derived) == dt.gamma;
-                self.check("lmi_gamma_derived", d_ok, "γ_z = 2‖|GB|w_Δ + |GL|w_η‖² exactly");
+                self.check(
+                    "lmi_gamma_derived",
+                    d_ok,
+                    "γ_z = 2‖|GB|w_Δ + |GL|w_η‖² exactly",
+                );
                 let mut searched = sec.clone();
                 searched.p = None;
                 let Some(d) = self.decision(e, &searched, &derived, &dt.decision) else {
@@ -478,7 +525,11 @@ impl Checker<'_> {
             }
             (GammaChoice::Derived, None) => None,
             _ => {
-                self.check("lmi_gamma_derived", false, "derived-γ decision present iff γ given");
+                self.check(
+                    "lmi_gamma_derived",
+                    false,
+                    "derived-γ decision present iff γ given",
+                );
                 return;
             }
         };
@@ -504,7 +555,9 @@ impl Checker<'_> {
         };
         let Ok(problem) = lmi_problem(e, sec, gamma) else {
             let ok = matches!(text, LmiDecisionText::NoWitness);
-            return self.check("lmi_claim", ok, "no problem, no witness").then(no_witness);
+            return self
+                .check("lmi_claim", ok, "no problem, no witness")
+                .then(no_witness);
         };
         // δ is fixed by the inputs when δ or P is given; otherwise it was searched.
         let fixed_delta = sec.delta.is_some() || sec.p.is_some();
@@ -572,7 +625,10 @@ impl Checker<'_> {
                     let why = if ok {
                         format!("{verdict}: {text}")
                     } else {
-                        format!("stored {} {}: {}; regenerated {verdict}: {text}", s.name, s.verdict, s.detail)
+                        format!(
+                            "stored {} {}: {}; regenerated {verdict}: {text}",
+                            s.name, s.verdict, s.detail
+                        )
                     };
                     self.check(name.as_str(), ok, why);
                 }
@@ -589,19 +645,33 @@ impl Checker<'_> {
         let sections = (d.error_hull.is_none() || self.used_hull)
             && (d.witnesses.is_none() || self.metzler)
             && (d.lmi.is_none() || self.used_lmi);
-        self.check("sections", sections, "every stored record belongs to a checked claim");
+        self.check(
+            "sections",
+            sections,
+            "every stored record belongs to a checked claim",
+        );
         let want = match (&self.hull_upper, &self.metzler_sigma) {
             (Some(h), Some(m)) => Some(h.iter().zip(m).map(|(a, b)| a.min(*b)).collect()),
             (h, m) => h.clone().or(m.clone()),
         };
         let env = d.envelope_sigma_upper == want.as_deref().map(decimals);
-        self.check("envelope_sigma_upper", env, "min(hull width, Metzler sampled width)");
-        let all = self.claims.iter().all(|c| {
-            matches!(c.1, VerdictLabel::Certified | VerdictLabel::NotAvailable)
-        }) && (self.hull_upper.is_some() || self.metzler);
+        self.check(
+            "envelope_sigma_upper",
+            env,
+            "min(hull width, Metzler sampled width)",
+        );
+        let all = self
+            .claims
+            .iter()
+            .all(|c| matches!(c.1, VerdictLabel::Certified | VerdictLabel::NotAvailable))
+            && (self.hull_upper.is_some() || self.metzler);
         let want = DocumentVerdict::of(all);
         self.rep.stated = Some(d.verdict);
-        self.check("verdict", d.verdict == want, format!("stored {}, re-derived {want}", d.verdict));
+        self.check(
+            "verdict",
+            d.verdict == want,
+            format!("stored {}, re-derived {want}", d.verdict),
+        );
     }
 }
 
@@ -630,6 +700,10 @@ fn verify_reference(
     }
     let want = DocumentVerdict::of(doc.certificate.all_certified());
     rep.stated = Some(doc.verdict);
-    rep.push("verdict", doc.verdict == want, format!("stored {}, re-derived {want}", doc.verdict));
+    rep.push(
+        "verdict",
+        doc.verdict == want,
+        format!("stored {}, re-derived {want}", doc.verdict),
+    );
     Ok(rep)
 }

@@ -358,7 +358,11 @@ impl Inputs {
         if sample_period <= 0 {
             return Err(malformed("sample_period must be > 0".into()));
         }
-        let poles = self.poles.as_ref().map(|v| vec_of(v, "poles")).transpose()?;
+        let poles = self
+            .poles
+            .as_ref()
+            .map(|v| vec_of(v, "poles"))
+            .transpose()?;
         if poles.as_ref().is_some_and(|v| v.len() != n) {
             return Err(malformed(format!("poles: expected {n}")));
         }

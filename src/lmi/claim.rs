@@ -362,7 +362,10 @@ impl LmiRefutationClaim {
         let value = parse(|| "value".into(), &self.value)?;
         let not = |why: String| ClaimError::NotARefutation(why);
         if x.len() != problem.size() || x.iter().all(|v| *v == 0) {
-            return Err(not(format!("x must be a non-zero vector of {} entries", problem.size())));
+            return Err(not(format!(
+                "x must be a non-zero vector of {} entries",
+                problem.size()
+            )));
         }
         let m = match (self.kind, p) {
             (RefutationKind::PNotPositiveDefinite, Some(p)) => {
@@ -386,17 +389,26 @@ impl LmiRefutationClaim {
         }
         let every_delta = match self.kind {
             RefutationKind::InfeasibleForEveryP => {
-                let s0 = m.add(&problem.q().scale(problem.delta())).map_err(LmiError::from)?;
+                let s0 = m
+                    .add(&problem.q().scale(problem.delta()))
+                    .map_err(LmiError::from)?;
                 quadratic_form(&s0, &x).map_err(LmiError::from)? <= 0
             }
             _ => false,
         };
         if every_delta != self.every_delta {
-            return Err(not(format!("every_delta is {every_delta}, stored {}", self.every_delta)));
+            return Err(not(format!(
+                "every_delta is {every_delta}, stored {}",
+                self.every_delta
+            )));
         }
         let refutation = match self.kind {
-            RefutationKind::PNotPositiveDefinite => LmiRefutation::PNotPositiveDefinite { witness: x, value },
-            RefutationKind::NNotPositiveDefinite => LmiRefutation::NNotPositiveDefinite { witness: x, value },
+            RefutationKind::PNotPositiveDefinite => {
+                LmiRefutation::PNotPositiveDefinite { witness: x, value }
+            }
+            RefutationKind::NNotPositiveDefinite => {
+                LmiRefutation::NNotPositiveDefinite { witness: x, value }
+            }
             RefutationKind::InfeasibleForEveryP => LmiRefutation::InfeasibleForEveryP {
                 witness: x,
                 value,

@@ -239,7 +239,11 @@ impl fmt::Display for RefutationText<'_> {
                 f,
                 "infeasible for every P{}: at δ = {delta}, x = {} gives \
                  xᵀ(E_zᵀE_z − γI − δQ)x = {} ≤ 0{}",
-                if *every_delta { " and every δ > 0" } else { "" },
+                if *every_delta {
+                    " and every δ > 0"
+                } else {
+                    ""
+                },
                 dec_vec(witness),
                 dec(value, 6),
                 if *every_delta {

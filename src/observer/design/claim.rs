@@ -18,10 +18,10 @@ use crate::exact::{
     rational_to_decimal, ExactError, HurwitzWitness, MetzlerCertificate, NegativeOffDiagonal,
     NotHurwitz, Poly, RMat, Rational, RouthCertificate, RouthRefutation,
 };
-use rug::ops::Pow;
 use crate::observer::hull::HullError;
 use crate::observer::{LmiDetail, RBox};
 use crate::verdict::{Verdict, VerdictLabel};
+use rug::ops::Pow;
 use std::fmt;
 
 /// The stable machine name of a claim (the `name` of a claim in the certificate JSON).
@@ -254,9 +254,9 @@ impl ClaimDetail {
     pub fn certificate_text(&self) -> String {
         use ClaimDetail as D;
         match self {
-            D::ErrorHullNotCertified(_) | D::TransformNotProposed(_) | D::SampledWidthNotFound(_) => {
-                no_witness_text(self.name())
-            }
+            D::ErrorHullNotCertified(_)
+            | D::TransformNotProposed(_)
+            | D::SampledWidthNotFound(_) => no_witness_text(self.name()),
             D::ErrorHullWidth(w) => HullWidths {
                 floor: None,
                 ..w.clone()
@@ -277,7 +277,9 @@ pub fn no_witness_text(name: ClaimName) -> String {
         ClaimName::SampledUltimateWidth => "no invariant width Ŵ_Z",
         _ => "no verified witness",
     };
-    format!("not certified: {what} (the proposer's reason is printed by `gtrack certify`, not stored)")
+    format!(
+        "not certified: {what} (the proposer's reason is printed by `gtrack certify`, not stored)"
+    )
 }
 
 /// Why the Metzler envelope does not apply, as an exact fact about the inputs (no G is given).
@@ -311,8 +313,7 @@ impl MetzlerUnavailable {
             return Some(MetzlerUnavailable::NoTransformGiven { n: p.degree() });
         }
         let (a0, a1, a2) = (&p.coeffs[0], &p.coeffs[1], &p.coeffs[2]);
-        let discriminant =
-            Rational::from(a1 * a1) - Rational::from(4) * Rational::from(a0 * a2);
+        let discriminant = Rational::from(a1 * a1) - Rational::from(4) * Rational::from(a0 * a2);
         (discriminant < 0).then(|| MetzlerUnavailable::NotRealSpectrum {
             char_poly: p.clone(),
             discriminant,
