@@ -608,7 +608,10 @@ impl ReferenceCertificate {
         if expected != found {
             return Err(RecheckError::ClaimSet { expected, found });
         }
-        for (stored, want) in self.constraints.iter().zip(&rebuilt.constraints) {
+        let pairs = || self.constraints.iter().zip(&rebuilt.constraints);
+        // First the bounds and the verdicts (a claim that does not hold), then the ranges, then
+        // the claims' numbers (the certified bound and its pieces, the refutation's t and value).
+        for (stored, want) in pairs() {
             if stored.bound != want.bound {
                 return Err(RecheckError::Bound {
                     kind: stored.kind,
@@ -616,13 +619,19 @@ impl ReferenceCertificate {
                     expected: want.bound.clone(),
                 });
             }
-            if stored.verdict != want.verdict {
-                return Err(RecheckError::Claim {
-                    kind: stored.kind,
-                    reason: format!("stored {:?}, recomputed {:?}", stored.verdict, want.verdict),
-                });
+            if stored.verdict.label() != want.verdict.label() {
+                return Err(claim_mismatch(stored, want));
             }
         }
+        self.compare_ranges(rebuilt)?;
+        match pairs().find(|(stored, want)| stored.verdict != want.verdict) {
+            Some((stored, want)) => Err(claim_mismatch(stored, want)),
+            None => Ok(()),
+        }
+    }
+
+    /// The stored range claims equal the recomputed ones, in [`Quantity::ALL`] order.
+    fn compare_ranges(&self, rebuilt: &ReferenceCertificate) -> Result<(), RecheckError> {
         let found: Vec<Quantity> = self.ranges.iter().map(|c| c.quantity).collect();
         if found != Quantity::ALL {
             return Err(RecheckError::Range {
@@ -639,6 +648,17 @@ impl ReferenceCertificate {
             }
         }
         Ok(())
+    }
+}
+
+/// A stored constraint claim that is not the recomputed one.
+fn claim_mismatch(stored: &ConstraintClaim, want: &ConstraintClaim) -> RecheckError {
+    RecheckError::Claim {
+        kind: stored.kind,
+        reason: format!(
+            "the stored claim fails the re-check: stored {:?}, recomputed {:?}",
+            stored.verdict, want.verdict
+        ),
     }
 }
 
