@@ -30,6 +30,11 @@ rate        = { lower = ["-15", "-60"], upper = ["15", "60"] }
 gamma = "2"
 "#;
 
+/// The paper's x axis with its gain given by the poles −10, −15 (placed: L = [25, 150]ᵀ).
+fn paper_poles() -> String {
+    PAPER_X.replace(r#"L = [["25"], ["150"]]"#, r#"poles = ["-10", "-15"]"#)
+}
+
 fn doc_of(text: &str) -> Value {
     let s = ObserverSpec::from_toml(text, Path::new("spec.toml")).unwrap();
     observer_certificate(&s, &certify(&s))
@@ -39,8 +44,8 @@ fn paper_doc() -> Value {
     doc_of(PAPER_X)
 }
 
-/// The eight golden observer certificates, the golden reference certificate and the hull-only
-/// certificate, with their names.
+/// The eight golden observer certificates, the golden reference certificate, the hull-only
+/// certificate and the paper's x axis with placed poles, with their names.
 fn all_docs() -> Vec<(String, Value)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("proofs/certificates");
     let mut docs: Vec<(String, Value)> = std::fs::read_dir(&dir)
@@ -57,7 +62,8 @@ fn all_docs() -> Vec<(String, Value)> {
         .collect();
     docs.sort_by(|a, b| a.0.cmp(&b.0));
     docs.push(("complex-poles (hull only)".into(), doc_of(COMPLEX_POLES)));
-    assert_eq!(docs.len(), 10);
+    docs.push(("paper-x with poles".into(), doc_of(&paper_poles())));
+    assert_eq!(docs.len(), 11);
     docs
 }
 
@@ -338,7 +344,9 @@ fn tampered_input_with_a_fixed_hash_is_still_rejected() {
         .filter(|c| !c.passed())
         .map(|c| c.name)
         .collect();
-    assert!(failed.contains(&"L"), "{failed:?}");
+    // The stored E and the stated characteristic polynomial no longer fit A − LC.
+    assert!(failed.contains(&"E"), "{failed:?}");
+    assert!(failed.contains(&"A_minus_LC_hurwitz"), "{failed:?}");
 }
 
 #[test]
@@ -361,4 +369,42 @@ fn not_certified_specs_give_consistent_not_certified_documents() {
     let mut lie = doc.clone();
     lie["verdict"] = Value::String("certified".into());
     assert!(rejected(&lie));
+}
+
+#[test]
+fn placed_gains_verify_and_failed_placements_are_consistent() {
+    let doc = doc_of(&paper_poles());
+    assert_eq!(doc["placed_L"], serde_json::json!([["25"], ["150"]]));
+    assert_eq!(verify(&doc).unwrap().conclusion(), Conclusion::Verified);
+    // A placed gain whose Metzler claims fail (G = I): no witnesses, still consistent.
+    let bad_g = paper_poles().replace(
+        r#"G = [["-2", "0.2"], ["3", "-0.2"]]"#,
+        r#"G = [["1", "0"], ["0", "1"]]"#,
+    );
+    let rep = verify(&doc_of(&bad_g)).unwrap();
+    assert_eq!(
+        rep.conclusion(),
+        Conclusion::ConsistentNotCertified,
+        "{:#?}",
+        rep.checks
+    );
+    // Two outputs: Ackermann's formula does not apply, the gain claim is refuted.
+    let two = paper_poles().replace(r#"C = [["1", "0"]]"#, r#"C = [["1", "0"], ["0", "1"]]"#);
+    let two = two.replace(
+        r#"noise       = { lower = ["-0.1"], upper = ["0.1"] }"#,
+        r#"noise       = { lower = ["-0.1", "-0.1"], upper = ["0.1", "0.1"] }"#,
+    );
+    let doc = doc_of(&two);
+    assert_eq!(doc["claims"][1]["name"], "gain", "{doc:#}");
+    let rep = verify(&doc).unwrap();
+    assert_eq!(
+        rep.conclusion(),
+        Conclusion::ConsistentNotCertified,
+        "{:#?}",
+        rep.checks
+    );
+    // Dropping the placed L of a good placement is rejected.
+    let mut dropped = doc_of(&paper_poles());
+    dropped.as_object_mut().unwrap().remove("placed_L");
+    assert!(rejected(&dropped));
 }

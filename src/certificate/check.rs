@@ -21,8 +21,8 @@ use crate::observer::hull::{check_hull_certificate, HullSpec};
 use crate::observer::{
     initial_z_box, lmi_problem, no_witness_text, observability_matrix, rank, width_input,
     width_recursion, Claim, ClaimDetail, ClaimName, DerivedGammaNote, GSource, GammaChoice,
-    HullWidths, LmiDecision, LmiDetail, LmiSection, MetzlerUnavailable, ObserverSpec, RBox,
-    Transform, TransformError,
+    HullWidths, LmiDecision, LmiDetail, LmiSection, MetzlerUnavailable, ObserverSpec, PlaceError,
+    RBox, Transform, TransformError,
 };
 use crate::verdict::{Verdict, VerdictLabel};
 use serde_json::Value;
@@ -66,7 +66,6 @@ pub fn verify(doc: &Value) -> Result<VerifyReport, CertificateError> {
 
 /// The stored Metzler witnesses, parsed.
 struct Parsed {
-    l: RMat,
     g: RMat,
     source: GSource,
     r: RMat,
@@ -95,7 +94,6 @@ fn parse_witnesses(w: &Witnesses) -> Result<Parsed, CertificateError> {
         _ => None,
     };
     Ok(Parsed {
-        l: mat(&w.l, "L")?,
         g: mat(&w.g, "G")?,
         source,
         r: mat(&w.r, "R")?,
@@ -121,6 +119,7 @@ struct Checker<'a> {
     spec: &'a ObserverSpec,
     doc: &'a ObserverDocument,
     w: Option<Parsed>,
+    placed_l: Option<RMat>,
     rep: VerifyReport,
     claims: Vec<Stated>,
     /// The hull's certified ultimate widths (recomputed), when the hull claim holds.
@@ -140,6 +139,11 @@ fn verify_observer(doc: &ObserverDocument) -> Result<VerifyReport, CertificateEr
         spec: &spec,
         doc,
         w: doc.witnesses.as_ref().map(parse_witnesses).transpose()?,
+        placed_l: doc
+            .placed_l
+            .as_ref()
+            .map(|l| mat(l, "placed_L"))
+            .transpose()?,
         rep: VerifyReport::default(),
         claims: Vec::new(),
         hull_upper: None,
@@ -206,21 +210,14 @@ impl Checker<'_> {
         )?;
         let (rank, n) = (rank(&o), spec.n());
         self.claim(ClaimDetail::Observable { rank, n });
-        let stored_l = self.w.as_ref().map(|w| w.l.clone());
-        let l = match (&spec.l, &spec.poles, stored_l) {
-            (Some(l), _, stored) => {
-                if let Some(s) = stored {
-                    self.check("L", s == *l, "the stored L is the given one");
-                }
+        let l = match (&spec.l, &spec.poles, self.placed_l.clone()) {
+            (Some(l), _, placed) => {
+                self.check("L", placed.is_none(), "L given, none placed");
                 l.clone()
             }
             (None, Some(_), Some(l)) => l,
             (None, Some(_), None) => {
-                self.check(
-                    "L",
-                    false,
-                    "poles given but no stored L (placement is not re-run)",
-                );
+                self.not_placed();
                 return None;
             }
             (None, None, _) => {
@@ -248,6 +245,30 @@ impl Checker<'_> {
             char_poly: p.clone(),
         });
         Some((l, p, hurwitz))
+    }
+
+    /// Poles given and no placed L stored: the placement must fail for a reason the inputs
+    /// prove exactly (more than one output, or a singular observability matrix).
+    fn not_placed(&mut self) {
+        let (a, c) = (&self.spec.a, &self.spec.c);
+        if c.rows() != 1 {
+            let rows = c.rows();
+            return self.claim(ClaimDetail::GainNotPlaced(PlaceError::NotSingleOutput {
+                rows,
+            }));
+        }
+        match observability_matrix(a, c).and_then(|o| o.inverse()) {
+            Err(source) => self.claim(ClaimDetail::GainNotPlaced(PlaceError::NotObservable {
+                source,
+            })),
+            Ok(_) => {
+                self.check(
+                    "placed_L",
+                    false,
+                    "(A, C) observable, one output: L must be stored",
+                );
+            }
+        }
     }
 
     /// The error-hull record re-checked in the interval layer (`check_hull_certificate`), its

@@ -113,9 +113,6 @@ pub struct ClaimText {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Witnesses {
-    /// L (given, or placed at the poles).
-    #[serde(rename = "L")]
-    pub l: MatText,
     /// G.
     #[serde(rename = "G")]
     pub g: MatText,
@@ -213,6 +210,10 @@ pub struct ObserverDocument {
     pub inputs: Inputs,
     /// Every claim, in the order the certifier makes them.
     pub claims: Vec<ClaimText>,
+    /// The gain placed at `inputs.poles` (Ackermann's formula), when the spec gives poles and
+    /// the placement succeeded.
+    #[serde(rename = "placed_L", default, skip_serializing_if = "Option::is_none")]
+    pub placed_l: Option<MatText>,
     /// The error-hull record, when the error-hull claim holds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_hull: Option<HullCertificate>,

@@ -41,6 +41,10 @@ pub fn observer_document(spec: &ObserverSpec, cert: &Certification) -> ObserverD
                 detail: c.detail.certificate_text(),
             })
             .collect(),
+        placed_l: cert.claims.iter().find_map(|c| match &c.detail {
+            ClaimDetail::GainPlaced { l, .. } => Some(l.to_strings()),
+            _ => None,
+        }),
         error_hull: cert.hull.as_ref().map(|h| h.certificate()),
         witnesses: cert.design.as_ref().map(witnesses),
         lmi: cert.lmi.as_ref().and_then(lmi_text),
@@ -59,7 +63,6 @@ pub fn observer_certificate(spec: &ObserverSpec, cert: &Certification) -> Value 
 
 fn witnesses(d: &Design) -> Witnesses {
     Witnesses {
-        l: d.l.to_strings(),
         g: d.g.to_strings(),
         g_source: format!("{:?}", d.g_source),
         r: d.r.to_strings(),
