@@ -35,6 +35,13 @@ fn paper_poles() -> String {
     PAPER_X.replace(r#"L = [["25"], ["150"]]"#, r#"poles = ["-10", "-15"]"#)
 }
 
+/// The paper's x axis without G and without the LMI (its P is the paper's G's): the certifier
+/// proposes G (exact eigenvectors of −10, −15).
+fn paper_without_g() -> String {
+    let (head, _) = PAPER_X.split_once("[lmi]").unwrap();
+    head.replace(r#"G = [["-2", "0.2"], ["3", "-0.2"]]"#, "")
+}
+
 fn doc_of(text: &str) -> Value {
     let s = ObserverSpec::from_toml(text, Path::new("spec.toml")).unwrap();
     observer_certificate(&s, &certify(&s))
@@ -45,7 +52,7 @@ fn paper_doc() -> Value {
 }
 
 /// The eight golden observer certificates, the golden reference certificate, the hull-only
-/// certificate and the paper's x axis with placed poles, with their names.
+/// certificate, the paper's x axis with placed poles and with a proposed G, with their names.
 fn all_docs() -> Vec<(String, Value)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("proofs/certificates");
     let mut docs: Vec<(String, Value)> = std::fs::read_dir(&dir)
@@ -63,7 +70,8 @@ fn all_docs() -> Vec<(String, Value)> {
     docs.sort_by(|a, b| a.0.cmp(&b.0));
     docs.push(("complex-poles (hull only)".into(), doc_of(COMPLEX_POLES)));
     docs.push(("paper-x with poles".into(), doc_of(&paper_poles())));
-    assert_eq!(docs.len(), 11);
+    docs.push(("paper-x, G proposed".into(), doc_of(&paper_without_g())));
+    assert_eq!(docs.len(), 12);
     docs
 }
 
@@ -407,4 +415,18 @@ fn placed_gains_verify_and_failed_placements_are_consistent() {
     let mut dropped = doc_of(&paper_poles());
     dropped.as_object_mut().unwrap().remove("placed_L");
     assert!(rejected(&dropped));
+}
+
+/// A proposed G is stored with its source and verified like a given one, without proposing.
+#[test]
+fn a_proposed_transform_verifies_from_the_stored_g() {
+    let doc = doc_of(&paper_without_g());
+    assert_eq!(doc["proposed_G"]["source"], "ExactEigenvectors", "{doc:#}");
+    assert_eq!(verify(&doc).unwrap().conclusion(), Conclusion::Verified);
+    let mut dropped = doc.clone();
+    dropped.as_object_mut().unwrap().remove("proposed_G");
+    assert!(rejected(&dropped));
+    let mut relabelled = doc.clone();
+    relabelled["proposed_G"]["source"] = Value::String("SnappedEigenvectors".into());
+    assert!(rejected(&relabelled));
 }

@@ -8,7 +8,7 @@
 
 use super::format::{
     binary64s, document_hash, input_hash, mat, to_value, vec_of, LmiDecisionText, ObserverDocument,
-    ReferenceDocument, Witnesses, FORMAT, VERSION,
+    ProposedG, ReferenceDocument, Witnesses, FORMAT, VERSION,
 };
 use super::report::{CertificateError, DocumentVerdict, VerifyReport};
 use super::write::decimals;
@@ -66,8 +66,6 @@ pub fn verify(doc: &Value) -> Result<VerifyReport, CertificateError> {
 
 /// The stored Metzler witnesses, parsed.
 struct Parsed {
-    g: RMat,
-    source: GSource,
     r: RMat,
     e: RMat,
     gl: RMat,
@@ -80,13 +78,17 @@ struct Parsed {
     sampled_partial: bool,
 }
 
-fn parse_witnesses(w: &Witnesses) -> Result<Parsed, CertificateError> {
-    let source = match w.g_source.as_str() {
-        "Given" => GSource::Given,
+/// A proposed G and its source (never `Given`).
+fn parse_proposed(p: &ProposedG) -> Result<(RMat, GSource), CertificateError> {
+    let source = match p.source.as_str() {
         "ExactEigenvectors" => GSource::ExactEigenvectors,
         "SnappedEigenvectors" => GSource::SnappedEigenvectors,
-        other => return Err(CertificateError::Malformed(format!("G_source {other}"))),
+        other => return Err(CertificateError::Malformed(format!("G source {other}"))),
     };
+    Ok((mat(&p.g, "proposed_G")?, source))
+}
+
+fn parse_witnesses(w: &Witnesses) -> Result<Parsed, CertificateError> {
     let z0 = RBox::new(vec_of(&w.z0.lower, "Z0")?, vec_of(&w.z0.upper, "Z0")?)
         .ok_or_else(|| CertificateError::Malformed("Z0: lower > upper".into()))?;
     let sampled = match (&w.sampled_width_z, &w.sampled_width_sigma) {
@@ -94,8 +96,6 @@ fn parse_witnesses(w: &Witnesses) -> Result<Parsed, CertificateError> {
         _ => None,
     };
     Ok(Parsed {
-        g: mat(&w.g, "G")?,
-        source,
         r: mat(&w.r, "R")?,
         e: mat(&w.e, "E")?,
         gl: mat(&w.gl, "GL")?,
@@ -120,6 +120,7 @@ struct Checker<'a> {
     doc: &'a ObserverDocument,
     w: Option<Parsed>,
     placed_l: Option<RMat>,
+    proposed_g: Option<(RMat, GSource)>,
     rep: VerifyReport,
     claims: Vec<Stated>,
     /// The hull's certified ultimate widths (recomputed), when the hull claim holds.
@@ -144,6 +145,7 @@ fn verify_observer(doc: &ObserverDocument) -> Result<VerifyReport, CertificateEr
             .as_ref()
             .map(|l| mat(l, "placed_L"))
             .transpose()?,
+        proposed_g: doc.proposed_g.as_ref().map(parse_proposed).transpose()?,
         rep: VerifyReport::default(),
         claims: Vec::new(),
         hull_upper: None,
@@ -324,18 +326,12 @@ impl Checker<'_> {
     /// GB equal to it; or, without G, the justified not-available claim.
     fn transform(&mut self, l: &RMat, p: &Poly, hull: bool) -> Option<Transform> {
         let spec = self.spec;
-        let stored = self.w.as_ref().map(|w| (w.g.clone(), w.source));
-        let (g, source) = match (&spec.g, stored) {
-            (Some(g), stored) => {
-                if let Some((sg, src)) = stored {
-                    self.check("G", sg == *g && src == GSource::Given, "the given G");
-                }
+        let (g, source) = match (&spec.g, self.proposed_g.clone()) {
+            (Some(g), proposed) => {
+                self.check("G", proposed.is_none(), "G given, none proposed");
                 (g.clone(), GSource::Given)
             }
-            (None, Some((g, src))) => {
-                self.check("G_source", src != GSource::Given, "G was not given");
-                (g, src)
-            }
+            (None, Some(proposed)) => proposed,
             (None, None) => {
                 match MetzlerUnavailable::of(p).filter(|_| hull) {
                     Some(why) => self.claim(ClaimDetail::MetzlerNotAvailable(why)),

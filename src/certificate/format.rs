@@ -113,12 +113,6 @@ pub struct ClaimText {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Witnesses {
-    /// G.
-    #[serde(rename = "G")]
-    pub g: MatText,
-    /// Where G came from: `Given`, `ExactEigenvectors` or `SnappedEigenvectors`.
-    #[serde(rename = "G_source")]
-    pub g_source: String,
     /// R = G⁻¹.
     #[serde(rename = "R")]
     pub r: MatText,
@@ -151,6 +145,17 @@ pub struct Witnesses {
     /// sup(|R|·Ŵ_Z) (exact decimals of binary64 values), when certified.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampled_width_sigma: Option<Vec<String>>,
+}
+
+/// A transformation G proposed by the certifier (the spec gives none).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProposedG {
+    /// G.
+    #[serde(rename = "G")]
+    pub g: MatText,
+    /// How it was found: `ExactEigenvectors` or `SnappedEigenvectors`.
+    pub source: String,
 }
 
 /// A stored decision of (41) for one γ.
@@ -214,6 +219,13 @@ pub struct ObserverDocument {
     /// the placement succeeded.
     #[serde(rename = "placed_L", default, skip_serializing_if = "Option::is_none")]
     pub placed_l: Option<MatText>,
+    /// The transformation G the certifier proposed (the spec gives none), when one was.
+    #[serde(
+        rename = "proposed_G",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub proposed_g: Option<ProposedG>,
     /// The error-hull record, when the error-hull claim holds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_hull: Option<HullCertificate>,

@@ -17,8 +17,8 @@ mod write;
 pub use check::verify;
 pub use format::{
     document_hash, input_hash, seal, BoundsText, BoxText, ClaimText, DerivedText, Inputs,
-    LmiDecisionText, LmiInputs, LmiText, MatText, ObserverDocument, ReferenceDocument, Witnesses,
-    FORMAT, SEAL, VERSION,
+    LmiDecisionText, LmiInputs, LmiText, MatText, ObserverDocument, ProposedG, ReferenceDocument,
+    Witnesses, FORMAT, SEAL, VERSION,
 };
 pub use report::{
     CertificateError, Check, CheckOutcome, Conclusion, DocumentVerdict, VerifyReport,

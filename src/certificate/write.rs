@@ -2,7 +2,7 @@
 
 use super::format::{
     input_hash, seal, strings, to_value, ClaimText, DerivedText, Inputs, LmiDecisionText, LmiText,
-    ObserverDocument, ReferenceDocument, Witnesses, FORMAT, VERSION,
+    ObserverDocument, ProposedG, ReferenceDocument, Witnesses, FORMAT, VERSION,
 };
 use super::report::DocumentVerdict;
 use crate::lmi::{LmiClaim, LmiRefutationClaim};
@@ -45,6 +45,15 @@ pub fn observer_document(spec: &ObserverSpec, cert: &Certification) -> ObserverD
             ClaimDetail::GainPlaced { l, .. } => Some(l.to_strings()),
             _ => None,
         }),
+        proposed_g: cert.claims.iter().find_map(|c| match &c.detail {
+            ClaimDetail::TransformInvertible { g, source, .. } if spec.g.is_none() => {
+                Some(ProposedG {
+                    g: g.to_strings(),
+                    source: format!("{source:?}"),
+                })
+            }
+            _ => None,
+        }),
         error_hull: cert.hull.as_ref().map(|h| h.certificate()),
         witnesses: cert.design.as_ref().map(witnesses),
         lmi: cert.lmi.as_ref().and_then(lmi_text),
@@ -63,8 +72,6 @@ pub fn observer_certificate(spec: &ObserverSpec, cert: &Certification) -> Value 
 
 fn witnesses(d: &Design) -> Witnesses {
     Witnesses {
-        g: d.g.to_strings(),
-        g_source: format!("{:?}", d.g_source),
         r: d.r.to_strings(),
         e: d.e.to_strings(),
         gl: d.gl.to_strings(),
