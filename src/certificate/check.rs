@@ -129,8 +129,9 @@ struct Checker<'a> {
     metzler_sigma: Option<Vec<f64>>,
     /// Every Metzler claim holds (the design exists).
     metzler: bool,
-    /// The error-hull record and the LMI section were examined.
+    /// The error-hull record, the proposed G and the LMI section were examined.
     used_hull: bool,
+    used_g: bool,
     used_lmi: bool,
 }
 
@@ -152,6 +153,7 @@ fn verify_observer(doc: &ObserverDocument) -> Result<VerifyReport, CertificateEr
         metzler_sigma: None,
         metzler: false,
         used_hull: false,
+        used_g: false,
         used_lmi: false,
     };
     let hash = input_hash(&to_value(&doc.inputs));
@@ -326,6 +328,7 @@ impl Checker<'_> {
     /// GB equal to it; or, without G, the justified not-available claim.
     fn transform(&mut self, l: &RMat, p: &Poly, hull: bool) -> Option<Transform> {
         let spec = self.spec;
+        self.used_g = true;
         let (g, source) = match (&spec.g, self.proposed_g.clone()) {
             (Some(g), proposed) => {
                 self.check("G", proposed.is_none(), "G given, none proposed");
@@ -660,6 +663,7 @@ impl Checker<'_> {
         }
         let d = self.doc;
         let sections = (d.error_hull.is_none() || self.used_hull)
+            && (d.proposed_g.is_none() || self.used_g)
             && (d.witnesses.is_none() || self.metzler)
             && (d.lmi.is_none() || self.used_lmi);
         self.check(
