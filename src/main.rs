@@ -10,10 +10,11 @@ use gtrack::falsify::{
     CampaignVerdict, Replay, TargetSummary, Witness,
 };
 use gtrack::observer::{
-    certify, optimize, Certification, ObserverSpec, OptimizeSettings, SpecError,
+    certify, optimize_with_progress, Certification, ObserverSpec, OptimizeError, OptimizeSettings,
+    Optimized, SpecError,
 };
 use gtrack::report::write_atomic;
-use gtrack::sim::{ControllerKind, Mode, RealizationKind, RunSummary, Sample};
+use gtrack::sim::{ControllerKind, Estimator, Mode, RealizationKind, RunSummary, Sample};
 use gtrack::VerdictLabel;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -72,30 +73,14 @@ enum Command {
         /// The certificate JSON.
         cert: PathBuf,
     },
-    /// Optimize the observer poles to minimize the certified ultimate width.
+    /// Optimize the observer gain on the certified error hull of the spec.
     ///
-    /// Searches real distinct poles of A − LC with |λ|·h ≤ --max-pole-step (single-output
-    /// plants), certifies every candidate exactly, prints the given gains' width beside the
-    /// optimized one, and writes the optimized spec and its certificate.
-    Design {
-        /// The spec file.
-        spec: PathBuf,
-        /// Run the gain optimizer (required for now: it is what `design` does).
-        #[arg(long)]
-        optimize: bool,
-        /// Index of the σ component whose width is minimized (0 = position).
-        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-        component: usize,
-        /// Largest |λ|·h allowed, an exact decimal > 0.
-        #[arg(long, default_value = "0.2", allow_negative_numbers = true)]
-        max_pole_step: String,
-        /// Where to write the optimized spec (TOML).
-        #[arg(long)]
-        out_spec: Option<PathBuf>,
-        /// Where to write the optimized design's certificate (JSON).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    /// Searches real poles and complex conjugate pairs of A − LC with |λ|·h ≤ --max-pole-step
+    /// (any number of outputs; p > 1 by a rank-one gain), certifies every candidate's error
+    /// hull, and minimizes Σ wᵢ·Wᵢ/Wᵢ(given gain) over the σ components (--weights, default
+    /// all 1). Prints, per component, the floor and the certified width at the given and at
+    /// the optimized gain; writes the optimized spec, its certificate and its hull record.
+    Design(DesignArgs),
     /// One closed-loop run of the paper's simulation 1 or 2.
     ///
     /// Prints the run summary (JSON); with --out writes log.csv, xy.svg/png and summary.json.
@@ -118,6 +103,15 @@ enum Command {
         /// Realization family: smooth, bangbang or adversarial.
         #[arg(long = "realization", default_value = "smooth")]
         kind: String,
+        /// Multiply every slip, disturbance and noise bound by this exact scale (e.g. 1/4 or
+        /// 0.25; the sweep of `gtrack paper`); the realization is drawn from the scaled bounds.
+        #[arg(long, default_value = "1")]
+        scale: String,
+        /// The point GFBTC consumes in certified mode: luenberger-in-envelope (a Luenberger
+        /// estimate clamped into the certified envelope) or centre (the envelope's centre, the
+        /// paper's (43)). Paper mode always uses the centre.
+        #[arg(long, default_value = "luenberger-in-envelope")]
+        estimator: String,
         /// Output directory for the log and figures.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -162,7 +156,7 @@ enum Command {
 }
 
 /// Writes one run's log.csv, xy.svg, xy.png and summary.json into `dir` (atomically).
-fn write_run_outputs(dir: &Path, title: &str, log: &[Sample], sum: &RunSummary) -> Result<()> {
+fn write_run_outputs(dir: &Path, title: &str, log: &[Sample], sum: &RunReport<'_>) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| BadInput(format!("{}: {e}", dir.display())))?;
     gtrack::paper::write_log(&dir.join("log.csv"), log)?;
     let svg = gtrack::paper::xy_figure(title, log, log).to_svg()?;
@@ -328,38 +322,6 @@ fn short_duration(secs: f64) -> String {
     }
 }
 
-/// Runs `work` while showing that it is alive (it reports no steps of its own): a spinner on a
-/// terminal, else a line now and one every [`PROGRESS_EVERY`] with the time elapsed.
-fn with_heartbeat<T>(what: &str, work: impl FnOnce() -> T) -> T {
-    let t0 = Instant::now();
-    if std::io::stderr().is_terminal() {
-        let spinner = indicatif::ProgressBar::new_spinner();
-        spinner.set_message(what.to_string());
-        spinner.enable_steady_tick(Duration::from_millis(120));
-        let out = work();
-        spinner.finish_and_clear();
-        return out;
-    }
-    let (done_tx, done_rx) = std::sync::mpsc::channel::<()>();
-    std::thread::scope(|scope| {
-        scope.spawn(move || {
-            eprintln!("{what}");
-            // Ends when `done_tx` is dropped (the work returned or panicked).
-            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
-                done_rx.recv_timeout(PROGRESS_EVERY)
-            {
-                eprintln!(
-                    "{what} ({} elapsed)",
-                    short_duration(t0.elapsed().as_secs_f64())
-                );
-            }
-        });
-        let out = work();
-        drop(done_tx);
-        out
-    })
-}
-
 fn mark(v: VerdictLabel) -> &'static str {
     match v {
         VerdictLabel::Certified => "✓",
@@ -500,22 +462,7 @@ fn run(cli: Cli) -> Result<Outcome> {
     match cli.command {
         Command::Certify { spec, out } => certify_command(&spec, out.as_deref()),
         Command::Verify { cert } => verify_command(&cert),
-        Command::Design {
-            spec,
-            optimize: opt,
-            component,
-            max_pole_step,
-            out_spec,
-            out,
-        } => {
-            if !opt {
-                return Err(BadInput(
-                    "`gtrack design` needs --optimize (the only design mode so far)".into(),
-                )
-                .into());
-            }
-            design_command(&spec, component, &max_pole_step, out_spec, out)
-        }
+        Command::Design(args) => design_command(&args),
         Command::Paper { out, seed } => paper_command(&out, seed),
         Command::Falsify {
             campaign: args,
@@ -547,9 +494,20 @@ fn run(cli: Cli) -> Result<Outcome> {
             controller,
             seed,
             kind,
+            scale,
+            estimator,
             out,
             replay: None,
-        } => simulate_command(sim, &mode, &controller, seed, &kind, out.as_deref()),
+        } => simulate_command(&SimulateArgs {
+            sim,
+            mode: &mode,
+            controller: &controller,
+            seed,
+            kind: &kind,
+            scale: &scale,
+            estimator: &estimator,
+            out: out.as_deref(),
+        }),
     }
 }
 
@@ -598,76 +556,192 @@ fn verify_command(cert: &Path) -> Result<Outcome> {
     Ok(Outcome::of(conclusion == Conclusion::Verified))
 }
 
-/// `gtrack design --optimize`.
-fn design_command(
-    spec: &Path,
-    component: usize,
-    max_pole_step: &str,
+/// The options of `gtrack design`.
+#[derive(clap::Args)]
+struct DesignArgs {
+    /// The spec file.
+    spec: PathBuf,
+    /// Run the gain optimizer (required for now: it is what `design` does).
+    #[arg(long)]
+    optimize: bool,
+    /// Weights of the σ components in the objective, comma separated (n values ≥ 0, not all
+    /// 0), e.g. `1,0` for the position alone. Default: all 1.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    weights: Option<Vec<String>>,
+    /// Largest |λ|·h allowed, an exact decimal > 0.
+    #[arg(long, default_value = "0.2", allow_negative_numbers = true)]
+    max_pole_step: String,
+    /// Where to write the optimized spec (TOML).
+    #[arg(long)]
     out_spec: Option<PathBuf>,
+    /// Where to write the optimized design's observer certificate (JSON).
+    #[arg(long)]
     out: Option<PathBuf>,
-) -> Result<Outcome> {
-    let s = load_spec(spec).map_err(BadInput::from)?;
-    let step = gtrack::exact::parse_rational(max_pole_step)
-        .map_err(|e| BadInput(format!("--max-pole-step: {e}")))?;
-    if step <= 0 {
-        return Err(BadInput(format!("--max-pole-step must be > 0, got {max_pole_step}")).into());
+    /// Where to write the optimized gain's error-hull record (JSON, `HullCertificate`).
+    #[arg(long)]
+    out_hull: Option<PathBuf>,
+}
+
+/// `gtrack design --optimize`.
+fn design_command(args: &DesignArgs) -> Result<Outcome> {
+    if !args.optimize {
+        return Err(BadInput(
+            "`gtrack design` needs --optimize (the only design mode so far)".into(),
+        )
+        .into());
     }
-    for (option, path) in [("--out-spec", &out_spec), ("--out", &out)] {
+    let s = load_spec(&args.spec).map_err(BadInput::from)?;
+    let step = gtrack::exact::parse_rational(&args.max_pole_step)
+        .map_err(|e| BadInput(format!("--max-pole-step: {e}")))?;
+    let weights = match &args.weights {
+        None => None,
+        Some(list) => Some(parse_weights(list)?),
+    };
+    if step <= 0 {
+        return Err(BadInput(format!(
+            "--max-pole-step must be > 0, got {}",
+            args.max_pole_step
+        ))
+        .into());
+    }
+    for (option, path) in [
+        ("--out-spec", &args.out_spec),
+        ("--out", &args.out),
+        ("--out-hull", &args.out_hull),
+    ] {
         if let Some(path) = path {
             check_writable(option, path)?;
         }
     }
     let settings = OptimizeSettings {
-        component,
+        weights,
         max_pole_step: step,
         ..OptimizeSettings::default()
     };
-    let (given, res) = with_heartbeat(
-        "design --optimize: certifying the given gains, then searching the poles",
-        || (certify(&s), optimize(&s, &settings)),
-    );
-    let given_w = given
-        .design
-        .as_ref()
-        .and_then(|d| d.width_sigma.get(component));
-    let res = res.map_err(|e| BadInput(e.to_string()))?;
-    println!(
-        "gtrack design --optimize {} ({} candidates certified)",
-        spec.display(),
-        res.evaluated
-    );
-    match given_w {
-        Some(w) => println!(
-            "  given gains:     width σ[{component}] = {} ≈ {}",
-            rational_to_string(w),
-            rational_to_decimal(w, 8)
-        ),
-        None => println!("  given gains:     not certified"),
+    // Settings errors are input errors, before any search.
+    settings
+        .resolved_weights(s.n())
+        .map_err(|e| BadInput(e.to_string()))?;
+    let t0 = std::time::Instant::now();
+    let ticker = Ticker::new("design --optimize", 0);
+    let res = optimize_with_progress(&s, &settings, &mut |p| {
+        let msg = || {
+            let best = p.best.map_or("—".to_string(), |b| format!("{b:.6}"));
+            format!("starts, {} candidates, best objective {best}", p.evaluated)
+        };
+        ticker.update(p.starts_done as u64, p.starts as u64, msg, msg);
+    });
+    ticker.finish();
+    let res = match res {
+        Ok(r) => r,
+        Err(e @ OptimizeError::NothingCertified(_)) => {
+            println!("gtrack design --optimize {}: {e}", args.spec.display());
+            return Ok(Outcome::NotCertified);
+        }
+        Err(e) => return Err(BadInput(e.to_string()).into()),
+    };
+    print_optimized(&args.spec, &res, t0.elapsed().as_secs_f64());
+    if let Some(path) = &args.out_spec {
+        write_atomic(path, res.spec_toml().as_bytes())?;
+        println!("optimized spec: {}", path.display());
     }
+    if let Some(path) = &args.out {
+        write_certificate(path, &observer_certificate(&res.spec, &res.certification))?;
+    }
+    if let Some(path) = &args.out_hull {
+        let doc = serde_json::to_string_pretty(&res.hull.certificate())?;
+        write_atomic(path, doc.as_bytes())?;
+        println!("error-hull record: {}", path.display());
+    }
+    Ok(Outcome::Ok)
+}
+
+/// `--weights`: each entry a finite decimal.
+fn parse_weights(list: &[String]) -> Result<Vec<f64>> {
+    list.iter()
+        .map(|w| {
+            w.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| BadInput(format!("--weights: `{w}` is not a finite number")).into())
+        })
+        .collect()
+}
+
+/// The result table: per component the floor and the certified width at both gains.
+fn print_optimized(spec: &Path, res: &Optimized, seconds: f64) {
+    println!(
+        "gtrack design --optimize {} ({} candidates certified, {} refused, {seconds:.1} s{})",
+        spec.display(),
+        res.evaluated - res.rejected,
+        res.rejected,
+        if res.budget_exhausted {
+            ", budget exhausted"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "  objective Σ wᵢ·Wᵢ/Wᵢ(given), weights {:?}: given {:.6}, optimized {:.6} (best found, not a proven optimum)",
+        res.weights, res.reference.objective, res.winner.objective
+    );
+    println!(
+        "  {:<10} {:>12} {:>14} {:>12} {:>14}",
+        "component", "floor given", "given gain", "floor opt.", "optimized"
+    );
+    for (i, (g, o)) in res
+        .reference
+        .components
+        .iter()
+        .zip(&res.winner.components)
+        .enumerate()
+    {
+        println!(
+            "  σ[{i}]{:<6} {:>12.6} {:>14.6} {:>12.6} {:>14.6}",
+            "", g.floor, g.upper, o.floor, o.upper
+        );
+    }
+    println!("  (certified upper bounds of the error-hull ultimate width; floors are binary64 reference values)");
     let poles: Vec<String> = res
         .spec
         .poles
         .iter()
         .flatten()
-        .map(|q| rational_to_decimal(q, 8))
+        .map(|p| p.to_decimal(6))
         .collect();
+    println!("  given L = {}", res.reference.l);
     println!(
-        "  optimized gains: width σ[{component}] = {} ≈ {} (poles {})",
-        rational_to_string(&res.width),
-        rational_to_decimal(&res.width, 8),
-        poles.join(", ")
+        "  optimized poles [{}], L = {}",
+        poles.join(", "),
+        res.winner.l
     );
-    if let Some(d) = &res.certification.design {
-        println!("  L = {}", d.l);
+    if res.lmi_p_dropped {
+        println!("  note: the spec's [lmi] P belonged to the given gain's E and is dropped; the LMI is re-proposed");
     }
-    if let Some(path) = out_spec {
-        write_atomic(&path, gtrack::observer::to_toml(&res.spec).as_bytes())?;
-        println!("optimized spec: {}", path.display());
+    let claims = &res.certification.claims;
+    let failed = claims.iter().find(|c| {
+        !matches!(
+            c.verdict,
+            VerdictLabel::Certified | VerdictLabel::NotAvailable
+        )
+    });
+    let unavailable = claims
+        .iter()
+        .find(|c| c.verdict == VerdictLabel::NotAvailable);
+    match (failed, unavailable) {
+        (Some(c), _) => println!(
+            "  note: `certify` of the optimized spec does not certify every claim (first: {}); \
+             the error-hull widths above are certified",
+            c.name
+        ),
+        (None, Some(c)) => println!(
+            "  note: for the optimized gain some Metzler claims do not apply (first: {}); \
+             `certify` certifies its envelope through the error hull",
+            c.name
+        ),
+        (None, None) => {}
     }
-    if let Some(path) = out {
-        write_certificate(&path, &observer_certificate(&res.spec, &res.certification))?;
-    }
-    Ok(Outcome::Ok)
 }
 
 /// `gtrack paper`.
@@ -705,7 +779,12 @@ fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
             r.sim,
             s.seed,
             format!("{:?}", s.mode).to_lowercase(),
-            format!("{:?}", s.controller).to_uppercase(),
+            match (s.mode, s.controller) {
+                (Mode::Certified | Mode::PaperNoise, ControllerKind::Gfbtc)
+                    if s.estimator != Estimator::default() =>
+                    format!("GFBTC/{}", s.estimator.label()),
+                _ => format!("{:?}", s.controller).to_uppercase(),
+            },
             s.final_error,
             s.max_error,
             s.end_widths[0],
@@ -864,6 +943,19 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
         pick("worst_margin")?,
         pick("complete")?
     );
+    let inf = &result.tally.theta_v_informative;
+    if inf.samples > 0 {
+        let pct = |n: u64| 100.0 * n as f64 / inf.samples as f64;
+        println!(
+            "θ/v checks: heading informative at {} of {} samples ({:.1} %), speed at {} ({:.1} %); \
+             an uninformative enclosure cannot be left and is not counted as a pass",
+            inf.heading,
+            inf.samples,
+            pct(inf.heading),
+            inf.speed,
+            pct(inf.speed)
+        );
+    }
     let verdict = result.verdict();
     match verdict {
         CampaignVerdict::NoEscape { .. } => {}
@@ -899,7 +991,11 @@ fn replay_command(wpath: &Path, out: Option<&Path>) -> Result<Outcome> {
         println!("{}", serde_json::to_string_pretty(sum)?);
         print_reproduced(&w, &rep);
         if let Some(dir) = out {
-            write_run_outputs(dir, "Replayed witness", &log, sum)?;
+            let report = RunReport {
+                summary: sum,
+                after_transient: gtrack::sim::log_stats(&log, gtrack::sim::STATS_FROM),
+            };
+            write_run_outputs(dir, "Replayed witness", &log, &report)?;
         }
         rep
     } else {
@@ -944,39 +1040,93 @@ fn print_reproduced(w: &Witness, rep: &Replay) {
     );
 }
 
-/// `gtrack simulate`.
-fn simulate_command(
+/// The options of `gtrack simulate` (without `--replay`).
+struct SimulateArgs<'a> {
     sim: u32,
-    mode: &str,
-    controller: &str,
+    mode: &'a str,
+    controller: &'a str,
     seed: u64,
-    kind: &str,
-    out: Option<&Path>,
-) -> Result<Outcome> {
-    check_sim(sim)?;
-    let mode = parse_mode(mode)?;
-    let controller = parse_controller(controller)?;
-    let kind = parse_realization(kind)?;
+    kind: &'a str,
+    scale: &'a str,
+    estimator: &'a str,
+    out: Option<&'a Path>,
+}
+
+/// `--estimator`: centre or luenberger-in-envelope (in any case).
+fn parse_estimator(s: &str) -> Result<Estimator> {
+    match s.to_lowercase().as_str() {
+        "centre" | "center" => Ok(Estimator::Centre),
+        "luenberger-in-envelope" | "luenberger" => Ok(Estimator::LuenbergerInEnvelope),
+        _ => Err(BadInput(format!(
+            "--estimator must be centre or luenberger-in-envelope, got {s}"
+        ))
+        .into()),
+    }
+}
+
+/// The paper's scenario with its bounds scaled by `--scale`.
+fn scaled_scenario(sim: u32, scale: &str) -> Result<gtrack::sim::Scenario> {
+    let q = gtrack::exact::parse_rational(scale)
+        .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
+    let mut s = gtrack::sim::Scenario::paper(sim);
+    s.bounds = s
+        .bounds
+        .scaled(&q)
+        .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
+    Ok(s)
+}
+
+/// `gtrack simulate`.
+fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
+    check_sim(a.sim)?;
+    let mode = parse_mode(a.mode)?;
+    let controller = parse_controller(a.controller)?;
+    let kind = parse_realization(a.kind)?;
+    let opts = gtrack::sim::RunOptions {
+        estimator: parse_estimator(a.estimator)?,
+        ..Default::default()
+    };
+    let s = scaled_scenario(a.sim, a.scale)?;
     let reference = gtrack::reference::design(
         &gtrack::reference::ReferenceSpec::paper(),
         &gtrack::reference::DesignOptions::default(),
     )
     .map_err(|e| anyhow::Error::new(e).context("reference"))?
     .reference;
-    let s = gtrack::sim::Scenario::paper(sim);
-    let r = gtrack::sim::Realization::draw(kind, seed, &s.bounds);
+    let r = gtrack::sim::Realization::draw(kind, a.seed, &s.bounds);
     let mut log = Vec::new();
-    let sum = gtrack::sim::run(&s, &reference, &r, mode, controller, Some(&mut log))?;
-    println!("{}", serde_json::to_string_pretty(&sum)?);
-    if let Some(dir) = out {
-        let title = format!("Simulation {sim}, {mode:?}, {controller:?}, seed {seed}");
-        write_run_outputs(dir, &title, &log, &sum)?;
+    let sum = gtrack::sim::run_with(&s, &reference, &r, mode, controller, Some(&mut log), opts)?;
+    let report = RunReport {
+        summary: &sum,
+        after_transient: gtrack::sim::log_stats(&log, gtrack::sim::STATS_FROM),
+    };
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    if let Some(dir) = a.out {
+        let title = format!(
+            "Simulation {}, {mode:?}, {controller:?}, seed {}, scale {}",
+            a.sim, a.seed, a.scale
+        );
+        write_run_outputs(dir, &title, &log, &report)?;
     }
     if let Some(why) = &sum.inadmissible {
         eprintln!("no verdict: this realization is not admissible: {why}");
         return Ok(Outcome::NoVerdict);
     }
+    if sum.heading_informative == 0 {
+        eprintln!(
+            "note: the heading enclosure was uninformative (≥ 2π) at every sample: its containment tested nothing"
+        );
+    }
     Ok(Outcome::of(sum.contained()))
+}
+
+/// A run's summary with its figures after the transient (`summary.json` of `simulate`).
+#[derive(serde::Serialize)]
+struct RunReport<'a> {
+    #[serde(flatten)]
+    summary: &'a RunSummary,
+    /// Median widths and informative shares over t ≥ 1 s.
+    after_transient: Option<gtrack::sim::LogStats>,
 }
 
 /// A bad-input error: exit code 2.

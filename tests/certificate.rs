@@ -309,6 +309,15 @@ fn a_spec_without_g_certifies_through_the_hull_and_verifies() {
         .to_owned();
     assert!(detail.contains("discriminant"), "{detail}");
     assert_eq!(verify(&doc).unwrap().conclusion(), Conclusion::Verified);
+    // The same gain given by its complex poles −1 ± 2i: placed, stored, verified.
+    let poles = COMPLEX_POLES.replace(r#"L = [["2"], ["5"]]"#, r#"poles = ["-1+2i", "-1-2i"]"#);
+    let doc = doc_of(&poles);
+    assert_eq!(
+        doc["placed_L"],
+        serde_json::json!([["2"], ["5"]]),
+        "{doc:#}"
+    );
+    assert_eq!(verify(&doc).unwrap().conclusion(), Conclusion::Verified);
 }
 
 /// The checker module never reaches a proposer or a solver: it names none of them.
@@ -396,14 +405,23 @@ fn placed_gains_verify_and_failed_placements_are_consistent() {
         "{:#?}",
         rep.checks
     );
-    // Two outputs: Ackermann's formula does not apply, the gain claim is refuted.
+    // Two outputs: a rank-one placement L = L₁wᵀ, stored and verified like any other.
     let two = paper_poles().replace(r#"C = [["1", "0"]]"#, r#"C = [["1", "0"], ["0", "1"]]"#);
     let two = two.replace(
         r#"noise       = { lower = ["-0.1"], upper = ["0.1"] }"#,
         r#"noise       = { lower = ["-0.1", "-0.1"], upper = ["0.1", "0.1"] }"#,
     );
-    let doc = doc_of(&two);
+    let (head, _) = two.split_once("[lmi]").unwrap();
+    let doc = doc_of(head);
+    assert!(doc.get("placed_L").is_some(), "{doc:#}");
+    let rep = verify(&doc).unwrap();
+    assert!(rep.ok(), "{:#?}", rep.checks);
+    // An unobservable pair (C sees only the velocity): the placement is refuted from the
+    // inputs (singular observability matrix), no L is stored, the document is consistent.
+    let blind = paper_poles().replace(r#"C = [["1", "0"]]"#, r#"C = [["0", "1"]]"#);
+    let doc = doc_of(&blind);
     assert_eq!(doc["claims"][1]["name"], "gain", "{doc:#}");
+    assert_eq!(doc["claims"][1]["verdict"], "refuted", "{doc:#}");
     let rep = verify(&doc).unwrap();
     assert_eq!(
         rep.conclusion(),

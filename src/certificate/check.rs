@@ -19,10 +19,10 @@ use crate::exact::{
 use crate::lmi::{derived_gamma, LmiRefutation};
 use crate::observer::hull::{check_hull_certificate, HullSpec};
 use crate::observer::{
-    initial_z_box, lmi_problem, no_witness_text, observability_matrix, rank, width_input,
-    width_recursion, Claim, ClaimDetail, ClaimName, DerivedGammaNote, GSource, GammaChoice,
-    HullWidths, LmiDecision, LmiDetail, LmiSection, MetzlerUnavailable, ObserverSpec, PlaceError,
-    RBox, Transform, TransformError,
+    initial_z_box, lmi_problem, no_witness_text, observability_matrix, output_combinations, rank,
+    width_input, width_recursion, Claim, ClaimDetail, ClaimName, DerivedGammaNote, GSource,
+    GammaChoice, HullWidths, LmiDecision, LmiDetail, LmiSection, MetzlerUnavailable, ObserverSpec,
+    PlaceError, RBox, Transform, TransformError,
 };
 use crate::verdict::{Verdict, VerdictLabel};
 use serde_json::Value;
@@ -252,24 +252,34 @@ impl Checker<'_> {
     }
 
     /// Poles given and no placed L stored: the placement must fail for a reason the inputs
-    /// prove exactly (more than one output, or a singular observability matrix).
+    /// prove exactly (one output and a singular observability matrix; or, with p > 1, no
+    /// output combination w of the placement's list makes (A, wᵀC) observable).
     fn not_placed(&mut self) {
-        let (a, c) = (&self.spec.a, &self.spec.c);
-        if c.rows() != 1 {
-            let rows = c.rows();
-            return self.claim(ClaimDetail::GainNotPlaced(PlaceError::NotSingleOutput {
-                rows,
-            }));
-        }
-        match observability_matrix(a, c).and_then(|o| o.inverse()) {
-            Err(source) => self.claim(ClaimDetail::GainNotPlaced(PlaceError::NotObservable {
-                source,
-            })),
-            Ok(_) => {
+        let (a, c, n) = (&self.spec.a, &self.spec.c, self.spec.n());
+        let refuted = if c.rows() == 1 {
+            match observability_matrix(a, c).and_then(|o| o.inverse()) {
+                Err(source) => Some(PlaceError::NotObservable { source }),
+                Ok(_) => None,
+            }
+        } else {
+            let tried = output_combinations(c.rows(), n);
+            let unobservable = |w: &Vec<Rational>| {
+                let cw = RMat::from_rows(vec![w.clone()]).and_then(|r| r.mul(c));
+                let o = cw.and_then(|cw| observability_matrix(a, &cw));
+                matches!(o, Ok(o) if rank(&o) < n)
+            };
+            tried
+                .iter()
+                .all(unobservable)
+                .then_some(PlaceError::NoObservableCombination { tried: tried.len() })
+        };
+        match refuted {
+            Some(why) => self.claim(ClaimDetail::GainNotPlaced(why)),
+            None => {
                 self.check(
                     "placed_L",
                     false,
-                    "(A, C) observable, one output: L must be stored",
+                    "the placement succeeds: L must be stored",
                 );
             }
         }

@@ -6,7 +6,9 @@ use super::report::{CertificateError, DocumentVerdict};
 use crate::exact::{parse_rational, rational_to_string, RMat, Rational};
 use crate::lmi::{LmiClaim, LmiRefutationClaim};
 use crate::observer::hull::HullCertificate;
-use crate::observer::{GammaChoice, LmiSection, ObserverSpec, RBox, StructureChoice};
+use crate::observer::{
+    pole_polynomial, GammaChoice, LmiSection, ObserverSpec, Pole, RBox, StructureChoice,
+};
 use crate::reference::ReferenceCertificate;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -82,7 +84,7 @@ pub struct Inputs {
     /// L (n×p), when given.
     #[serde(rename = "L", default, skip_serializing_if = "Option::is_none")]
     pub l: Option<MatText>,
-    /// The poles to place, when given.
+    /// The poles to place (`re` or `re±imi`, closed under conjugation), when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poles: Option<Vec<String>>,
     /// G (n×n), when given.
@@ -322,7 +324,10 @@ impl Inputs {
             b: spec.b.to_strings(),
             c: spec.c.to_strings(),
             l: spec.l.as_ref().map(RMat::to_strings),
-            poles: spec.poles.as_deref().map(strings),
+            poles: spec
+                .poles
+                .as_ref()
+                .map(|p| p.iter().map(Pole::to_string).collect()),
             g: spec.g.as_ref().map(RMat::to_strings),
             sample_period: rational_to_string(&spec.sample_period),
             bounds: BoundsText {
@@ -371,11 +376,7 @@ impl Inputs {
         if sample_period <= 0 {
             return Err(malformed("sample_period must be > 0".into()));
         }
-        let poles = self
-            .poles
-            .as_ref()
-            .map(|v| vec_of(v, "poles"))
-            .transpose()?;
+        let poles = self.poles.as_deref().map(poles_of).transpose()?;
         if poles.as_ref().is_some_and(|v| v.len() != n) {
             return Err(malformed(format!("poles: expected {n}")));
         }
@@ -428,6 +429,16 @@ impl LmiInputs {
                 .ok_or_else(|| malformed("lmi.structure: not full, block or diagonal".into()))?,
         })
     }
+}
+
+/// Poles, each `re` or `re±imi`, closed under conjugation.
+fn poles_of(v: &[String]) -> Result<Vec<Pole>, CertificateError> {
+    let poles = v
+        .iter()
+        .map(|s| Pole::parse(s).map_err(|e| malformed(format!("poles: {e}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    pole_polynomial(&poles).map_err(|e| malformed(format!("poles: {e}")))?;
+    Ok(poles)
 }
 
 pub(crate) fn malformed(why: String) -> CertificateError {
