@@ -330,8 +330,8 @@ impl fmt::Display for MetzlerUnavailable {
             } => write!(
                 f,
                 "det(sI − (A − LC)) has coefficients {} (constant first) and discriminant \
-                 a₁² − 4a₀a₂ = {} < 0 exactly: the eigenvalues of A − LC are complex, and \
-                 every 2×2 Metzler matrix has a real spectrum, so no G makes E Metzler",
+                 a₁² − 4a₀a₂ = {} < 0 exactly: A − LC has a complex spectrum, and every \
+                 2×2 Metzler matrix has a real spectrum, so no G makes E Metzler",
                 dec_vec(&char_poly.coeffs),
                 dec(discriminant)
             ),
