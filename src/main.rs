@@ -830,6 +830,10 @@ struct CampaignArgs {
     /// gfbtc or fbtc (robot only).
     #[arg(long, default_value = "gfbtc")]
     controller: String,
+    /// Observer gains of certified mode (robot only): optimized (the certified
+    /// configuration) or paper (L = [25, 150] with its G). Paper modes always run the paper's.
+    #[arg(long, default_value = "optimized")]
+    gains: String,
     /// Number of runs (all shards together), ≥ 1.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     runs: u64,
@@ -851,7 +855,12 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
         Some(p) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
         None => {
             check_sim(a.sim)?;
-            CampaignConfig::robot(a.sim, mode)
+            let mut cfg = CampaignConfig::robot(a.sim, mode);
+            cfg.target = gtrack::falsify::Target::Robot {
+                sim: a.sim,
+                gains: parse_gains(&a.gains)?,
+            };
+            cfg
         }
     };
     cfg.controller = parse_controller(&a.controller)?;

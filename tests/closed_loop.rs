@@ -169,3 +169,31 @@ fn log_is_complete_and_finite() {
         .all(|x| x.env_lo.iter().chain(&x.env_hi).all(|v| v.is_finite())));
     assert!((log.last().unwrap().t - 5.0).abs() < 1e-9);
 }
+
+/// The certified configuration's observer gains are what the gain optimizer picks for the
+/// loop specs it names (examples/specs/loop-sim{k}-{x,y}.toml, weights 0.2, 1): not numbers
+/// typed in by hand, and each certifies (the error hull) when a run builds its observer.
+#[test]
+fn certified_gains_are_the_optimizers_winners_for_the_loop_specs() {
+    use gtrack::observer::{optimized_gain, ObserverSpec, OptimizeSettings};
+    let settings = OptimizeSettings {
+        weights: Some(vec![0.2, 1.0]),
+        ..OptimizeSettings::default()
+    };
+    for k in [1u32, 2] {
+        let s = Scenario::certified(k);
+        assert!(s.g.is_none());
+        for (axis, name) in [(0usize, "x"), (1, "y")] {
+            let path = format!(
+                "{}/examples/specs/loop-sim{k}-{name}.toml",
+                env!("CARGO_MANIFEST_DIR")
+            );
+            let spec = ObserverSpec::from_file(std::path::Path::new(&path)).expect("loop spec");
+            let won = optimized_gain(&spec, &settings).expect("a certified gain");
+            assert_eq!(won.l, s.l[axis], "simulation {k}, axis {name}");
+            // The loop spec describes this axis: its noise and initial boxes are the run's.
+            assert_eq!(spec.noise, s.noise_box(axis));
+            assert_eq!(spec.initial, s.sigma0[axis]);
+        }
+    }
+}
