@@ -1,4 +1,4 @@
-//! Cost of soundness campaigns (DESIGN.md §7): one full admissible closed-loop run (simulation 1,
+//! Cost of soundness campaigns (docs/design.md §7): one full admissible closed-loop run (simulation 1,
 //! 5 s horizon, h = 1 ms, 10 RK4 sub-steps, certified mode, GFBTC) with time-function slip and
 //! with the falsifier's speed-proportional slip, the same loop with the observer and Δ
 //! arithmetic in plain round-to-nearest f64 (`Arithmetic::Nearest`, the rigor-overhead

@@ -2,7 +2,7 @@
 //!
 //! Both apply the per-axis feedback (12)–(13) / (46)–(47) to the Brunovsky chains (11) and map
 //! it to the robot inputs through B⁻¹ (10) with the speed floor of erratum E11. Controllers are
-//! float code (DESIGN.md §1): they certify nothing. What the certified observer needs from them
+//! float code (docs/design.md §1): they certify nothing. What the certified observer needs from them
 //! is the commanded flat acceleration v_cmd = B(θ̂, v̂)·u they report, which enters the
 //! lumped uncertainty Δ = (ẍ, ÿ) − v_cmd exactly as reported.
 

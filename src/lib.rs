@@ -55,7 +55,7 @@
 //! let spec = ObserverSpec::from_toml(text, std::path::Path::new("x.toml")).unwrap();
 //! let cert = certify(&spec);
 //! assert!(cert.all_certified());
-//! // The noise alone gives an ultimate position width of exactly 1 m (DESIGN.md §6).
+//! // The noise alone gives an ultimate position width of exactly 1 m (docs/design.md §6).
 //! assert_eq!(cert.design.as_ref().unwrap().width_sigma[0], 1);
 //! let doc = observer_certificate(&spec, &cert);
 //! assert!(verify(&doc).unwrap().ok());

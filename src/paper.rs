@@ -179,7 +179,7 @@ fn rbox<const N: usize>(lower: [Rational; N], upper: [Rational; N]) -> RBox {
 /// integrator (26)–(27), L = [25, 150]ᵀ, G = [[−2, 0.2], [3, −0.2]], h = 1 ms, the paper's
 /// noise bounds and, for a given γ, the paper's diagonal P for (41) with δ = 1 (for the derived
 /// γ, P and δ are searched). The disturbance box is a stand-in (|Δ| ≤ 1 m/s²): in the closed
-/// loop Δ is bounded at every step from (22)–(25) instead (DESIGN.md §5).
+/// loop Δ is bounded at every step from (22)–(25) instead (docs/design.md §5).
 pub fn axis_spec(sim: u32, axis: usize, gamma: &GammaChoice) -> ObserverSpec {
     let eta = match (sim, axis) {
         (1, 0) => q(1, 10),

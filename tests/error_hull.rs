@@ -532,7 +532,7 @@ fn paper_x_widths_at_the_floor() {
     assert_eq!(spec, paper_x("0.001"));
     let d = certify_hull(&spec, &HullSettings::default()).unwrap();
     let w = d.widths();
-    // The exact sampled hull is 0.26644 / 2.11839 (DESIGN.md §9); the certified bracket holds it.
+    // The exact sampled hull is 0.26644 / 2.11839 (docs/design.md §9); the certified bracket holds it.
     assert!(
         w.ultimate_lower[0] <= 0.26644059 && 0.26644059 <= w.ultimate_upper[0],
         "{w:?}"

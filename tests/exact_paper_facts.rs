@@ -1,4 +1,4 @@
-//! The paper's design-time numbers, checked exactly (DESIGN.md §3, "paper numbers that do check
+//! The paper's design-time numbers, checked exactly (docs/design.md §3, "paper numbers that do check
 //! out"), the floating-point counter-demonstration that motivates the exact layer, and the E3
 //! counterexample to the corner formulas (44)–(45).
 

@@ -1,4 +1,4 @@
-//! Soundness campaigns (DESIGN.md §7): paper-mode escapes and their witnesses, clean certified
+//! Soundness campaigns (docs/design.md §7): paper-mode escapes and their witnesses, clean certified
 //! campaigns, determinism across thread counts, shard merging, admissibility.
 
 use gtrack::falsify::{

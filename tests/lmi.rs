@@ -1,4 +1,4 @@
-//! Integration and property tests of the LMI layer (paper (41)–(42), (52); DESIGN.md §3 E4–E5,
+//! Integration and property tests of the LMI layer (paper (41)–(42), (52); docs/design.md §3 E4–E5,
 //! §6). Every assertion here would fail if the checked property were false.
 
 use gtrack::exact::{parse_rational, positive_definite, quadratic_form, RMat, Rational};

@@ -64,7 +64,7 @@ fn paper_x_axis_certifies_with_hand_computed_widths() {
     // W_σ = |R| W_Z = [0.44 + 47/75, 6.6 + 94/15] = [16/15, 193/15].
     assert_eq!(d.width_z, vec![q("0.44"), q("47/75")]);
     assert_eq!(d.width_sigma, vec![q("16/15"), q("193/15")]);
-    // Noise alone (DESIGN.md §6): position width 1.0 m.
+    // Noise alone (docs/design.md §6): position width 1.0 m.
     let noise_only = PAPER_X.replace(
         r#"lower = ["-1"], upper = ["1"]"#,
         r#"lower = ["0"], upper = ["0"]"#,

@@ -1,4 +1,4 @@
-//! Tests of the reference trajectory (paper (5)–(8), (62)–(64); DESIGN.md §6, erratum E9).
+//! Tests of the reference trajectory (paper (5)–(8), (62)–(64); docs/design.md §6, erratum E9).
 
 use gtrack::exact::{parse_rational, rational_to_string, Rational};
 use gtrack::reference::*;

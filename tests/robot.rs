@@ -55,7 +55,7 @@ fn integrate(x0: &[f64; 4], u: [f64; 2], t0: f64, dt: f64, a: f64) -> [f64; 4] {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// ẍ, ÿ of DESIGN.md §5 equal the time derivative of ẋ, ẏ of (20) along the flow
+    /// ẍ, ÿ of docs/design.md §5 equal the time derivative of ẋ, ẏ of (20) along the flow
     /// (central finite differences of RK4-integrated trajectories).
     #[test]
     fn flat_acceleration_matches_finite_differences(
@@ -368,7 +368,7 @@ fn admissibility_decides_borderline_values_exactly() {
 
 // ---------------------------------------------------------------- Δ enclosure
 
-/// Enclosure of the true ẍ, ÿ by the term-by-term formula of DESIGN.md §5 in point intervals,
+/// Enclosure of the true ẍ, ÿ by the term-by-term formula of docs/design.md §5 in point intervals,
 /// with inari's (MPFR) sin/cos, independent of the grouping and trig code under test.
 fn true_acc_enclosure(theta: f64, v: f64, u: [f64; 2], s: &SlipDisturbance) -> [Interval; 2] {
     let th = point(theta);

@@ -1,4 +1,4 @@
-//! The exact layer (trusted): rational matrices and exact predicates (DESIGN.md §1).
+//! The exact layer (trusted): rational matrices and exact predicates (docs/design.md §1).
 //!
 //! Everything in this module computes with `rug::Rational` and never rounds, so each predicate
 //! decides the mathematical statement about the matrix given. It performs no I/O, calls no solver

@@ -1,6 +1,6 @@
 //! Exact parsing of decimal and fraction strings into rationals.
 //!
-//! `"0.2"` is exactly 1/5, never the binary64 value nearest to 0.2 (DESIGN.md §1). Accepted
+//! `"0.2"` is exactly 1/5, never the binary64 value nearest to 0.2 (docs/design.md §1). Accepted
 //! forms: an optional sign, digits with an optional decimal point, an optional exponent
 //! (`e`/`E`, optional sign, digits), or a fraction `p/q` of two integers with `q ≠ 0`.
 //! Surrounding whitespace and `_` digit separators are not accepted: a spec value is either a

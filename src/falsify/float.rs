@@ -2,7 +2,7 @@
 //!
 //! JSON has no infinities: serde_json writes `null` for them and then refuses to read `null`
 //! back into an `f64`. A margin is `+∞` when nothing was checked and `−∞` when a NaN reached
-//! the containment test (DESIGN.md §7 counts that as an escape), so both must survive a round
+//! the containment test (docs/design.md §7 counts that as an escape), so both must survive a round
 //! trip. Finite values are written as JSON numbers (shortest round-trip form, read back to the
 //! same bits); non-finite ones as the strings `"inf"`, `"-inf"`, `"nan"`.
 

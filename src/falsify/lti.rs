@@ -1,7 +1,7 @@
 //! An LTI observer spec as a campaign target (the observer issue's containment case): the
 //! true σ(0) inside the initial box and disturbance, noise and input signals inside their boxes
 //! ([`Pattern`], [`BoxSignal`]), run through [`run_containment`] against the observer of the
-//! campaign's mode (DESIGN.md §7). Every value a signal produces lies in its inward-rounded box,
+//! campaign's mode (docs/design.md §7). Every value a signal produces lies in its inward-rounded box,
 //! so admissibility reduces to σ(0) ∈ initial box, decided exactly, and well-formed patterns.
 
 use serde::{Deserialize, Serialize};

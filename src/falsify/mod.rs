@@ -1,4 +1,4 @@
-//! Soundness campaigns (DESIGN.md §7): search admissible realizations of the uncertainty for
+//! Soundness campaigns (docs/design.md §7): search admissible realizations of the uncertainty for
 //! one that leaves the envelope.
 //!
 //! A proof covers what the model says; a falsifier attacks the implementation and the

@@ -1,7 +1,7 @@
 //! The robot closed loop of section VII as a campaign target: realizations of slip,
 //! disturbance and noise inside (22)–(25), drawn by the generators of src/sim/realization.rs,
 //! moved within the amplitude and slope limits, and run through [`run_with`] against the
-//! reference (63)–(64) (DESIGN.md §7).
+//! reference (63)–(64) (docs/design.md §7).
 
 use super::target::{
     normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, InformativeSamples,

@@ -1,4 +1,4 @@
-//! What a campaign attacks, as one trait (DESIGN.md §7). A prepared [`CampaignTarget`] draws
+//! What a campaign attacks, as one trait (docs/design.md §7). A prepared [`CampaignTarget`] draws
 //! candidate realizations, moves them and runs one; the campaign loop is generic over it. The
 //! robot closed loop of section VII ([`super::robot`]) and an LTI observer spec
 //! ([`super::lti`]) implement it.
@@ -26,7 +26,7 @@ pub(crate) trait CampaignTarget: Sync {
     /// One realization of the uncertainty, fully describing a run.
     type Candidate: Clone + Send;
 
-    /// A fresh random candidate from `rng` (the Monte Carlo generators of DESIGN.md §7).
+    /// A fresh random candidate from `rng` (the Monte Carlo generators of docs/design.md §7).
     fn draw(&self, rng: &mut SplitMix64) -> Self::Candidate;
 
     /// A local move from `cand`: one or a few parameters perturbed at a random scale, projected
@@ -141,7 +141,7 @@ impl fmt::Display for Signal {
     }
 }
 
-/// Why a candidate is not admissible. It is never an escape (DESIGN.md §7); campaigns count
+/// Why a candidate is not admissible. It is never an escape (docs/design.md §7); campaigns count
 /// it under [`Inadmissible::key`]. Serialized as its message.
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
@@ -282,7 +282,7 @@ pub(crate) enum Status<'a> {
 }
 
 impl Outcome {
-    /// Classifies the run: inadmissible (or failed) runs are never escapes (DESIGN.md §7).
+    /// Classifies the run: inadmissible (or failed) runs are never escapes (docs/design.md §7).
     pub fn classify(&self, tolerance: f64) -> Class {
         match self.status(tolerance) {
             Status::Failed(_) => Class::Failed,

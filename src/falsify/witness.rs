@@ -130,7 +130,7 @@ impl Replay {
     }
 }
 
-/// Re-runs a witness of either target (DESIGN.md §7): same target, realization, mode and
+/// Re-runs a witness of either target (docs/design.md §7): same target, realization, mode and
 /// controller, hence the same margin bit for bit. `reproduced` says whether it matched what the
 /// campaign recorded. A candidate of the other kind than the witness's target is
 /// [`FalsifyError::WrongTarget`]; a run that cannot be completed is [`FalsifyError::Observer`].

@@ -47,7 +47,7 @@ impl Heading {
     }
 }
 
-/// Encloses atan2(y, x) over the box `x × y` (DESIGN.md §5, erratum E3).
+/// Encloses atan2(y, x) over the box `x × y` (docs/design.md §5, erratum E3).
 ///
 /// Cases, by where the box lies:
 /// * it contains the origin → [`Heading::FullCircle`];

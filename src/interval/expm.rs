@@ -1,5 +1,5 @@
 //! Rigorous enclosures of the matrix exponential and of the sampled-data integrals
-//! (DESIGN.md §4):
+//! (docs/design.md §4):
 //!
 //! ```text
 //! Φ  = e^{Eh},   Γ₀ = ∫₀ʰ e^{E(h−s)} ds,   Γ₁ = ∫₀ʰ e^{E(h−s)} s ds.

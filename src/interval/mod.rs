@@ -1,5 +1,5 @@
 //! The interval layer (trusted): outward-rounded interval vectors and matrices on `inari`
-//! (DESIGN.md §1), matrix-exponential enclosures, heading/speed box enclosures, the fast
+//! (docs/design.md §1), matrix-exponential enclosures, heading/speed box enclosures, the fast
 //! outward kernel of the hot loop (`fast`) and fast interval sin/cos (`trig`).
 //!
 //! Every function here states its inclusion property: the returned interval (matrix) contains

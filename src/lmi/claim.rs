@@ -1,4 +1,4 @@
-//! The serializable LMI claim of a certificate (DESIGN.md §6): inputs and witnesses as exact
+//! The serializable LMI claim of a certificate (docs/design.md §6): inputs and witnesses as exact
 //! `p/q` strings, re-checked exactly by [`LmiClaim::recheck`] from those strings alone; and the
 //! serializable refutation [`LmiRefutationClaim`] (δ and the exact witness vector x), re-checked
 //! by [`LmiRefutationClaim::recheck`].

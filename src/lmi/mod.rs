@@ -1,5 +1,5 @@
 //! LMI certification for the observer-error Lyapunov function (paper (41)–(42), (54)–(60)) and
-//! the tracking-error Lyapunov equation (52) (DESIGN.md §3 E4–E5, §6).
+//! the tracking-error Lyapunov equation (52) (docs/design.md §3 E4–E5, §6).
 //!
 //! The matrix inequality of (41), in the corrected Schur form (erratum E4), is
 //!
@@ -12,7 +12,7 @@
 //! `N := −(E_zᵀP + PE_z + δP² + (γ/δ)I + Q) ⪰ 0`. gtrack certifies the strict version
 //! `N ≻ 0, P ≻ 0`, which is what (59)–(60) need.
 //!
-//! Trust split (DESIGN.md §1):
+//! Trust split (docs/design.md §1):
 //!
 //! * [`propose`] (untrusted): clarabel's PSD cone maximizes a margin t with `N ⪰ tI`;
 //! * [`verify`] / [`verify_exact`] (trusted): the candidate P, whose binary64 entries are exact
@@ -358,11 +358,11 @@ fn check_delta(delta: &Rational) -> Result<(), LmiError> {
 }
 
 /// The rigorous γ_z of (58) when the error inputs are bounded by constants: for
-/// `0 ≤ Π̄ ≤ w` and `0 ≤ Π̲ ≤ w` componentwise (w ≥ 0, DESIGN.md §3 E5),
+/// `0 ≤ Π̄ ≤ w` and `0 ≤ Π̲ ≤ w` componentwise (w ≥ 0, docs/design.md §3 E5),
 /// `‖Π‖² = ‖Π̄‖² + ‖Π̲‖² ≤ 2‖w‖²`, so (37)–(40) hold with π₁ = π₂ = 0, π₃ = ‖w‖ and
 /// (58) holds with `γ_z = 2π₃² = 2·Σ wᵢ²` (exact; derivation in `proofs/lmi.md` §3).
 ///
-/// For the observer of DESIGN.md §4, `w = |GB|·w_Δ + |GL|·w_η` with the widths
+/// For the observer of docs/design.md §4, `w = |GB|·w_Δ + |GL|·w_η` with the widths
 /// `w_Δ = Δ̄ − Δ̲` and `w_η = η̄ − η̲` (erratum E2 sign split). Negative entries of `w` are
 /// not bounds; they are counted by their square all the same (the caller must pass w ≥ 0).
 pub fn derived_gamma(w: &[Rational]) -> Rational {

@@ -1,4 +1,4 @@
-//! The **untrusted** proposal: clarabel's PSD cone maximizes a margin t (DESIGN.md §6).
+//! The **untrusted** proposal: clarabel's PSD cone maximizes a margin t (docs/design.md §6).
 //!
 //! ```text
 //! maximize t  over P (of the requested structure), t

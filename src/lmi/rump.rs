@@ -1,5 +1,5 @@
 //! Positive definiteness of a symmetric interval matrix by one floating-point Cholesky
-//! factorization with an a-priori error bound (the interval path of DESIGN.md §6).
+//! factorization with an a-priori error bound (the interval path of docs/design.md §6).
 //!
 //! Let `[A]` be a symmetric interval matrix, `M` a symmetric binary64 matrix (its midpoint) and
 //! `ρ ≥ ‖A − M‖₂` for every `A ∈ [A]`. Form `Ã = fl(M − cI)` (only the diagonal is rounded) and

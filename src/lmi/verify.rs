@@ -1,4 +1,4 @@
-//! The **trusted** decision on a candidate P, and the propose → verify loop (DESIGN.md §6).
+//! The **trusted** decision on a candidate P, and the propose → verify loop (docs/design.md §6).
 //!
 //! Floating point appears here only to *choose* numbers (a margin to try, a perturbation of the
 //! solver's P, the next δ); every number reported as certified is then proved in the exact layer

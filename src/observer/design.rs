@@ -1,4 +1,4 @@
-//! Observer design and its exact certificate (DESIGN.md §6, "Cooperative transform" and
+//! Observer design and its exact certificate (docs/design.md §6, "Cooperative transform" and
 //! "Ultimate width"; the paper's assumptions A1–A3 and (30)–(36)).
 //!
 //! Everything reported as certified here is decided in the exact layer. Floating point (faer)
@@ -490,7 +490,7 @@ fn snapped_inverse(v: &faer::Mat<f64>) -> Result<RMat, GRefusal> {
     Ok(RMat::from_rows(rows)?)
 }
 
-/// The exact input of the width dynamics, c = |GB| w_Δ + |GL| w_η (DESIGN.md §6).
+/// The exact input of the width dynamics, c = |GB| w_Δ + |GL| w_η (docs/design.md §6).
 pub fn width_input(
     gb: &RMat,
     gl: &RMat,
@@ -516,7 +516,7 @@ pub fn initial_z_box(g: &RMat, sigma0: &RBox) -> Result<RBox, ExactError> {
     })
 }
 
-/// Runs every design claim of DESIGN.md §6 on a validated spec: observability, the gain,
+/// Runs every design claim of docs/design.md §6 on a validated spec: observability, the gain,
 /// A − LC Hurwitz, the error hull of the gain, then the Metzler claims (G given or proposed)
 /// and the LMI.
 pub fn certify(spec: &ObserverSpec) -> Certification {

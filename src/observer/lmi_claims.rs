@@ -1,4 +1,4 @@
-//! The LMI (41)–(42) claims of an observer certificate (DESIGN.md §3 E4–E5, §6).
+//! The LMI (41)–(42) claims of an observer certificate (docs/design.md §3 E4–E5, §6).
 //!
 //! For the certified E (both axes of the paper share it, so (41) and (42) are the same LMI),
 //! the `[lmi]` table of the spec asks for: a δ (or a search), a γ (given, or derived from the

@@ -1,5 +1,5 @@
 //! Gain optimization on the certified error hull (the paper's stated future work;
-//! DESIGN.md §6 and §9, `proofs/error-hull.md`).
+//! docs/design.md §6 and §9, `proofs/error-hull.md`).
 //!
 //! The objective weighs every σ component of the certified ultimate width of the error hull
 //! (`WidthBounds::ultimate_upper` of [`certify_hull`]), each divided by its value at the

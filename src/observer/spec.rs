@@ -181,7 +181,7 @@ impl RBox {
 pub enum GammaChoice {
     /// A given value (the paper takes γ_z = 2, E5).
     Given(Rational),
-    /// Derived rigorously from the bounds (DESIGN.md §3 E5).
+    /// Derived rigorously from the bounds (docs/design.md §3 E5).
     Derived,
 }
 

@@ -1,4 +1,4 @@
-//! The serializable reference certificate (DESIGN.md §6): inputs and control points as exact
+//! The serializable reference certificate (docs/design.md §6): inputs and control points as exact
 //! strings, the claims about (62), and [`ReferenceCertificate::recheck`], which re-derives every
 //! claim from the stored text alone, exactly, without any solver.
 //!

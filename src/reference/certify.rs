@@ -1,5 +1,5 @@
 //! Exact bound certification for Bernstein polynomials: convex hull plus de Casteljau
-//! subdivision (branch and bound), with exact witnesses (DESIGN.md §6, erratum E9).
+//! subdivision (branch and bound), with exact witnesses (docs/design.md §6, erratum E9).
 //!
 //! Two facts carry everything (derived in `proofs/reference.md`):
 //! - convex hull: on a piece, min cₖ ≤ p(t) ≤ max cₖ;

@@ -1,4 +1,4 @@
-//! The reference trajectory of section VII (paper (62)–(64), DESIGN.md §6, erratum E9).
+//! The reference trajectory of section VII (paper (62)–(64), docs/design.md §6, erratum E9).
 //!
 //! - [`Bernstein`]: exact polynomials in Bernstein form on [t₀, t_f] — evaluation, derivative
 //!   control points n/(t_f − t₀)·Δα, degree elevation, product, de Casteljau subdivision.

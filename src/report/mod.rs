@@ -1,5 +1,5 @@
 //! Figures and reports: SVG plots, PNG rasterization, a self-contained HTML report, CSV logs
-//! (DESIGN.md §8, `src/report/`).
+//! (docs/design.md §8, `src/report/`).
 //!
 //! This layer is **outside the trust boundary**: it draws and formats numbers that were
 //! computed elsewhere and certifies nothing. Its own guarantees are about the files it writes:

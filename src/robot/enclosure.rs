@@ -1,5 +1,5 @@
 //! Rigorous enclosures of the lumped uncertainties Δ_x, Δ_y of (26) (erratum E7) and of the
-//! true heading and speed under slip (DESIGN.md §5, erratum E3). Trusted interval code: every
+//! true heading and speed under slip (docs/design.md §5, erratum E3). Trusted interval code: every
 //! function states what its result contains; the derivations are in `proofs/uncertainty.md`.
 //!
 //! ## Heading convention
@@ -197,7 +197,7 @@ fn heading_rate(u2: f64, bounds: &UncertaintyBounds) -> Interval {
     point(u2) + iv.gamma_sym[2] + iv.d[2]
 }
 
-/// Propagates the enclosures over one sample period `h` with the input `u` held (DESIGN.md §5):
+/// Propagates the enclosures over one sample period `h` with the input `u` held (docs/design.md §5):
 /// V⁺ = V + h·u₁ (v̇ = u₁ exactly), Θ⁺ = Θ + h·(u₂ + [−γ₃, γ₃] + [d̲₃, d̄₃]).
 ///
 /// Guarantee: if v(t_k) ∈ `prev.v`, θ(t_k) ∈ `prev.theta`, the realization obeys (22), (24) on
@@ -271,7 +271,7 @@ fn outcome(before: Interval, after: Interval) -> CutOutcome {
 }
 
 /// Intersects predicted heading/speed enclosures with what the flat-velocity enclosure
-/// `vel_x` ∋ ẋ, `vel_y` ∋ ẏ (same instant) implies under slip (DESIGN.md §5):
+/// `vel_x` ∋ ẋ, `vel_y` ∋ ẏ (same instant) implies under slip (docs/design.md §5):
 ///
 /// * speed: p = (ẋ − d_x, ẏ − d_y) is the rotation by θ of (v + v_t, −v_s), so
 ///   |v| ∈ |p| / [1 − γ₁, √((1+γ₁)² + γ₂²)], |p| enclosed by `hypot_box` of `vel − d`; v is

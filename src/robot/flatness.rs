@@ -2,7 +2,7 @@
 //! derivatives, (5)–(7), and the input matrix B(θ, v) of (9) with its saturated inverse (10)
 //! (erratum E11).
 //!
-//! Float arithmetic (controller side, DESIGN.md §1): nothing here is certified; the observer
+//! Float arithmetic (controller side, docs/design.md §1): nothing here is certified; the observer
 //! only needs the commanded value B(θ̂, v̂)·u, which the controller reports exactly as used.
 
 use thiserror::Error;

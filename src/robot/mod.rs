@@ -1,6 +1,6 @@
 //! The wheeled mobile robot: kinematics with slip and disturbance (20) on the extended state
 //! (8), the bounds (22)–(25) and their admissibility check (E8), flatness maps (5)–(10), and the
-//! rigorous lumped-uncertainty and heading/speed enclosures of DESIGN.md §5 (E3, E7).
+//! rigorous lumped-uncertainty and heading/speed enclosures of docs/design.md §5 (E3, E7).
 //!
 //! | file | content | trust |
 //! |---|---|---|

@@ -1,8 +1,8 @@
 //! Kinematics of the differential-drive robot with slip and disturbance: wheel-speed maps
 //! (2)–(3), the uncertain kinematics (20) on the extended state (8), and the flat-output
-//! derivatives ẋ, ẏ, ẍ, ÿ (DESIGN.md §5).
+//! derivatives ẋ, ẏ, ẍ, ÿ (docs/design.md §5).
 //!
-//! This module is the *float* model of the plant (the simulated truth, DESIGN.md §1): it
+//! This module is the *float* model of the plant (the simulated truth, docs/design.md §1): it
 //! proposes nothing and certifies nothing. The interval enclosures built on the same equations
 //! live in [`super::enclosure`].
 
@@ -151,7 +151,7 @@ pub fn flat_velocity_values(x: &[f64; 4], q: &[f64; 6], sin: f64, cos: f64) -> [
     [w * cos + q[1] * sin + q[3], w * sin - q[1] * cos + q[4]]
 }
 
-/// The flat-output accelerations (ẍ, ÿ) along (20) with v̇ = u₁ (DESIGN.md §5), obtained by
+/// The flat-output accelerations (ẍ, ÿ) along (20) with v̇ = u₁ (docs/design.md §5), obtained by
 /// differentiating ẋ, ẏ of (20) in time with θ̇ = u₂ + w_s + d_θ:
 ///
 /// ```text

@@ -31,7 +31,7 @@ pub enum BoundsError {
         value: String,
     },
     /// γ₁ ≥ 1: the forward slip may cancel the speed, so neither the speed nor the heading can be
-    /// recovered from the velocity (DESIGN.md §5).
+    /// recovered from the velocity (docs/design.md §5).
     #[error("gamma1 = {value} must be < 1 for the heading/speed intersection")]
     SlipTooLarge {
         /// The offending value of γ₁, exact.
@@ -100,7 +100,7 @@ pub struct DerivedIntervals {
     /// √((1 + γ₁)² + γ₂²) (outward): |(v + v_t, −v_s)| ≤ this × |v|.
     pub speed_gain: Interval,
     /// [−β, β] with β = atan(γ₂/(1 − γ₁)) (outward): the slip angle between the heading and the
-    /// slip-free velocity direction, DESIGN.md §5.
+    /// slip-free velocity direction, docs/design.md §5.
     pub slip_angle: Interval,
     /// Every constant above has magnitude at most 1e3, so the fast path of
     /// [`crate::robot::lumped_uncertainty`] cannot overflow (`proofs/fast-kernel.md`).

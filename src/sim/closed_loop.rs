@@ -1,9 +1,9 @@
 //! The closed loop of the paper's section VII: WMR (20) with slip and disturbance, integrated
 //! by RK4 with sub-steps; controller (FBTC (17) or GFBTC (48)) and two per-axis interval
 //! observers at the sample period h; heading/speed enclosures and lumped-uncertainty bounds at
-//! every step (DESIGN.md §4, §5, §7).
+//! every step (docs/design.md §4, §5, §7).
 //!
-//! Two modes share everything except the three places DESIGN.md §4 names: `certified` uses the
+//! Two modes share everything except the three places docs/design.md §4 names: `certified` uses the
 //! sampled-data observer and the slip-aware heading/speed enclosures; `paper` uses (32)–(33)
 //! as printed (E2, E12) and the corner formulas (44)–(45) (E3), also where they feed Δ.
 //! The per-step loop allocates nothing (the log is preallocated).
@@ -30,7 +30,7 @@ use crate::verdict::Verdict;
 /// Which observer/enclosure formulas run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Mode {
-    /// Sound formulas (DESIGN.md §4–§5).
+    /// Sound formulas (docs/design.md §4–§5).
     Certified,
     /// The paper's formulas as printed.
     Paper,
@@ -42,7 +42,7 @@ pub enum Mode {
 
 impl Mode {
     /// The heading/speed enclosures and the Δ bounds built on them are the sound ones of
-    /// DESIGN.md §5 (everything but `Paper`).
+    /// docs/design.md §5 (everything but `Paper`).
     pub fn sound_enclosures(self) -> bool {
         !matches!(self, Mode::Paper)
     }
@@ -722,7 +722,7 @@ trait HeadingFormulas {
     ) -> EnvelopeCentre;
 }
 
-/// The sound enclosures of DESIGN.md §5 (certified and paper-noise modes).
+/// The sound enclosures of docs/design.md §5 (certified and paper-noise modes).
 struct SoundEnclosures;
 
 impl HeadingFormulas for SoundEnclosures {

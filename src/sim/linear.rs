@@ -6,7 +6,7 @@
 //!
 //! The discretization matrices are the midpoints of rigorous enclosures (error ≲ 1 ulp); the
 //! containment tolerance (default 1e−9) absorbs the accumulated floating-point error of the
-//! truth, which is what the falsifier's tolerance is for (DESIGN.md §7).
+//! truth, which is what the falsifier's tolerance is for (docs/design.md §7).
 
 use super::rng::SplitMix64;
 use crate::exact::{RMat, Rational};

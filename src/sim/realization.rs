@@ -1,8 +1,8 @@
-//! Realizations of slip, disturbance and noise inside the bounds (22)–(25) (DESIGN.md §7).
+//! Realizations of slip, disturbance and noise inside the bounds (22)–(25) (docs/design.md §7).
 //!
 //! Each of the six channels q ∈ {v_t, v_s, w_s, d_x, d_y, d_θ} is q(t) = r(t)·s(t): a C¹ ramp
 //! r(t) = smoothstep(t/T_r) from 0 to 1 (so slip and disturbance start at zero and the true
-//! σ(0) lies in the initial box, DESIGN.md §7) times a shape s(t) chosen by the kind:
+//! σ(0) lies in the initial box, docs/design.md §7) times a shape s(t) chosen by the kind:
 //!
 //! * `Smooth`: s = c + a·sin(ωt + φ) (random centre, amplitude, frequency, phase);
 //! * `BangBang`: s = M·sat(K·sin(ωt + φ)), a slope-limited switch between ±M;

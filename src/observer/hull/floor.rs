@@ -6,7 +6,7 @@
 //! h_i = ∫₀^∞ Σ_c |(e^{(A−LC)t} B)_{ic}| r_Δ,c dt + ∫₀^∞ Σ_c |(e^{(A−LC)t} L)_{ic}| r_η,c dt
 //! ```
 //!
-//! (DESIGN.md §9). It is what the brief's tables call "the floor"; the certified numbers of
+//! (docs/design.md §9). It is what the brief's tables call "the floor"; the certified numbers of
 //! this module are those of the *sampled-data* hull, which it approaches as h → 0.
 
 use super::{HullError, HullSpec};

@@ -1,5 +1,5 @@
 //! The error-hull envelope: the sampled-data Luenberger observer with a certified envelope at
-//! the floor of its gain (DESIGN.md §9, `proofs/error-hull.md`).
+//! the floor of its gain (docs/design.md §9, `proofs/error-hull.md`).
 //!
 //! For an LTI plant σ̇ = Aσ + B(v + Δ), y_k = Cσ(t_k) + η_k of any size and any gain L with
 //! A − LC Hurwitz (real or complex spectrum; no Metzler transform is needed), the observer

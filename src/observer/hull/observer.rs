@@ -258,7 +258,7 @@ impl HullObserver {
         }
     }
 
-    /// Checks that C·(envelope) meets y − [η̲, η̄] in every output (DESIGN.md §9, consistency):
+    /// Checks that C·(envelope) meets y − [η̲, η̄] in every output (docs/design.md §9, consistency):
     /// if not, the data contradict the bounds. Does not change the state.
     pub fn check_measurement(&self, state: &HullState, y: &[f64]) -> Result<(), HullStepError> {
         let d = &self.design;
