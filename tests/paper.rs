@@ -65,9 +65,18 @@ fn paper_job_writes_everything_and_its_certificates_verify() {
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(p.join("summary.json")).unwrap()).unwrap();
-    // Eight runs plus the certified GFBTC run with the centre estimate, per simulation.
+    // Per simulation: certified GFBTC (optimized gains; with both estimates; with the paper's
+    // gains), certified FBTC, paper GFBTC and FBTC.
     let rows = summary["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 10);
+    assert_eq!(rows.len(), 12);
+    let certified_paper_gains = rows
+        .iter()
+        .filter(|r| {
+            r["summary"]["mode"] == "Certified" && r["summary"]["observer_gains"] == "paper"
+        })
+        .count();
+    assert_eq!(certified_paper_gains, 2);
+    assert!(p.join("logs/sim2-certified-gfbtc-paper-gains.csv").exists());
     for r in rows {
         let s = &r["summary"];
         assert!(s["heading_informative"].as_u64().unwrap() <= s["samples"].as_u64().unwrap());
