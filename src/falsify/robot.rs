@@ -88,16 +88,7 @@ impl RobotTarget {
         let s = scale(rng);
         match rng.below(12) {
             // The headroom U of speed-proportional slip (a no-op for time-function slip).
-            11 => {
-                if let Some(sp) = &mut r.speed_slip {
-                    let moved = sp.headroom * (2.0 * s * normal(rng)).exp();
-                    sp.headroom = if moved.is_finite() {
-                        moved.clamp(MIN_HEADROOM, MAX_HEADROOM)
-                    } else {
-                        MAX_HEADROOM
-                    };
-                }
-            }
+            11 => move_headroom(r, s, rng),
             // Switch a speed-proportional slip channel (v_t or v_s) off.
             10 => {
                 let ch = &mut r.channels[rng.below(2) as usize];
@@ -240,6 +231,19 @@ pub(super) fn outcome(s: &RunSummary) -> Outcome {
         inadmissible,
         failure: None,
         coverage: s.coverage,
+    }
+}
+
+/// Moves the headroom U of a speed-proportional realization log-normally within
+/// [[`MIN_HEADROOM`], [`MAX_HEADROOM`]] (no draw and no change for time-function slip).
+fn move_headroom(r: &mut Realization, s: f64, rng: &mut SplitMix64) {
+    if let Some(sp) = &mut r.speed_slip {
+        let moved = sp.headroom * (2.0 * s * normal(rng)).exp();
+        sp.headroom = if moved.is_finite() {
+            moved.clamp(MIN_HEADROOM, MAX_HEADROOM)
+        } else {
+            MAX_HEADROOM
+        };
     }
 }
 

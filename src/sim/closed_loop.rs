@@ -1183,44 +1183,34 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         let mut slip = setup.r.sample_with_grid(t, &mut plan, &mut grid);
         plan.start_sample(&mut slip);
         let sc0 = st.x[3].sin_cos();
-        let vel = flat_velocity_values(&st.x, &slip.values(), sc0.0, sc0.1);
-        let th_v = H::at_sample(&st.hs, st.velocity_box());
-        let contained = containment(
-            &st,
-            (vel, slip.v_t),
-            th_v,
-            (setup.opts.tolerance, &s.bounds),
-        );
-        let rf = flat_ref(setup.reference, t, s.horizon);
-        let err = ((st.x[0] - rf.x[0]).powi(2) + (st.x[1] - rf.y[0]).powi(2)).sqrt();
-        tally_sample(&mut sum, t, contained, err, setup.opts.tolerance);
-        sq += err * err;
+        let at = check_sample::<H, O>(setup, &st, t, &slip, sc0);
+        tally_sample(&mut sum, t, at.check, at.err, setup.opts.tolerance);
+        sq += at.err * at.err;
         let eta = noise.next_sample();
         samples = k + 1;
-        let (out, estimate) = st.control::<H>(setup, &rf, th_v);
+        let (out, estimate) = st.control::<H>(setup, &at.rf, at.th_v);
         plan.steer(&mut slip, &mut grid, st.x[2], out.u[0]);
-        if sum.inadmissible.is_none() {
-            if let Some(verdict) = adm.record(slip, st.x[2], eta, k == steps, s) {
-                (sum.inadmissible, sum.violation) = verdict;
-                if sum.inadmissible.is_some() && setup.opts.stop_when_inadmissible {
-                    sum.stopped_at = Some(t);
-                    break;
-                }
-            }
+        if record_admissibility(
+            setup,
+            &mut adm,
+            &mut sum,
+            (slip, st.x[2], eta),
+            (t, k == steps),
+        ) {
+            break;
         }
         sum.saturations += usize::from(out.saturated);
-        let lb = delta_bounds::<H, O>(setup, &st, th_v, &out, h_iv);
+        let lb = delta_bounds::<H, O>(setup, &st, at.th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {
-            let (out, lb, check, rf) = (&out, &lb, contained, &rf);
             let logged = Logged {
                 t,
-                vel,
-                rf,
-                th_v,
-                out,
+                vel: at.vel,
+                rf: &at.rf,
+                th_v: at.th_v,
+                out: &out,
                 estimate,
-                lb,
-                check,
+                lb: &lb,
+                check: at.check,
                 eta,
             };
             l.push(sample_row(&st, &logged));
@@ -1245,6 +1235,62 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         sum.coverage = bound_coverage(&s.bounds, &adm.slips, &adm.speeds, &adm.etas);
     }
     Ok(sum)
+}
+
+/// What the loop sees of the truth at a sample.
+struct AtSample {
+    vel: [f64; 2],
+    th_v: (Interval, Interval),
+    check: SampleCheck,
+    rf: FlatReference,
+    /// Tracking error ‖(x, y) − (x_d, y_d)‖.
+    err: f64,
+}
+
+/// The truth's flat velocity, the θ/v enclosures reported, their containment and the tracking
+/// error at t_k.
+fn check_sample<H: HeadingFormulas, O: AxisObserver>(
+    setup: &RunSetup<'_>,
+    st: &LoopState<O>,
+    t: f64,
+    slip: &SlipDisturbance,
+    sc0: (f64, f64),
+) -> AtSample {
+    let s = setup.s;
+    let vel = flat_velocity_values(&st.x, &slip.values(), sc0.0, sc0.1);
+    let th_v = H::at_sample(&st.hs, st.velocity_box());
+    let check = containment(st, (vel, slip.v_t), th_v, (setup.opts.tolerance, &s.bounds));
+    let rf = flat_ref(setup.reference, t, s.horizon);
+    let err = ((st.x[0] - rf.x[0]).powi(2) + (st.x[1] - rf.y[0]).powi(2)).sqrt();
+    AtSample {
+        vel,
+        th_v,
+        check,
+        rf,
+        err,
+    }
+}
+
+/// Records the sample's realization for the windowed admissibility check; `true` when the run
+/// is to stop (inadmissible, and the options say so).
+fn record_admissibility(
+    setup: &RunSetup<'_>,
+    adm: &mut Admissibility,
+    sum: &mut RunSummary,
+    (slip, v, eta): (SlipDisturbance, f64, [f64; 2]),
+    (t, last): (f64, bool),
+) -> bool {
+    if sum.inadmissible.is_some() {
+        return false;
+    }
+    if let Some(verdict) = adm.record(slip, v, eta, last, setup.s) {
+        (sum.inadmissible, sum.violation) = verdict;
+        if sum.inadmissible.is_some() && setup.opts.stop_when_inadmissible {
+            sum.stopped_at = Some(t);
+            return true;
+        }
+    }
+    false
 }
 
 /// The noise sequence of a run, inside the inward-rounded noise box.

@@ -68,18 +68,7 @@ pub(crate) fn discretise(spec: &HullSpec) -> Result<Discrete, HullError> {
     let a_tau = a.scale(point(0.0).convex_hull(h));
     let e_s = expm_enclosure(&a_tau)?;
     let e_b = e_s.mul(&b);
-    let mut beta = vec![0.0; n * m];
-    for i in 0..n {
-        for j in 0..m {
-            let e = e_b[(i, j)];
-            beta[i * m + j] = if e.inf() > 0.0 || e.sup() < 0.0 {
-                // Constant sign on the period: ∫|f| = |∫f| = |Γ_B|.
-                gamma_b[(i, j)].mag()
-            } else {
-                (h * point(e.mag())).sup()
-            };
-        }
-    }
+    let beta = abs_integral_bounds(&e_b, &gamma_b, h);
     let finite = [&sd.phi, &gamma_b, &l_d, &m_mat, &e_s, &e_b]
         .iter()
         .all(|x| x.as_slice().iter().all(|v| v.is_common_interval()))
@@ -132,6 +121,24 @@ pub(crate) fn discretise(spec: &HullSpec) -> Result<Discrete, HullError> {
         e_s,
         e_b,
     })
+}
+
+/// Upper bounds of ∫₀ʰ |(e^{Aτ}B)ᵢⱼ| dτ, row-major n × m: |Γ_B|ᵢⱼ where the integrand has a
+/// constant sign on the period (then ∫|f| = |∫f|), else h·max|e^{Aτ}B|ᵢⱼ from the enclosure.
+fn abs_integral_bounds(e_b: &IMat, gamma_b: &IMat, h: Interval) -> Vec<f64> {
+    let (n, m) = (e_b.rows(), e_b.cols());
+    let mut beta = vec![0.0; n * m];
+    for i in 0..n {
+        for j in 0..m {
+            let e = e_b[(i, j)];
+            beta[i * m + j] = if e.inf() > 0.0 || e.sup() < 0.0 {
+                gamma_b[(i, j)].mag()
+            } else {
+                (h * point(e.mag())).sup()
+            };
+        }
+    }
+    beta
 }
 
 /// Parlett–Reinsch balancing with powers of two (a proposal: any positive diagonal S is
