@@ -5,6 +5,7 @@
 //! so admissibility reduces to σ(0) ∈ initial box, decided exactly, and well-formed patterns.
 
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 use super::target::{
     normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, InformativeSamples,
@@ -13,12 +14,14 @@ use super::target::{
 use super::FalsifyError;
 use crate::exact::Rational;
 use crate::interval::{from_rational, Interval};
+use crate::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
 use crate::observer::{
-    certify, Design, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverSpec,
+    TightObserver, certify, Design, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverSpec,
     RBox,
 };
 use crate::sim::{
-    run_containment, BoundCoverage, BoxSignal, Containment, LinearPlant, Mode, Pattern, SplitMix64,
+    run_containment_switched, BoundCoverage, BoxSignal, Containment, Disturbance, LinearPlant, Mode,
+    Pattern, SplitMix64, SwitchError,
 };
 
 /// One signal of an LTI realization: a pattern and the seed of its random values.
@@ -43,6 +46,20 @@ pub struct LtiRealization {
     pub noise: SignalSpec,
     /// v_k inside the spec's input box (v ≡ 0 when the spec has none).
     pub input: SignalSpec,
+    /// Intra-period switching of Δ: `None` (witnesses written before it existed) holds Δ_k
+    /// over each period.
+    #[serde(default)]
+    pub switch: Option<IntraSwitch>,
+}
+
+/// Δ switching inside every period: [`LtiRealization::disturbance`] on [t_k, t_k + θh), then
+/// `second` (inside the same box) on [t_k + θh, t_k + h).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IntraSwitch {
+    /// The switch fraction θ ∈ (0, 1).
+    pub theta: f64,
+    /// Δ over the second part of each period.
+    pub second: SignalSpec,
 }
 
 /// An LTI spec, prepared: its certified observers, the discretized plant and the boxes.
@@ -113,11 +130,22 @@ impl LtiTarget {
         if !inside {
             return Err(Inadmissible::Sigma0Outside);
         }
+        if r
+            .switch
+            .as_ref()
+            .is_some_and(|s| !(s.theta > 0.0 && s.theta < 1.0))
+        {
+            return Err(Inadmissible::SwitchFraction);
+        }
+        let second = r.switch.as_ref().map(|s| (Signal::Disturbance, &s.second));
         for (signal, spec) in [
             (Signal::Noise, &r.noise),
             (Signal::Disturbance, &r.disturbance),
             (Signal::Input, &r.input),
-        ] {
+        ]
+        .into_iter()
+        .chain(second)
+        {
             if !spec.pattern.is_valid() {
                 return Err(Inadmissible::InvalidPattern {
                     signal,
@@ -138,7 +166,16 @@ impl LtiTarget {
                 r.sigma0[i] = (r.sigma0[i] + s * (hi - lo) * normal(rng)).clamp(lo, hi);
             }
             1 => move_signal(&mut r.noise, rng, s),
-            2 => move_signal(&mut r.disturbance, rng, s),
+            2 => match r.switch.as_mut() {
+                Some(sw) if rng.unit() < 0.5 => {
+                    if rng.unit() < 0.5 {
+                        move_signal(&mut sw.second, rng, s)
+                    } else {
+                        sw.theta = (sw.theta + s * normal(rng)).clamp(1e-3, 1.0 - 1e-3);
+                    }
+                }
+                _ => move_signal(&mut r.disturbance, rng, s),
+            },
             _ => {
                 if self.input.is_some() {
                     move_signal(&mut r.input, rng, s)
@@ -149,12 +186,20 @@ impl LtiTarget {
         }
     }
 
-    /// The truth and the signals of one run of an admissible realization.
-    fn truth(&self, r: &LtiRealization) -> Truth {
+    /// The truth and the signals of one run of an admissible realization (θ ∈ (0, 1) is
+    /// checked by [`LtiTarget::admissible`]).
+    fn truth(&self, r: &LtiRealization) -> Result<Truth, SwitchError> {
         let mut plant = self.plant.clone();
         plant.state.copy_from_slice(&r.sigma0);
-        Truth {
+        if let Some(sw) = &r.switch {
+            plant.set_switch(sw.theta)?;
+        }
+        Ok(Truth {
             plant,
+            second: r
+                .switch
+                .as_ref()
+                .map(|sw| BoxSignal::new(&self.disturbance, sw.second.pattern.clone(), sw.second.seed)),
             disturbance: BoxSignal::new(
                 &self.disturbance,
                 r.disturbance.pattern.clone(),
@@ -165,7 +210,7 @@ impl LtiTarget {
                 .input
                 .as_ref()
                 .map(|b| BoxSignal::new(b, r.input.pattern.clone(), r.input.seed)),
-        }
+        })
     }
 }
 
@@ -204,11 +249,19 @@ impl CampaignTarget for LtiTarget {
             },
             seed: rng.next_u64(),
         };
+        let switch = (rng.unit() < SWITCH_SHARE).then(|| IntraSwitch {
+            theta: 0.02 + 0.96 * rng.unit(),
+            second: SignalSpec {
+                pattern: random_pattern(rng, [0.1, 0.4, 0.6, 0.8]),
+                seed: rng.next_u64(),
+            },
+        });
         LtiRealization {
             sigma0,
             disturbance,
             noise,
             input,
+            switch,
         }
     }
 
@@ -226,19 +279,26 @@ impl CampaignTarget for LtiTarget {
         let outcome = match self.admissible(r) {
             Err(reason) => Outcome::not_run(reason),
             Ok(()) => match self
-                .observers
-                .run(how.mode, self, self.truth(r), how.tolerance)
-            {
+                .truth(r)
+                .map_err(|e| e.to_string())
+                .and_then(|t| {
+                    self.observers
+                        .run(how.mode, self, t, how.tolerance)
+                        .map_err(|e| e.to_string())
+                }) {
                 Ok(c) => Outcome {
                     margin: c.worst_margin,
                     sigma_violations: c.violations as u64,
                     theta_v_violations: 0,
+                    between_checked: c.between_checked as u64,
+                    between_violations: c.between_violations as u64,
+                    between_margin: c.between_margin,
                     informative: InformativeSamples::default(),
                     inadmissible: None,
                     failure: None,
                     coverage: BoundCoverage::default(),
                 },
-                Err(e) => Outcome::failed(e.to_string()),
+                Err(e) => Outcome::failed(e),
             },
         };
         Evaluation {
@@ -276,9 +336,11 @@ fn certified_design(spec: &ObserverSpec) -> Result<Design, FalsifyError> {
 }
 
 /// The observers of the three modes, built once per campaign. Their construction and the
-/// per-mode dispatch are here and nowhere else.
+/// per-mode dispatch are here and nowhere else. Certified mode runs the tight envelope: the
+/// error hull of the design's gain (constant Δ box) intersected with the certified Metzler
+/// observer; its period box is what the between-sample check tests.
 struct LtiObservers {
-    certified: Observer,
+    certified: TightObserver,
     paper: Observer,
     paper_noise: Observer,
 }
@@ -296,8 +358,23 @@ impl LtiObservers {
             noise: &spec.noise,
         };
         let build = |mode: Mode| Observer::new(&mx, mode.formulas()).map_err(obs);
+        let hull_spec = HullSpec {
+            a: spec.a.clone(),
+            b: spec.b.clone(),
+            c: spec.c.clone(),
+            l: design.l.clone(),
+            h: spec.sample_period.clone(),
+            disturbance: spec.disturbance.clone(),
+            noise: spec.noise.clone(),
+            initial: spec.initial.clone(),
+        };
+        let hull_design = certify_hull(&hull_spec, &HullSettings::default())
+            .map_err(|e| FalsifyError::Observer(format!("error hull: {e}")))?;
+        let hull = HullObserver::new(Arc::new(hull_design), DeltaMode::Constant)
+            .map_err(|e| obs(ObserverError::Hull(e)))?;
+        let certified = TightObserver::new(hull, Some(build(Mode::Certified)?)).map_err(obs)?;
         Ok(LtiObservers {
-            certified: build(Mode::Certified)?,
+            certified,
             paper: build(Mode::Paper)?,
             paper_noise: build(Mode::PaperNoise)?,
         })
@@ -319,10 +396,15 @@ impl LtiObservers {
     }
 }
 
+/// The share of drawn realizations whose Δ switches inside every period.
+const SWITCH_SHARE: f64 = 0.5;
+
 /// The true plant and the signals of one run.
 struct Truth {
     plant: LinearPlant,
     disturbance: BoxSignal,
+    /// Δ over the second part of each period, when Δ switches inside periods.
+    second: Option<BoxSignal>,
     noise: BoxSignal,
     /// `None` when the spec has no input (v ≡ 0).
     input: Option<BoxSignal>,
@@ -341,12 +423,16 @@ impl Truth {
             Some(sig) => v.copy_from_slice(sig.advance()),
             None => v.iter_mut().for_each(|x| *x = 0.0),
         };
-        run_containment(
+        let dist = Disturbance {
+            first: &mut self.disturbance,
+            second: self.second.as_mut(),
+        };
+        run_containment_switched(
             &mut obs,
             &mut self.plant,
             &target.initial,
             &target.delta_box,
-            &mut self.disturbance,
+            dist,
             &mut self.noise,
             target.steps,
             input,

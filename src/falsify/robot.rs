@@ -223,6 +223,9 @@ pub(super) fn outcome(s: &RunSummary) -> Outcome {
         margin: s.min_margin,
         sigma_violations: s.violations as u64,
         theta_v_violations: s.theta_v_violations as u64,
+        between_checked: 0,
+        between_violations: 0,
+        between_margin: f64::INFINITY,
         informative: InformativeSamples {
             samples: s.samples as u64,
             heading: s.heading_informative as u64,

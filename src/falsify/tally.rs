@@ -41,6 +41,18 @@ pub struct Tally {
     pub sigma_escapes: u64,
     /// Admissible runs where θ or v left its enclosure.
     pub theta_v_escapes: u64,
+    /// Admissible runs where a true state between samples left its period box (LTI,
+    /// certified mode).
+    #[serde(default)]
+    pub between_escapes: u64,
+    /// Periods of the admissible runs whose interior points were checked (zero when the
+    /// observer claims no period box: the paper's modes, the robot).
+    #[serde(default)]
+    pub between_checked: u64,
+    /// Smallest margin of a between-sample state to its period box over the admissible runs
+    /// (`None` when no period was checked).
+    #[serde(default, with = "float::option")]
+    pub worst_between_margin: Option<f64>,
     /// The samples of the admissible runs at which the θ/v containment could fail (robot;
     /// zero for LTI): θ/v escapes are evidence only in proportion to these.
     #[serde(default)]
@@ -243,6 +255,9 @@ impl Tally {
             escapes: 0,
             sigma_escapes: 0,
             theta_v_escapes: 0,
+            between_escapes: 0,
+            between_checked: 0,
+            worst_between_margin: None,
             theta_v_informative: InformativeSamples::default(),
             worst_margin: None,
             worst: None,
@@ -278,6 +293,7 @@ impl Tally {
         self.admissible += 1;
         self.coverage.add_run(&out.coverage);
         self.theta_v_informative.add(&out.informative);
+        self.record_between(out);
         let witness = || Witness::new(cfg, run, T::witness_candidate(cand), out);
         if self.is_better_than_worst(out.margin, run) {
             self.set_worst(witness());
@@ -286,10 +302,20 @@ impl Tally {
             self.escapes += 1;
             self.sigma_escapes += u64::from(out.sigma_escape(cfg.tolerance));
             self.theta_v_escapes += u64::from(out.theta_v_violations > 0);
+            self.between_escapes += u64::from(out.between_violations > 0);
             self.push_witness(witness());
             Class::Escape
         } else {
             Class::Contained
+        }
+    }
+
+    /// Counts the checked periods of an admissible run and its between-sample margin.
+    fn record_between(&mut self, out: &Outcome) {
+        self.between_checked += out.between_checked;
+        if out.between_checked > 0 {
+            self.worst_between_margin =
+                min_margin(self.worst_between_margin, Some(out.between_margin));
         }
     }
 
@@ -332,6 +358,9 @@ impl Tally {
         self.escapes += o.escapes;
         self.sigma_escapes += o.sigma_escapes;
         self.theta_v_escapes += o.theta_v_escapes;
+        self.between_escapes += o.between_escapes;
+        self.between_checked += o.between_checked;
+        self.worst_between_margin = min_margin(self.worst_between_margin, o.worst_between_margin);
         self.theta_v_informative.add(&o.theta_v_informative);
         for (k, v) in o.inadmissible_reasons {
             *self.inadmissible_reasons.entry(k).or_default() += v;
@@ -407,5 +436,14 @@ mod tests {
         let c: Coverage = serde_json::from_str(old).unwrap();
         assert_eq!(c.near_bound[0].half_samples, 0);
         assert_eq!(c.fraction("v_t"), Some(0.1));
+    }
+}
+
+/// The smaller of two optional margins (NaN, which the runs never produce, is kept).
+fn min_margin(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y < x || y.is_nan() { y } else { x }),
+        (x, None) => x,
+        (None, y) => y,
     }
 }

@@ -167,6 +167,8 @@ pub enum Inadmissible {
         /// Its pattern.
         pattern: Pattern,
     },
+    /// LTI: the intra-period switch fraction θ is not in (0, 1).
+    SwitchFraction,
 }
 
 impl Inadmissible {
@@ -185,7 +187,8 @@ impl Inadmissible {
             Inadmissible::InvalidPattern { signal, .. } => format!("{signal} pattern invalid"),
             Inadmissible::ClosedLoop(_)
             | Inadmissible::Sigma0Length { .. }
-            | Inadmissible::Sigma0Outside => self.to_string(),
+            | Inadmissible::Sigma0Outside
+            | Inadmissible::SwitchFraction => self.to_string(),
         }
     }
 }
@@ -199,6 +202,7 @@ impl fmt::Display for Inadmissible {
                 write!(f, "sigma0 has {found} entries, n = {n}")
             }
             Inadmissible::Sigma0Outside => f.write_str("σ(0) outside the initial box"),
+            Inadmissible::SwitchFraction => f.write_str("switch fraction θ outside (0, 1)"),
             Inadmissible::InvalidPattern { signal, pattern } => {
                 write!(f, "{signal} pattern invalid: {pattern:?}")
             }
@@ -244,6 +248,15 @@ pub struct Outcome {
     pub sigma_violations: u64,
     /// Samples where θ or v left its enclosure (robot only).
     pub theta_v_violations: u64,
+    /// Periods whose interior points were checked against the observer's period box (LTI,
+    /// certified mode; zero otherwise).
+    pub between_checked: u64,
+    /// Checked periods where a true state between samples left the period box by more than
+    /// the run's tolerance.
+    pub between_violations: u64,
+    /// Smallest margin of the between-sample states to their period boxes (+∞ when none was
+    /// checked).
+    pub between_margin: f64,
     /// How many samples the θ/v containment could test (robot only; zero for LTI).
     pub informative: InformativeSamples,
     /// `None` if the realization is admissible, else the reason.
@@ -299,7 +312,10 @@ impl Outcome {
             Status::Failed(f)
         } else if let Some(r) = &self.inadmissible {
             Status::Inadmissible(r)
-        } else if self.sigma_escape(tolerance) || self.theta_v_violations > 0 {
+        } else if self.sigma_escape(tolerance)
+            || self.theta_v_violations > 0
+            || self.between_violations > 0
+        {
             Status::Escape
         } else {
             Status::Contained
@@ -317,6 +333,9 @@ impl Outcome {
             margin: f64::NAN,
             sigma_violations: 0,
             theta_v_violations: 0,
+            between_checked: 0,
+            between_violations: 0,
+            between_margin: f64::INFINITY,
             informative: InformativeSamples::default(),
             inadmissible: None,
             failure: Some(reason),
@@ -331,6 +350,9 @@ impl Outcome {
             margin: f64::NAN,
             sigma_violations: 0,
             theta_v_violations: 0,
+            between_checked: 0,
+            between_violations: 0,
+            between_margin: f64::INFINITY,
             informative: InformativeSamples::default(),
             inadmissible: Some(reason),
             failure: None,

@@ -36,6 +36,10 @@ pub struct Witness {
     pub sigma_violations: u64,
     /// Samples where θ or v was outside its enclosure (robot only).
     pub theta_v_violations: u64,
+    /// Periods where a true state between samples left the period box (LTI; 0 in witnesses
+    /// written before the check existed).
+    #[serde(default)]
+    pub between_violations: u64,
     /// Whether the run is an escape (admissible, and σ or θ/v outside).
     pub escape: bool,
 }
@@ -57,6 +61,7 @@ impl Witness {
             margin: out.margin,
             sigma_violations: out.sigma_violations,
             theta_v_violations: out.theta_v_violations,
+            between_violations: out.between_violations,
             escape: out.classify(config.tolerance) == Class::Escape,
         }
     }
@@ -85,6 +90,8 @@ pub struct Replay {
     pub sigma_violations: u64,
     /// θ/v violations (robot only).
     pub theta_v_violations: u64,
+    /// Between-sample violations (LTI).
+    pub between_violations: u64,
     /// `None` = admissible.
     pub inadmissible: Option<Inadmissible>,
     /// The replayed run is an escape under the witness's tolerance.
@@ -109,11 +116,13 @@ impl Replay {
             && out.margin.to_bits() == w.margin.to_bits()
             && out.sigma_violations == w.sigma_violations
             && out.theta_v_violations == w.theta_v_violations
+            && out.between_violations == w.between_violations
             && escape == w.escape;
         Ok(Replay {
             margin: out.margin,
             sigma_violations: out.sigma_violations,
             theta_v_violations: out.theta_v_violations,
+            between_violations: out.between_violations,
             inadmissible: out.inadmissible,
             escape,
             summary,

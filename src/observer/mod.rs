@@ -52,4 +52,10 @@ pub trait IntervalObserver {
     /// Lower and upper σ bounds (as f64; for the certified observer these are the interval
     /// ends, already outward).
     fn sigma_bounds(&self, state: &Self::State, lo: &mut [f64], hi: &mut [f64]);
+    /// A box containing σ(t) for every t in the last period, written to `lo`, `hi`; `false`
+    /// (nothing written) when the observer claims no such box or none exists yet. The default
+    /// claims none.
+    fn period_box(&self, _state: &Self::State, _lo: &mut [f64], _hi: &mut [f64]) -> bool {
+        false
+    }
 }

@@ -155,4 +155,18 @@ impl IntervalObserver for TightObserver {
     fn sigma_bounds(&self, state: &TightState, lo: &mut [f64], hi: &mut [f64]) {
         self.bounds(state, lo, hi);
     }
+
+    /// The error hull's period box ([`TightObserver::period_enclosure`]); `false` before the
+    /// first step (an empty box) or on a length mismatch.
+    fn period_box(&self, state: &TightState, lo: &mut [f64], hi: &mut [f64]) -> bool {
+        let b = self.period_enclosure(state);
+        if b.len() != lo.len() || b.len() != hi.len() || b.iter().any(|i| i.is_empty()) {
+            return false;
+        }
+        for (k, i) in b.iter().enumerate() {
+            lo[k] = i.inf();
+            hi[k] = i.sup();
+        }
+        true
+    }
 }

@@ -23,6 +23,27 @@ pub struct LinearPlant {
     pub state: Vec<f64>,
     next: Vec<f64>,
     uin: Vec<f64>,
+    /// A (f64, for the sub-period discretizations).
+    a: Vec<Vec<f64>>,
+    /// B (f64).
+    b: Vec<Vec<f64>>,
+    /// The sample period h (f64).
+    h: f64,
+    /// The sub-period discretizations of the split the plant is set to.
+    split: Split,
+    /// True states at the interior points of the last period (three per period).
+    interior: [Vec<f64>; 3],
+}
+
+/// A period [t_k, t_k + h) cut at θh, each piece halved: the exact discretizations (f64) of
+/// the quarter lengths τ_a = θh/2 and τ_b = (1 − θ)h/2. Δ is `first` on [t_k, t_k + θh) and
+/// `second` on [t_k + θh, t_k + h); the interior points are t_k + τ_a, t_k + θh and
+/// t_k + θh + τ_b.
+#[derive(Clone, Debug)]
+struct Split {
+    theta: f64,
+    first: (Vec<Vec<f64>>, Vec<Vec<f64>>),
+    second: (Vec<Vec<f64>>, Vec<Vec<f64>>),
 }
 
 impl LinearPlant {
@@ -43,6 +64,9 @@ impl LinearPlant {
             .map(|i| (0..n).map(|j| m.gamma0[(i, j)].mid()).collect())
             .collect();
         let bf = b.to_f64_rows();
+        let af = a.to_f64_rows();
+        let hf = crate::interval::from_rational(h).mid();
+        let split = Split::new(&af, &bf, hf, 0.5);
         let bd = (0..n)
             .map(|i| {
                 (0..b.cols())
@@ -57,7 +81,52 @@ impl LinearPlant {
             state: sigma0.to_vec(),
             next: vec![0.0; n],
             uin: vec![0.0; b.cols()],
+            a: af,
+            b: bf,
+            h: hf,
+            split,
+            interior: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
         })
+    }
+
+    /// Sets the switch fraction θ ∈ (0, 1) of [`LinearPlant::step_switched`] and of the
+    /// interior points (θ = 1/2 after [`LinearPlant::new`]). A θ outside (0, 1) is refused.
+    pub fn set_switch(&mut self, theta: f64) -> Result<(), SwitchError> {
+        if !(theta > 0.0 && theta < 1.0) {
+            return Err(SwitchError { theta });
+        }
+        if theta != self.split.theta {
+            self.split = Split::new(&self.a, &self.b, self.h, theta);
+        }
+        Ok(())
+    }
+
+    /// The true states at the three interior points of the last period (see
+    /// [`LinearPlant::step_switched`]; after [`LinearPlant::step`] they are those of Δ held).
+    pub fn interior(&self) -> &[Vec<f64>; 3] {
+        &self.interior
+    }
+
+    /// One period with input v held, Δ = `first` on [t_k, t_k + θh) and `second` on
+    /// [t_k + θh, t_k + h): four exact sub-period discretizations (f64) in sequence, recording
+    /// the states at the interior points t_k + θh/2, t_k + θh, t_k + θh + (1 − θ)h/2.
+    pub fn step_switched(&mut self, v: &[f64], first: &[f64], second: &[f64]) {
+        for q in 0..4 {
+            let (ad, bd) = if q < 2 {
+                (&self.split.first.0, &self.split.first.1)
+            } else {
+                (&self.split.second.0, &self.split.second.1)
+            };
+            let d = if q < 2 { first } else { second };
+            for ((u, vi), di) in self.uin.iter_mut().zip(v).zip(d) {
+                *u = vi + di;
+            }
+            affine(ad, bd, &self.state, &self.uin, &mut self.next);
+            std::mem::swap(&mut self.state, &mut self.next);
+            if q < 3 {
+                self.interior[q].copy_from_slice(&self.state);
+            }
+        }
     }
 
     /// y = Cσ + η.
@@ -72,25 +141,109 @@ impl LinearPlant {
         }
     }
 
-    /// One period with input v and disturbance Δ held constant.
+    /// One period with input v and disturbance Δ held constant (the one-period exact
+    /// discretization; the interior points are propagated alongside with the split's
+    /// sub-period matrices, from σ_k, and do not feed back into σ_{k+1}).
     pub fn step(&mut self, v: &[f64], delta: &[f64]) {
         for ((u, vi), di) in self.uin.iter_mut().zip(v).zip(delta) {
             *u = vi + di;
         }
-        for i in 0..self.state.len() {
-            self.next[i] = self.ad[i]
-                .iter()
-                .zip(&self.state)
-                .map(|(a, b)| a * b)
-                .sum::<f64>()
-                + self.bd[i]
-                    .iter()
-                    .zip(&self.uin)
-                    .map(|(a, b)| a * b)
-                    .sum::<f64>();
+        for q in 0..3 {
+            let (ad, bd) = if q < 2 {
+                (&self.split.first.0, &self.split.first.1)
+            } else {
+                (&self.split.second.0, &self.split.second.1)
+            };
+            let src = if q == 0 {
+                &self.state
+            } else {
+                &self.interior[q - 1]
+            };
+            affine(ad, bd, src, &self.uin, &mut self.next);
+            self.interior[q].copy_from_slice(&self.next);
         }
+        affine(&self.ad, &self.bd, &self.state, &self.uin, &mut self.next);
         std::mem::swap(&mut self.state, &mut self.next);
     }
+}
+
+/// A θ outside (0, 1).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("switch fraction {theta} is not in (0, 1)")]
+pub struct SwitchError {
+    /// The refused fraction.
+    pub theta: f64,
+}
+
+/// `out = ad·x + bd·u`.
+fn affine(ad: &[Vec<f64>], bd: &[Vec<f64>], x: &[f64], u: &[f64], out: &mut [f64]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = ad[i].iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+            + bd[i].iter().zip(u).map(|(a, b)| a * b).sum::<f64>();
+    }
+}
+
+impl Split {
+    fn new(a: &[Vec<f64>], b: &[Vec<f64>], h: f64, theta: f64) -> Self {
+        Split {
+            theta,
+            first: discretize_f64(a, b, 0.5 * theta * h),
+            second: discretize_f64(a, b, 0.5 * (1.0 - theta) * h),
+        }
+    }
+}
+
+/// (e^{Aτ}, ∫₀^τ e^{As} ds B) in f64: the exponential of the augmented matrix [[A, B], [0, 0]]·τ
+/// by scaling and squaring of its Taylor series (degree 18, scaled to norm ≤ 1/2). A truth for
+/// the falsifier, not a certified value: its rounding is what the containment tolerance absorbs.
+fn discretize_f64(a: &[Vec<f64>], b: &[Vec<f64>], tau: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let n = a.len();
+    let m = b.first().map_or(0, Vec::len);
+    let d = n + m;
+    let mut x = vec![vec![0.0; d]; d];
+    for i in 0..n {
+        for j in 0..n {
+            x[i][j] = a[i][j] * tau;
+        }
+        for j in 0..m {
+            x[i][n + j] = b[i][j] * tau;
+        }
+    }
+    let norm = x
+        .iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let mut squarings = 0;
+    let mut scale = 1.0;
+    while norm * scale > 0.5 {
+        scale *= 0.5;
+        squarings += 1;
+    }
+    x.iter_mut().flatten().for_each(|v| *v *= scale);
+    let mul = |p: &[Vec<f64>], q: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        (0..d)
+            .map(|i| (0..d).map(|j| (0..d).map(|k| p[i][k] * q[k][j]).sum()).collect())
+            .collect()
+    };
+    // Horner: e^X ≈ I + X(I + X/2(I + X/3(…))).
+    let identity: Vec<Vec<f64>> = (0..d)
+        .map(|i| (0..d).map(|j| f64::from(u8::from(i == j))).collect())
+        .collect();
+    let mut e = identity.clone();
+    for k in (1..=18).rev() {
+        let xe = mul(&x, &e);
+        for i in 0..d {
+            for j in 0..d {
+                e[i][j] = identity[i][j] + xe[i][j] / f64::from(k);
+            }
+        }
+    }
+    for _ in 0..squarings {
+        e = mul(&e, &e);
+    }
+    let ad = (0..n).map(|i| e[i][..n].to_vec()).collect();
+    let bd = (0..n).map(|i| e[i][n..].to_vec()).collect();
+    (ad, bd)
 }
 
 /// How a disturbance, noise or input signal evolves inside its box (all realizations are
@@ -227,6 +380,23 @@ pub struct Containment {
     pub worst_sample: usize,
     /// Component of the worst margin.
     pub worst_component: usize,
+    /// Periods whose interior points were checked against the observer's period box (zero
+    /// when the observer claims none, e.g. the paper's modes).
+    pub between_checked: usize,
+    /// Checked periods where an interior point left the period box by more than the tolerance.
+    pub between_violations: usize,
+    /// Smallest margin of the interior points to the period box (+∞ when none was checked).
+    pub between_margin: f64,
+}
+
+/// The disturbance of a containment run: `first` on [t_k, t_k + θh) and, when `second` is
+/// given, `second` on [t_k + θh, t_k + h) (θ is the plant's, [`LinearPlant::set_switch`]);
+/// without `second`, Δ is `first` held over the whole period.
+pub struct Disturbance<'a> {
+    /// Δ over the period, or over its first part.
+    pub first: &'a mut BoxSignal,
+    /// Δ over the second part of the period (intra-period switching).
+    pub second: Option<&'a mut BoxSignal>,
 }
 
 /// Runs `steps` periods of plant and observer together and checks σ_k ∈ envelope_k at every
@@ -241,6 +411,30 @@ pub fn run_containment<O: IntervalObserver>(
     disturbance: &mut BoxSignal,
     noise: &mut BoxSignal,
     steps: usize,
+    input: impl FnMut(usize, &[f64], &mut [f64]),
+    tol: f64,
+) -> Result<Containment, ObserverError> {
+    let dist = Disturbance {
+        first: disturbance,
+        second: None,
+    };
+    run_containment_switched(
+        obs, plant, sigma0_box, delta_box, dist, noise, steps, input, tol,
+    )
+}
+
+/// [`run_containment`] with a possibly switching disturbance ([`Disturbance`]), and, when the
+/// observer claims a period box ([`IntervalObserver::period_box`]), the check of the true
+/// state at the three interior points of every period ([`LinearPlant::interior`]) against it.
+#[allow(clippy::too_many_arguments)]
+pub fn run_containment_switched<O: IntervalObserver>(
+    obs: &mut O,
+    plant: &mut LinearPlant,
+    sigma0_box: &RBox,
+    delta_box: &[Interval],
+    mut dist: Disturbance<'_>,
+    noise: &mut BoxSignal,
+    steps: usize,
     mut input: impl FnMut(usize, &[f64], &mut [f64]),
     tol: f64,
 ) -> Result<Containment, ObserverError> {
@@ -249,41 +443,74 @@ pub fn run_containment<O: IntervalObserver>(
     let mut state = obs.init(sigma0_box);
     let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
     let mut y = vec![0.0; p];
-    let mut v = vec![0.0; disturbance.value.len()];
+    let mut v = vec![0.0; dist.first.value.len()];
     let mut report = Containment {
         samples: 0,
         violations: 0,
         worst_margin: f64::INFINITY,
         worst_sample: 0,
         worst_component: 0,
+        between_checked: 0,
+        between_violations: 0,
+        between_margin: f64::INFINITY,
     };
     for k in 0..=steps {
         obs.sigma_bounds(&state, &mut lo, &mut hi);
-        let mut bad = false;
-        for i in 0..n {
-            let s = plant.state[i];
-            let margin = (s - lo[i]).min(hi[i] - s);
-            let margin = if margin.is_nan() {
-                f64::NEG_INFINITY
-            } else {
-                margin
-            };
-            if margin < report.worst_margin {
-                report.worst_margin = margin;
-                report.worst_sample = k;
-                report.worst_component = i;
-            }
-            bad |= margin < -tol;
-        }
-        report.samples += 1;
-        report.violations += usize::from(bad);
+        check_sample(&mut report, k, &plant.state, &lo, &hi, tol);
         if k == steps {
             break;
         }
         plant.measure(noise.advance(), &mut y);
         input(k, &y, &mut v);
         obs.step(&mut state, &y, &v, delta_box)?;
-        plant.step(&v, disturbance.advance());
+        let first = dist.first.advance();
+        match dist.second.as_mut() {
+            Some(second) => plant.step_switched(&v, first, second.advance()),
+            None => plant.step(&v, first),
+        }
+        if obs.period_box(&state, &mut lo, &mut hi) {
+            check_between(&mut report, plant.interior(), &lo, &hi, tol);
+        }
     }
     Ok(report)
+}
+
+/// min(s − lo, hi − s) over the components, −∞ for a NaN.
+fn margin_of(i: usize, s: &[f64], lo: &[f64], hi: &[f64]) -> f64 {
+    let m = (s[i] - lo[i]).min(hi[i] - s[i]);
+    if m.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        m
+    }
+}
+
+/// Records the sample check of σ_k against its envelope.
+fn check_sample(r: &mut Containment, k: usize, s: &[f64], lo: &[f64], hi: &[f64], tol: f64) {
+    let mut bad = false;
+    for i in 0..s.len() {
+        let margin = margin_of(i, s, lo, hi);
+        if margin < r.worst_margin {
+            r.worst_margin = margin;
+            r.worst_sample = k;
+            r.worst_component = i;
+        }
+        bad |= margin < -tol;
+    }
+    r.samples += 1;
+    r.violations += usize::from(bad);
+}
+
+/// Records the check of a period's interior points against its period box.
+fn check_between(r: &mut Containment, pts: &[Vec<f64>; 3], lo: &[f64], hi: &[f64], tol: f64) {
+    let mut bad = false;
+    for s in pts {
+        for i in 0..s.len() {
+            let margin = margin_of(i, s, lo, hi);
+            r.between_margin = r.between_margin.min(margin);
+            bad |= margin < -tol;
+        }
+    }
+    r.between_checked += 1;
+    r.between_violations += usize::from(bad);
 }

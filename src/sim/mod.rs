@@ -16,7 +16,10 @@ pub use closed_loop::{
     HEADING_ESTIMATE_WIDTH, HEADING_GAIN, TOLERANCE,
 };
 pub use coverage::{bound_coverage, BoundCoverage, HALF_BOUND, NEAR_BOUND};
-pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
+pub use linear::{
+    run_containment, run_containment_switched, BoxSignal, Containment, Disturbance, LinearPlant,
+    Pattern, SwitchError,
+};
 pub use realization::{
     Channel, GridPlan, NoiseSequence, Realization, RealizationKind, HEADROOM_REACH, HEADROOM_SAFE,
     PLANNING_SPEED, REACH_SHARE, RESYNC_PERIODS,
