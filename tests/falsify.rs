@@ -130,6 +130,119 @@ fn lti_certified_mode_has_no_escape() {
     assert_eq!(r.exit_code(), 0);
 }
 
+/// Certified LTI with Δ switching inside periods (half the draws, bang-bang among them): no
+/// escape at samples or between them, and the between-sample check ran on every period.
+#[test]
+fn lti_certified_switching_has_no_escape_between_samples() {
+    let r = go(&lti(Mode::Certified, 200, 7, Strategy::MonteCarlo));
+    check_counts(&r);
+    println!(
+        "LTI certified switching: worst {:?}, between {:?} over {} periods",
+        r.tally.worst_margin, r.tally.worst_between_margin, r.tally.between_checked
+    );
+    assert_eq!(r.tally.escapes, 0, "{:#?}", r.tally.witnesses);
+    assert_eq!(r.tally.between_escapes, 0);
+    assert!(r.tally.between_checked > 0);
+    assert!(r.tally.worst_between_margin.unwrap() >= -1e-9);
+}
+
+/// A switching candidate (bang-bang at the extremes, θ = 0.3) replays bit-exactly, and an
+/// envelope whose period box is shrunk is caught between samples.
+#[test]
+fn lti_switching_witness_replays_and_a_shrunk_period_box_is_caught() {
+    let mut cand = lti_candidate();
+    cand.noise.pattern = Pattern::Zero;
+    cand.switch = Some(gtrack::falsify::IntraSwitch {
+        theta: 0.3,
+        second: SignalSpec {
+            pattern: Pattern::Lower,
+            seed: 0,
+        },
+    });
+    let cfg = lti(Mode::Certified, 1, 0, Strategy::MonteCarlo);
+    let a = evaluate(&cfg, &Candidate::Lti(cand.clone())).unwrap();
+    let b = evaluate(&cfg, &Candidate::Lti(cand.clone())).unwrap();
+    assert_eq!(a.classify(1e-9), Class::Contained, "{a:?}");
+    assert!(a.between_checked > 0);
+    assert_eq!(a.between_margin.to_bits(), b.between_margin.to_bits());
+    assert_eq!(a.margin.to_bits(), b.margin.to_bits());
+    shrunk_period_box_is_caught();
+}
+
+/// The tight observer with its period box shrunk about its centre to 10 % of its radius: the
+/// true states between samples leave it (the check is not vacuous).
+fn shrunk_period_box_is_caught() {
+    use gtrack::interval::Interval;
+    use gtrack::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
+    use gtrack::observer::{certify, IntervalObserver, ObserverError, RBox, TightObserver};
+    use gtrack::sim::{run_containment_switched, Disturbance, LinearPlant};
+    struct Shrunk(TightObserver);
+    impl IntervalObserver for Shrunk {
+        type State = <TightObserver as IntervalObserver>::State;
+        fn init(&self, s: &RBox) -> Self::State {
+            self.0.init(s)
+        }
+        fn step(
+            &mut self,
+            st: &mut Self::State,
+            y: &[f64],
+            v: &[f64],
+            d: &[Interval],
+        ) -> Result<(), ObserverError> {
+            self.0.step(st, y, v, d)
+        }
+        fn sigma_bounds(&self, st: &Self::State, lo: &mut [f64], hi: &mut [f64]) {
+            self.0.sigma_bounds(st, lo, hi)
+        }
+        fn period_box(&self, st: &Self::State, lo: &mut [f64], hi: &mut [f64]) -> bool {
+            let ok = self.0.period_box(st, lo, hi);
+            for (l, h) in lo.iter_mut().zip(hi.iter_mut()) {
+                let (c, r) = (0.5 * (*l + *h), 0.05 * (*h - *l));
+                (*l, *h) = (c - r, c + r);
+            }
+            ok
+        }
+    }
+    let s = spec();
+    let design = certify(&s).design.unwrap();
+    let hull_spec = HullSpec {
+        a: s.a.clone(),
+        b: s.b.clone(),
+        c: s.c.clone(),
+        l: design.l.clone(),
+        h: s.sample_period.clone(),
+        disturbance: s.disturbance.clone(),
+        noise: s.noise.clone(),
+        initial: s.initial.clone(),
+    };
+    let hd = certify_hull(&hull_spec, &HullSettings::default()).unwrap();
+    let hull = HullObserver::new(std::sync::Arc::new(hd), DeltaMode::Constant).unwrap();
+    let mut obs = Shrunk(TightObserver::new(hull, None).unwrap());
+    let mut plant = LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
+    plant.set_switch(0.3).unwrap();
+    let mut first = BoxSignal::new(&s.disturbance, Pattern::Upper, 0);
+    let mut second = BoxSignal::new(&s.disturbance, Pattern::Lower, 0);
+    let mut eta = BoxSignal::new(&s.noise, Pattern::Zero, 0);
+    let delta: Vec<Interval> = s
+        .disturbance
+        .lower
+        .iter()
+        .zip(&s.disturbance.upper)
+        .map(|(l, u)| gtrack::interval::from_rational(l).convex_hull(gtrack::interval::from_rational(u)))
+        .collect();
+    let dist = Disturbance {
+        first: &mut first,
+        second: Some(&mut second),
+    };
+    let zero = |_k: usize, _y: &[f64], v: &mut [f64]| v.iter_mut().for_each(|x| *x = 0.0);
+    let c = run_containment_switched(
+        &mut obs, &mut plant, &s.initial, &delta, dist, &mut eta, 300, zero, 1e-9,
+    )
+    .unwrap();
+    assert_eq!(c.violations, 0, "{c:?}");
+    assert!(c.between_checked == 300 && c.between_violations > 0, "{c:?}");
+}
+
 #[test]
 fn robot_certified_small_campaign_has_no_escape() {
     let r = go(&robot(1, Mode::Certified, 40, 3));
@@ -433,6 +546,7 @@ fn inadmissible_candidates_never_count_as_escapes() {
             pattern: Pattern::Zero,
             seed: 0,
         },
+        switch: None,
     };
     let inside = evaluate(&lcfg, &Candidate::Lti(cand.clone())).unwrap();
     assert_eq!(inside.classify(1e-9), Class::Escape, "{inside:?}");
@@ -460,6 +574,7 @@ fn lti_candidate() -> LtiRealization {
             pattern: Pattern::Zero,
             seed: 0,
         },
+        switch: None,
     }
 }
 

@@ -39,7 +39,7 @@ use lti::LtiTarget;
 use robot::RobotTarget;
 use target::{CampaignTarget, Evaluation, RunSettings};
 
-pub use lti::{LtiRealization, SignalSpec};
+pub use lti::{IntraSwitch, LtiRealization, SignalSpec};
 pub use names::{parse_controller, parse_mode};
 pub use tally::{Coverage, NearBound, Tally};
 pub use target::{Candidate, Class, Inadmissible, InformativeSamples, Outcome, Signal, TargetKind};
