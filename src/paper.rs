@@ -404,6 +404,8 @@ pub fn run_paper(
         "gtrack — guaranteed tracking of a wheeled mobile robot, reproduced soundly",
     );
     report.paragraph(introduction(seed));
+    report.paragraph(build_identity());
+    what_is_certified(&mut report)?;
     let mut table = runs_table();
     let mut rows = Vec::new();
     let mut seeds = Vec::new();
@@ -416,6 +418,28 @@ pub fn run_paper(
     // 4. Summary tables, summary.json and the report.
     report.section("Summary");
     report.table(table);
+    let inadmissible: Vec<String> = rows
+        .iter()
+        .filter_map(|r| {
+            let s = &r.summary;
+            s.inadmissible.as_ref().map(|why| {
+                format!(
+                    "simulation {}, {} {:?} ({}, {} gains): {why}",
+                    r.sim,
+                    s.mode.label(),
+                    s.controller,
+                    s.estimator.label(),
+                    s.observer_gains.label()
+                )
+            })
+        })
+        .collect();
+    if !inadmissible.is_empty() {
+        report.paragraph(format!(
+            "Inadmissible runs (their realization leaves the bounds along the run, so they prove nothing either way): {}.",
+            inadmissible.join("; ")
+        ));
+    }
     report.table(certificates_table(&certs)?);
     report.paragraph(
         "The γ = derived certificates are expected to be not_certified: with γ_z derived rigorously from the noise \
@@ -571,12 +595,71 @@ fn observer_certificates(
 
 fn introduction(seed: u64) -> String {
     format!(
-        "Both simulations of section VII, in certified mode (sound sampled-data observer, slip-aware heading/speed \
-         enclosures, Δ bounded at every step from (22)–(25)) and in paper mode (the formulas as printed), with FBTC \
-         and GFBTC. Realization: smooth random slip/disturbance/noise, the first seed from {seed} on whose \
+        "Both simulations of section VII, in certified mode (per axis the error-hull envelope with the period's own Δ \
+         bound, intersected with the Metzler envelope where the gain has one; slip-aware heading/speed \
+         enclosures; Δ bounded at every step from (22)–(25)) and in paper mode (the formulas as printed), with FBTC \
+         and GFBTC. Certified mode runs the optimized observer gains unless a row says \"paper gains\". \
+         Realization: smooth random slip/disturbance/noise, the first seed from {seed} on whose \
          certified GFBTC run is admissible (chosen by admissibility alone; the seed of each simulation is in the \
          table and in summary.json). Every certificate listed was re-verified by `gtrack verify`."
     )
+}
+
+/// What the report's numbers are: certified or not, and under which assumptions.
+fn what_is_certified(report: &mut HtmlReport) -> Result<(), PaperError> {
+    report.section("What is certified, and what is not");
+    report.paragraph(
+        "Certified (exact rational or outward-rounded interval arithmetic, re-checkable): the observer certificates' \
+         claims (observability, A − LC Hurwitz, the error-hull widths, the Metzler transform and its widths, the LMI \
+         (41) where it is certified), the reference's constraints (62), and at every sample of a certified-mode run \
+         the σ envelope, the heading and speed enclosures and the Δ bounds — each an enclosure of the true value for \
+         every admissible slip, disturbance and noise. Not certified: the simulated truth (a float RK4), the \
+         controller's point estimate (any point of the envelope would do), tracking errors, median widths and \
+         informative shares (statistics of the logs), and everything in paper mode. Refuted: the LMI (41) with γ \
+         derived from the bounds (the γ = derived certificates). A heading enclosure as wide as 2π contains every \
+         heading: its containment is counted as not tested, never as a pass.",
+    );
+    let mut t = Table::new(&["assumption", "where it is used", "how it is checked here"])
+        .caption("What the certified enclosures assume");
+    for row in [
+        ["slip, disturbance and noise within (22)–(25) at every time", "Δ bounds, heading/speed enclosures, observer", "exactly, on the simulated realization's samples (a run that breaks them is inadmissible and proves nothing)"],
+        ["σ(0) in its initial box", "observer initial state", "exactly at t = 0"],
+        ["y sampled every h = 1 ms, input held over the period", "sampled-data observer (exact discretisation)", "by construction of the loop"],
+        ["v, the dynamic extension's state, known to the controller", "speed enclosure", "modelling choice (docs/guide.md)"],
+        ["the plant is the model (20) with these bounds", "everything", "not checkable in simulation: a safety review's question"],
+    ] {
+        t.row(row.iter().map(|c| Cell::text(*c)).collect())?;
+    }
+    report.table(t);
+    Ok(())
+}
+
+/// Version, date and command line of the job (the report's build identity).
+fn build_identity() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
+    let args: Vec<String> = std::env::args().collect();
+    format!(
+        "gtrack {} (git commit {}), run {y:04}-{m:02}-{d:02} UTC: {}",
+        env!("CARGO_PKG_VERSION"),
+        option_env!("GTRACK_GIT_COMMIT").unwrap_or("not recorded at build time"),
+        args.join(" ")
+    )
+}
+
+/// The proleptic Gregorian date of a day count since 1970-01-01 (Hinnant's civil algorithm).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    (yoe + era * 400 + i64::from(m <= 2), m, d)
 }
 
 fn runs_table() -> Table {
@@ -827,7 +910,11 @@ fn run_cells(
         theta_v_cell(sum),
         match &sum.inadmissible {
             None => Cell::badge(Badge::Pass, "yes"),
-            Some(why) => Cell::badge(Badge::Inconclusive, why.clone()),
+            // The full message is listed under the table (long messages would blow up rows).
+            Some(why) => Cell::badge(
+                Badge::Inconclusive,
+                format!("no: {}", why.split(" is ").next().unwrap_or(why)),
+            ),
         },
     ]
 }
@@ -867,7 +954,7 @@ fn simulation_section(
         &states,
         "Certified envelopes of x, y, ẋ, ẏ around the true state (GFBTC).",
     )?;
-    report.figure(&widths, "Envelope widths: certified mode is wider — it accounts for every admissible slip, disturbance and noise — and sound.")?;
+    report.figure(&widths, widths_caption(cg, pg))?;
     report.figure(
         &heading,
         "Heading: the certified arc contains the true θ modulo 2π; the paper's (44) does not.",
@@ -886,6 +973,38 @@ fn states_grid(sim: u32, cg: &[Sample]) -> Grid {
 }
 
 /// Position envelope widths, certified vs paper mode (GFBTC).
+/// The largest position width of a log after t = 0.5 s (x and y).
+fn max_position_width(log: &[Sample]) -> f64 {
+    log.iter()
+        .filter(|s| s.t >= 0.5)
+        .map(|s| (s.env_hi[0] - s.env_lo[0]).max(s.env_hi[2] - s.env_lo[2]))
+        .fold(0.0, f64::max)
+}
+
+/// The vertical range of the widths figure: fitted to the certified curves (the paper's may
+/// diverge, as in simulation 2); a curve above it is clipped and named in the caption.
+fn widths_limit(cg: &[Sample], pg: &[Sample]) -> f64 {
+    let c = max_position_width(cg).max(1e-3);
+    (1.5 * c).max(max_position_width(pg).min(4.0 * c))
+}
+
+/// The widths figure's caption, from the logs (which mode is narrower, and what is clipped).
+fn widths_caption(cg: &[Sample], pg: &[Sample]) -> String {
+    let med = |l: &[Sample]| log_stats(l, STATS_FROM).map(|s| s.median_width.x);
+    let (c, p) = (med(cg), med(pg));
+    let mut text = match (c, p) {
+        (Some(c), Some(p)) => format!("Position envelope widths (GFBTC). Median x width over t ≥ 1 s: certified {c:.3} m, paper mode {p:.3} m; only the certified one is an enclosure."),
+        _ => "Position envelope widths (GFBTC).".to_string(),
+    };
+    let (limit, pmax) = (widths_limit(cg, pg), max_position_width(pg));
+    if pmax > limit {
+        text.push_str(&format!(
+            " The paper-mode curves leave the plot above {limit:.3} m (they reach {pmax:.3e} m)."
+        ));
+    }
+    text
+}
+
 fn widths_figure(sim: u32, cg: &[Sample], pg: &[Sample]) -> Figure {
     let t = col(cg, |s| s.t);
     Figure::new(format!(
@@ -893,7 +1012,7 @@ fn widths_figure(sim: u32, cg: &[Sample], pg: &[Sample]) -> Figure {
     ))
     .x_label("t (s)")
     .y_label("width (m)")
-    .y_limits(0.0, 10.0)
+    .y_limits(0.0, widths_limit(cg, pg))
     .line(
         "x, certified",
         &t,
@@ -985,4 +1104,34 @@ fn widths_table(widths: &[AxisWidths]) -> Result<Table, PaperError> {
         ])?;
     }
     Ok(wt)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn civil_dates_of_known_days() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(11_017), (2000, 3, 1));
+        assert_eq!(civil_from_days(20_802), (2026, 12, 15));
+        assert_eq!(civil_from_days(-1), (1969, 12, 31));
+    }
+
+    #[test]
+    fn the_widths_plot_fits_the_certified_curves_and_names_what_it_clips() {
+        let row = |t: f64, w: f64| Sample {
+            t,
+            env_hi: [w, 0.0, w, 0.0],
+            ..Sample::default()
+        };
+        let cg = [row(1.0, 1.0), row(2.0, 0.5)];
+        let diverging = [row(1.0, 1.0), row(2.0, 5.0e12)];
+        let limit = widths_limit(&cg, &diverging);
+        assert_eq!(limit, 4.0);
+        assert!(widths_caption(&cg, &diverging).contains("leave the plot above 4.000 m"));
+        let tame = [row(1.0, 1.2), row(2.0, 1.1)];
+        assert_eq!(widths_limit(&cg, &tame), 1.5);
+        assert!(!widths_caption(&cg, &tame).contains("leave the plot"));
+    }
 }
