@@ -669,19 +669,18 @@ fn runs_table() -> Table {
         "mode",
         "controller",
         "final err (m)",
-        "max err (m)",
         "x (m)",
         "ẋ (m/s)",
         "y (m)",
         "ẏ (m/s)",
         "θ (rad)",
-        "θ informative",
+        "θ inf.",
         "min margin",
         "σ violations",
         "θ/v violations",
         "admissible",
     ])
-    .caption("Tracking error, median envelope widths over t ≥ 1 s, the share of samples whose heading enclosure is narrower than 2π, and containment of the true state (a θ/v check counts only where its enclosure is informative)")
+    .caption("Tracking error, median envelope widths over t ≥ 1 s, the share of samples whose heading enclosure is narrower than 2π (θ inf.), and containment of the true state (a θ/v check counts only where its enclosure is informative). Certified rows run the optimized observer gains with the Luenberger-in-envelope estimate unless marked ·centre (the envelope's centre, (43)) or ·paper L (the paper's gains).")
 }
 
 /// The four runs of one simulation (one realization).
@@ -872,6 +871,22 @@ fn theta_v_cell(sum: &RunSummary) -> Cell {
     }
 }
 
+/// The controller column: the controller, with the estimate and the gains where they are not
+/// the defaults (`·centre`, `·paper L`).
+fn run_label(mode: Mode, ctl: ControllerKind, sum: &RunSummary) -> String {
+    let mut label = format!("{ctl:?}").to_uppercase();
+    if mode == Mode::Paper {
+        return label;
+    }
+    if ctl == ControllerKind::Gfbtc && sum.estimator != Estimator::default() {
+        label.push_str(&format!("·{}", sum.estimator.label()));
+    }
+    if sum.observer_gains == ObserverGains::Paper {
+        label.push_str("·paper L");
+    }
+    label
+}
+
 /// One row of the runs table.
 fn run_cells(
     sim: u32,
@@ -886,17 +901,8 @@ fn run_cells(
         Cell::int(i64::from(sim)),
         Cell::int(seed as i64),
         Cell::text(format!("{mode:?}").to_lowercase()),
-        Cell::text(match (mode, ctl) {
-            (Mode::Paper, _) => format!("{ctl:?}").to_uppercase(),
-            (_, ControllerKind::Fbtc) => format!("FBTC; {} gains", sum.observer_gains.label()),
-            _ => format!(
-                "GFBTC, {}; {} gains",
-                sum.estimator.label(),
-                sum.observer_gains.label()
-            ),
-        }),
+        Cell::text(run_label(mode, ctl, sum)),
         Cell::num(sum.final_error, 3),
-        Cell::num(sum.max_error, 3),
         med(|s| s.median_width.x),
         med(|s| s.median_width.xdot),
         med(|s| s.median_width.y),
@@ -1007,36 +1013,34 @@ fn widths_caption(cg: &[Sample], pg: &[Sample]) -> String {
 
 fn widths_figure(sim: u32, cg: &[Sample], pg: &[Sample]) -> Figure {
     let t = col(cg, |s| s.t);
-    Figure::new(format!(
-        "Simulation {sim}: position envelope width, certified vs paper mode (GFBTC)"
-    ))
-    .x_label("t (s)")
-    .y_label("width (m)")
-    .y_limits(0.0, widths_limit(cg, pg))
-    .line(
-        "x, certified",
-        &t,
-        &col(cg, |s| s.env_hi[0] - s.env_lo[0]),
-        Style::auto().color(Color::palette(4)),
-    )
-    .line(
-        "y, certified",
-        &t,
-        &col(cg, |s| s.env_hi[2] - s.env_lo[2]),
-        Style::auto().color(Color::palette(1)),
-    )
-    .line(
-        "x, paper",
-        &t,
-        &col(pg, |s| s.env_hi[0] - s.env_lo[0]),
-        Style::auto().color(Color::palette(5)).dashed(),
-    )
-    .line(
-        "y, paper",
-        &t,
-        &col(pg, |s| s.env_hi[2] - s.env_lo[2]),
-        Style::auto().color(Color::palette(0)).dashed(),
-    )
+    Figure::new(format!("Simulation {sim}: position envelope width (GFBTC)"))
+        .x_label("t (s)")
+        .y_label("width (m)")
+        .y_limits(0.0, widths_limit(cg, pg))
+        .line(
+            "x, certified",
+            &t,
+            &col(cg, |s| s.env_hi[0] - s.env_lo[0]),
+            Style::auto().color(Color::palette(4)),
+        )
+        .line(
+            "y, certified",
+            &t,
+            &col(cg, |s| s.env_hi[2] - s.env_lo[2]),
+            Style::auto().color(Color::palette(1)),
+        )
+        .line(
+            "x, paper",
+            &t,
+            &col(pg, |s| s.env_hi[0] - s.env_lo[0]),
+            Style::auto().color(Color::palette(5)).dashed(),
+        )
+        .line(
+            "y, paper",
+            &t,
+            &col(pg, |s| s.env_hi[2] - s.env_lo[2]),
+            Style::auto().color(Color::palette(0)).dashed(),
+        )
 }
 
 /// The certified heading arc and the paper's (44), with the true θ (GFBTC).
