@@ -25,6 +25,7 @@
 //! | write / re-check the certificate | [`certificate::observer_certificate`], [`certificate::verify`] |
 //! | run the observer, one allocation-free step at a time | [`observer::Observer::step`] |
 //! | read the envelope | [`observer::Observer::sigma_envelope`] |
+//! | run it on recorded data, consistency as a result (fault detection) | [`observe::Observe::push`], [`observe::parse_measurements`] |
 //! | attack it with admissible realizations | [`falsify::run_campaign`], [`falsify::merge`] |
 //!
 //! Layers, imports flowing one way: [`exact`] and [`interval`] (the trusted base) → [`observer`],
@@ -95,6 +96,7 @@ pub mod exact;
 pub mod falsify;
 pub mod interval;
 pub mod lmi;
+pub mod observe;
 pub mod observer;
 pub mod paper;
 pub mod reference;

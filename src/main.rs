@@ -159,6 +159,29 @@ enum Command {
         /// seed used is in the table and in summary.json).
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
+    /// Run the spec's tightest certified envelope on recorded data; consistency is a result.
+    ///
+    /// MEAS.csv: header `t, y1..yp` (and `u1..um` for known inputs), rows sampled uniformly at
+    /// the spec's sample_period. Writes `t, x1_lo, x1_hi, …, consistent` (to --out, or to
+    /// standard output). `--data -` reads standard input and writes each row as soon as it is
+    /// computed. Exit 0 when every row is consistent, 1 when the data contradict the spec's
+    /// bounds (the first such row is named on stderr; later rows certify nothing), 2 on bad
+    /// input. Example:
+    ///
+    ///   gtrack observe examples/specs/paper-x.toml --data meas.csv --out env.csv
+    Observe {
+        /// The spec file (see docs/spec-format.md).
+        spec: PathBuf,
+        /// The measurement CSV, or `-` for standard input (streaming).
+        #[arg(long)]
+        data: PathBuf,
+        /// Where to write the envelope CSV (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Add the between-sample box columns x{i}_period_lo, x{i}_period_hi: an enclosure of
+        /// σ(t) on [t_k, t_{k+1}].
+        #[arg(long)]
+        between: bool,
     },
 }
 
@@ -471,6 +494,12 @@ fn run(cli: Cli) -> Result<Outcome> {
         Command::Verify { cert } => verify_command(&cert),
         Command::Design(args) => design_command(&args),
         Command::Paper { out, seed } => paper_command(&out, seed),
+        Command::Observe {
+            spec,
+            data,
+            out,
+            between,
+        } => observe_command(&spec, &data, out.as_deref(), between),
         Command::Falsify {
             campaign: args,
             merge,
@@ -536,6 +565,88 @@ fn certify_command(spec: &Path, out: Option<&Path>) -> Result<Outcome> {
         write_certificate(out, &observer_certificate(&s, &c))?;
     }
     Ok(Outcome::of(c.all_certified()))
+}
+
+/// `gtrack observe`: the tight certified envelope on recorded data, row by row.
+fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) -> Result<Outcome> {
+    use gtrack::observe::{write_header, write_row, Observe};
+    use std::io::{BufRead, Write};
+    let s = load_spec(spec).map_err(BadInput::from)?;
+    if let Some(out) = out {
+        check_writable("--out", out)?;
+    }
+    let mut run = Observe::new(&s).map_err(|e| BadInput(format!("{}: {e}", spec.display())))?;
+    let bad = |e: gtrack::observe::ObserveError| BadInput(format!("{}: {e}", data.display()));
+    let io = |e: std::io::Error| BadInput(format!("writing the envelope: {e}"));
+    let streaming = data == Path::new("-");
+    let mut buf: Vec<u8> = Vec::new();
+    let mut sink: Box<dyn Write> = match (streaming, out) {
+        (true, Some(p)) => Box::new(
+            std::fs::File::create(p).map_err(|e| BadInput(format!("--out {}: {e}", p.display())))?,
+        ),
+        (true, None) => Box::new(std::io::stdout().lock()),
+        (false, _) => Box::new(&mut buf),
+    };
+    write_header(&mut sink, run.n(), between).map_err(io)?;
+    let mut emit = |run: &mut Observe, sample: &gtrack::observe::Sample| -> Result<()> {
+        let r = run.push(sample).map_err(bad)?;
+        if let (Some(why), 1) = (&r.inconsistency, run.inconsistent_rows()) {
+            eprintln!(
+                "inconsistent: row {} (t = {}): {why}; the data contradict the spec's bounds, \
+                 rows from here on certify nothing",
+                r.row, r.t
+            );
+        }
+        write_row(&mut sink, &r, between).map_err(io)?;
+        if streaming {
+            sink.flush().map_err(io)?;
+        }
+        Ok(())
+    };
+    if streaming {
+        let mut lines = std::io::stdin().lock().lines();
+        let header = match lines.next() {
+            Some(h) => h.map_err(|e| BadInput(format!("stdin: {e}")))?,
+            None => return Err(bad(gtrack::observe::ObserveError::Empty).into()),
+        };
+        let cols = gtrack::observe::Columns::parse(&header, &s).map_err(bad)?;
+        let mut sample = gtrack::observe::Sample::default();
+        for (i, line) in lines.enumerate() {
+            let line = line.map_err(|e| BadInput(format!("stdin: {e}")))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            cols.parse_row(&line, i + 1, &mut sample).map_err(bad)?;
+            emit(&mut run, &sample)?;
+        }
+    } else {
+        let text = std::fs::read_to_string(data)
+            .map_err(|e| BadInput(format!("{}: cannot read: {e}", data.display())))?;
+        let meas = gtrack::observe::parse_measurements(&text, &s).map_err(bad)?;
+        for sample in &meas.rows {
+            emit(&mut run, sample)?;
+        }
+    }
+    drop(sink);
+    if run.rows() == 0 {
+        return Err(bad(gtrack::observe::ObserveError::Empty).into());
+    }
+    if !streaming {
+        match out {
+            Some(p) => write_atomic(p, &buf)?,
+            None => std::io::stdout().write_all(&buf).map_err(io)?,
+        }
+    }
+    eprintln!(
+        "observe: {} rows, {} inconsistent{}",
+        run.rows(),
+        run.inconsistent_rows(),
+        match run.first_inconsistency() {
+            Some((row, t, _)) => format!(" (first: row {row}, t = {t})"),
+            None => String::new(),
+        }
+    );
+    Ok(Outcome::of(run.first_inconsistency().is_none()))
 }
 
 /// `gtrack verify`.
