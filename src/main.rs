@@ -28,9 +28,10 @@ use std::time::{Duration, Instant};
 /// The exit codes of every command, in one table (`gtrack --help`, README).
 const EXIT_CODES: &str = "\
 Exit codes (the same for every command):
-  0  a verdict, and it holds: certified, verified, contained, no escape
+  0  a verdict, and it holds: certified, verified, contained, no escape, every observed
+     row consistent
   1  a verdict, and it fails: a claim not certified, a check failed, an escape found,
-     a replayed witness that is not reproduced
+     a replayed witness that is not reproduced, observed data that contradict the bounds
   2  bad input, nothing concluded: an unreadable or invalid file, option or value, an
      output that cannot be written (checked before any run), a campaign of no runs
   3  no verdict: an inadmissible realization (simulate), a campaign stopped by
