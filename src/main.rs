@@ -160,6 +160,7 @@ enum Command {
         /// seed used is in the table and in summary.json).
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
+    },
     /// Run the spec's tightest certified envelope on recorded data; consistency is a result.
     ///
     /// MEAS.csv: header `t, y1..yp` (and `u1..um` for known inputs), rows sampled uniformly at
@@ -581,9 +582,10 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
     let io = |e: std::io::Error| BadInput(format!("writing the envelope: {e}"));
     let streaming = data == Path::new("-");
     let mut buf: Vec<u8> = Vec::new();
-    let mut sink: Box<dyn Write> = match (streaming, out) {
+    let mut sink: Box<dyn Write + '_> = match (streaming, out) {
         (true, Some(p)) => Box::new(
-            std::fs::File::create(p).map_err(|e| BadInput(format!("--out {}: {e}", p.display())))?,
+            std::fs::File::create(p)
+                .map_err(|e| BadInput(format!("--out {}: {e}", p.display())))?,
         ),
         (true, None) => Box::new(std::io::stdout().lock()),
         (false, _) => Box::new(&mut buf),

@@ -25,6 +25,7 @@
 //! The optional period box of row k encloses σ(t) on [t_k, t_{k+1}] (the hull's
 //! between-sample enclosure, available once y_k and u_k are in).
 
+use crate::exact::Rational;
 use crate::interval::{from_rational, point, Interval};
 use crate::observer::hull::{DeltaMode, HullObserver};
 use crate::observer::{
@@ -143,7 +144,7 @@ impl Columns {
             .map(|c| find(&format!("u{c}")))
             .collect::<Result<Vec<_>, _>>()?;
         let u: Vec<usize> = u_found.iter().flatten().copied().collect();
-        if !u.is_empty() && u.len() != m || u.is_empty() && spec.input.is_some() {
+        if (!u.is_empty() && u.len() != m) || (u.is_empty() && spec.input.is_some()) {
             return Err(ObserveError::Header {
                 why: format!("the spec has {m} input(s): give all of u1..u{m} or none (none only when the spec declares no bounds.input)"),
             });
@@ -362,10 +363,9 @@ impl Observe {
     pub fn new(spec: &ObserverSpec) -> Result<Self, ObserveError> {
         let cert = certify(spec);
         let not = |why: String| ObserveError::NotCertified { why };
-        let hull = cert
-            .hull
-            .clone()
-            .ok_or_else(|| not("the error hull of the gain is not certified (run gtrack certify)".into()))?;
+        let hull = cert.hull.clone().ok_or_else(|| {
+            not("the error hull of the gain is not certified (run gtrack certify)".into())
+        })?;
         let hull = HullObserver::new(hull, DeltaMode::Constant).map_err(|e| not(e.to_string()))?;
         let metzler = match &cert.design {
             Some(d) => Some(
@@ -387,17 +387,22 @@ impl Observe {
         };
         let obs = TightObserver::new(hull, metzler).map_err(|e| not(e.to_string()))?;
         let state = obs.initial_state(&spec.initial);
-        let hull_of = |lo, hi| from_rational(lo).convex_hull(from_rational(hi));
-        let delta = (spec.disturbance.lower.iter())
+        let hull_of =
+            |lo: &Rational, hi: &Rational| from_rational(lo).convex_hull(from_rational(hi));
+        let delta: Vec<Interval> = (spec.disturbance.lower.iter())
             .zip(&spec.disturbance.upper)
             .map(|(l, u)| hull_of(l, u))
             .collect();
-        let noise = (spec.noise.lower.iter())
+        let noise: Vec<Interval> = (spec.noise.lower.iter())
             .zip(&spec.noise.upper)
             .map(|(l, u)| hull_of(l, u))
             .collect();
-        let c = (0..spec.c.rows())
-            .map(|o| (0..spec.n()).map(|i| from_rational(&spec.c[(o, i)])).collect())
+        let c: Vec<Vec<Interval>> = (0..spec.c.rows())
+            .map(|o| {
+                (0..spec.n())
+                    .map(|i| from_rational(&spec.c[(o, i)]))
+                    .collect()
+            })
             .collect();
         Ok(Observe {
             obs,
@@ -466,7 +471,10 @@ impl Observe {
             .map(|(l, h)| Interval::try_from((*l, *h)).unwrap_or(Interval::ENTIRE))
             .collect();
         for (o, (row, yo)) in self.c.iter().zip(y).enumerate() {
-            let cx = row.iter().zip(&x).fold(point(0.0), |acc, (c, xi)| acc + *c * *xi);
+            let cx = row
+                .iter()
+                .zip(&x)
+                .fold(point(0.0), |acc, (c, xi)| acc + *c * *xi);
             let meas = point(*yo) - self.noise[o];
             if cx.intersection(meas).is_empty() {
                 let gap = (point(cx.inf()) - point(meas.sup()))

@@ -125,7 +125,12 @@ fn exact_trajectory_with_switching_delta_is_contained_and_consistent() {
         assert!((r[0] - k as f64 * H).abs() < 1e-12);
         for i in 0..2 {
             let (lo, hi) = (r[1 + 2 * i], r[2 + 2 * i]);
-            assert!(lo <= truth[k][i] && truth[k][i] <= hi, "row {} x{}", k + 1, i + 1);
+            assert!(
+                lo <= truth[k][i] && truth[k][i] <= hi,
+                "row {} x{}",
+                k + 1,
+                i + 1
+            );
             // The period box of row k holds σ on [t_k, t_{k+1}]: at t_k, the switch and t_{k+1}.
             let (plo, phi) = (r[5 + 2 * i], r[6 + 2 * i]);
             let mut inside = vec![truth[k][i], mid[k][i]];
@@ -133,7 +138,12 @@ fn exact_trajectory_with_switching_delta_is_contained_and_consistent() {
                 inside.push(truth[k + 1][i]);
             }
             for v in inside {
-                assert!(plo <= v && v <= phi, "row {} period box of x{}", k + 1, i + 1);
+                assert!(
+                    plo <= v && v <= phi,
+                    "row {} period box of x{}",
+                    k + 1,
+                    i + 1
+                );
             }
         }
         final_width = r[2] - r[1];
@@ -163,7 +173,11 @@ fn glitch_of_ten_noise_bounds_is_flagged_at_its_row() {
     assert!(err.contains("y1 = "), "{err}");
     assert!(err.contains("certify nothing"), "{err}");
     let (_, rows) = envelope(&std::fs::read_to_string(&out).unwrap());
-    assert_eq!(rows.len(), ROWS, "the run keeps going after the inconsistency");
+    assert_eq!(
+        rows.len(),
+        ROWS,
+        "the run keeps going after the inconsistency"
+    );
     assert!(rows[..2499].iter().all(|(_, c)| *c));
     assert!(!rows[2499].1, "row 2500 must be marked inconsistent");
 }
@@ -188,7 +202,10 @@ fn bad_inputs_exit_2_naming_the_row() {
     let mut lines: Vec<String> = csv.lines().map(String::from).collect();
     let mut nan = lines.clone();
     nan[7] = "0.006,abc,0".into();
-    bad_input(&nan.join("\n"), &["row 7, column `y1`: `abc` is not a finite number"]);
+    bad_input(
+        &nan.join("\n"),
+        &["row 7, column `y1`: `abc` is not a finite number"],
+    );
     let mut inf = lines.clone();
     inf[3] = "0.002,inf,0".into();
     bad_input(&inf.join("\n"), &["row 3, column `y1`: `inf`"]);
@@ -196,7 +213,10 @@ fn bad_inputs_exit_2_naming_the_row() {
     short[5] = "0.004,1".into();
     bad_input(&short.join("\n"), &["row 5: 2 fields, the header has 3"]);
     lines[10] = "0.0094,1,0".into();
-    bad_input(&lines.join("\n"), &["row 10: t = 0.0094 is not on the sampling grid"]);
+    bad_input(
+        &lines.join("\n"),
+        &["row 10: t = 0.0094 is not on the sampling grid"],
+    );
     bad_input("t,y1,u1\n", &["no data rows"]);
 }
 
@@ -226,12 +246,20 @@ fn streaming_stdin_flushes_per_row_and_matches_the_file_run() {
         }
     });
     let mut lines = csv.lines();
-    writeln!(stdin, "{}\n{}", lines.next().unwrap(), lines.next().unwrap()).unwrap();
+    writeln!(
+        stdin,
+        "{}\n{}",
+        lines.next().unwrap(),
+        lines.next().unwrap()
+    )
+    .unwrap();
     stdin.flush().unwrap();
     // The header and the first row arrive while stdin is still open.
     let wait = Duration::from_secs(60);
     let header = rx.recv_timeout(wait).expect("header before end of input");
-    let first = rx.recv_timeout(wait).expect("first row before end of input");
+    let first = rx
+        .recv_timeout(wait)
+        .expect("first row before end of input");
     for l in lines {
         writeln!(stdin, "{l}").unwrap();
     }
@@ -261,7 +289,10 @@ fn streaming_glitch_exits_1_and_bad_row_exits_2() {
         });
         let out = child.wait_with_output().unwrap();
         feeder.join().unwrap();
-        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
     };
     let (_, _, glitched) = trajectory(Some(2500));
     let (code, err) = run(glitched);
