@@ -574,9 +574,7 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
     use gtrack::observe::{write_header, write_row, Observe};
     use std::io::{BufRead, Write};
     let s = load_spec(spec).map_err(BadInput::from)?;
-    if let Some(out) = out {
-        check_writable("--out", out)?;
-    }
+    out.map(|o| check_writable("--out", o)).transpose()?;
     let mut run = Observe::new(&s).map_err(|e| BadInput(format!("{}: {e}", spec.display())))?;
     let bad = |e: gtrack::observe::ObserveError| BadInput(format!("{}: {e}", data.display()));
     let io = |e: std::io::Error| BadInput(format!("writing the envelope: {e}"));

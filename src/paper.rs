@@ -418,28 +418,7 @@ pub fn run_paper(
     // 4. Summary tables, summary.json and the report.
     report.section("Summary");
     report.table(table);
-    let inadmissible: Vec<String> = rows
-        .iter()
-        .filter_map(|r| {
-            let s = &r.summary;
-            s.inadmissible.as_ref().map(|why| {
-                format!(
-                    "simulation {}, {} {:?} ({}, {} gains): {why}",
-                    r.sim,
-                    s.mode.label(),
-                    s.controller,
-                    s.estimator.label(),
-                    s.observer_gains.label()
-                )
-            })
-        })
-        .collect();
-    if !inadmissible.is_empty() {
-        report.paragraph(format!(
-            "Inadmissible runs (their realization leaves the bounds along the run, so they prove nothing either way): {}.",
-            inadmissible.join("; ")
-        ));
-    }
+    inadmissible_paragraph(&rows, &mut report);
     report.table(certificates_table(&certs)?);
     report.paragraph(
         "The γ = derived certificates are expected to be not_certified: with γ_z derived rigorously from the noise \
@@ -448,17 +427,7 @@ pub fn run_paper(
     );
     report.table(widths_table(&widths)?);
     // 5. The uncertainty sweep of simulation 1.
-    let sweep = uncertainty_sweep(&reference, seed, &mut |what| progress.tick(what))?;
-    let largest = largest_informative_scale(&sweep);
-    let grid = sweep::sweep_figure(&sweep);
-    o.figure("sweep", &grid.to_svg()?)?;
-    report.section("Uncertainty sweep");
-    report.figure(&grid, "Simulation 1, certified GFBTC, every slip, disturbance and noise bound times s: median widths over t ≥ 1 s and the heading enclosure's informativeness.")?;
-    report.table(sweep::sweep_table(&sweep)?);
-    report.paragraph(match largest {
-        Some(s) => format!("The heading enclosure is narrower than 2π at ≥ 90 % of the samples after t = 1 s up to s = {s} (the largest such scale of the sweep)."),
-        None => "At no scale of the sweep is the heading enclosure narrower than 2π at ≥ 90 % of the samples after t = 1 s.".to_string(),
-    });
+    let (sweep, largest) = sweep_section(&reference, seed, &mut o, &mut report, &mut progress)?;
     let summary = json!({
         "seed": seed,
         "realization_seeds": seeds,
@@ -603,6 +572,54 @@ fn introduction(seed: u64) -> String {
          certified GFBTC run is admissible (chosen by admissibility alone; the seed of each simulation is in the \
          table and in summary.json). Every certificate listed was re-verified by `gtrack verify`."
     )
+}
+
+/// Runs the uncertainty sweep and adds its figure, table and conclusion to the report.
+fn sweep_section(
+    reference: &Reference,
+    seed: u64,
+    o: &mut Outputs,
+    report: &mut HtmlReport,
+    progress: &mut Progress<'_>,
+) -> Result<(Vec<SweepEntry>, Option<f64>), PaperError> {
+    let sweep = uncertainty_sweep(reference, seed, &mut |what| progress.tick(what))?;
+    let largest = largest_informative_scale(&sweep);
+    let grid = sweep::sweep_figure(&sweep);
+    o.figure("sweep", &grid.to_svg()?)?;
+    report.section("Uncertainty sweep");
+    report.figure(&grid, "Simulation 1, certified GFBTC, every slip, disturbance and noise bound times s: median widths over t ≥ 1 s and the heading enclosure's informativeness.")?;
+    report.table(sweep::sweep_table(&sweep)?);
+    report.paragraph(match largest {
+        Some(s) => format!("The heading enclosure is narrower than 2π at ≥ 90 % of the samples after t = 1 s up to s = {s} (the largest such scale of the sweep)."),
+        None => "At no scale of the sweep is the heading enclosure narrower than 2π at ≥ 90 % of the samples after t = 1 s.".to_string(),
+    });
+    Ok((sweep, largest))
+}
+
+/// The full inadmissibility messages of the runs table (the cells name the violation only).
+fn inadmissible_paragraph(rows: &[Row], report: &mut HtmlReport) {
+    let inadmissible: Vec<String> = rows
+        .iter()
+        .filter_map(|r| {
+            let s = &r.summary;
+            s.inadmissible.as_ref().map(|why| {
+                format!(
+                    "simulation {}, {} {:?} ({}, {} gains): {why}",
+                    r.sim,
+                    s.mode.label(),
+                    s.controller,
+                    s.estimator.label(),
+                    s.observer_gains.label()
+                )
+            })
+        })
+        .collect();
+    if !inadmissible.is_empty() {
+        report.paragraph(format!(
+            "Inadmissible runs (their realization leaves the bounds along the run, so they prove nothing either way): {}.",
+            inadmissible.join("; ")
+        ));
+    }
 }
 
 /// What the report's numbers are: certified or not, and under which assumptions.

@@ -1202,18 +1202,7 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         sum.saturations += usize::from(out.saturated);
         let lb = delta_bounds::<H, O>(setup, &st, at.th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {
-            let logged = Logged {
-                t,
-                vel: at.vel,
-                rf: &at.rf,
-                th_v: at.th_v,
-                out: &out,
-                estimate,
-                lb: &lb,
-                check: at.check,
-                eta,
-            };
-            l.push(sample_row(&st, &logged));
+            l.push(log_row(&st, &at, (t, &out, estimate, &lb, eta)));
         }
         if k == steps {
             sum.end_widths = std::array::from_fn(|i| st.hi[i] - st.lo[i]);
@@ -1269,6 +1258,26 @@ fn check_sample<H: HeadingFormulas, O: AxisObserver>(
         rf,
         err,
     }
+}
+
+/// The log row of a sample from what the loop saw and did at t_k.
+fn log_row<O: AxisObserver>(
+    st: &LoopState<O>,
+    at: &AtSample,
+    (t, out, estimate, lb, eta): (f64, &ControlOutput, [f64; 5], &LumpedBounds, [f64; 2]),
+) -> Sample {
+    let logged = Logged {
+        t,
+        vel: at.vel,
+        rf: &at.rf,
+        th_v: at.th_v,
+        out,
+        estimate,
+        lb,
+        check: at.check,
+        eta,
+    };
+    sample_row(st, &logged)
 }
 
 /// Records the sample's realization for the windowed admissibility check; `true` when the run
