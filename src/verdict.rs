@@ -1,4 +1,4 @@
-//! Three-valued outcomes of a check (STYLE.md 4).
+//! Three-valued outcomes of a check: certified, refuted (with the refutation), or inconclusive.
 //!
 //! A check never answers with a bare `bool`: it either *certifies* a claim and hands back the
 //! witness that proves it, *refutes* it with a witness that disproves it, or says it could not

@@ -207,7 +207,7 @@ pub enum LmiError {
 }
 
 /// The problem (41) for one axis: E (n × n), δ > 0, γ ≥ 0, Q ≻ 0 (2n × 2n) and the structure
-/// of P. Validated once, at construction (STYLE.md 5).
+/// of P. Validated once, at construction.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LmiProblem {
     e: RMat,

@@ -20,7 +20,7 @@ use super::{LmiError, LmiProblem, PStructure};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
-/// Settings of the proposal (documented defaults, STYLE.md 5).
+/// Settings of the proposal (documented defaults, each validated where it is set).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProposalSettings {
     /// Lower bound ε in P ⪰ εI. Default 1e-6.

@@ -1,4 +1,4 @@
-//! The observer spec file (TOML), validated once, at the door (STYLE.md 5).
+//! The observer spec file (TOML), validated once, at the door: past the parser every value is known to be valid.
 //!
 //! Every number is exact: strings are parsed as exact decimals or fractions, and bare TOML
 //! numbers are taken *as written* in the file (the literal text is recovered from its span, so

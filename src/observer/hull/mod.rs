@@ -184,7 +184,7 @@ impl HullSpec {
     }
 }
 
-/// Settings of [`certify_hull`] (validated, documented defaults; STYLE.md 5).
+/// Settings of [`certify_hull`] (validated, documented defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HullSettings {
     /// The lag tables stop at the first K (a multiple of 64) with ‖M̃^K‖∞ ≤ this value in the
