@@ -334,7 +334,7 @@ proptest! {
 /// v = (−E)⁻¹1, w = (−Eᵀ)⁻¹1), μ = λ_min(−(DE + EᵀD)) and d = max Dᵢ. Then P = p·diag(D, D)
 /// gives N ⪰ (pμ − δp²d² − γ/δ − 1)I (Q = I), which is ≥ 1 for γ < (μ/2d)² at
 /// p = 2/(μ − 2d√γ), δ = √γ/(pd).
-fn sufficient_data(e: &RMat) -> (f64, f64) {
+fn sufficient_data(e: &RMat) -> (f64, f64, Vec<f64>) {
     let n = e.rows();
     let ef = DMatrix::from_row_slice(
         n,
@@ -352,12 +352,117 @@ fn sufficient_data(e: &RMat) -> (f64, f64) {
     let sym = -(&dm * &ef + ef.transpose() * &dm);
     let mu = sym.symmetric_eigenvalues().min();
     let dmax = dvec.iter().cloned().fold(0.0, f64::max);
-    (mu, dmax)
+    (mu, dmax, dvec)
 }
 
 fn dyadic(x: f64) -> Rational {
     let step = 2f64.powi(x.abs().log2().floor() as i32 - 20);
     Rational::from_f64((x / step).round() * step).unwrap()
+}
+
+/// The problem of the sufficient construction for γ = frac·(μ/2d)² (None when μ ≤ 10⁻³), its
+/// P = p·diag(D, D) and p, rounded to dyadic rationals.
+fn sufficient_problem(e: &RMat, frac: f64) -> Option<(LmiProblem, RMat, Rational)> {
+    let (mu, dmax, dvec) = sufficient_data(e);
+    if mu <= 1e-3 {
+        return None;
+    }
+    let gamma = dyadic(frac * (mu / (2.0 * dmax)).powi(2));
+    let gf = gamma.to_f64();
+    let p = 2.0 / (mu - 2.0 * dmax * gf.sqrt());
+    let delta = dyadic(gf.sqrt() / (p * dmax));
+    let pb = LmiProblem::new(e.clone(), delta, gamma).unwrap();
+    let n = dvec.len();
+    let mut pm = RMat::zeros(2 * n, 2 * n);
+    for (i, d) in dvec.iter().enumerate() {
+        pm[(i, i)] = dyadic(p * d);
+        pm[(n + i, n + i)] = dyadic(p * d);
+    }
+    Some((pb, pm, dyadic(p)))
+}
+
+/// The body of `solver_then_verifier_on_random_metzler_hurwitz` for one input.
+fn solver_then_verifier(e: RMat, frac: f64, s: u8) -> Result<(), TestCaseError> {
+    let Some((pb, p_sufficient, _)) = sufficient_problem(&e, frac) else {
+        return Ok(());
+    };
+    let pb = pb.with_structure(structure_of(s));
+    let out = certify(&pb, &CertifySettings::default()).unwrap();
+    let solver_failed = out
+        .proposal
+        .as_ref()
+        .is_some_and(|p| matches!(p.status, gtrack::lmi::ProposalStatus::Failed { .. }));
+    if solver_failed {
+        // The solver is untrusted and may fail (clarabel: InsufficientProgress on rare
+        // instances); the verdict must then not be "certified" without a verified P, and the
+        // sufficient construction's P = p·diag(D, D) must still certify exactly.
+        prop_assert!(!out.verdict.is_refuted());
+        prop_assert!(verify_exact(&pb, &p_sufficient).unwrap().is_certified());
+    } else {
+        prop_assert!(
+            out.verdict.is_certified(),
+            "{:?} {:?}",
+            out.verdict,
+            out.proposal
+        );
+        let c = out.verdict.certificate().unwrap();
+        prop_assert!(verify_exact(&pb, &c.p).unwrap().is_certified());
+    }
+
+    let frob: Rational = e
+        .as_slice()
+        .iter()
+        .map(|x| Rational::from(x.square_ref()))
+        .sum();
+    let far = LmiProblem::new(e, Rational::from(1), frob + Rational::from(1))
+        .unwrap()
+        .with_structure(structure_of(s));
+    let out = certify(&far, &CertifySettings::default()).unwrap();
+    let refuted_for_all = matches!(
+        out.verdict,
+        Verdict::Refuted(LmiRefutation::InfeasibleForEveryP {
+            every_delta: true,
+            ..
+        })
+    );
+    prop_assert!(refuted_for_all, "{:?}", out.verdict);
+    if let Some(prop) = &out.proposal {
+        if let Some(pf) = RMat::from_f64_rows(&prop.p) {
+            if far.check_candidate(&pf).is_ok() {
+                prop_assert!(!verify(&far, &pf, VerifyPath::Exact).unwrap().is_certified());
+                prop_assert!(!verify(&far, &pf, VerifyPath::Interval)
+                    .unwrap()
+                    .is_certified());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A case CI found (clarabel fails on it): the fallback must use the sufficient P = p·diag(D, D),
+/// not p·I, which does not certify this non-symmetric E.
+#[test]
+fn solver_then_verifier_regression_non_symmetric_e() {
+    let r = |p: i32, q: i32| Rational::from((p, q));
+    let rows = [
+        [r(-39, 8), r(13, 8), r(0, 1)],
+        [r(0, 1), r(-1, 1), r(1, 8)],
+        [r(15, 8), r(2, 1), r(-35, 8)],
+    ];
+    let mut e = RMat::zeros(3, 3);
+    for (i, row) in rows.iter().enumerate() {
+        for (j, x) in row.iter().enumerate() {
+            e[(i, j)] = x.clone();
+        }
+    }
+    let frac = 0.10869907922095837;
+    // Whatever the solver does on this machine, the fallback itself must hold here: p·diag(D, D)
+    // certifies, p·I does not.
+    let (pb, p_sufficient, p) = sufficient_problem(&e, frac).unwrap();
+    assert!(verify_exact(&pb, &p_sufficient).unwrap().is_certified());
+    let scaled_identity = RMat::identity(pb.size()).scale(&p);
+    assert!(!verify_exact(&pb, &scaled_identity).unwrap().is_certified());
+    solver_then_verifier(e, frac, 2).unwrap();
 }
 
 fn structure_of(k: u8) -> PStructure {
@@ -380,49 +485,8 @@ proptest! {
         frac in 0.05f64..0.25,
         s in 0u8..4,
     ) {
-        let (mu, dmax) = sufficient_data(&e);
-        prop_assume!(mu > 1e-3);
-        let gamma = dyadic(frac * (mu / (2.0 * dmax)).powi(2));
-        let gf = gamma.to_f64();
-        let p = 2.0 / (mu - 2.0 * dmax * gf.sqrt());
-        let delta = dyadic(gf.sqrt() / (p * dmax));
-        let pb = LmiProblem::new(e.clone(), delta, gamma).unwrap().with_structure(structure_of(s));
-        let out = certify(&pb, &CertifySettings::default()).unwrap();
-        let solver_failed = out
-            .proposal
-            .as_ref()
-            .is_some_and(|p| matches!(p.status, gtrack::lmi::ProposalStatus::Failed { .. }));
-        if solver_failed {
-            // The solver is untrusted and may fail (clarabel: InsufficientProgress on rare
-            // instances); the verdict must then not be "certified" without a verified P, and the
-            // sufficient construction's P = p·I must still certify exactly.
-            prop_assert!(!out.verdict.is_refuted());
-            let pi = RMat::identity(pb.size()).scale(&dyadic(p));
-            prop_assert!(verify_exact(&pb, &pi).unwrap().is_certified());
-        } else {
-            prop_assert!(out.verdict.is_certified(), "{:?} {:?}", out.verdict, out.proposal);
-            let c = out.verdict.certificate().unwrap();
-            prop_assert!(verify_exact(&pb, &c.p).unwrap().is_certified());
-        }
+        solver_then_verifier(e, frac, s)?;
 
-        let frob: Rational = e.as_slice().iter().map(|x| Rational::from(x.square_ref())).sum();
-        let far = LmiProblem::new(e, Rational::from(1), frob + Rational::from(1))
-            .unwrap()
-            .with_structure(structure_of(s));
-        let out = certify(&far, &CertifySettings::default()).unwrap();
-        let refuted_for_all = matches!(
-            out.verdict,
-            Verdict::Refuted(LmiRefutation::InfeasibleForEveryP { every_delta: true, .. })
-        );
-        prop_assert!(refuted_for_all, "{:?}", out.verdict);
-        if let Some(prop) = &out.proposal {
-            if let Some(pf) = RMat::from_f64_rows(&prop.p) {
-                if far.check_candidate(&pf).is_ok() {
-                    prop_assert!(!verify(&far, &pf, VerifyPath::Exact).unwrap().is_certified());
-                    prop_assert!(!verify(&far, &pf, VerifyPath::Interval).unwrap().is_certified());
-                }
-            }
-        }
     }
 }
 
