@@ -717,6 +717,7 @@ fn witness_template(cfg: &CampaignConfig) -> Witness {
         margin: 0.0,
         sigma_violations: 0,
         theta_v_violations: 0,
+        between_violations: 0,
         escape: false,
     }
 }
