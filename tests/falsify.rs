@@ -146,10 +146,10 @@ fn lti_certified_switching_has_no_escape_between_samples() {
     assert!(r.tally.worst_between_margin.unwrap() >= -1e-9);
 }
 
-/// A switching candidate (bang-bang at the extremes, θ = 0.3) replays bit-exactly, and an
-/// envelope whose period box is shrunk is caught between samples.
+/// A switching candidate (bang-bang at the extremes, θ = 0.3) replays bit-exactly and is
+/// contained at and between samples.
 #[test]
-fn lti_switching_witness_replays_and_a_shrunk_period_box_is_caught() {
+fn lti_switching_witness_replays() {
     let mut cand = lti_candidate();
     cand.noise.pattern = Pattern::Zero;
     cand.switch = Some(gtrack::falsify::IntraSwitch {
@@ -166,21 +166,32 @@ fn lti_switching_witness_replays_and_a_shrunk_period_box_is_caught() {
     assert!(a.between_checked > 0);
     assert_eq!(a.between_margin.to_bits(), b.between_margin.to_bits());
     assert_eq!(a.margin.to_bits(), b.margin.to_bits());
-    shrunk_period_box_is_caught();
 }
 
-/// The tight observer with its period box shrunk about its centre to 10 % of its radius: the
-/// true states between samples leave it (the check is not vacuous).
-fn shrunk_period_box_is_caught() {
+mod between {
+    use super::*;
     use gtrack::interval::Interval;
     use gtrack::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
     use gtrack::observer::{certify, IntervalObserver, ObserverError, RBox, TightObserver};
-    use gtrack::sim::{run_containment_switched, Disturbance, LinearPlant};
-    struct Shrunk(TightObserver);
-    impl IntervalObserver for Shrunk {
+    use gtrack::sim::{run_containment_switched, Containment, Disturbance, LinearPlant};
+
+    /// The certified envelope at the samples, and as period box the hull of the *true* states
+    /// σ(t_k), σ(t_{k+1}) (from a replica of the truth, widened by 1e−12): a box that is right
+    /// at both ends of every period and wrong inside it whenever the truth leaves the hull of
+    /// its end points.
+    struct EndpointBox {
+        tight: TightObserver,
+        replica: LinearPlant,
+        first: BoxSignal,
+        second: Option<BoxSignal>,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    }
+
+    impl IntervalObserver for EndpointBox {
         type State = <TightObserver as IntervalObserver>::State;
         fn init(&self, s: &RBox) -> Self::State {
-            self.0.init(s)
+            self.tight.init(s)
         }
         fn step(
             &mut self,
@@ -189,58 +200,98 @@ fn shrunk_period_box_is_caught() {
             v: &[f64],
             d: &[Interval],
         ) -> Result<(), ObserverError> {
-            self.0.step(st, y, v, d)
+            let before = self.replica.state.clone();
+            let first = self.first.advance().to_vec();
+            match self.second.as_mut() {
+                Some(s) => self.replica.step_switched(v, &first, s.advance()),
+                None => self.replica.step(v, &first),
+            }
+            for (i, (a, b)) in before.iter().zip(&self.replica.state).enumerate() {
+                self.lo[i] = a.min(*b) - 1e-12;
+                self.hi[i] = a.max(*b) + 1e-12;
+            }
+            self.tight.step(st, y, v, d)
         }
         fn sigma_bounds(&self, st: &Self::State, lo: &mut [f64], hi: &mut [f64]) {
-            self.0.sigma_bounds(st, lo, hi)
+            self.tight.sigma_bounds(st, lo, hi)
         }
-        fn period_box(&self, st: &Self::State, lo: &mut [f64], hi: &mut [f64]) -> bool {
-            let ok = self.0.period_box(st, lo, hi);
-            for (l, h) in lo.iter_mut().zip(hi.iter_mut()) {
-                let (c, r) = (0.5 * (*l + *h), 0.05 * (*h - *l));
-                (*l, *h) = (c - r, c + r);
-            }
-            ok
+        fn period_box(&self, _: &Self::State, lo: &mut [f64], hi: &mut [f64]) -> bool {
+            lo.copy_from_slice(&self.lo);
+            hi.copy_from_slice(&self.hi);
+            true
         }
     }
-    let s = spec();
-    let design = certify(&s).design.unwrap();
-    let hull_spec = HullSpec {
-        a: s.a.clone(),
-        b: s.b.clone(),
-        c: s.c.clone(),
-        l: design.l.clone(),
-        h: s.sample_period.clone(),
-        disturbance: s.disturbance.clone(),
-        noise: s.noise.clone(),
-        initial: s.initial.clone(),
-    };
-    let hd = certify_hull(&hull_spec, &HullSettings::default()).unwrap();
-    let hull = HullObserver::new(std::sync::Arc::new(hd), DeltaMode::Constant).unwrap();
-    let mut obs = Shrunk(TightObserver::new(hull, None).unwrap());
-    let mut plant = LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
-    plant.set_switch(0.3).unwrap();
-    let mut first = BoxSignal::new(&s.disturbance, Pattern::Upper, 0);
-    let mut second = BoxSignal::new(&s.disturbance, Pattern::Lower, 0);
-    let mut eta = BoxSignal::new(&s.noise, Pattern::Zero, 0);
-    let delta: Vec<Interval> = s
-        .disturbance
-        .lower
-        .iter()
-        .zip(&s.disturbance.upper)
-        .map(|(l, u)| gtrack::interval::from_rational(l).convex_hull(gtrack::interval::from_rational(u)))
-        .collect();
-    let dist = Disturbance {
-        first: &mut first,
-        second: Some(&mut second),
-    };
-    let zero = |_k: usize, _y: &[f64], v: &mut [f64]| v.iter_mut().for_each(|x| *x = 0.0);
-    let c = run_containment_switched(
-        &mut obs, &mut plant, &s.initial, &delta, dist, &mut eta, 300, zero, 1e-9,
-    )
-    .unwrap();
-    assert_eq!(c.violations, 0, "{c:?}");
-    assert!(c.between_checked == 300 && c.between_violations > 0, "{c:?}");
+
+    /// 300 periods of paper-x from σ(0) = (1, 2) with Δ = Δ̄ = 1 on [t_k, t_k + θh) and, when
+    /// `switching`, Δ = −1 on the rest of the period (θ = 0.3, η ≡ 0, v ≡ 0), against
+    /// [`EndpointBox`].
+    fn run(switching: bool) -> Containment {
+        let s = spec();
+        let design = certify(&s).design.unwrap();
+        let hull_spec = HullSpec {
+            a: s.a.clone(),
+            b: s.b.clone(),
+            c: s.c.clone(),
+            l: design.l.clone(),
+            h: s.sample_period.clone(),
+            disturbance: s.disturbance.clone(),
+            noise: s.noise.clone(),
+            initial: s.initial.clone(),
+        };
+        let hd = certify_hull(&hull_spec, &HullSettings::default()).unwrap();
+        let hull = HullObserver::new(std::sync::Arc::new(hd), DeltaMode::Constant).unwrap();
+        let mut plant =
+            LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
+        plant.set_switch(0.3).unwrap();
+        let signal = |p: Pattern| BoxSignal::new(&s.disturbance, p, 0);
+        let mut obs = EndpointBox {
+            tight: TightObserver::new(hull, None).unwrap(),
+            replica: plant.clone(),
+            first: signal(Pattern::Upper),
+            second: switching.then(|| signal(Pattern::Lower)),
+            lo: vec![0.0; 2],
+            hi: vec![0.0; 2],
+        };
+        let (mut first, mut second) = (signal(Pattern::Upper), signal(Pattern::Lower));
+        let mut eta = BoxSignal::new(&s.noise, Pattern::Zero, 0);
+        let delta: Vec<Interval> = s
+            .disturbance
+            .lower
+            .iter()
+            .zip(&s.disturbance.upper)
+            .map(|(l, u)| {
+                gtrack::interval::from_rational(l).convex_hull(gtrack::interval::from_rational(u))
+            })
+            .collect();
+        let dist = Disturbance {
+            first: &mut first,
+            second: switching.then_some(&mut second),
+        };
+        let zero = |_k: usize, _y: &[f64], v: &mut [f64]| v.iter_mut().for_each(|x| *x = 0.0);
+        run_containment_switched(
+            &mut obs, &mut plant, &s.initial, &delta, dist, &mut eta, 300, zero, 1e-9,
+        )
+        .unwrap()
+    }
+
+    /// With Δ held, v is affine and x monotone (v > 0) on every period, so the true states
+    /// between samples lie in the hull of the end points: nothing is flagged (the interior
+    /// points lie on the true trajectory). With Δ = +1 then −1, the speed peaks at t_k + θh,
+    /// θh·Δ̄ = 3e−4 above both end points: every period is caught, with exactly that margin.
+    #[test]
+    fn a_box_right_at_the_samples_and_wrong_inside_the_period_is_caught() {
+        let held = run(false);
+        assert_eq!((held.violations, held.between_checked), (0, 300), "{held:?}");
+        assert_eq!(held.between_violations, 0, "{held:?}");
+        assert!(held.between_margin > -1e-9, "{held:?}");
+        let switched = run(true);
+        assert_eq!(switched.violations, 0, "{switched:?}");
+        assert_eq!(switched.between_violations, 300, "{switched:?}");
+        assert!(
+            (switched.between_margin + 3e-4).abs() < 1e-9,
+            "{switched:?}"
+        );
+    }
 }
 
 #[test]
