@@ -1077,6 +1077,14 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
         pick("worst_margin")?,
         pick("complete")?
     );
+    if result.tally.between_checked > 0 {
+        println!(
+            "between samples: {} periods checked against the period box, escapes {}, worst margin {}",
+            result.tally.between_checked,
+            pick("between_escapes")?,
+            pick("worst_between_margin")?
+        );
+    }
     let inf = &result.tally.theta_v_informative;
     if inf.samples > 0 {
         let pct = |n: u64| 100.0 * n as f64 / inf.samples as f64;
