@@ -946,6 +946,11 @@ struct CampaignArgs {
     /// configuration) or paper (L = [25, 150] with its G). Paper modes always run the paper's.
     #[arg(long, default_value = "optimized")]
     gains: String,
+    /// Robot only: multiply every slip, disturbance and noise bound by this exact scale (e.g.
+    /// 1/10 or 0.1, as `simulate --scale`); realizations are drawn from the scaled bounds and
+    /// the scale is stored in the result and its witnesses.
+    #[arg(long, default_value = "1")]
+    scale: String,
     /// Number of runs (all shards together), ≥ 1.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     runs: u64,
@@ -963,7 +968,15 @@ struct CampaignArgs {
 /// The campaign of the command line, validated.
 fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
     let mode = parse_mode(&a.mode)?;
+    let scale = gtrack::exact::parse_rational(&a.scale)
+        .map_err(|e| BadInput(format!("--scale {}: {e}", a.scale)))?;
     let mut cfg = match &a.spec {
+        Some(_) if scale != 1 => {
+            return Err(BadInput(
+                "--scale applies to robot campaigns (--sim), not to an LTI --spec (edit its bounds)".into(),
+            )
+            .into())
+        }
         Some(p) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
         None => {
             check_sim(a.sim)?;
@@ -971,6 +984,7 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
             cfg.target = gtrack::falsify::Target::Robot {
                 sim: a.sim,
                 gains: parse_gains(&a.gains)?,
+                scale,
             };
             cfg
         }
@@ -1083,6 +1097,16 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
             result.tally.between_checked,
             pick("between_escapes")?,
             pick("worst_between_margin")?
+        );
+    }
+    if let Some(all) = &result.tally.worst_tracking_error_all {
+        let settled = result
+            .tally
+            .worst_tracking_error
+            .map_or_else(|| "no sample".to_owned(), |e| e.to_string());
+        println!(
+            "worst tracking error |σ − σ_d| over the admissible runs: t ≥ {} s {settled}; whole run {all}",
+            gtrack::sim::TRACKING_FROM
         );
     }
     let inf = &result.tally.theta_v_informative;

@@ -297,6 +297,7 @@ impl CampaignTarget for LtiTarget {
                     inadmissible: None,
                     failure: None,
                     coverage: BoundCoverage::default(),
+                    tracking: None,
                 },
                 Err(e) => Outcome::failed(e),
             },

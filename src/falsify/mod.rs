@@ -33,6 +33,7 @@ use std::path::Path;
 use std::str::FromStr;
 use std::sync::atomic::AtomicBool;
 
+use crate::exact::{parse_rational, Rational};
 use crate::observer::ObserverSpec;
 use crate::sim::{ControllerKind, Mode, ObserverGains};
 use lti::LtiTarget;
@@ -42,7 +43,10 @@ use target::{CampaignTarget, Evaluation, RunSettings};
 pub use lti::{IntraSwitch, LtiRealization, SignalSpec};
 pub use names::{parse_controller, parse_mode};
 pub use tally::{Coverage, NearBound, Tally};
-pub use target::{Candidate, Class, Inadmissible, InformativeSamples, Outcome, Signal, TargetKind};
+pub use tally::TrackingError;
+pub use target::{
+    Candidate, Class, Inadmissible, InformativeSamples, Outcome, RunTracking, Signal, TargetKind,
+};
 pub use witness::{replay, replay_robot, Replay, Witness};
 
 /// Format tag of results and witnesses.
@@ -67,6 +71,14 @@ pub enum FalsifyError {
     /// Only the paper's simulations 1 and 2 exist.
     #[error("unknown simulation {0} (expected 1 or 2)")]
     BadSimulation(u32),
+    /// The uncertainty scale does not parse or gives invalid bounds (negative, or s·γ₁ ≥ 1).
+    #[error("bad scale {scale}: {reason}")]
+    BadScale {
+        /// The scale as given.
+        scale: String,
+        /// Why it was refused.
+        reason: String,
+    },
     /// A shard `i/K` needs K ≥ 1 and i < K.
     #[error("bad shard {index}/{count}: need count >= 1 and index < count")]
     BadShard {
@@ -145,6 +157,11 @@ pub enum Target {
         sim: u32,
         /// The observer gains of certified mode (the paper's modes always run the paper's).
         gains: ObserverGains,
+        /// Every slip, disturbance and noise bound is multiplied by this exact scale ≥ 0
+        /// ([`crate::robot::UncertaintyBounds::scaled`], as `gtrack simulate --scale`): the
+        /// realizations are drawn from, and judged admissible against, the scaled bounds, and
+        /// the envelopes are computed from them. 1 is the paper's bounds.
+        scale: Rational,
     },
     /// An LTI observer spec (the observer issue's containment case).
     Lti {
@@ -159,9 +176,10 @@ impl Target {
     /// The target as recorded in results and witnesses.
     pub fn summary(&self) -> TargetSummary {
         match self {
-            Target::Robot { sim, gains } => TargetSummary::Robot {
+            Target::Robot { sim, gains, scale } => TargetSummary::Robot {
                 sim: *sim,
                 gains: *gains,
+                scale: scale.to_string(),
             },
             Target::Lti { spec, steps } => TargetSummary::Lti {
                 spec: crate::observer::to_toml(spec),
@@ -173,9 +191,13 @@ impl Target {
     /// The target a result or witness records (an LTI spec's text is parsed again).
     pub(crate) fn from_summary(s: &TargetSummary) -> Result<Self, FalsifyError> {
         Ok(match s {
-            TargetSummary::Robot { sim, gains } => Target::Robot {
+            TargetSummary::Robot { sim, gains, scale } => Target::Robot {
                 sim: *sim,
                 gains: *gains,
+                scale: parse_rational(scale).map_err(|e| FalsifyError::BadScale {
+                    scale: scale.clone(),
+                    reason: e.to_string(),
+                })?,
             },
             TargetSummary::Lti { spec, steps } => Target::Lti {
                 spec: Box::new(
@@ -321,6 +343,7 @@ impl CampaignConfig {
             target: Target::Robot {
                 sim,
                 gains: ObserverGains::Optimized,
+                scale: Rational::from(1),
             },
             mode,
             controller: ControllerKind::Gfbtc,
@@ -410,6 +433,10 @@ pub enum TargetSummary {
         /// optimized gains existed).
         #[serde(default)]
         gains: ObserverGains,
+        /// The uncertainty scale ([`Target::Robot`]), exact, as `p/q` or an integer (`1` in
+        /// results written before it existed).
+        #[serde(default = "unit_scale")]
+        scale: String,
     },
     /// An LTI spec, as exact TOML (`observer::to_toml`, read back to an equal spec).
     Lti {
@@ -418,6 +445,11 @@ pub enum TargetSummary {
         /// Horizon in sample periods.
         steps: usize,
     },
+}
+
+/// The scale of results written before `scale` existed: the paper's bounds.
+fn unit_scale() -> String {
+    "1".into()
 }
 
 /// A campaign's configuration without its shard: equal for all shards of one campaign.
@@ -664,7 +696,9 @@ fn evaluate_target(
         Ok(t.evaluate(T::candidate_of(cand)?, how))
     }
     match target {
-        Target::Robot { sim, gains } => on(&RobotTarget::prepare(*sim, *gains)?, cand, how),
+        Target::Robot { sim, gains, scale } => {
+            on(&RobotTarget::prepare(*sim, *gains, scale)?, cand, how)
+        }
         Target::Lti { spec, steps } => on(&LtiTarget::prepare(spec, *steps)?, cand, how),
     }
 }
@@ -686,8 +720,8 @@ pub fn run_campaign(
 ) -> Result<CampaignResult, FalsifyError> {
     let (shard, strategy) = cfg.checked()?;
     Ok(match &cfg.target {
-        Target::Robot { sim, gains } => {
-            let t = RobotTarget::prepare(*sim, *gains)?;
+        Target::Robot { sim, gains, scale } => {
+            let t = RobotTarget::prepare(*sim, *gains, scale)?;
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
         Target::Lti { spec, steps } => {

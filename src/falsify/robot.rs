@@ -5,9 +5,10 @@
 
 use super::target::{
     normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, InformativeSamples,
-    Outcome, RunSettings, TargetKind,
+    Outcome, RunSettings, RunTracking, TargetKind,
 };
 use super::FalsifyError;
+use crate::exact::Rational;
 use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use crate::robot::UncertaintyBounds;
 use crate::sim::{
@@ -27,16 +28,27 @@ pub(crate) struct RobotTarget {
 }
 
 impl RobotTarget {
-    /// The scenario of simulation `sim` (1 or 2) and the paper's reference (63)–(64),
+    /// The scenario of simulation `sim` (1 or 2) with its uncertainty bounds multiplied by
+    /// `scale` (as `gtrack simulate --scale` does) and the paper's reference (63)–(64),
     /// designed and certified once.
-    pub(crate) fn prepare(sim: u32, gains: ObserverGains) -> Result<Self, FalsifyError> {
-        let (scenario, certified) = match sim {
+    pub(crate) fn prepare(
+        sim: u32,
+        gains: ObserverGains,
+        scale: &Rational,
+    ) -> Result<Self, FalsifyError> {
+        let (mut scenario, mut certified) = match sim {
             1 | 2 => (
                 Scenario::paper(sim),
                 Scenario::for_mode(sim, Mode::Certified, gains),
             ),
             other => return Err(FalsifyError::BadSimulation(other)),
         };
+        for s in [&mut scenario, &mut certified] {
+            s.bounds = s.bounds.scaled(scale).map_err(|e| FalsifyError::BadScale {
+                scale: scale.to_string(),
+                reason: e.to_string(),
+            })?;
+        }
         let reference = design(&ReferenceSpec::paper(), &DesignOptions::default())
             .map(|d| d.reference)
             .map_err(|e| FalsifyError::Reference(e.to_string()))?;
@@ -234,6 +246,10 @@ pub(super) fn outcome(s: &RunSummary) -> Outcome {
         inadmissible,
         failure: None,
         coverage: s.coverage,
+        tracking: Some(RunTracking {
+            all: s.max_axis_error,
+            settled: s.max_axis_error_settled,
+        }),
     }
 }
 

@@ -61,6 +61,14 @@ pub struct Tally {
     /// `worst`.
     #[serde(with = "float::option")]
     pub worst_margin: Option<f64>,
+    /// Robot: the largest per-axis tracking error |x − x_d|, |y − y_d| over the admissible
+    /// runs at t ≥ [`crate::sim::TRACKING_FROM`] (`None` for LTI, with no admissible run, and
+    /// in results written before it existed).
+    #[serde(default)]
+    pub worst_tracking_error: Option<TrackingError>,
+    /// Robot: the same over the whole run, initial transient included.
+    #[serde(default)]
+    pub worst_tracking_error_all: Option<TrackingError>,
     /// The admissible run with the smallest margin (ties: smallest index).
     pub worst: Option<Witness>,
     /// Escapes with the smallest margins (ties: smallest index), at most [`MAX_WITNESSES`].
@@ -207,6 +215,44 @@ impl fmt::Display for Coverage {
     }
 }
 
+/// Per-axis tracking errors (m): |x − x_d| and |y − y_d| (a NaN, a truth that became NaN, is
+/// written `"nan"`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackingError {
+    /// The x axis.
+    #[serde(with = "float")]
+    pub x: f64,
+    /// The y axis.
+    #[serde(with = "float")]
+    pub y: f64,
+}
+
+impl TrackingError {
+    fn of([x, y]: [f64; 2]) -> Self {
+        TrackingError { x, y }
+    }
+
+    /// The per-axis maximum (NaN kept on its axis: it can never be hidden); commutative and
+    /// associative, so the worst over runs does not depend on their order.
+    fn worst(a: Option<Self>, b: Option<Self>) -> Option<Self> {
+        let max = |p: f64, q: f64| if p.is_nan() || q.is_nan() { f64::NAN } else { p.max(q) };
+        match (a, b) {
+            (Some(a), Some(b)) => Some(TrackingError {
+                x: max(a.x, b.x),
+                y: max(a.y, b.y),
+            }),
+            (x, None) => x,
+            (None, y) => y,
+        }
+    }
+}
+
+impl fmt::Display for TrackingError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "x {:.4} m, y {:.4} m", self.x, self.y)
+    }
+}
+
 /// Order of runs: smaller margin first, then smaller index (a total order).
 fn rank(margin: f64, run: u64) -> (TotalF64, u64) {
     (TotalF64(margin), run)
@@ -260,6 +306,8 @@ impl Tally {
             worst_between_margin: None,
             theta_v_informative: InformativeSamples::default(),
             worst_margin: None,
+            worst_tracking_error: None,
+            worst_tracking_error_all: None,
             worst: None,
             witnesses: Vec::new(),
             search: SearchStats::default(),
@@ -294,6 +342,7 @@ impl Tally {
         self.coverage.add_run(&out.coverage);
         self.theta_v_informative.add(&out.informative);
         self.record_between(out);
+        self.record_tracking(out);
         let witness = || Witness::new(cfg, run, T::witness_candidate(cand), out);
         if self.is_better_than_worst(out.margin, run) {
             self.set_worst(witness());
@@ -316,6 +365,16 @@ impl Tally {
         if out.between_checked > 0 {
             self.worst_between_margin =
                 min_margin(self.worst_between_margin, Some(out.between_margin));
+        }
+    }
+
+    /// Folds the tracking errors of an admissible run into the worst ones.
+    fn record_tracking(&mut self, out: &Outcome) {
+        if let Some(t) = &out.tracking {
+            let all = Some(TrackingError::of(t.all));
+            self.worst_tracking_error_all = TrackingError::worst(self.worst_tracking_error_all, all);
+            let settled = t.settled.map(TrackingError::of);
+            self.worst_tracking_error = TrackingError::worst(self.worst_tracking_error, settled);
         }
     }
 
@@ -361,6 +420,10 @@ impl Tally {
         self.between_escapes += o.between_escapes;
         self.between_checked += o.between_checked;
         self.worst_between_margin = min_margin(self.worst_between_margin, o.worst_between_margin);
+        self.worst_tracking_error =
+            TrackingError::worst(self.worst_tracking_error, o.worst_tracking_error);
+        self.worst_tracking_error_all =
+            TrackingError::worst(self.worst_tracking_error_all, o.worst_tracking_error_all);
         self.theta_v_informative.add(&o.theta_v_informative);
         for (k, v) in o.inadmissible_reasons {
             *self.inadmissible_reasons.entry(k).or_default() += v;

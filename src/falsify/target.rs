@@ -266,6 +266,18 @@ pub struct Outcome {
     /// Robot: how often the samples of an admissible run came within 5 % of their bounds
     /// (zero samples for LTI runs and inadmissible or failed runs).
     pub coverage: BoundCoverage,
+    /// Robot: the run's largest per-axis tracking error |x − x_d|, |y − y_d| (`None` for LTI
+    /// runs and runs that were not completed).
+    pub tracking: Option<RunTracking>,
+}
+
+/// The largest per-axis tracking errors of one robot run (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunTracking {
+    /// Over every sample of the run.
+    pub all: [f64; 2],
+    /// Over the samples at t ≥ [`crate::sim::TRACKING_FROM`] (`None` if the run had none).
+    pub settled: Option<[f64; 2]>,
 }
 
 /// The classification of an [`Outcome`] under a tolerance.
@@ -340,6 +352,7 @@ impl Outcome {
             inadmissible: None,
             failure: Some(reason),
             coverage: BoundCoverage::default(),
+            tracking: None,
         }
     }
 
@@ -357,6 +370,7 @@ impl Outcome {
             inadmissible: Some(reason),
             failure: None,
             coverage: BoundCoverage::default(),
+            tracking: None,
         }
     }
 }

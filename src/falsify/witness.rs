@@ -159,11 +159,14 @@ pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
 /// when the realization is inadmissible, and a witness's never is), so `reproduced` means the
 /// same. A witness of another target is [`FalsifyError::NotRobot`].
 pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<Replay, FalsifyError> {
-    let TargetSummary::Robot { sim, gains } = w.config.target else {
+    if !matches!(w.config.target, TargetSummary::Robot { .. }) {
+        return Err(FalsifyError::NotRobot);
+    }
+    let Target::Robot { sim, gains, scale } = Target::from_summary(&w.config.target)? else {
         return Err(FalsifyError::NotRobot);
     };
     let r = RobotTarget::candidate_of(&w.candidate)?;
-    let summary = RobotTarget::prepare(sim, gains)?
+    let summary = RobotTarget::prepare(sim, gains, &scale)?
         .run(r, (w.mode, w.controller, w.config.tolerance), Some(log))
         .map_err(|e| FalsifyError::Observer(e.to_string()))?;
     Replay::of(w, super::robot::outcome(&summary), Some(summary))

@@ -334,6 +334,12 @@ pub struct RunSummary {
     pub max_error: f64,
     /// RMS position error (m).
     pub rms_error: f64,
+    /// Largest per-axis tracking error [max |x − x_d|, max |y − y_d|] over the samples of the
+    /// run (m; NaN if the truth became NaN).
+    pub max_axis_error: [f64; 2],
+    /// The same over the samples at t ≥ [`TRACKING_FROM`], after the initial transient (`None`
+    /// when the run has no such sample, e.g. it stopped earlier).
+    pub max_axis_error_settled: Option<[f64; 2]>,
     /// Envelope widths at the end [x, ẋ, y, ẏ].
     pub end_widths: [f64; 4],
     /// Smallest σ containment margin over the run (negative = escaped).
@@ -946,6 +952,8 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
         final_error: 0.0,
         max_error: 0.0,
         rms_error: 0.0,
+        max_axis_error: [0.0; 2],
+        max_axis_error_settled: None,
         end_widths: [0.0; 4],
         min_margin: f64::INFINITY,
         min_margin_t: 0.0,
@@ -1133,8 +1141,10 @@ fn sample_row<O: AxisObserver>(st: &LoopState<O>, l: &Logged<'_>) -> Sample {
     }
 }
 
-/// Folds one sample's containment and tracking figures into the summary.
-fn tally_sample(sum: &mut RunSummary, t: f64, c: SampleCheck, err: f64, tol: f64) {
+/// Folds one sample's containment and tracking figures into the summary (`settled`: the
+/// sample is at t ≥ [`TRACKING_FROM`]).
+fn tally_sample(sum: &mut RunSummary, (t, settled): (f64, bool), at: &AtSample, tol: f64) {
+    let (c, err) = (at.check, at.err);
     if c.margin < sum.min_margin {
         sum.min_margin = c.margin;
         sum.min_margin_t = t;
@@ -1146,7 +1156,28 @@ fn tally_sample(sum: &mut RunSummary, t: f64, c: SampleCheck, err: f64, tol: f64
     sum.speed_informative += usize::from(c.speed_informative);
     sum.max_error = sum.max_error.max(err);
     sum.final_error = err;
+    sum.max_axis_error = worst_axis_error(sum.max_axis_error, at.axis_err);
+    if settled {
+        let so_far = sum.max_axis_error_settled.unwrap_or([0.0; 2]);
+        sum.max_axis_error_settled = Some(worst_axis_error(so_far, at.axis_err));
+    }
 }
+
+/// The per-axis maximum of two tracking errors; a NaN (a truth that became NaN) is kept, so it
+/// can never be hidden by a later finite sample.
+pub(crate) fn worst_axis_error(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    std::array::from_fn(|i| {
+        if a[i].is_nan() || b[i].is_nan() {
+            f64::NAN
+        } else {
+            a[i].max(b[i])
+        }
+    })
+}
+
+/// The tracking error after the initial transient is taken over t ≥ 2 s (the initial box's
+/// error dominates before that).
+pub const TRACKING_FROM: f64 = 2.0;
 
 /// The closed loop in the heading/speed formulas `H` (see [`run_with`]). The per-step loop
 /// allocates nothing (the log and the admissibility record are reserved once).
@@ -1176,6 +1207,8 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         }
     }
     let (mut sq, mut samples) = (0.0, 0usize);
+    // First sample at t ≥ TRACKING_FROM, by index (k·h in binary64 may fall just below).
+    let settled_from = (TRACKING_FROM / h).round() as usize;
     for k in 0..=steps {
         let t = k as f64 * h;
         // The realization at t (`r.slip(t)` to ~1e−13) and on the coming period's RK4 grid;
@@ -1184,7 +1217,12 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         plan.start_sample(&mut slip);
         let sc0 = st.x[3].sin_cos();
         let at = check_sample::<H, O>(setup, &st, t, &slip, sc0);
-        tally_sample(&mut sum, t, at.check, at.err, setup.opts.tolerance);
+        tally_sample(
+            &mut sum,
+            (t, k >= settled_from),
+            &at,
+            setup.opts.tolerance,
+        );
         sq += at.err * at.err;
         let eta = noise.next_sample();
         samples = k + 1;
@@ -1234,6 +1272,8 @@ struct AtSample {
     rf: FlatReference,
     /// Tracking error ‖(x, y) − (x_d, y_d)‖.
     err: f64,
+    /// Per-axis tracking error [|x − x_d|, |y − y_d|].
+    axis_err: [f64; 2],
 }
 
 /// The truth's flat velocity, the θ/v enclosures reported, their containment and the tracking
@@ -1250,13 +1290,15 @@ fn check_sample<H: HeadingFormulas, O: AxisObserver>(
     let th_v = H::at_sample(&st.hs, st.velocity_box());
     let check = containment(st, (vel, slip.v_t), th_v, (setup.opts.tolerance, &s.bounds));
     let rf = flat_ref(setup.reference, t, s.horizon);
-    let err = ((st.x[0] - rf.x[0]).powi(2) + (st.x[1] - rf.y[0]).powi(2)).sqrt();
+    let axis_err = [(st.x[0] - rf.x[0]).abs(), (st.x[1] - rf.y[0]).abs()];
+    let err = (axis_err[0].powi(2) + axis_err[1].powi(2)).sqrt();
     AtSample {
         vel,
         th_v,
         check,
         rf,
         err,
+        axis_err,
     }
 }
 

@@ -13,7 +13,7 @@ mod stats;
 pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Estimator, Mode,
     ObserverGains, RunOptions, RunSummary, Sample, Scenario, SimError, ADMISSIBILITY_WINDOW,
-    HEADING_ESTIMATE_WIDTH, HEADING_GAIN, TOLERANCE,
+    HEADING_ESTIMATE_WIDTH, HEADING_GAIN, TOLERANCE, TRACKING_FROM,
 };
 pub use coverage::{bound_coverage, BoundCoverage, HALF_BOUND, NEAR_BOUND};
 pub use linear::{
