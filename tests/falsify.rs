@@ -750,6 +750,8 @@ fn result_json_lists_its_fields_in_order() {
             "worst_between_margin",
             "theta_v_informative",
             "worst_margin",
+            "worst_tracking_error",
+            "worst_tracking_error_all",
             "worst",
             "witnesses",
             "search",
@@ -1058,5 +1060,184 @@ proptest! {
             prop_assert_eq!(x.sat_gain.to_bits(), y.sat_gain.to_bits());
         }
         prop_assert_eq!(back.margin.to_bits(), w.margin.to_bits());
+    }
+}
+
+/// `--scale` and the worst tracking error of robot campaigns.
+mod tracking {
+    use super::*;
+    use gtrack::exact::Rational;
+    use gtrack::falsify::{Target, TargetSummary, TrackingError};
+    use gtrack::sim::{run_with, ObserverGains, RunOptions, Sample, TRACKING_FROM};
+
+    /// A Monte Carlo campaign of simulation 1, certified mode, at `scale`.
+    fn scaled(runs: u64, seed: u64, scale: Rational) -> CampaignConfig {
+        let mut c = robot(1, Mode::Certified, runs, seed);
+        c.target = Target::Robot {
+            sim: 1,
+            gains: ObserverGains::Optimized,
+            scale,
+        };
+        c
+    }
+
+    fn tenth() -> Rational {
+        Rational::from((1, 10))
+    }
+
+    /// Runs 0..runs of `cfg`, each alone as the shard i/runs (Monte Carlo: one run per task),
+    /// and returns the realization of every admissible run (the shard's worst witness).
+    fn admissible_realizations(cfg: &CampaignConfig) -> Vec<Realization> {
+        (0..cfg.runs)
+            .filter_map(|i| {
+                let mut c = cfg.clone();
+                c.shard = Shard {
+                    index: i,
+                    count: cfg.runs,
+                };
+                let r = go(&c);
+                assert_eq!(r.tally.runs, 1);
+                r.tally.worst.map(|w| match w.candidate {
+                    Candidate::Robot(r) => r,
+                    other => panic!("not a robot candidate: {other:?}"),
+                })
+            })
+            .collect()
+    }
+
+    /// Per axis, max |x − x_d| and |y − y_d| over the logged samples with t ≥ `from`, read from
+    /// the log of a plain `sim::run_with` (not from any summary field).
+    fn max_from_log(log: &[Sample], from: f64) -> [f64; 2] {
+        log.iter()
+            .filter(|s| s.t >= from - 1e-9)
+            .fold([0.0f64; 2], |m, s| {
+                [
+                    m[0].max((s.truth[0] - s.reference[0]).abs()),
+                    m[1].max((s.truth[1] - s.reference[1]).abs()),
+                ]
+            })
+    }
+
+    /// The worst tracking error of a small campaign at scale 1/10 is the per-axis maximum over
+    /// its admissible runs, each re-run independently with `sim::run_with` at the scaled
+    /// bounds and measured on its log; the scale is in the result and the draws honour it.
+    #[test]
+    fn worst_tracking_error_is_the_max_over_the_admissible_runs() {
+        let cfg = scaled(10, 5, tenth());
+        let whole = go(&cfg);
+        check_counts(&whole);
+        assert!(whole.tally.admissible >= 8, "{:#?}", whole.tally);
+        assert_eq!(whole.tally.escapes, 0);
+        let TargetSummary::Robot { scale, .. } = &whole.config.target else {
+            panic!("robot target")
+        };
+        assert_eq!(scale, "1/10");
+        let rs = admissible_realizations(&cfg);
+        assert_eq!(rs.len() as u64, whole.tally.admissible);
+        let mut s = Scenario::for_mode(1, Mode::Certified, ObserverGains::Optimized);
+        s.bounds = s.bounds.scaled(&tenth()).unwrap();
+        let reference = design(&ReferenceSpec::paper(), &DesignOptions::default())
+            .unwrap()
+            .reference;
+        let (mut settled, mut all) = ([0.0f64; 2], [0.0f64; 2]);
+        for r in &rs {
+            let mut log = Vec::new();
+            let opts = RunOptions {
+                tolerance: cfg.tolerance,
+                ..RunOptions::default()
+            };
+            let sum = run_with(&s, &reference, r, Mode::Certified, cfg.controller, Some(&mut log), opts)
+                .unwrap();
+            assert!(sum.inadmissible.is_none(), "{:?}", sum.inadmissible);
+            let (a, b) = (max_from_log(&log, TRACKING_FROM), max_from_log(&log, 0.0));
+            settled = [settled[0].max(a[0]), settled[1].max(a[1])];
+            all = [all[0].max(b[0]), all[1].max(b[1])];
+        }
+        let pair = |[x, y]: [f64; 2]| TrackingError { x, y };
+        assert_eq!(whole.tally.worst_tracking_error, Some(pair(settled)));
+        assert_eq!(whole.tally.worst_tracking_error_all, Some(pair(all)));
+        // The initial error of the box dominates the whole-run figure.
+        assert!(all[0] > settled[0] && all[1] > settled[1], "{all:?} {settled:?}");
+    }
+
+    /// Max |w_s(t)| and |d_x(t)| of a realization over the 5 s run.
+    fn peak_slip(r: &Realization) -> [f64; 2] {
+        (0..=500).fold([0.0f64; 2], |m, k| {
+            let v = r.slip(0.01 * k as f64);
+            [m[0].max(v.w_s.abs()), m[1].max(v.d_x.abs())]
+        })
+    }
+
+    /// At scale 1/10 the draws are admissible and their slip is a tenth: the speed-proportional
+    /// gains are 0.98·γ/10, and w_s, d_x stay within the scaled bounds, which the same
+    /// campaign at scale 1 exceeds. A witness replays at its scale.
+    #[test]
+    fn scale_a_tenth_draws_admissible_smaller_slip() {
+        let b = Scenario::paper(1).bounds;
+        let (g1, g3, d1) = (b.gamma(1).to_f64(), b.gamma(3).to_f64(), b.d_upper(1).to_f64());
+        let small = admissible_realizations(&scaled(6, 9, tenth()));
+        let large = admissible_realizations(&scaled(6, 9, Rational::from(1)));
+        assert!(small.len() >= 5 && large.len() >= 5, "{} {}", small.len(), large.len());
+        let peak = |rs: &[Realization]| {
+            rs.iter()
+                .map(peak_slip)
+                .fold([0.0f64; 2], |m, p| [m[0].max(p[0]), m[1].max(p[1])])
+        };
+        let (ps, pl) = (peak(&small), peak(&large));
+        assert!(ps[0] <= 0.1 * g3 && ps[1] <= 0.1 * d1.abs() * 1.0001, "{ps:?}");
+        assert!(pl[0] > 0.1 * g3 && pl[1] > 0.1 * d1.abs(), "{pl:?}");
+        for r in &small {
+            let gain = r.speed_slip.expect("speed-proportional slip").gain[0];
+            assert!((gain - 0.98 * 0.1 * g1).abs() <= 1e-12, "{gain}");
+        }
+        // A witness of the scaled campaign replays bit for bit at its scale.
+        let w = go(&scaled(3, 9, tenth())).tally.worst.unwrap();
+        let w = Witness::from_json(&w.to_json()).unwrap();
+        assert!(replay(&w).unwrap().reproduced);
+    }
+
+    /// Two shards merge to the unsharded campaign, tracking errors included, in either order;
+    /// shards of another scale do not merge; a result written before `scale` and the tracking
+    /// fields existed still parses (scale 1, no tracking figures).
+    #[test]
+    fn merged_shards_keep_the_worst_tracking_error_and_old_results_parse() {
+        let mut cfg = scaled(8, 2, tenth());
+        let whole = go(&cfg);
+        let shards: Vec<CampaignResult> = (0..2)
+            .map(|i| {
+                cfg.shard = Shard { index: i, count: 2 };
+                CampaignResult::from_json(&go(&cfg).to_json()).unwrap()
+            })
+            .collect();
+        let (a, b) = (
+            shards[0].tally.worst_tracking_error.unwrap(),
+            shards[1].tally.worst_tracking_error.unwrap(),
+        );
+        assert_ne!(a, b, "shards with equal worst errors would not test the max");
+        let max = TrackingError {
+            x: a.x.max(b.x),
+            y: a.y.max(b.y),
+        };
+        for order in [[0, 1], [1, 0]] {
+            let m = merge(&[shards[order[0]].clone(), shards[order[1]].clone()]).unwrap();
+            assert_eq!(json_without_timing(&m), json_without_timing(&whole));
+            assert_eq!(m.tally.worst_tracking_error, Some(max));
+        }
+        let mut other = scaled(8, 2, Rational::from(1));
+        other.shard = Shard { index: 1, count: 2 };
+        assert_eq!(
+            merge(&[shards[0].clone(), go(&other)]),
+            Err(MergeError::ConfigMismatch { index: 1 })
+        );
+        // An old result: no `scale`, no tracking fields.
+        let mut v: serde_json::Value = serde_json::from_str(&go(&robot(1, Mode::Certified, 2, 2)).to_json()).unwrap();
+        let obj = v.as_object_mut().unwrap();
+        obj.remove("worst_tracking_error");
+        obj.remove("worst_tracking_error_all");
+        obj["config"]["target"].as_object_mut().unwrap().remove("scale");
+        let old = CampaignResult::from_json(&v.to_string()).unwrap();
+        assert!(old.tally.worst_tracking_error.is_none());
+        assert!(matches!(&old.config.target, TargetSummary::Robot { scale, .. } if scale == "1"));
+        assert_eq!(old.config, go(&robot(1, Mode::Certified, 2, 2)).config);
     }
 }
