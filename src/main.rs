@@ -971,12 +971,11 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
     let scale = gtrack::exact::parse_rational(&a.scale)
         .map_err(|e| BadInput(format!("--scale {}: {e}", a.scale)))?;
     let mut cfg = match &a.spec {
-        Some(_) if scale != 1 => {
-            return Err(BadInput(
-                "--scale applies to robot campaigns (--sim), not to an LTI --spec (edit its bounds)".into(),
-            )
-            .into())
-        }
+        Some(_) if scale != 1 => return Err(BadInput(
+            "--scale applies to robot campaigns (--sim), not to an LTI --spec (edit its bounds)"
+                .into(),
+        )
+        .into()),
         Some(p) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
         None => {
             check_sim(a.sim)?;

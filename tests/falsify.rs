@@ -240,8 +240,7 @@ mod between {
         };
         let hd = certify_hull(&hull_spec, &HullSettings::default()).unwrap();
         let hull = HullObserver::new(std::sync::Arc::new(hd), DeltaMode::Constant).unwrap();
-        let mut plant =
-            LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
+        let mut plant = LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
         plant.set_switch(0.3).unwrap();
         let signal = |p: Pattern| BoxSignal::new(&s.disturbance, p, 0);
         let mut obs = EndpointBox {
@@ -281,7 +280,11 @@ mod between {
     #[test]
     fn a_box_right_at_the_samples_and_wrong_inside_the_period_is_caught() {
         let held = run(false);
-        assert_eq!((held.violations, held.between_checked), (0, 300), "{held:?}");
+        assert_eq!(
+            (held.violations, held.between_checked),
+            (0, 300),
+            "{held:?}"
+        );
         assert_eq!(held.between_violations, 0, "{held:?}");
         assert!(held.between_margin > -1e-9, "{held:?}");
         let switched = run(true);
@@ -1146,8 +1149,16 @@ mod tracking {
                 tolerance: cfg.tolerance,
                 ..RunOptions::default()
             };
-            let sum = run_with(&s, &reference, r, Mode::Certified, cfg.controller, Some(&mut log), opts)
-                .unwrap();
+            let sum = run_with(
+                &s,
+                &reference,
+                r,
+                Mode::Certified,
+                cfg.controller,
+                Some(&mut log),
+                opts,
+            )
+            .unwrap();
             assert!(sum.inadmissible.is_none(), "{:?}", sum.inadmissible);
             let (a, b) = (max_from_log(&log, TRACKING_FROM), max_from_log(&log, 0.0));
             settled = [settled[0].max(a[0]), settled[1].max(a[1])];
@@ -1157,7 +1168,10 @@ mod tracking {
         assert_eq!(whole.tally.worst_tracking_error, Some(pair(settled)));
         assert_eq!(whole.tally.worst_tracking_error_all, Some(pair(all)));
         // The initial error of the box dominates the whole-run figure.
-        assert!(all[0] > settled[0] && all[1] > settled[1], "{all:?} {settled:?}");
+        assert!(
+            all[0] > settled[0] && all[1] > settled[1],
+            "{all:?} {settled:?}"
+        );
     }
 
     /// Max |w_s(t)| and |d_x(t)| of a realization over the 5 s run.
@@ -1174,17 +1188,29 @@ mod tracking {
     #[test]
     fn scale_a_tenth_draws_admissible_smaller_slip() {
         let b = Scenario::paper(1).bounds;
-        let (g1, g3, d1) = (b.gamma(1).to_f64(), b.gamma(3).to_f64(), b.d_upper(1).to_f64());
+        let (g1, g3, d1) = (
+            b.gamma(1).to_f64(),
+            b.gamma(3).to_f64(),
+            b.d_upper(1).to_f64(),
+        );
         let small = admissible_realizations(&scaled(6, 9, tenth()));
         let large = admissible_realizations(&scaled(6, 9, Rational::from(1)));
-        assert!(small.len() >= 5 && large.len() >= 5, "{} {}", small.len(), large.len());
+        assert!(
+            small.len() >= 5 && large.len() >= 5,
+            "{} {}",
+            small.len(),
+            large.len()
+        );
         let peak = |rs: &[Realization]| {
             rs.iter()
                 .map(peak_slip)
                 .fold([0.0f64; 2], |m, p| [m[0].max(p[0]), m[1].max(p[1])])
         };
         let (ps, pl) = (peak(&small), peak(&large));
-        assert!(ps[0] <= 0.1 * g3 && ps[1] <= 0.1 * d1.abs() * 1.0001, "{ps:?}");
+        assert!(
+            ps[0] <= 0.1 * g3 && ps[1] <= 0.1 * d1.abs() * 1.0001,
+            "{ps:?}"
+        );
         assert!(pl[0] > 0.1 * g3 && pl[1] > 0.1 * d1.abs(), "{pl:?}");
         for r in &small {
             let gain = r.speed_slip.expect("speed-proportional slip").gain[0];
@@ -1213,7 +1239,10 @@ mod tracking {
             shards[0].tally.worst_tracking_error.unwrap(),
             shards[1].tally.worst_tracking_error.unwrap(),
         );
-        assert_ne!(a, b, "shards with equal worst errors would not test the max");
+        assert_ne!(
+            a, b,
+            "shards with equal worst errors would not test the max"
+        );
         let max = TrackingError {
             x: a.x.max(b.x),
             y: a.y.max(b.y),
@@ -1230,11 +1259,15 @@ mod tracking {
             Err(MergeError::ConfigMismatch { index: 1 })
         );
         // An old result: no `scale`, no tracking fields.
-        let mut v: serde_json::Value = serde_json::from_str(&go(&robot(1, Mode::Certified, 2, 2)).to_json()).unwrap();
+        let mut v: serde_json::Value =
+            serde_json::from_str(&go(&robot(1, Mode::Certified, 2, 2)).to_json()).unwrap();
         let obj = v.as_object_mut().unwrap();
         obj.remove("worst_tracking_error");
         obj.remove("worst_tracking_error_all");
-        obj["config"]["target"].as_object_mut().unwrap().remove("scale");
+        obj["config"]["target"]
+            .as_object_mut()
+            .unwrap()
+            .remove("scale");
         let old = CampaignResult::from_json(&v.to_string()).unwrap();
         assert!(old.tally.worst_tracking_error.is_none());
         assert!(matches!(&old.config.target, TargetSummary::Robot { scale, .. } if scale == "1"));

@@ -16,12 +16,12 @@ use crate::exact::Rational;
 use crate::interval::{from_rational, Interval};
 use crate::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
 use crate::observer::{
-    TightObserver, certify, Design, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverSpec,
-    RBox,
+    certify, Design, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverSpec,
+    RBox, TightObserver,
 };
 use crate::sim::{
-    run_containment_switched, BoundCoverage, BoxSignal, Containment, Disturbance, LinearPlant, Mode,
-    Pattern, SplitMix64, SwitchError,
+    run_containment_switched, BoundCoverage, BoxSignal, Containment, Disturbance, LinearPlant,
+    Mode, Pattern, SplitMix64, SwitchError,
 };
 
 /// One signal of an LTI realization: a pattern and the seed of its random values.
@@ -130,8 +130,7 @@ impl LtiTarget {
         if !inside {
             return Err(Inadmissible::Sigma0Outside);
         }
-        if r
-            .switch
+        if r.switch
             .as_ref()
             .is_some_and(|s| !(s.theta > 0.0 && s.theta < 1.0))
         {
@@ -196,10 +195,9 @@ impl LtiTarget {
         }
         Ok(Truth {
             plant,
-            second: r
-                .switch
-                .as_ref()
-                .map(|sw| BoxSignal::new(&self.disturbance, sw.second.pattern.clone(), sw.second.seed)),
+            second: r.switch.as_ref().map(|sw| {
+                BoxSignal::new(&self.disturbance, sw.second.pattern.clone(), sw.second.seed)
+            }),
             disturbance: BoxSignal::new(
                 &self.disturbance,
                 r.disturbance.pattern.clone(),
@@ -278,14 +276,11 @@ impl CampaignTarget for LtiTarget {
         // An inadmissible candidate is not run: it carries no information about soundness.
         let outcome = match self.admissible(r) {
             Err(reason) => Outcome::not_run(reason),
-            Ok(()) => match self
-                .truth(r)
-                .map_err(|e| e.to_string())
-                .and_then(|t| {
-                    self.observers
-                        .run(how.mode, self, t, how.tolerance)
-                        .map_err(|e| e.to_string())
-                }) {
+            Ok(()) => match self.truth(r).map_err(|e| e.to_string()).and_then(|t| {
+                self.observers
+                    .run(how.mode, self, t, how.tolerance)
+                    .map_err(|e| e.to_string())
+            }) {
                 Ok(c) => Outcome {
                     margin: c.worst_margin,
                     sigma_violations: c.violations as u64,

@@ -235,7 +235,13 @@ impl TrackingError {
     /// The per-axis maximum (NaN kept on its axis: it can never be hidden); commutative and
     /// associative, so the worst over runs does not depend on their order.
     fn worst(a: Option<Self>, b: Option<Self>) -> Option<Self> {
-        let max = |p: f64, q: f64| if p.is_nan() || q.is_nan() { f64::NAN } else { p.max(q) };
+        let max = |p: f64, q: f64| {
+            if p.is_nan() || q.is_nan() {
+                f64::NAN
+            } else {
+                p.max(q)
+            }
+        };
         match (a, b) {
             (Some(a), Some(b)) => Some(TrackingError {
                 x: max(a.x, b.x),
@@ -372,7 +378,8 @@ impl Tally {
     fn record_tracking(&mut self, out: &Outcome) {
         if let Some(t) = &out.tracking {
             let all = Some(TrackingError::of(t.all));
-            self.worst_tracking_error_all = TrackingError::worst(self.worst_tracking_error_all, all);
+            self.worst_tracking_error_all =
+                TrackingError::worst(self.worst_tracking_error_all, all);
             let settled = t.settled.map(TrackingError::of);
             self.worst_tracking_error = TrackingError::worst(self.worst_tracking_error, settled);
         }

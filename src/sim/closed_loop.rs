@@ -1217,12 +1217,7 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         plan.start_sample(&mut slip);
         let sc0 = st.x[3].sin_cos();
         let at = check_sample::<H, O>(setup, &st, t, &slip, sc0);
-        tally_sample(
-            &mut sum,
-            (t, k >= settled_from),
-            &at,
-            setup.opts.tolerance,
-        );
+        tally_sample(&mut sum, (t, k >= settled_from), &at, setup.opts.tolerance);
         sq += at.err * at.err;
         let eta = noise.next_sample();
         samples = k + 1;

@@ -222,7 +222,11 @@ fn discretize_f64(a: &[Vec<f64>], b: &[Vec<f64>], tau: f64) -> (Vec<Vec<f64>>, V
     x.iter_mut().flatten().for_each(|v| *v *= scale);
     let mul = |p: &[Vec<f64>], q: &[Vec<f64>]| -> Vec<Vec<f64>> {
         (0..d)
-            .map(|i| (0..d).map(|j| (0..d).map(|k| p[i][k] * q[k][j]).sum()).collect())
+            .map(|i| {
+                (0..d)
+                    .map(|j| (0..d).map(|k| p[i][k] * q[k][j]).sum())
+                    .collect()
+            })
             .collect()
     };
     // Horner: e^X ≈ I + X(I + X/2(I + X/3(…))).
