@@ -451,6 +451,15 @@ impl Tally {
     }
 }
 
+/// The smaller of two optional margins (NaN, which the runs never produce, is kept).
+fn min_margin(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y < x || y.is_nan() { y } else { x }),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -506,14 +515,5 @@ mod tests {
         let c: Coverage = serde_json::from_str(old).unwrap();
         assert_eq!(c.near_bound[0].half_samples, 0);
         assert_eq!(c.fraction("v_t"), Some(0.1));
-    }
-}
-
-/// The smaller of two optional margins (NaN, which the runs never produce, is kept).
-fn min_margin(a: Option<f64>, b: Option<f64>) -> Option<f64> {
-    match (a, b) {
-        (Some(x), Some(y)) => Some(if y < x || y.is_nan() { y } else { x }),
-        (x, None) => x,
-        (None, y) => y,
     }
 }
