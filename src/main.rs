@@ -949,7 +949,7 @@ struct CampaignArgs {
     /// Robot only: multiply every slip, disturbance and noise bound by this exact scale (e.g.
     /// 1/10 or 0.1, as `simulate --scale`); realizations are drawn from the scaled bounds and
     /// the scale is stored in the result and its witnesses.
-    #[arg(long, default_value = "1")]
+    #[arg(long, default_value = "1", allow_negative_numbers = true)]
     scale: String,
     /// Number of runs (all shards together), ≥ 1.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]

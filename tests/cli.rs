@@ -383,6 +383,36 @@ fn an_unwritable_out_fails_before_any_run() {
     assert_eq!(err.lines().count(), 1, "{err}");
 }
 
+/// `falsify --scale`: stored in the result, with the worst tracking error printed; a scale the
+/// bounds refuse, or one given to an LTI spec, is bad input (exit 2, nothing run).
+#[test]
+fn falsify_scale_is_recorded_and_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = dir.path().join("r.json");
+    let args = ["falsify", "--sim", "1", "--runs", "2", "--scale", "1/10"];
+    let (code, out, err) = gtrack(&[&args[..], &["--out", r.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("worst tracking error |σ − σ_d| over the admissible runs: t ≥ 2 s x "),
+        "{out}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
+    assert_eq!(v["config"]["target"]["scale"], "1/10");
+    assert!(v["worst_tracking_error"]["x"].as_f64().unwrap() > 0.0);
+    for (bad, why) in [
+        ("-1", "bad scale -1"),
+        ("100", "bad scale 100"),
+        ("x", "--scale x"),
+    ] {
+        let (code, out, err) = gtrack(&["falsify", "--sim", "1", "--runs", "2", "--scale", bad]);
+        assert_eq!(code, 2, "{bad}: {out}{err}");
+        assert!(err.contains(why), "{bad}: {err}");
+    }
+    let (code, _, err) = gtrack(&["falsify", "--spec", SPEC, "--runs", "2", "--scale", "0.5"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--scale applies to robot campaigns"), "{err}");
+}
+
 #[test]
 fn negative_numbers_reach_the_value_parser() {
     let (code, _, err) = gtrack(&["falsify", "--runs", "-5"]);
