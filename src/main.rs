@@ -79,7 +79,8 @@ enum Command {
     /// Optimize the observer gain on the certified error hull of the spec.
     ///
     /// Searches real poles and complex conjugate pairs of A − LC with |λ|·h ≤ --max-pole-step
-    /// (any number of outputs; p > 1 by a rank-one gain), certifies every candidate's error
+    /// (any number of outputs; p > 1 by a rank-one gain, then a search on every entry of L
+    /// from the best of them, so that every output is used), certifies every candidate's error
     /// hull, and minimizes Σ wᵢ·Wᵢ/Wᵢ(given gain) over the σ components (--weights, default
     /// all 1). Prints, per component, the floor and the certified width at the given and at
     /// the optimized gain; writes the optimized spec, its certificate and its hull record.
@@ -824,19 +825,17 @@ fn print_optimized(spec: &Path, res: &Optimized, seconds: f64) {
         );
     }
     println!("  (certified upper bounds of the error-hull ultimate width; floors are binary64 reference values)");
-    let poles: Vec<String> = res
-        .spec
-        .poles
-        .iter()
-        .flatten()
-        .map(|p| p.to_decimal(6))
-        .collect();
     println!("  given L = {}", res.reference.l);
-    println!(
-        "  optimized poles [{}], L = {}",
-        poles.join(", "),
-        res.winner.l
-    );
+    match &res.spec.poles {
+        Some(p) => {
+            let p: Vec<String> = p.iter().map(|p| p.to_decimal(6)).collect();
+            println!("  optimized poles [{}], L = {}", p.join(", "), res.winner.l);
+        }
+        None => println!(
+            "  optimized L = {} (entry search over every output; no placed poles)",
+            res.winner.l
+        ),
+    }
     if res.lmi_p_dropped {
         println!("  note: the spec's [lmi] P belonged to the given gain's E and is dropped; the LMI is re-proposed");
     }

@@ -305,3 +305,71 @@ fn streaming_glitch_exits_1_and_bad_row_exits_2() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("row 42, column `y1`"), "{err}");
 }
+
+/// One step of the triple integrator x1' = x2, x2' = x3, x3' = j over `tau`, exactly for a
+/// constant jerk.
+fn advance3(x: &mut [f64; 3], j: f64, tau: f64) {
+    x[0] += x[1] * tau + 0.5 * x[2] * tau * tau + j * tau.powi(3) / 6.0;
+    x[1] += x[2] * tau + 0.5 * j * tau * tau;
+    x[2] += j * tau;
+}
+
+#[test]
+fn two_outputs_with_the_optimized_full_gain_contain_an_exact_trajectory() {
+    // examples/specs/chain3-two-outputs-optimized.toml: position and velocity measured
+    // (noise ±0.05, ±0.02), jerk Δ ∈ [−1, 1] switching inside every period, no known input.
+    const MIMO: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/specs/chain3-two-outputs-optimized.toml"
+    );
+    let mut rng = Xorshift(0x2545_f491_4f6c_dd1d);
+    let mut x = [0.3, -0.4, 0.5];
+    let mut truth = Vec::new();
+    let mut csv = String::from("t,y1,y2\n");
+    for k in 0..2000 {
+        let noise = [
+            0.05 * (2.0 * rng.next() - 1.0),
+            0.02 * (2.0 * rng.next() - 1.0),
+        ];
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            k as f64 * H,
+            x[0] + noise[0],
+            x[1] + noise[1]
+        ));
+        truth.push(x);
+        let split = rng.next();
+        let sign = if rng.next() < 0.5 { 1.0 } else { -1.0 };
+        advance3(&mut x, sign, split * H);
+        advance3(&mut x, -sign, (1.0 - split) * H);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (data, out) = (dir.path().join("meas.csv"), dir.path().join("env.csv"));
+    std::fs::write(&data, &csv).unwrap();
+    let (code, _, err) = gtrack(&[
+        "observe",
+        MIMO,
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (header, rows) = envelope(&std::fs::read_to_string(&out).unwrap());
+    assert_eq!(header.len(), 1 + 6 + 1);
+    for (k, (r, consistent)) in rows.iter().enumerate() {
+        assert!(consistent, "row {} inconsistent", k + 1);
+        for i in 0..3 {
+            assert!(
+                r[1 + 2 * i] <= truth[k][i] && truth[k][i] <= r[2 + 2 * i],
+                "row {} x{}",
+                k + 1,
+                i + 1
+            );
+        }
+    }
+    // Informative: after the transient the velocity is known to within the optimized
+    // certified width (0.0649), well below the rank-one design's 1.46.
+    let (r, _) = &rows[1999];
+    assert!(r[4] - r[3] < 0.1, "velocity width {}", r[4] - r[3]);
+}

@@ -582,15 +582,16 @@ fn optimized_gain_returns_the_certified_winner_without_the_spec() {
     };
     let g = optimized_gain(&s, &settings).unwrap();
     assert_eq!(g.weights, vec![1.0, 0.5]);
-    assert_eq!(g.winner.poles.as_ref(), Some(&g.poles));
+    // One output: the gain is placed at poles (no entry search).
+    let poles = g.poles.clone().expect("p = 1: a placed gain");
+    assert_eq!(g.winner.poles, g.poles);
     assert_eq!((&g.winner.l, &g.hull.spec().l), (&g.l, &g.l));
     let limit = q("0.2") / &s.sample_period;
-    assert!(g
-        .poles
+    assert!(poles
         .iter()
         .all(|p| p.re < 0 && p.modulus_squared() <= Rational::from(&limit * &limit)));
     let h = s.a.sub(&g.l.mul(&s.c).unwrap()).unwrap();
-    assert_eq!(char_poly(&h).unwrap(), pole_polynomial(&g.poles).unwrap());
+    assert_eq!(char_poly(&h).unwrap(), pole_polynomial(&poles).unwrap());
     // The hull is the fully certified one and passes the independent checker.
     assert!(g.hull.majorant().is_some());
     let hull_spec = HullSpec::from_observer_spec(&ObserverSpec {
@@ -631,18 +632,34 @@ fn optimized_gain_returns_the_certified_winner_without_the_spec() {
 #[test]
 fn the_optimizer_handles_two_outputs() {
     let s = spec(CHAIN3);
+    // Half the budget places rank-one gains at poles (they read the position only), the other
+    // half moves every entry of L from the best of them.
     let settings = OptimizeSettings {
-        max_evaluations: 40,
+        max_evaluations: 120,
         ..OptimizeSettings::default()
     };
     let opt = optimize(&s, &settings).unwrap();
-    assert!(opt.budget_exhausted && opt.evaluated == 40);
+    assert!(opt.budget_exhausted && opt.evaluated == 120);
     assert!(opt.winner.objective < opt.reference.objective);
-    let poles = opt.winner.poles.clone().unwrap();
-    let h = s.a.sub(&opt.winner.l.mul(&s.c).unwrap()).unwrap();
-    assert_eq!(char_poly(&h).unwrap(), pole_polynomial(&poles).unwrap());
-    assert!((0..3).all(|i| opt.winner.l[(i, 1)] == 0));
     assert_eq!(opt.winner.components.len(), 3);
+    // The entry search won (it replaces the placed winner only when it certifies a smaller
+    // objective): no placed poles, and the velocity measurement is used.
+    assert_eq!(opt.winner.poles, None);
+    assert!(
+        (0..3).any(|i| opt.winner.l[(i, 1)] != 0),
+        "{}",
+        opt.winner.l
+    );
+    // The optimized spec carries the gain itself, and certify proves A − LC Hurwitz exactly.
+    assert_eq!(opt.spec.l.as_ref(), Some(&opt.winner.l));
+    assert!(opt.spec.poles.is_none());
+    let hurwitz = opt
+        .certification
+        .claims
+        .iter()
+        .find(|c| c.name == "A_minus_LC_hurwitz")
+        .expect("the Hurwitz claim");
+    assert_eq!(hurwitz.verdict, VerdictLabel::Certified);
 }
 
 #[test]

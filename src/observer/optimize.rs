@@ -18,11 +18,19 @@
 //! [`search`]), so the answer is "the best certified design found", never a claim of
 //! optimality.
 //!
+//! With p > 1 outputs a placed gain is rank one and reads a single output combination, so half
+//! the evaluation budget goes to a second stage ([`entries`]): a compass search on the n·p
+//! entries of L from the pole search's winner, each candidate certified the same way (its hull
+//! exists only for a contracting sampled-data error recursion). It replaces the placed winner
+//! only when its hull certifies a smaller J with the final settings; the optimized spec then
+//! gives `L` instead of `poles`, and `certify` proves A − LC Hurwitz exactly (Routh).
+//!
 //! [`optimize`] returns the optimized spec with its [`certify`] claims ([`Optimized`], used by
 //! `gtrack design --optimize`); [`optimized_gain`] returns only the gain and its certified
 //! hull ([`CertifiedGain`]), for callers that choose a gain per run; [`optimized_hull_gain`]
 //! does the same from a [`HullSpec`].
 
+mod entries;
 mod search;
 
 use super::design::{certify, place_poles, Certification, PlaceError};
@@ -32,6 +40,7 @@ use super::hull::{
 use super::poles::{pole_polynomial, Pole};
 use super::spec::{to_toml, ObserverSpec};
 use crate::exact::{char_poly, RMat, Rational};
+use entries::{refine_entries, EvaluateGain};
 use search::{pattern_search, reference_point, starts, Evaluate, Point};
 use std::collections::BTreeMap;
 use thiserror::Error;
@@ -177,19 +186,19 @@ impl Optimized {
                 .collect();
             w.join(", ")
         };
-        let poles: Vec<String> = self
-            .winner
-            .poles
-            .iter()
-            .flatten()
-            .map(|p| p.to_decimal(6))
-            .collect();
+        let poles = match &self.winner.poles {
+            Some(p) => {
+                let p: Vec<String> = p.iter().map(|p| p.to_decimal(6)).collect();
+                format!("Poles ≈ [{}].", p.join(", "))
+            }
+            None => "Gain from the entry search (p > 1 outputs), no placed poles.".into(),
+        };
         let mut out = format!(
             "# Optimized gain (gtrack design --optimize): the best certified design found, not a\n\
-             # proven optimum. Poles ≈ [{}].\n\
+             # proven optimum. {}\n\
              # Objective sum_i w_i W_i / W_i(given gain) = {:.6} (given gain: {:.6}), weights {:?}.\n\
              # Certified error-hull ultimate widths [{}] (given gain: [{}]).\n",
-            poles.join(", "),
+            poles,
             self.winner.objective,
             self.reference.objective,
             self.weights,
@@ -263,8 +272,11 @@ pub enum OptimizeError {
 /// callers that need only the gain (for example a closed loop choosing a gain per simulation),
 /// without the optimized spec and the Metzler-transform claims of [`Optimized`].
 ///
-/// Guarantee: `l` is placed exactly at `poles` and det(sI − (A − LC)) = ∏(s − pᵢ) was checked
-/// exactly; every |pᵢ|·h ≤ `max_pole_step` exactly; `hull` is the error hull of `l` certified
+/// Guarantee: when `poles` is `Some`, `l` is placed exactly at them and det(sI − (A − LC)) =
+/// ∏(s − pᵢ) was checked exactly, every |pᵢ|·h ≤ `max_pole_step` exactly; when it is `None`
+/// (p > 1 outputs, the entry search of `entries.rs` won), `l` has no rational spectrum and its
+/// stability is what the certified hull proves (a contracting sampled-data error recursion);
+/// `hull` is the error hull of `l` certified
 /// with [`OptimizeSettings::final_hull`], and `winner.components[i].upper` / `.lower` are its
 /// certified ultimate widths. `winner.objective` is J of those widths; `floor`s are binary64
 /// reference values. The choice among candidates is a heuristic: "best certified found", not
@@ -273,8 +285,9 @@ pub enum OptimizeError {
 pub struct CertifiedGain {
     /// The winning gain L (n×p); the same as `winner.l` and `hull.spec().l`.
     pub l: RMat,
-    /// The poles L was placed at (sorted; conjugate pairs as two poles).
-    pub poles: Vec<Pole>,
+    /// The poles L was placed at (sorted; conjugate pairs as two poles); `None` when the
+    /// entry search for p > 1 outputs improved on every placed gain.
+    pub poles: Option<Vec<Pole>>,
     /// The winner's certified widths and objective.
     pub winner: GainReport,
     /// The reference gain (the spec's own L or poles), which normalises J.
@@ -309,7 +322,7 @@ pub fn optimize_with_progress(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Optimized, OptimizeError> {
     let gain = optimized_gain_with_progress(spec, settings, progress)?;
-    let (out_spec, lmi_p_dropped) = optimized_spec(spec, gain.poles);
+    let (out_spec, lmi_p_dropped) = optimized_spec(spec, gain.poles, &gain.l);
     Ok(Optimized {
         certification: certify(&out_spec),
         spec: out_spec,
@@ -402,6 +415,7 @@ pub fn optimized_gain_with_progress(
         weights: &weights,
         reference: &ref_widths,
         seen: BTreeMap::new(),
+        seen_gains: BTreeMap::new(),
         rejected: 0,
         progress,
         at: Progress {
@@ -412,7 +426,7 @@ pub fn optimized_gain_with_progress(
         },
     };
     for start in &all {
-        if eval.exhausted() {
+        if Evaluate::exhausted(&eval) {
             break;
         }
         pattern_search(start.clone(), &limit, &mut eval)?;
@@ -420,11 +434,12 @@ pub fn optimized_gain_with_progress(
         (eval.progress)(&eval.at);
     }
     let (poles, hull) = eval.final_certification()?;
+    let (poles, hull) = eval.refined(poles, hull)?;
     let report_of = |l: &RMat, poles: Option<Vec<Pole>>, hull: &HullDesign| {
         report(spec, l, poles, hull, &weights, &ref_widths)
     };
     let reference = report_of(&ref_l, spec.poles.clone(), &ref_hull)?;
-    let winner = report_of(&hull.spec().l, Some(poles.clone()), &hull)?;
+    let winner = report_of(&hull.spec().l, poles.clone(), &hull)?;
     Ok(CertifiedGain {
         l: winner.l.clone(),
         poles,
@@ -432,9 +447,9 @@ pub fn optimized_gain_with_progress(
         reference,
         hull,
         weights: weights.clone(),
-        evaluated: eval.seen.len(),
+        evaluated: eval.evaluated(),
         rejected: eval.rejected,
-        budget_exhausted: eval.exhausted(),
+        budget_exhausted: Evaluate::exhausted(&eval) || EvaluateGain::exhausted(&eval),
     })
 }
 
@@ -507,13 +522,13 @@ fn report(
     })
 }
 
-/// The input spec with the winning poles (no L, no G) and its `[lmi]` table without a given
-/// P; `true` when a P was dropped.
-fn optimized_spec(spec: &ObserverSpec, poles: Vec<Pole>) -> (ObserverSpec, bool) {
+/// The input spec with the winning poles (or, without poles, the winning gain `l`), no G, and
+/// its `[lmi]` table without a given P; `true` when a P was dropped.
+fn optimized_spec(spec: &ObserverSpec, poles: Option<Vec<Pole>>, l: &RMat) -> (ObserverSpec, bool) {
     let mut s = spec.clone();
-    s.l = None;
+    s.l = poles.is_none().then(|| l.clone());
     s.g = None;
-    s.poles = Some(poles);
+    s.poles = poles;
     let dropped = s.lmi.as_mut().and_then(|l| l.p.take()).is_some();
     (s, dropped)
 }
@@ -529,6 +544,8 @@ struct Evaluator<'a, 'p> {
     reference: &'a [f64],
     /// Every candidate evaluated (sorted poles) with its objective (`None`: not certified).
     seen: BTreeMap<Vec<Pole>, Option<f64>>,
+    /// Every gain of the entry search (its entries) with its objective.
+    seen_gains: BTreeMap<Vec<Rational>, Option<f64>>,
     rejected: usize,
     progress: &'p mut dyn FnMut(&Progress),
     at: Progress,
@@ -572,14 +589,16 @@ impl Evaluator<'_, '_> {
     }
 }
 
-impl Evaluate for Evaluator<'_, '_> {
-    fn value(&mut self, p: &Point) -> Result<Option<f64>, OptimizeError> {
-        let poles = p.poles();
-        if let Some(v) = self.seen.get(&poles) {
-            return Ok(*v);
-        }
-        let l = self.placed(&poles)?;
-        let v = match certify_hull(&hull_spec(self.spec, &l), &self.settings.search_hull) {
+impl Evaluator<'_, '_> {
+    /// Distinct candidates evaluated (pole sets and entry-search gains).
+    fn evaluated(&self) -> usize {
+        self.seen.len() + self.seen_gains.len()
+    }
+
+    /// The objective of gain `l` under the search settings (`None`: hull not certified), with
+    /// the rejection count and the progress report updated.
+    fn searched(&mut self, l: &RMat) -> Option<f64> {
+        let v = match certify_hull(&hull_spec(self.spec, l), &self.settings.search_hull) {
             Ok(h) => Some(objective(
                 self.weights,
                 self.reference,
@@ -590,16 +609,81 @@ impl Evaluate for Evaluator<'_, '_> {
                 None
             }
         };
-        self.seen.insert(poles, v);
-        self.at.evaluated = self.seen.len();
+        self.at.evaluated = self.evaluated() + 1;
         if let Some(v) = v {
             self.at.best = Some(self.at.best.map_or(v, |b| b.min(v)));
         }
         (self.progress)(&self.at);
+        v
+    }
+
+    /// For p > 1 outputs, the entry search from the pole search's winner (`poles`, `hull`);
+    /// its best gain replaces the winner when it certifies with the final settings and has a
+    /// smaller objective. For p = 1 the winner is returned as it is (a one-output gain is
+    /// determined by its poles, so the pole search already covers every gain).
+    fn refined(
+        &mut self,
+        poles: Vec<Pole>,
+        hull: HullDesign,
+    ) -> Result<(Option<Vec<Pole>>, HullDesign), OptimizeError> {
+        let value = objective(self.weights, self.reference, &hull.widths().ultimate_upper);
+        if self.spec.c.rows() < 2 || EvaluateGain::exhausted(self) {
+            return Ok((Some(poles), hull));
+        }
+        self.at.starts += 1;
+        let (l, v) = refine_entries(hull.spec().l.clone(), value, self)?;
+        self.at.starts_done += 1;
+        (self.progress)(&self.at);
+        if v >= value {
+            return Ok((Some(poles), hull));
+        }
+        match certify_hull(&hull_spec(self.spec, &l), &self.settings.final_hull) {
+            Ok(h)
+                if objective(self.weights, self.reference, &h.widths().ultimate_upper) < value =>
+            {
+                Ok((None, h))
+            }
+            _ => Ok((Some(poles), hull)),
+        }
+    }
+}
+
+impl Evaluate for Evaluator<'_, '_> {
+    fn value(&mut self, p: &Point) -> Result<Option<f64>, OptimizeError> {
+        let poles = p.poles();
+        if let Some(v) = self.seen.get(&poles) {
+            return Ok(*v);
+        }
+        let l = self.placed(&poles)?;
+        let v = self.searched(&l);
+        self.seen.insert(poles, v);
+        Ok(v)
+    }
+
+    /// The pole search's share of the budget is spent: all of it for p = 1, half for p > 1
+    /// (the other half is the entry search's).
+    fn exhausted(&self) -> bool {
+        let share = if self.spec.c.rows() > 1 {
+            self.settings.max_evaluations.div_ceil(2)
+        } else {
+            self.settings.max_evaluations
+        };
+        self.seen.len() >= share
+    }
+}
+
+impl EvaluateGain for Evaluator<'_, '_> {
+    fn gain_value(&mut self, l: &RMat) -> Result<Option<f64>, OptimizeError> {
+        let key = l.as_slice().to_vec();
+        if let Some(v) = self.seen_gains.get(&key) {
+            return Ok(*v);
+        }
+        let v = self.searched(l);
+        self.seen_gains.insert(key, v);
         Ok(v)
     }
 
     fn exhausted(&self) -> bool {
-        self.seen.len() >= self.settings.max_evaluations
+        self.evaluated() >= self.settings.max_evaluations
     }
 }
