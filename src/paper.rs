@@ -697,7 +697,7 @@ fn runs_table() -> Table {
         "θ/v violations",
         "admissible",
     ])
-    .caption("Tracking error, median envelope widths over t ≥ 1 s, the share of samples whose heading enclosure is narrower than 2π (θ inf.), and containment of the true state (a θ/v check counts only where its enclosure is informative). Certified rows run the optimized observer gains with the Luenberger-in-envelope estimate unless marked ·centre (the envelope's centre, (43)) or ·paper L (the paper's gains).")
+    .caption("Tracking error, median envelope widths over t ≥ 1 s, the share of samples whose heading enclosure is narrower than 2π (θ inf.), and containment of the true state (a θ/v check counts only where its enclosure is informative: "0 (v only)" means no speed violation and a heading enclosure that never was informative, so θ was not tested). Certified rows run the optimized observer gains with the Luenberger-in-envelope estimate unless marked ·centre (the envelope's centre, (43)) or ·paper L (the paper's gains).")
 }
 
 /// The four runs of one simulation (one realization).
@@ -882,7 +882,7 @@ fn theta_v_cell(sum: &RunSummary) -> Cell {
     } else if sum.heading_informative == 0 && sum.speed_informative == 0 {
         Cell::badge(Badge::Inconclusive, "not tested (uninformative)")
     } else if sum.heading_informative == 0 {
-        Cell::badge(Badge::Pass, "0 (v only; θ uninformative)")
+        Cell::badge(Badge::Pass, "0 (v only)")
     } else {
         Cell::badge(Badge::Pass, "0")
     }

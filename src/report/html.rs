@@ -220,15 +220,15 @@ const CSS: &str = "\
 *{box-sizing:border-box}\
 body{margin:0;background:var(--bg);color:var(--fg);\
 font:15px/1.5 'DejaVu Sans',system-ui,-apple-system,'Segoe UI',Roboto,Arial,sans-serif}\
-main{max-width:1100px;margin:0 auto;padding:24px 28px 64px}\
+main{max-width:1180px;margin:0 auto;padding:24px 28px 64px}\
 h1{font-size:26px;margin:8px 0 16px}h2{font-size:20px;margin:36px 0 10px;\
 padding-bottom:4px;border-bottom:1px solid var(--line)}\
 p{margin:8px 0;max-width:80ch}\
 .table-wrap{overflow-x:auto;margin:12px 0}\
-table{border-collapse:collapse;font-size:14px}\
+table{border-collapse:collapse;font-size:13px}\
 caption{text-align:left;color:var(--muted);padding:4px 0}\
 th,td{padding:5px 10px;border-bottom:1px solid var(--line);text-align:left;vertical-align:top}\
-thead th{background:var(--alt);border-bottom:2px solid #b9bec7;white-space:nowrap}\
+thead th{background:var(--alt);border-bottom:2px solid #b9bec7;vertical-align:bottom}\
 tbody tr:nth-child(even){background:#fafbfc}\
 td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}\
 .badge{display:inline-block;padding:1px 8px;border-radius:10px;font-size:12px;font-weight:bold;\
