@@ -8,8 +8,8 @@ use crate::certificate::{
 use crate::exact::{rational_to_decimal, RMat, Rational};
 use crate::observer::StructureChoice;
 use crate::observer::{
-    certify, optimize, GammaChoice, LmiSection, ObserverSpec, OptimizeError, OptimizeSettings,
-    Optimized, RBox,
+    certify, optimize, Certification, GammaChoice, LmiSection, ObserverSpec, OptimizeError,
+    OptimizeSettings, Optimized, RBox,
 };
 use crate::reference::{design, DesignOptions, Reference, ReferenceError, ReferenceSpec};
 use crate::report::{
@@ -17,8 +17,8 @@ use crate::report::{
 };
 use crate::report::{write_atomic, ReportError};
 use crate::sim::{
-    first_admissible_seed, log_stats, run_with, ControllerKind, Estimator, LogStats, Mode,
-    ObserverGains, Realization, RealizationKind, RunOptions, RunSummary, Sample, Scenario,
+    first_admissible_seed, log_stats, loop_hull, run_with, ControllerKind, Estimator, LogStats,
+    Mode, ObserverGains, Realization, RealizationKind, RunOptions, RunSummary, Sample, Scenario,
     SimError, STATS_FROM,
 };
 use serde_json::{json, Value};
@@ -397,6 +397,7 @@ pub fn run_paper(
     let mut widths = Vec::new();
     for sim in [1u32, 2] {
         observer_certificates(sim, &mut o, &mut certs, &mut widths)?;
+        loop_certificates(sim, &mut o, &mut certs)?;
         progress.tick(&format!("simulation {sim} certificates"));
     }
     // 3. Simulations.
@@ -423,7 +424,11 @@ pub fn run_paper(
     report.paragraph(
         "The γ = derived certificates are expected to be not_certified: with γ_z derived rigorously from the noise \
          bounds (erratum E5) the LMI (41) is infeasible for every P and δ, while the envelope itself stays bounded \
-         (its ultimate width is certified exactly, erratum E6).",
+         (its ultimate width is certified exactly, erratum E6). These eight reproduce the paper's section VII with its \
+         gains and a stand-in disturbance box |Δ| ≤ 1. The sim1-x-loop … sim2-y-loop certificates are the observers \
+         the certified-mode rows actually run: the optimized gain of each axis on the loop's own inputs, its error hull \
+         certified with a verified majorant through which each period's Δ bound (from (22)–(25), not a stand-in) \
+         enters at run time; the widths of the runs table are those per-step certified envelopes.",
     );
     report.table(widths_table(&widths)?);
     // 5. The uncertainty sweep of simulation 1.
@@ -521,6 +526,49 @@ fn position_only() -> OptimizeSettings {
     }
 }
 
+/// Certifies `spec`, writes its certificate as `certificates/file`, re-verifies the written
+/// document and records the outcome; returns the certification.
+fn write_observer_certificate(
+    spec: &ObserverSpec,
+    file: String,
+    o: &mut Outputs,
+    certs: &mut Vec<CertificateOutcome>,
+) -> Result<Certification, PaperError> {
+    let c = certify(spec);
+    let doc = observer_certificate(spec, &c);
+    let reverification = match verify(&doc) {
+        Ok(r) if r.ok() => Reverification::Passed,
+        Ok(_) => Reverification::Failed,
+        Err(e) => Reverification::Unreadable(e),
+    };
+    o.write_json(o.certificates.join(&file), &doc)?;
+    certs.push(CertificateOutcome {
+        file,
+        verdict: DocumentVerdict::of(c.all_certified()),
+        reverification,
+    });
+    Ok(c)
+}
+
+/// The certificates of the observers the certified runs of simulation `sim` use: per axis the
+/// optimized gain on the loop's exact hull inputs (its design box |Δ| ≤ 1 is the unit of the
+/// verified majorant; each run's own per-period Δ radii enter through it at run time), so a
+/// reviewer can re-check with `gtrack verify` the design behind every certified-mode row.
+fn loop_certificates(
+    sim: u32,
+    o: &mut Outputs,
+    certs: &mut Vec<CertificateOutcome>,
+) -> Result<(), PaperError> {
+    let scenario = Scenario::certified(sim);
+    for (axis, name) in [(0usize, "x"), (1, "y")] {
+        let (hull_spec, _) =
+            loop_hull(&scenario, axis).map_err(|e| PaperError::Sim(SimError::from(e)))?;
+        let file = format!("sim{sim}-{name}-loop.cert.json");
+        write_observer_certificate(&hull_spec.to_observer_spec(), file, o, certs)?;
+    }
+    Ok(())
+}
+
 /// Certifies, writes and re-verifies the four observer certificates of one simulation
 /// (x and y axes, γ = 2 and γ derived), and records the axes' widths.
 fn observer_certificates(
@@ -535,20 +583,8 @@ fn observer_certificates(
             (GammaChoice::Derived, "derived"),
         ] {
             let spec = axis_spec(sim, axis, &gamma);
-            let c = certify(&spec);
-            let doc = observer_certificate(&spec, &c);
-            let reverification = match verify(&doc) {
-                Ok(r) if r.ok() => Reverification::Passed,
-                Ok(_) => Reverification::Failed,
-                Err(e) => Reverification::Unreadable(e),
-            };
             let file = format!("sim{sim}-{name}-gamma-{label}.cert.json");
-            o.write_json(o.certificates.join(&file), &doc)?;
-            certs.push(CertificateOutcome {
-                file,
-                verdict: DocumentVerdict::of(c.all_certified()),
-                reverification,
-            });
+            let c = write_observer_certificate(&spec, file, o, certs)?;
             if let GammaChoice::Given(_) = gamma {
                 widths.push(AxisWidths {
                     sim,
@@ -697,7 +733,7 @@ fn runs_table() -> Table {
         "θ/v violations",
         "admissible",
     ])
-    .caption("Tracking error, median envelope widths over t ≥ 1 s, the share of samples whose heading enclosure is narrower than 2π (θ inf.), and containment of the true state (a θ/v check counts only where its enclosure is informative: "0 (v only)" means no speed violation and a heading enclosure that never was informative, so θ was not tested). Certified rows run the optimized observer gains with the Luenberger-in-envelope estimate unless marked ·centre (the envelope's centre, (43)) or ·paper L (the paper's gains).")
+    .caption("Tracking error, median envelope widths over t ≥ 1 s, the share of samples whose heading enclosure is narrower than 2π (θ inf.), and containment of the true state (a θ/v check counts only where its enclosure is informative: ‘0 (v only)’ means no speed violation and a heading enclosure that never was informative, so θ was not tested). Certified rows run the optimized observer gains with the Luenberger-in-envelope estimate unless marked ·centre (the envelope's centre, (43)) or ·paper L (the paper's gains).")
 }
 
 /// The four runs of one simulation (one realization).
@@ -1109,7 +1145,7 @@ fn certificates_table(certs: &[CertificateOutcome]) -> Result<Table, PaperError>
 /// The certified ultimate position widths, paper gains vs optimized.
 fn widths_table(widths: &[AxisWidths]) -> Result<Table, PaperError> {
     let mut wt = Table::new(&["sim", "axis", "Metzler envelope, paper gains (m)", "error hull, paper gains (m)", "error hull, optimized (m)", "optimized poles"])
-        .caption("Certified ultimate position width (|Δ| ≤ 1 stand-in): the Metzler envelope with the paper's gains, and the error hull with the paper's gains and with the gain optimizer's (position only)");
+        .caption("Certified ultimate position width at the stand-in |Δ| ≤ 1 of the paper-gain certificates (not the runs' Δ; the runs' widths are in the runs table): the Metzler envelope with the paper's gains, and the error hull with the paper's gains and with the gain optimizer's (position only)");
     let or_dash = |w: Option<String>| w.unwrap_or_else(|| "—".to_string());
     for w in widths {
         wt.row(vec![

@@ -161,6 +161,41 @@ fn complex_spectrum_certifies_through_the_error_hull() {
 }
 
 #[test]
+fn a_proposed_transform_that_fails_is_not_available_and_the_hull_certifies() {
+    // Triple integrator with L = [6, 10, 4]: det(sI − (A − LC)) = (s + 2)(s² + 4s + 2), real
+    // but irrational roots −2 ± √2, so the proposed G is snapped float eigenvectors and
+    // E = G(A − LC)G⁻¹ is not exactly Metzler. That is gtrack's guess failing, not the user's
+    // claim: the transform is not available, the hull certifies, and the certificate verifies.
+    let text = CHAIN3
+        .replace(
+            r#"C = [["1", "0", "0"], ["0", "1", "0"]]"#,
+            r#"C = [["1", "0", "0"]]"#,
+        )
+        .replace(
+            r#"poles = ["-5", "-8", "-12"]"#,
+            r#"L = [["6"], ["10"], ["4"]]"#,
+        )
+        .replace(
+            r#"noise       = { lower = ["-0.05", "-0.02"], upper = ["0.05", "0.02"] }"#,
+            r#"noise       = { lower = ["-0.05"], upper = ["0.05"] }"#,
+        );
+    let s = spec(&text);
+    let c = certify(&s);
+    assert!(c.all_certified(), "{:#?}", c.claims);
+    assert_eq!(claim(&c, "transform").verdict, VerdictLabel::NotAvailable);
+    assert!(claim(&c, "transform")
+        .detail
+        .to_string()
+        .contains("no proposed G verified"));
+    assert_eq!(
+        claim(&c, "error_hull_width").verdict,
+        VerdictLabel::Certified
+    );
+    let doc = gtrack::certificate::observer_certificate(&s, &c);
+    assert!(gtrack::certificate::verify(&doc).unwrap().ok());
+}
+
+#[test]
 fn pole_placement_is_exact() {
     let placed = without_lmi(PAPER_X)
         .replace(r#"L = [["25"], ["150"]]"#, r#"poles = ["-10", "-15"]"#)

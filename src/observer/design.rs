@@ -294,12 +294,15 @@ pub fn output_combinations(p: usize, n: usize) -> Vec<Vec<Rational>> {
     out
 }
 
-/// The rational number with the smallest denominator ≤ `max_den` nearest to `x` among the
-/// continued-fraction convergents (used only to *guess* exact eigenvalues; every guess is then
-/// checked exactly).
-fn rational_guess(x: f64, max_den: u64) -> Option<Rational> {
-    let exact = Rational::from_f64(x)?;
-    let mut best = None;
+/// The continued-fraction convergents of `x` with denominators ≤ `max_den`, coarsest first
+/// (used only to *guess* exact eigenvalues; every guess is then checked exactly). A float
+/// eigenvalue of a larger matrix can be off by 10⁻⁵ relative (n = 8 chains), so the root is
+/// often an early convergent (−9 for −8.99998) rather than the last one.
+fn convergents(x: f64, max_den: u64) -> Vec<Rational> {
+    let Some(exact) = Rational::from_f64(x) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
     let (mut h0, mut h1) = (rug::Integer::from(0), rug::Integer::from(1));
     let (mut k0, mut k1) = (rug::Integer::from(1), rug::Integer::from(0));
     let mut rem = exact;
@@ -310,7 +313,7 @@ fn rational_guess(x: f64, max_den: u64) -> Option<Rational> {
         if k2 > max_den {
             break;
         }
-        best = Some(Rational::from((h2.clone(), k2.clone())));
+        out.push(Rational::from((h2.clone(), k2.clone())));
         (h0, h1, k0, k1) = (h1, h2, k1, k2);
         let frac = Rational::from(&rem - &a);
         if frac == 0 {
@@ -318,7 +321,7 @@ fn rational_guess(x: f64, max_den: u64) -> Option<Rational> {
         }
         rem = frac.recip();
     }
-    best
+    out
 }
 
 /// Exact null vector of a rank-(n−1) square matrix (free variable set to 1).
@@ -442,9 +445,15 @@ fn exact_eigenvector_g(
     values: &[(f64, f64)],
 ) -> Result<Option<RMat>, GRefusal> {
     let n = h.rows();
+    // For each estimate, the convergent nearest to it among those that are exact roots of p.
     let guesses: Option<Vec<Rational>> = values
         .iter()
-        .map(|(re, _)| rational_guess(*re, 1_000_000))
+        .map(|(re, _)| {
+            convergents(*re, 1_000_000)
+                .into_iter()
+                .filter(|q| p.eval(q) == 0)
+                .min_by(|a, b| (a.to_f64() - re).abs().total_cmp(&(b.to_f64() - re).abs()))
+        })
         .collect();
     let Some(mut roots) = guesses else {
         return Ok(None);
@@ -654,6 +663,18 @@ fn metzler_claims(
     let (g, g_source) = match &spec.g {
         Some(g) => (g.clone(), GSource::Given),
         None => match propose_g(&h, &p) {
+            // A proposal is gtrack's guess, not the user's claim: when the hull certifies the
+            // envelope and the proposal does not make E Metzler and Hurwitz (a snapped float G),
+            // the Metzler envelope is not available rather than failed.
+            Ok((g, _)) if hull_certified && !proposal_holds(&h, &g) => {
+                match MetzlerUnavailable::of(&p) {
+                    Some(reason) => {
+                        rec.push(ClaimDetail::MetzlerNotAvailable(reason));
+                        return Ok(None);
+                    }
+                    None => (g, GSource::SnappedEigenvectors),
+                }
+            }
             Ok(found) => found,
             // Not available only when the inputs justify it (MetzlerUnavailable::of).
             Err(why) => match MetzlerUnavailable::of(&p).filter(|_| hull_certified) {
@@ -688,6 +709,17 @@ fn metzler_claims(
         sampled_width_z: sampled.map(|s| s.width_z),
     };
     Ok(Some((design, w.input)))
+}
+
+/// `true` when G is invertible and E = G·H·G⁻¹ is exactly Metzler and Hurwitz (the check of a
+/// proposal before its claims are recorded; the claims then decide again).
+fn proposal_holds(h: &RMat, g: &RMat) -> bool {
+    let e = g.inverse().and_then(|r| g.mul(h)?.mul(&r));
+    let Ok(e) = e else {
+        return false;
+    };
+    let is_metzler = matches!(metzler(&e), Ok(v) if v.is_certified());
+    is_metzler && matches!(metzler_hurwitz(&e), Ok(v) if v.is_certified())
 }
 
 /// A1: the exact rank of the observability matrix (the design goes on either way).

@@ -369,22 +369,7 @@ pub fn optimized_hull_gain(
     reference: &HullSpec,
     settings: &OptimizeSettings,
 ) -> Result<CertifiedGain, OptimizeError> {
-    let spec = ObserverSpec {
-        a: reference.a.clone(),
-        b: reference.b.clone(),
-        c: reference.c.clone(),
-        l: Some(reference.l.clone()),
-        poles: None,
-        g: None,
-        sample_period: reference.h.clone(),
-        disturbance: reference.disturbance.clone(),
-        noise: reference.noise.clone(),
-        initial: reference.initial.clone(),
-        input: None,
-        rate: None,
-        lmi: None,
-    };
-    optimized_gain(&spec, settings)
+    optimized_gain(&reference.to_observer_spec(), settings)
 }
 
 /// The search of [`optimize_with_progress`], returning only the winning gain and its

@@ -17,6 +17,7 @@ pub use closed_loop::{
 };
 pub use coverage::{bound_coverage, BoundCoverage, HALF_BOUND, NEAR_BOUND};
 pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
+pub(crate) use observers::loop_hull;
 pub use realization::{
     Channel, GridPlan, NoiseSequence, Realization, RealizationKind, HEADROOM_REACH, HEADROOM_SAFE,
     PLANNING_SPEED, REACH_SHARE, RESYNC_PERIODS,

@@ -337,8 +337,8 @@ impl fmt::Display for MetzlerUnavailable {
             ),
             MetzlerUnavailable::NoTransformGiven { n } => write!(
                 f,
-                "no G given and none proposed (for n = {n} a Metzler E with this spectrum may \
-                 exist: supply G to have it verified)"
+                "no G given and no proposed G verified (for n = {n} a Metzler E with this \
+                 spectrum may exist: supply G to have it verified)"
             ),
         }
     }

@@ -168,6 +168,26 @@ impl HullSpec {
         Ok(s)
     }
 
+    /// The observer spec with these inputs: L given, no G, no input, rate or `[lmi]` (the
+    /// inverse of [`HullSpec::from_observer_spec`]).
+    pub fn to_observer_spec(&self) -> ObserverSpec {
+        ObserverSpec {
+            a: self.a.clone(),
+            b: self.b.clone(),
+            c: self.c.clone(),
+            l: Some(self.l.clone()),
+            poles: None,
+            g: None,
+            sample_period: self.h.clone(),
+            disturbance: self.disturbance.clone(),
+            noise: self.noise.clone(),
+            initial: self.initial.clone(),
+            input: None,
+            rate: None,
+            lmi: None,
+        }
+    }
+
     /// State dimension n.
     pub fn n(&self) -> usize {
         self.a.rows()
