@@ -146,6 +146,26 @@ fn lti_certified_switching_has_no_escape_between_samples() {
     assert!(r.tally.worst_between_margin.unwrap() >= -1e-9);
 }
 
+/// A spec whose envelope is the error hull alone (the optimizer's full two-output gain: no
+/// transform verifies) is attacked in certified mode; the paper's modes, which need G, are
+/// refused before anything runs.
+#[test]
+fn lti_hull_only_spec_is_attacked_and_paper_modes_are_refused() {
+    let text = include_str!("../examples/specs/chain3-two-outputs-optimized.toml");
+    let s = ObserverSpec::from_toml(text, Path::new("chain3-two-outputs-optimized.toml")).unwrap();
+    let mut c = CampaignConfig::lti(s.clone(), Mode::Certified);
+    c.runs = 60;
+    let r = go(&c);
+    check_counts(&r);
+    assert_eq!(r.tally.admissible, 60);
+    assert_eq!(r.tally.escapes, 0, "{:#?}", r.tally.witnesses);
+    assert_eq!(r.tally.between_escapes, 0);
+    assert!(r.tally.between_checked > 0);
+    let paper = CampaignConfig::lti(s, Mode::Paper);
+    let e = run_campaign(&paper, |_| {}, &AtomicBool::new(false)).unwrap_err();
+    assert!(e.to_string().contains("cooperative transform"), "{e}");
+}
+
 /// A switching candidate (bang-bang at the extremes, θ = 0.3) replays bit-exactly and is
 /// contained at and between samples.
 #[test]

@@ -16,8 +16,8 @@ use crate::exact::Rational;
 use crate::interval::{from_rational, Interval};
 use crate::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
 use crate::observer::{
-    certify, Design, IntervalObserver, Observer, ObserverError, ObserverMatrices, ObserverSpec,
-    RBox, TightObserver,
+    certify, Certification, IntervalObserver, Observer, ObserverError, ObserverMatrices,
+    ObserverSpec, RBox, TightObserver,
 };
 use crate::sim::{
     run_containment_switched, BoundCoverage, BoxSignal, Containment, Disturbance, LinearPlant,
@@ -81,8 +81,8 @@ impl LtiTarget {
     /// Certifies the spec's design (G, E Metzler and Hurwitz), builds its observers and
     /// discretizes the plant, for runs of `steps` sample periods.
     pub(crate) fn prepare(spec: &ObserverSpec, steps: usize) -> Result<Self, FalsifyError> {
-        let design = certified_design(spec)?;
-        let observers = LtiObservers::new(spec, &design)?;
+        let certification = certified(spec)?;
+        let observers = LtiObservers::new(spec, &certification)?;
         let n = spec.n();
         let plant = LinearPlant::new(
             &spec.a,
@@ -111,6 +111,11 @@ impl LtiTarget {
             delta_box: box_intervals(&spec.disturbance),
             steps,
         })
+    }
+
+    /// `true` when the spec has a Metzler design, so that the paper's modes can run.
+    pub(crate) fn has_paper_modes(&self) -> bool {
+        self.observers.paper.is_some()
     }
 
     /// Admissibility: σ(0) of length n in the initial box (decided exactly) and well-formed
@@ -318,57 +323,77 @@ impl CampaignTarget for LtiTarget {
 }
 
 /// The certified design of `spec`, or the claims that failed.
-fn certified_design(spec: &ObserverSpec) -> Result<Design, FalsifyError> {
+/// The spec's certification when it certifies an envelope (the Metzler design, the error
+/// hull, or both); the claims that did not certify otherwise.
+fn certified(spec: &ObserverSpec) -> Result<Certification, FalsifyError> {
     let cert = certify(spec);
-    cert.design.ok_or_else(|| {
-        let failed: Vec<String> = cert
-            .claims
-            .iter()
-            .filter(|c| !matches!(c.verdict, crate::VerdictLabel::Certified))
-            .map(|c| format!("{}: {}", c.name, c.detail))
-            .collect();
-        FalsifyError::Design(failed.join("; "))
-    })
+    if cert.all_certified() && (cert.design.is_some() || cert.hull.is_some()) {
+        return Ok(cert);
+    }
+    let failed: Vec<String> = cert
+        .claims
+        .iter()
+        .filter(|c| {
+            !matches!(
+                c.verdict,
+                crate::VerdictLabel::Certified | crate::VerdictLabel::NotAvailable
+            )
+        })
+        .map(|c| format!("{}: {}", c.name, c.detail))
+        .collect();
+    Err(FalsifyError::Design(failed.join("; ")))
 }
 
 /// The observers of the three modes, built once per campaign. Their construction and the
 /// per-mode dispatch are here and nowhere else. Certified mode runs the tight envelope: the
-/// error hull of the design's gain (constant Δ box) intersected with the certified Metzler
-/// observer; its period box is what the between-sample check tests.
+/// error hull of the gain (constant Δ box) intersected with the certified Metzler observer
+/// when the spec has a Metzler design, the hull alone otherwise (complex spectra, a gain
+/// without a verified transform); its period box is what the between-sample check tests. The
+/// paper's modes need the Metzler transform; without one they are `None` and refused.
 struct LtiObservers {
     certified: TightObserver,
-    paper: Observer,
-    paper_noise: Observer,
+    paper: Option<Observer>,
+    paper_noise: Option<Observer>,
 }
 
 impl LtiObservers {
-    fn new(spec: &ObserverSpec, design: &Design) -> Result<Self, FalsifyError> {
+    fn new(spec: &ObserverSpec, cert: &Certification) -> Result<Self, FalsifyError> {
         let obs = |e: ObserverError| FalsifyError::Observer(e.to_string());
-        let mx = ObserverMatrices {
-            a: &spec.a,
-            b: &spec.b,
-            c: &spec.c,
-            l: &design.l,
-            g: &design.g,
-            h: &spec.sample_period,
-            noise: &spec.noise,
+        let build = |mode: Mode| -> Result<Option<Observer>, FalsifyError> {
+            let Some(design) = &cert.design else {
+                return Ok(None);
+            };
+            let mx = ObserverMatrices {
+                a: &spec.a,
+                b: &spec.b,
+                c: &spec.c,
+                l: &design.l,
+                g: &design.g,
+                h: &spec.sample_period,
+                noise: &spec.noise,
+            };
+            Observer::new(&mx, mode.formulas()).map(Some).map_err(obs)
         };
-        let build = |mode: Mode| Observer::new(&mx, mode.formulas()).map_err(obs);
-        let hull_spec = HullSpec {
-            a: spec.a.clone(),
-            b: spec.b.clone(),
-            c: spec.c.clone(),
-            l: design.l.clone(),
-            h: spec.sample_period.clone(),
-            disturbance: spec.disturbance.clone(),
-            noise: spec.noise.clone(),
-            initial: spec.initial.clone(),
+        let hull_design = match &cert.hull {
+            Some(h) => h.clone(),
+            None => {
+                let l = cert.design.as_ref().map(|d| d.l.clone());
+                let spec_l = ObserverSpec {
+                    l,
+                    poles: None,
+                    ..spec.clone()
+                };
+                let hull_spec = HullSpec::from_observer_spec(&spec_l)
+                    .map_err(|e| FalsifyError::Observer(format!("error hull: {e}")))?;
+                Arc::new(
+                    certify_hull(&hull_spec, &HullSettings::default())
+                        .map_err(|e| FalsifyError::Observer(format!("error hull: {e}")))?,
+                )
+            }
         };
-        let hull_design = certify_hull(&hull_spec, &HullSettings::default())
-            .map_err(|e| FalsifyError::Observer(format!("error hull: {e}")))?;
-        let hull = HullObserver::new(Arc::new(hull_design), DeltaMode::Constant)
+        let hull = HullObserver::new(hull_design, DeltaMode::Constant)
             .map_err(|e| obs(ObserverError::Hull(e)))?;
-        let certified = TightObserver::new(hull, Some(build(Mode::Certified)?)).map_err(obs)?;
+        let certified = TightObserver::new(hull, build(Mode::Certified)?).map_err(obs)?;
         Ok(LtiObservers {
             certified,
             paper: build(Mode::Paper)?,
@@ -384,10 +409,19 @@ impl LtiObservers {
         truth: Truth,
         tolerance: f64,
     ) -> Result<Containment, ObserverError> {
+        let paper = |o: &Option<Observer>| {
+            o.clone().ok_or_else(|| {
+                ObserverError::Dimension(
+                    "the paper's modes need a cooperative transform G, and this spec has none \
+                     that verifies (certified mode runs the error hull alone)"
+                        .into(),
+                )
+            })
+        };
         match mode {
             Mode::Certified => truth.contain(self.certified.clone(), target, tolerance),
-            Mode::Paper => truth.contain(self.paper.clone(), target, tolerance),
-            Mode::PaperNoise => truth.contain(self.paper_noise.clone(), target, tolerance),
+            Mode::Paper => truth.contain(paper(&self.paper)?, target, tolerance),
+            Mode::PaperNoise => truth.contain(paper(&self.paper_noise)?, target, tolerance),
         }
     }
 }

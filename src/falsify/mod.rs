@@ -726,6 +726,13 @@ pub fn run_campaign(
         }
         Target::Lti { spec, steps } => {
             let t = LtiTarget::prepare(spec, *steps)?;
+            if cfg.mode != Mode::Certified && !t.has_paper_modes() {
+                return Err(FalsifyError::Design(
+                    "the paper's modes need a cooperative transform G, and this spec has none \
+                     that verifies; certified mode runs the error hull alone"
+                        .into(),
+                ));
+            }
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
     })
