@@ -90,9 +90,13 @@ enum Command {
     /// Exit 0 if the envelope (σ, θ, v) contained the true state at every sample, 1 if not, 3
     /// (no verdict) if the realization is not admissible.
     Simulate {
-        /// Simulation 1 or 2 of section VII.
+        /// Simulation 1 or 2 of section VII: a shorthand for --scenario
+        /// examples/scenarios/sim{1,2}.toml.
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         sim: u32,
+        /// A robot scenario file (see docs/scenario-format.md) instead of --sim.
+        #[arg(long, conflicts_with = "sim")]
+        scenario: Option<PathBuf>,
         /// certified (sound formulas), paper (as printed: errata E2, E3, E12), or paper-noise
         /// (the certified pipeline with only the observer's noise term as printed: E2 alone).
         #[arg(long, default_value = "certified")]
@@ -117,9 +121,10 @@ enum Command {
         estimator: String,
         /// Observer gains of certified mode: optimized (per axis, the error-hull optimizer's
         /// choice for the loop, see Scenario::certified) or paper (L = [25, 150] with its G,
-        /// envelope = error hull ∩ Metzler). Paper modes always run the paper's gains.
-        #[arg(long, default_value = "optimized")]
-        gains: String,
+        /// envelope = error hull ∩ Metzler); default: the scenario's `observer.default`
+        /// (optimized for --sim). Paper modes always run the paper's gains.
+        #[arg(long)]
+        gains: Option<String>,
         /// Output directory for the log and figures.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -528,6 +533,7 @@ fn run(cli: Cli) -> Result<Outcome> {
         } => replay_command(&wpath, out.as_deref()),
         Command::Simulate {
             sim,
+            scenario,
             mode,
             controller,
             seed,
@@ -539,13 +545,14 @@ fn run(cli: Cli) -> Result<Outcome> {
             replay: None,
         } => simulate_command(&SimulateArgs {
             sim,
+            scenario: scenario.as_deref(),
             mode: &mode,
             controller: &controller,
             seed,
             kind: &kind,
             scale: &scale,
             estimator: &estimator,
-            gains: &gains,
+            gains: gains.as_deref(),
             out: out.as_deref(),
         }),
     }
@@ -936,6 +943,9 @@ struct CampaignArgs {
     /// An LTI observer spec to attack instead of the robot.
     #[arg(long)]
     spec: Option<PathBuf>,
+    /// A robot scenario file (docs/scenario-format.md) to attack instead of --sim.
+    #[arg(long, conflicts_with_all = ["sim", "spec"])]
+    scenario: Option<PathBuf>,
     /// certified, paper (errata E2, E3, E12 as printed) or paper-noise (E2 alone).
     #[arg(long, default_value = "certified")]
     mode: String,
@@ -943,9 +953,10 @@ struct CampaignArgs {
     #[arg(long, default_value = "gfbtc")]
     controller: String,
     /// Observer gains of certified mode (robot only): optimized (the certified
-    /// configuration) or paper (L = [25, 150] with its G). Paper modes always run the paper's.
-    #[arg(long, default_value = "optimized")]
-    gains: String,
+    /// configuration) or paper (L = [25, 150] with its G); default: the scenario's
+    /// `observer.default` (optimized for --sim). Paper modes always run the paper's.
+    #[arg(long)]
+    gains: Option<String>,
     /// Number of runs (all shards together), ≥ 1.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     runs: u64,
@@ -963,14 +974,25 @@ struct CampaignArgs {
 /// The campaign of the command line, validated.
 fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
     let mode = parse_mode(&a.mode)?;
-    let mut cfg = match &a.spec {
-        Some(p) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
-        None => {
+    let gains = a.gains.as_deref().map(parse_gains).transpose()?;
+    let mut cfg = match (&a.spec, &a.scenario) {
+        (Some(p), _) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
+        (None, Some(p)) => {
+            let file = gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?;
+            file.scenario(mode, gains).map_err(BadInput::from)?;
+            let mut cfg = CampaignConfig::robot(1, mode);
+            cfg.target = gtrack::falsify::Target::Scenario {
+                gains: gains.unwrap_or(file.default_gains()),
+                file: Box::new(file),
+            };
+            cfg
+        }
+        (None, None) => {
             check_sim(a.sim)?;
             let mut cfg = CampaignConfig::robot(a.sim, mode);
             cfg.target = gtrack::falsify::Target::Robot {
                 sim: a.sim,
-                gains: parse_gains(&a.gains)?,
+                gains: gains.unwrap_or(ObserverGains::Optimized),
             };
             cfg
         }
@@ -1115,7 +1137,9 @@ fn replay_command(wpath: &Path, out: Option<&Path>) -> Result<Outcome> {
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", wpath.display())))?;
     let w = Witness::from_json(&text).map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
     let bad = |e: gtrack::falsify::FalsifyError| BadInput(format!("{}: {e}", wpath.display()));
-    let rep = if let TargetSummary::Robot { .. } = w.config.target {
+    let rep = if let TargetSummary::Robot { .. } | TargetSummary::Scenario { .. } =
+        w.config.target
+    {
         let mut log = Vec::new();
         let rep = replay_robot(&w, &mut log).map_err(bad)?;
         let sum = rep
@@ -1177,13 +1201,14 @@ fn print_reproduced(w: &Witness, rep: &Replay) {
 /// The options of `gtrack simulate` (without `--replay`).
 struct SimulateArgs<'a> {
     sim: u32,
+    scenario: Option<&'a Path>,
     mode: &'a str,
     controller: &'a str,
     seed: u64,
     kind: &'a str,
     scale: &'a str,
     estimator: &'a str,
-    gains: &'a str,
+    gains: Option<&'a str>,
     out: Option<&'a Path>,
 }
 
@@ -1205,16 +1230,29 @@ fn parse_estimator(s: &str) -> Result<Estimator> {
     }
 }
 
-/// The scenario of `sim` for `mode` and `gains`, its bounds scaled by `--scale`.
+/// The scenario file of a run: `--scenario FILE`, or the shipped file of `--sim 1|2`.
+fn load_scenario(sim: u32, scenario: Option<&Path>) -> Result<gtrack::sim::ScenarioFile> {
+    match scenario {
+        Some(p) => Ok(gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?),
+        None => {
+            check_sim(sim)?;
+            gtrack::sim::ScenarioFile::simulation(sim)
+                .ok_or_else(|| BadInput(format!("--sim must be 1 or 2, got {sim}")).into())
+        }
+    }
+}
+
+/// The scenario `file` runs in `mode` with `gains` (`None`: the file's default), its bounds
+/// scaled by `--scale`.
 fn scaled_scenario(
-    sim: u32,
+    file: &gtrack::sim::ScenarioFile,
     mode: Mode,
-    gains: gtrack::sim::ObserverGains,
+    gains: Option<gtrack::sim::ObserverGains>,
     scale: &str,
 ) -> Result<gtrack::sim::Scenario> {
     let q = gtrack::exact::parse_rational(scale)
         .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
-    let mut s = gtrack::sim::Scenario::for_mode(sim, mode, gains);
+    let mut s = file.scenario(mode, gains).map_err(BadInput::from)?;
     s.bounds = s
         .bounds
         .scaled(&q)
@@ -1224,7 +1262,7 @@ fn scaled_scenario(
 
 /// `gtrack simulate`.
 fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
-    check_sim(a.sim)?;
+    let file = load_scenario(a.sim, a.scenario)?;
     let mode = parse_mode(a.mode)?;
     let controller = parse_controller(a.controller)?;
     let kind = parse_realization(a.kind)?;
@@ -1232,9 +1270,10 @@ fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
         estimator: parse_estimator(a.estimator)?,
         ..Default::default()
     };
-    let s = scaled_scenario(a.sim, mode, parse_gains(a.gains)?, a.scale)?;
+    let gains = a.gains.map(parse_gains).transpose()?;
+    let s = scaled_scenario(&file, mode, gains, a.scale)?;
     let reference = gtrack::reference::design(
-        &gtrack::reference::ReferenceSpec::paper(),
+        file.reference_spec(),
         &gtrack::reference::DesignOptions::default(),
     )
     .map_err(|e| anyhow::Error::new(e).context("reference"))?
@@ -1249,8 +1288,10 @@ fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
     println!("{}", serde_json::to_string_pretty(&report)?);
     if let Some(dir) = a.out {
         let title = format!(
-            "Simulation {}, {mode:?}, {controller:?}, seed {}, scale {}",
-            a.sim, a.seed, a.scale
+            "{}, {mode:?}, {controller:?}, seed {}, scale {}",
+            capitalized(file.name()),
+            a.seed,
+            a.scale
         );
         write_run_outputs(dir, &title, &log, &report)?;
     }
@@ -1264,6 +1305,15 @@ fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
         );
     }
     Ok(Outcome::of(sum.contained()))
+}
+
+/// `name` with its first letter upper-cased ("simulation 1" → "Simulation 1").
+fn capitalized(name: &str) -> String {
+    let mut c = name.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
 }
 
 /// A run's summary with its figures after the transient (`summary.json` of `simulate`).

@@ -34,7 +34,7 @@ use std::str::FromStr;
 use std::sync::atomic::AtomicBool;
 
 use crate::observer::ObserverSpec;
-use crate::sim::{ControllerKind, Mode, ObserverGains};
+use crate::sim::{ControllerKind, Mode, ObserverGains, ScenarioFile};
 use lti::LtiTarget;
 use robot::RobotTarget;
 use target::{CampaignTarget, Evaluation, RunSettings};
@@ -153,6 +153,13 @@ pub enum Target {
         /// Horizon in sample periods.
         steps: usize,
     },
+    /// The robot closed loop of a scenario file (docs/scenario-format.md).
+    Scenario {
+        /// The validated file.
+        file: Box<ScenarioFile>,
+        /// The observer gains of certified mode (the paper's modes run the file's paper set).
+        gains: ObserverGains,
+    },
 }
 
 impl Target {
@@ -166,6 +173,11 @@ impl Target {
             Target::Lti { spec, steps } => TargetSummary::Lti {
                 spec: crate::observer::to_toml(spec),
                 steps: *steps,
+            },
+            Target::Scenario { file, gains } => TargetSummary::Scenario {
+                name: file.name().to_owned(),
+                scenario: file.text().to_owned(),
+                gains: *gains,
             },
         }
     }
@@ -183,6 +195,15 @@ impl Target {
                         .map_err(|e| FalsifyError::Spec(e.to_string()))?,
                 ),
                 steps: *steps,
+            },
+            TargetSummary::Scenario {
+                scenario, gains, ..
+            } => Target::Scenario {
+                file: Box::new(
+                    ScenarioFile::from_toml(scenario, Path::new("<witness>"))
+                        .map_err(|e| FalsifyError::Spec(e.to_string()))?,
+                ),
+                gains: *gains,
             },
         })
     }
@@ -417,6 +438,15 @@ pub enum TargetSummary {
         spec: String,
         /// Horizon in sample periods.
         steps: usize,
+    },
+    /// A robot scenario file, as its text (read back to an equal scenario).
+    Scenario {
+        /// The scenario's name.
+        name: String,
+        /// The file's text.
+        scenario: String,
+        /// The observer gains of certified mode.
+        gains: ObserverGains,
     },
 }
 
@@ -666,6 +696,11 @@ fn evaluate_target(
     match target {
         Target::Robot { sim, gains } => on(&RobotTarget::prepare(*sim, *gains)?, cand, how),
         Target::Lti { spec, steps } => on(&LtiTarget::prepare(spec, *steps)?, cand, how),
+        Target::Scenario { file, gains } => on(
+            &RobotTarget::prepare_file(file, *gains, how.mode)?,
+            cand,
+            how,
+        ),
     }
 }
 
@@ -692,6 +727,10 @@ pub fn run_campaign(
         }
         Target::Lti { spec, steps } => {
             let t = LtiTarget::prepare(spec, *steps)?;
+            campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
+        }
+        Target::Scenario { file, gains } => {
+            let t = RobotTarget::prepare_file(file, *gains, cfg.mode)?;
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
     })

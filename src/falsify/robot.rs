@@ -12,7 +12,7 @@ use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use crate::robot::UncertaintyBounds;
 use crate::sim::{
     run_with, ControllerKind, Mode, ObserverGains, Realization, RealizationKind, RunOptions,
-    RunSummary, Sample, Scenario, SimError, SplitMix64,
+    RunSummary, Sample, Scenario, ScenarioFile, SimError, SplitMix64,
 };
 
 /// Robot simulation 1 or 2, prepared: its scenario, the certified reference and the limits of
@@ -44,6 +44,30 @@ impl RobotTarget {
         Ok(RobotTarget {
             scenario,
             certified,
+            reference,
+            limits,
+        })
+    }
+
+    /// The closed loop of scenario `file` for a campaign in `mode` (certified mode with
+    /// `gains`; the paper's modes with the file's paper set) and the file's reference,
+    /// designed and certified once. A mode the file has no gain set for is
+    /// [`FalsifyError::Spec`].
+    pub(crate) fn prepare_file(
+        file: &ScenarioFile,
+        gains: ObserverGains,
+        mode: Mode,
+    ) -> Result<Self, FalsifyError> {
+        let scenario = file
+            .scenario(mode, Some(gains))
+            .map_err(|e| FalsifyError::Spec(e.to_string()))?;
+        let reference = design(file.reference_spec(), &DesignOptions::default())
+            .map(|d| d.reference)
+            .map_err(|e| FalsifyError::Reference(e.to_string()))?;
+        let limits = channel_limits(&scenario.bounds);
+        Ok(RobotTarget {
+            certified: scenario.clone(),
+            scenario,
             reference,
             limits,
         })

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::robot::RobotTarget;
 use super::target::{CampaignTarget, Candidate, Class, Inadmissible, Outcome};
 use super::{float, names, ConfigSummary, FalsifyError, Target, TargetSummary, FORMAT};
-use crate::sim::{ControllerKind, Mode, RunSummary, Sample};
+use crate::sim::{ControllerKind, Mode, RunSummary, Sample, ScenarioFile};
 
 /// One run of a campaign, self-contained: the campaign it came from (without the shard, which
 /// does not affect any run), the run index, the full candidate realization, mode, controller and
@@ -150,11 +150,19 @@ pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
 /// when the realization is inadmissible, and a witness's never is), so `reproduced` means the
 /// same. A witness of another target is [`FalsifyError::NotRobot`].
 pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<Replay, FalsifyError> {
-    let TargetSummary::Robot { sim, gains } = w.config.target else {
-        return Err(FalsifyError::NotRobot);
+    let target = match &w.config.target {
+        TargetSummary::Robot { sim, gains } => RobotTarget::prepare(*sim, *gains)?,
+        TargetSummary::Scenario {
+            scenario, gains, ..
+        } => {
+            let file = ScenarioFile::from_toml(scenario, std::path::Path::new("<witness>"))
+                .map_err(|e| FalsifyError::Spec(e.to_string()))?;
+            RobotTarget::prepare_file(&file, *gains, w.mode)?
+        }
+        _ => return Err(FalsifyError::NotRobot),
     };
     let r = RobotTarget::candidate_of(&w.candidate)?;
-    let summary = RobotTarget::prepare(sim, gains)?
+    let summary = target
         .run(r, (w.mode, w.controller, w.config.tolerance), Some(log))
         .map_err(|e| FalsifyError::Observer(e.to_string()))?;
     Replay::of(w, super::robot::outcome(&summary), Some(summary))

@@ -8,7 +8,7 @@ mod lmi_claims;
 mod optimize;
 mod poles;
 mod sampled;
-mod spec;
+pub(crate) mod spec;
 mod tight;
 mod transform;
 

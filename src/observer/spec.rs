@@ -64,14 +64,14 @@ pub enum SpecError {
 /// A number as written in the file: a string, or a bare TOML integer/float.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(untagged)]
-enum Lit {
+pub(crate) enum Lit {
     Text(String),
     Int(i64),
     Float(f64),
 }
 
-type Num = Spanned<Lit>;
-type Row = Vec<Num>;
+pub(crate) type Num = Spanned<Lit>;
+pub(crate) type Row = Vec<Num>;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -103,9 +103,9 @@ struct RawObserver {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawBox {
-    lower: Row,
-    upper: Row,
+pub(crate) struct RawBox {
+    pub(crate) lower: Row,
+    pub(crate) upper: Row,
 }
 
 #[derive(Debug, Deserialize)]
@@ -339,13 +339,15 @@ impl ObserverSpec {
     }
 }
 
-struct Cx<'a> {
-    text: &'a str,
-    file: &'a Path,
+/// The validation context of one file: its text (to recover literals as written) and its
+/// name (for error messages). Shared with the scenario files (`crate::sim::scenario_file`).
+pub(crate) struct Cx<'a> {
+    pub(crate) text: &'a str,
+    pub(crate) file: &'a Path,
 }
 
 impl Cx<'_> {
-    fn invalid(&self, key: &str, value: String, why: &str) -> SpecError {
+    pub(crate) fn invalid(&self, key: &str, value: String, why: &str) -> SpecError {
         SpecError::Invalid {
             file: self.file.to_owned(),
             key: key.to_owned(),
@@ -385,7 +387,7 @@ impl Cx<'_> {
     }
 
     /// A matrix that must be `rows`×`cols`.
-    fn sized(&self, key: &str, raw: &[Row], rows: usize, cols: usize) -> Result<RMat, SpecError> {
+    pub(crate) fn sized(&self, key: &str, raw: &[Row], rows: usize, cols: usize) -> Result<RMat, SpecError> {
         let m = self.matrix(key, raw)?;
         if m.shape() != (rows, cols) {
             return Err(self.invalid(
@@ -460,11 +462,11 @@ impl Cx<'_> {
     }
 
     /// The literal as written in the file.
-    fn lit(&self, n: &Num) -> String {
+    pub(crate) fn lit(&self, n: &Num) -> String {
         self.text.get(n.span()).unwrap_or("?").to_owned()
     }
 
-    fn number(&self, key: &str, n: &Num) -> Result<Rational, SpecError> {
+    pub(crate) fn number(&self, key: &str, n: &Num) -> Result<Rational, SpecError> {
         let written = self.lit(n);
         let text = match n.get_ref() {
             Lit::Text(s) => s.clone(),
@@ -495,14 +497,14 @@ impl Cx<'_> {
         parse_rational(t).map_err(|e| self.invalid(key, written, &e.to_string()))
     }
 
-    fn vector(&self, key: &str, row: &Row) -> Result<Vec<Rational>, SpecError> {
+    pub(crate) fn vector(&self, key: &str, row: &Row) -> Result<Vec<Rational>, SpecError> {
         row.iter()
             .enumerate()
             .map(|(j, x)| self.number(&format!("{key}[{j}]"), x))
             .collect()
     }
 
-    fn matrix(&self, key: &str, rows: &[Row]) -> Result<RMat, SpecError> {
+    pub(crate) fn matrix(&self, key: &str, rows: &[Row]) -> Result<RMat, SpecError> {
         let mut out = Vec::with_capacity(rows.len());
         for (i, row) in rows.iter().enumerate() {
             out.push(
@@ -522,7 +524,7 @@ impl Cx<'_> {
         })
     }
 
-    fn rbox(&self, key: &str, raw: &RawBox, len: usize) -> Result<RBox, SpecError> {
+    pub(crate) fn rbox(&self, key: &str, raw: &RawBox, len: usize) -> Result<RBox, SpecError> {
         let lower = self.vector(&format!("{key}.lower"), &raw.lower)?;
         let upper = self.vector(&format!("{key}.upper"), &raw.upper)?;
         for (side, v) in [("lower", &lower), ("upper", &upper)] {

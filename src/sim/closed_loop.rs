@@ -23,7 +23,7 @@ use crate::robot::{
     b_apply, check_admissible, flat_velocity, flat_velocity_values, intersect_with_velocity,
     lumped_nearest, lumped_uncertainty, paper_heading_speed, rhs_values, rk4_step, step_hull,
     update, AdmissibilityViolation, CutOutcome, HeadingSpeed, LumpedBounds, SlipDisturbance,
-    UncertaintyBounds, V_MIN,
+    UncertaintyBounds, WheelGeometry, V_MIN,
 };
 use crate::verdict::Verdict;
 
@@ -80,11 +80,17 @@ pub enum ControllerKind {
     Gfbtc,
 }
 
-/// Everything fixed about one of the paper's simulations.
-#[derive(Clone, Debug)]
+/// Everything fixed about one closed-loop simulation: the paper's two
+/// ([`Scenario::paper`], [`Scenario::certified`]) or one read from a scenario file
+/// ([`super::ScenarioFile`]).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
-    /// "simulation 1" or "simulation 2".
+    /// "simulation 1", "simulation 2", or a scenario file's name.
     pub name: String,
+    /// Wheel radius r and half axle b. The kinematics (20) are written in the body velocities
+    /// (v, w), so r and b do not enter the loop's dynamics; they map the commanded (v, u₂) to
+    /// wheel angular speeds by (2)–(3), reported as [`RunSummary::peak_wheel_speed`].
+    pub geometry: WheelGeometry,
     /// Slip, disturbance and noise bounds (22)–(25).
     pub bounds: UncertaintyBounds,
     /// σ(0) boxes per axis: [position, velocity].
@@ -201,6 +207,7 @@ impl Scenario {
         };
         Scenario {
             name: format!("simulation {k}"),
+            geometry: WheelGeometry::PAPER,
             bounds,
             sigma0: [
                 rbox(&["-2", "0.2"], &["4", "4.2"]),
@@ -353,6 +360,10 @@ pub struct RunSummary {
     pub speed_informative: usize,
     /// Steps with v̂ saturated (E11).
     pub saturations: usize,
+    /// The largest |ω_r| and |ω_l| (rad/s) of the wheel speeds (2)–(3) of the scenario's
+    /// geometry at the commanded body velocities (v, u₂), over the steps run (float; a figure of
+    /// the run, not a claim).
+    pub peak_wheel_speed: [f64; 2],
     /// Steps where a heading/speed intersection was empty (assumptions contradicted).
     pub inconsistent: usize,
     /// The realization's admissibility verdict: `None` = admissible, `Some(reason)` otherwise.
@@ -955,6 +966,7 @@ fn new_summary(setup: &RunSetup<'_>) -> RunSummary {
         heading_informative: 0,
         speed_informative: 0,
         saturations: 0,
+        peak_wheel_speed: [0.0; 2],
         inconsistent: 0,
         inadmissible: None,
         violation: None,
@@ -1200,6 +1212,7 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
             break;
         }
         sum.saturations += usize::from(out.saturated);
+        peak_wheel_speed(&mut sum.peak_wheel_speed, s.geometry, st.x[2], out.u[1]);
         let lb = delta_bounds::<H, O>(setup, &st, at.th_v, &out, h_iv);
         if let Some(l) = log.as_deref_mut() {
             l.push(log_row(&st, &at, (t, &out, estimate, &lb, eta)));
@@ -1224,6 +1237,14 @@ fn run_loop<H: HeadingFormulas, O: AxisObserver>(
         sum.coverage = bound_coverage(&s.bounds, &adm.slips, &adm.speeds, &adm.etas);
     }
     Ok(sum)
+}
+
+/// Raises `peak` to the wheel speeds (2)–(3) of `g` at the body velocities (v, w), in
+/// absolute value.
+fn peak_wheel_speed(peak: &mut [f64; 2], g: WheelGeometry, v: f64, w: f64) {
+    let (right, left) = g.wheel_speeds(v, w);
+    peak[0] = peak[0].max(right.abs());
+    peak[1] = peak[1].max(left.abs());
 }
 
 /// What the loop sees of the truth at a sample.

@@ -7,6 +7,7 @@ mod linear;
 mod observers;
 mod realization;
 mod rng;
+mod scenario_file;
 mod speed_slip;
 mod stats;
 
@@ -22,5 +23,6 @@ pub use realization::{
     PLANNING_SPEED, REACH_SHARE, RESYNC_PERIODS,
 };
 pub use rng::SplitMix64;
+pub use scenario_file::{GainSet, ScenarioFile};
 pub use speed_slip::{PeriodStart, SpeedSlip, PLAN_MARGIN};
 pub use stats::{log_stats, median, LogStats, MedianWidths, STATS_FROM};
