@@ -5,7 +5,12 @@
 
 use gtrack::observer::SpecError;
 use gtrack::reference::ReferenceSpec;
-use gtrack::sim::{Mode, ObserverGains, Scenario, ScenarioFile};
+use gtrack::reference::{design, DesignOptions};
+use gtrack::robot::WheelGeometry;
+use gtrack::sim::{
+    run_with, ControllerKind, Mode, ObserverGains, Realization, RealizationKind, RunOptions,
+    Scenario, ScenarioFile,
+};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -29,6 +34,31 @@ fn gtrack(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// The log of one run, as text (NaN-safe to compare).
+fn log_text(s: &Scenario, spec: &ReferenceSpec, mode: Mode) -> String {
+    let reference = design(spec, &DesignOptions::default()).unwrap().reference;
+    let r = Realization::draw(RealizationKind::Smooth, 3, &s.bounds);
+    let mut log = Vec::new();
+    let opts = RunOptions::default();
+    run_with(s, &reference, &r, mode, ControllerKind::Gfbtc, Some(&mut log), opts).unwrap();
+    format!("{log:?}")
+}
+
+#[test]
+fn a_run_of_the_file_is_the_run_of_the_built_in_scenario() {
+    let f = ScenarioFile::from_file(&sim_path(2)).unwrap();
+    for mode in [Mode::Certified, Mode::Paper] {
+        let built_in = log_text(
+            &Scenario::for_mode(2, mode, ObserverGains::Optimized),
+            &ReferenceSpec::paper(),
+            mode,
+        );
+        let from_file = log_text(&f.scenario(mode, None).unwrap(), f.reference_spec(), mode);
+        assert!(built_in.len() > 100_000);
+        assert!(built_in == from_file, "{mode:?}");
+    }
 }
 
 /// Asserts every field of two scenarios equal, naming the field that differs.
@@ -255,5 +285,106 @@ fn bad_scenario_files_exit_2_with_file_key_value_why() {
     let (code, _, err) = gtrack(&["simulate", "--sim", "2", "--scenario", &sim_path(1).to_string_lossy()]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("cannot be used with"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A fresh directory under the system's temporary directory.
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gtrack-scenario-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `simulate` with `args` and `--out dir`: exit code, summary JSON and log bytes.
+fn simulate(args: &[&str], dir: &Path) -> (i32, serde_json::Value, Vec<u8>) {
+    let mut all = vec!["simulate"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", dir.to_str().unwrap()]);
+    let (code, _, err) = gtrack(&all);
+    let summary = std::fs::read_to_string(dir.join("summary.json"))
+        .unwrap_or_else(|e| panic!("{args:?}: no summary ({e}); stderr: {err}"));
+    (
+        code,
+        serde_json::from_str(&summary).unwrap(),
+        std::fs::read(dir.join("log.csv")).unwrap(),
+    )
+}
+
+#[test]
+fn a_scenario_file_run_is_byte_identical_to_the_sim_shorthand() {
+    let dir = temp_dir("identical");
+    for (k, extra) in [(1, vec![]), (2, vec!["--mode", "paper", "--scale", "1/2"])] {
+        let (a, b) = (dir.join(format!("sim{k}")), dir.join(format!("file{k}")));
+        let ks = k.to_string();
+        let path = sim_path(k);
+        let mut by_sim = vec!["--sim", ks.as_str()];
+        by_sim.extend_from_slice(&extra);
+        let mut by_file = vec!["--scenario", path.to_str().unwrap()];
+        by_file.extend_from_slice(&extra);
+        let (code_a, sum_a, log_a) = simulate(&by_sim, &a);
+        let (code_b, sum_b, log_b) = simulate(&by_file, &b);
+        assert_eq!(code_a, code_b, "sim {k}");
+        assert!(log_a.len() > 1000, "sim {k}: the log has rows");
+        assert!(log_a == log_b, "sim {k}: the logs differ");
+        assert_eq!(sum_a, sum_b, "sim {k}");
+        assert_eq!(
+            std::fs::read(a.join("xy.svg")).unwrap(),
+            std::fs::read(b.join("xy.svg")).unwrap()
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn another_robot_and_other_bounds_run_differently_and_stay_contained() {
+    let dir = temp_dir("robot");
+    let (code0, sum0, log0) = simulate(&["--sim", "1"], &dir.join("sim1"));
+    assert_eq!(code0, 0);
+    // Another wheel geometry alone: the kinematics (20) are in body velocities, so the log is
+    // the same, and the wheel speeds (2)–(3) are those of the new robot.
+    let geometry = sim_text(1)
+        .replace("wheel_radius = \"0.1\"", "wheel_radius = \"0.05\"")
+        .replace("half_axle = \"0.15\"", "half_axle = \"0.3\"");
+    let gpath = dir.join("geometry.toml");
+    std::fs::write(&gpath, &geometry).unwrap();
+    let (code1, sum1, log1) = simulate(&["--scenario", gpath.to_str().unwrap()], &dir.join("g"));
+    assert_eq!(code1, 0);
+    assert!(log0 == log1, "the geometry does not enter the dynamics");
+    let peak = |s: &serde_json::Value, i: usize| s["peak_wheel_speed"][i].as_f64().unwrap();
+    for (sum, log, r, b) in [(&sum0, &log0, 0.1, 0.15), (&sum1, &log1, 0.05, 0.3)] {
+        // The peak is the largest |ω| of (2)–(3) at the logged (v, u₂), for this robot.
+        let geometry = WheelGeometry { r, b };
+        let mut want = [0.0f64; 2];
+        for row in String::from_utf8_lossy(log).lines().skip(1) {
+            let cols: Vec<f64> = row.split(',').map(|c| c.parse().unwrap()).collect();
+            let (right, left) = geometry.wheel_speeds(cols[3], cols[24]);
+            want = [want[0].max(right.abs()), want[1].max(left.abs())];
+        }
+        assert_eq!([peak(sum, 0), peak(sum, 1)], want, "r = {r}, b = {b}");
+    }
+    assert_ne!(peak(&sum0, 0), peak(&sum1, 0));
+    // Other bounds as well (half the slip, another noise box): the run differs, and the
+    // certified envelope still contains the truth.
+    let both = geometry
+        .replace(
+            "gamma = [\"0.4\", \"0.4\", \"0.4\", \"0.5\", \"0.5\", \"0.5\"]",
+            "gamma = [\"0.2\", \"0.2\", \"0.2\", \"0.25\", \"0.25\", \"0.25\"]",
+        )
+        .replace(
+            "noise = { lower = [\"-0.1\", \"-0.2\"], upper = [\"0.1\", \"0.2\"] }",
+            "noise = { lower = [\"-0.05\", \"-0.3\"], upper = [\"0.15\", \"0.1\"] }",
+        );
+    assert_ne!(both, geometry);
+    let bpath = dir.join("both.toml");
+    std::fs::write(&bpath, &both).unwrap();
+    let (code2, sum2, log2) = simulate(&["--scenario", bpath.to_str().unwrap()], &dir.join("b"));
+    assert_eq!(code2, 0, "{sum2}");
+    assert!(log2 != log0, "other bounds, another run");
+    assert_ne!(sum2["final_error"], sum0["final_error"]);
+    assert_eq!(sum2["violations"], 0);
+    assert_eq!(sum2["theta_v_violations"], 0);
+    assert!(sum2["min_margin"].as_f64().unwrap() >= 0.0, "{sum2}");
+    assert!(sum2["inadmissible"].is_null(), "{sum2}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
