@@ -388,3 +388,32 @@ fn another_robot_and_other_bounds_run_differently_and_stay_contained() {
     assert!(sum2["inadmissible"].is_null(), "{sum2}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn falsify_attacks_a_scenario_file_as_it_attacks_the_simulation() {
+    let dir = temp_dir("falsify");
+    let run = |target: &[&str], name: &str| -> serde_json::Value {
+        let out = dir.join(name);
+        let mut args = vec!["falsify", "--runs", "2", "--seed", "5", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(target);
+        let (code, _, err) = gtrack(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+    };
+    let path = sim_path(1);
+    let by_sim = run(&["--sim", "1"], "sim.json");
+    let by_file = run(&["--scenario", path.to_str().unwrap()], "file.json");
+    assert_eq!(by_file["config"]["target"]["kind"], "scenario");
+    assert_eq!(by_file["config"]["target"]["gains"], "optimized");
+    for key in ["runs", "admissible", "escapes", "worst_margin"] {
+        assert_eq!(by_sim[key], by_file[key], "{key}");
+    }
+    assert_eq!(by_sim["worst"]["candidate"], by_file["worst"]["candidate"]);
+    // The witness carries the file's text and replays from it alone.
+    let witness = dir.join("witness.json");
+    std::fs::write(&witness, by_file["worst"].to_string()).unwrap();
+    let (code, out, err) = gtrack(&["simulate", "--replay", witness.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("reproduced: true"), "{out}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
