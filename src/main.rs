@@ -165,6 +165,10 @@ enum Command {
         /// seed used is in the table and in summary.json).
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
+        /// Run the job on these scenario files (docs/scenario-format.md; repeat the option,
+        /// each file needs both gain sets) instead of the paper's two simulations.
+        #[arg(long)]
+        scenario: Vec<PathBuf>,
     },
     /// Run the spec's tightest certified envelope on recorded data; consistency is a result.
     ///
@@ -500,7 +504,11 @@ fn run(cli: Cli) -> Result<Outcome> {
         Command::Certify { spec, out } => certify_command(&spec, out.as_deref()),
         Command::Verify { cert } => verify_command(&cert),
         Command::Design(args) => design_command(&args),
-        Command::Paper { out, seed } => paper_command(&out, seed),
+        Command::Paper {
+            out,
+            seed,
+            scenario,
+        } => paper_command(&out, seed, &scenario),
         Command::Observe {
             spec,
             data,
@@ -873,12 +881,35 @@ fn print_optimized(spec: &Path, res: &Optimized, seconds: f64) {
 }
 
 /// `gtrack paper`.
-fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
-    let ticker = Ticker::new("paper", 14);
+fn paper_command(out: &Path, seed: u64, scenarios: &[PathBuf]) -> Result<Outcome> {
+    let mut files = Vec::with_capacity(scenarios.len());
+    for p in scenarios {
+        files.push(gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?);
+    }
+    for (p, f) in scenarios.iter().zip(&files) {
+        for (mode, gains) in [
+            (Mode::Certified, ObserverGains::Optimized),
+            (Mode::Paper, ObserverGains::Paper),
+        ] {
+            f.scenario(mode, Some(gains)).map_err(|e| {
+                BadInput(format!(
+                    "{e} (gtrack paper runs both gain sets of {})",
+                    p.display()
+                ))
+            })?;
+        }
+    }
+    let n = if files.is_empty() { 2 } else { files.len() };
+    let ticker = Ticker::new("paper", gtrack::paper::paper_steps(n));
     let t0 = Instant::now();
-    let res = gtrack::paper::run_paper(out, seed, &|done, total, what| {
+    let tick = |done, total, what: &str| {
         ticker.update(done, total, || what.to_string(), || what.to_string());
-    });
+    };
+    let res = if files.is_empty() {
+        gtrack::paper::run_paper(out, seed, &tick)
+    } else {
+        gtrack::paper::run_paper_on(out, seed, &files, &tick)
+    };
     ticker.finish();
     let res = res?;
     println!(
@@ -1137,8 +1168,7 @@ fn replay_command(wpath: &Path, out: Option<&Path>) -> Result<Outcome> {
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", wpath.display())))?;
     let w = Witness::from_json(&text).map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
     let bad = |e: gtrack::falsify::FalsifyError| BadInput(format!("{}: {e}", wpath.display()));
-    let rep = if let TargetSummary::Robot { .. } | TargetSummary::Scenario { .. } =
-        w.config.target
+    let rep = if let TargetSummary::Robot { .. } | TargetSummary::Scenario { .. } = w.config.target
     {
         let mut log = Vec::new();
         let rep = replay_robot(&w, &mut log).map_err(bad)?;

@@ -19,7 +19,7 @@ use crate::report::{write_atomic, ReportError};
 use crate::sim::{
     first_admissible_seed, log_stats, run_with, ControllerKind, Estimator, LogStats, Mode,
     ObserverGains, Realization, RealizationKind, RunOptions, RunSummary, Sample, Scenario,
-    SimError, STATS_FROM,
+    ScenarioFile, SimError, STATS_FROM,
 };
 use serde_json::{json, Value};
 use std::fmt;
@@ -50,6 +50,10 @@ pub enum PaperError {
     /// The uncertainty sweep could not be set up or ran no admissible realization.
     #[error("uncertainty sweep: {0}")]
     Sweep(String),
+    /// A scenario lacks what the job runs (both gain sets, the paper set's G), or none was
+    /// given.
+    #[error("scenario: {0}")]
+    Scenario(String),
 }
 
 /// One simulation/mode/controller row of the summary.
@@ -188,6 +192,53 @@ pub fn axis_spec(sim: u32, axis: usize, gamma: &GammaChoice) -> ObserverSpec {
         _ => q(2, 5),
     };
     let vel_hi = if axis == 0 { q(21, 5) } else { q(747, 100) };
+    ObserverSpec {
+        a: mat([[q(0, 1), q(1, 1)], [q(0, 1), q(0, 1)]]),
+        b: mat([[q(0, 1)], [q(1, 1)]]),
+        c: mat([[q(1, 1), q(0, 1)]]),
+        l: Some(mat([[q(25, 1)], [q(150, 1)]])),
+        poles: None,
+        g: Some(mat([[q(-2, 1), q(1, 5)], [q(3, 1), q(-1, 5)]])),
+        sample_period: q(1, 1000),
+        disturbance: rbox([q(-1, 1)], [q(1, 1)]),
+        noise: rbox([-eta.clone()], [eta]),
+        initial: rbox([q(-2, 1), q(1, 5)], [q(4, 1), vel_hi]),
+        input: None,
+        rate: Some(rate_stand_in()),
+        lmi: Some(lmi_stand_in(gamma)),
+    }
+}
+
+/// The observer spec of one axis of scenario `s` (its paper gain set): as [`axis_spec`] with
+/// the scenario's L, G, sample period, noise and initial boxes in place of the paper's; the
+/// disturbance box, the rate bound and the LMI's P stay the paper's stand-ins. For the shipped
+/// simulation files this is [`axis_spec`] exactly.
+pub fn scenario_axis_spec(s: &Scenario, axis: usize, gamma: &GammaChoice) -> ObserverSpec {
+    ObserverSpec {
+        a: mat([[q(0, 1), q(1, 1)], [q(0, 1), q(0, 1)]]),
+        b: mat([[q(0, 1)], [q(1, 1)]]),
+        c: mat([[q(1, 1), q(0, 1)]]),
+        l: Some(s.l[axis].clone()),
+        poles: None,
+        g: s.g.clone(),
+        sample_period: s.h.clone(),
+        disturbance: rbox([q(-1, 1)], [q(1, 1)]),
+        noise: s.noise_box(axis),
+        initial: s.sigma0[axis].clone(),
+        input: None,
+        rate: Some(rate_stand_in()),
+        lmi: Some(lmi_stand_in(gamma)),
+    }
+}
+
+/// The paper-spec stand-in for the state-rate bound: |ẋ| ≤ 15, |ẍ| ≤ 60.
+fn rate_stand_in() -> RBox {
+    rbox([q(-15, 1), q(-60, 1)], [q(15, 1), q(60, 1)])
+}
+
+/// The paper's LMI (41) request for `gamma`: the diagonal P with δ = 1 for a given γ;
+/// searched for the derived γ.
+fn lmi_stand_in(gamma: &GammaChoice) -> LmiSection {
     let (delta, p) = match gamma {
         GammaChoice::Given(_) => {
             let (p1, p2) = (q(33, 200), q(269, 2500));
@@ -202,26 +253,12 @@ pub fn axis_spec(sim: u32, axis: usize, gamma: &GammaChoice) -> ObserverSpec {
         }
         GammaChoice::Derived => (None, None),
     };
-    ObserverSpec {
-        a: mat([[q(0, 1), q(1, 1)], [q(0, 1), q(0, 1)]]),
-        b: mat([[q(0, 1)], [q(1, 1)]]),
-        c: mat([[q(1, 1), q(0, 1)]]),
-        l: Some(mat([[q(25, 1)], [q(150, 1)]])),
-        poles: None,
-        g: Some(mat([[q(-2, 1), q(1, 5)], [q(3, 1), q(-1, 5)]])),
-        sample_period: q(1, 1000),
-        disturbance: rbox([q(-1, 1)], [q(1, 1)]),
-        noise: rbox([-eta.clone()], [eta]),
-        initial: rbox([q(-2, 1), q(1, 5)], [q(4, 1), vel_hi]),
-        input: None,
-        rate: Some(rbox([q(-15, 1), q(-60, 1)], [q(15, 1), q(60, 1)])),
-        lmi: Some(LmiSection {
-            delta,
-            gamma: gamma.clone(),
-            q: None,
-            p,
-            structure: StructureChoice::Diagonal,
-        }),
+    LmiSection {
+        delta,
+        gamma: gamma.clone(),
+        q: None,
+        p,
+        structure: StructureChoice::Diagonal,
     }
 }
 
@@ -300,18 +337,22 @@ fn time_panel(
 /// Progress of the job: `report(done, total, what)` after each of its [`Progress::TOTAL`] steps.
 struct Progress<'a> {
     done: u64,
+    /// Steps of the job: the reference, per scenario its certificates and six runs, the
+    /// sweep's scales, the report.
+    total: u64,
     report: &'a dyn Fn(u64, u64, &str),
 }
 
 impl Progress<'_> {
-    /// Steps of the job: the reference, two simulations' certificates, twelve runs, the
-    /// sweep's scales, the report.
-    const TOTAL: u64 = 1 + 2 + 12 + SWEEP_SCALES.len() as u64 + 1;
-
     fn tick(&mut self, what: &str) {
         self.done += 1;
-        (self.report)(self.done, Self::TOTAL, what);
+        (self.report)(self.done, self.total, what);
     }
+}
+
+/// The steps of a job on `n` scenarios (see [`Progress`]).
+pub fn paper_steps(n: usize) -> u64 {
+    1 + 7 * n as u64 + SWEEP_SCALES.len() as u64 + 1
 }
 
 /// The output directories and every file written so far.
@@ -378,25 +419,47 @@ pub fn axis_certificate(sim: u32, axis: usize, gamma: &GammaChoice) -> Value {
     observer_certificate(&spec, &certify(&spec))
 }
 
-/// Runs the whole job into `out`. `progress(done, total, what)` is called as it goes.
+/// Runs the whole job into `out` on the paper's two simulations
+/// (`examples/scenarios/sim{1,2}.toml`). `progress(done, total, what)` is called as it goes.
 pub fn run_paper(
     out: &Path,
     seed: u64,
     progress: &dyn Fn(u64, u64, &str),
 ) -> Result<PaperOutput, PaperError> {
+    let files: Vec<ScenarioFile> = [1, 2]
+        .into_iter()
+        .map(|k| ScenarioFile::simulation(k).expect("simulations 1 and 2 ship"))
+        .collect();
+    run_paper_on(out, seed, &files, progress)
+}
+
+/// The job of [`run_paper`] on `scenarios` instead, numbered 1, 2, … in the report, files and
+/// tables ("simulation k"): per scenario its reference (designed once per distinct spec), the
+/// observer certificates of its paper gain set, the six runs (both gain sets: each scenario
+/// needs `[observer.optimized]` and `[observer.paper]` with G); the uncertainty sweep runs on
+/// the first scenario.
+pub fn run_paper_on(
+    out: &Path,
+    seed: u64,
+    scenarios: &[ScenarioFile],
+    progress: &dyn Fn(u64, u64, &str),
+) -> Result<PaperOutput, PaperError> {
+    if scenarios.is_empty() {
+        return Err(PaperError::Scenario("no scenario to run".into()));
+    }
     let mut progress = Progress {
         done: 0,
+        total: paper_steps(scenarios.len()),
         report: progress,
     };
     let mut o = Outputs::create(out)?;
     // 1. Reference (63)–(64) with (62) certified.
-    let (reference, reference_cert) = reference_step(&mut o)?;
+    let (references, mut certs) = reference_steps(&mut o, scenarios)?;
     progress.tick("reference certified");
-    let mut certs = vec![reference_cert];
     // 2. Observer + LMI certificates per simulation and axis, with γ = 2 (the paper) and derived.
     let mut widths = Vec::new();
-    for sim in [1u32, 2] {
-        observer_certificates(sim, &mut o, &mut certs, &mut widths)?;
+    for (sim, file) in (1u32..).zip(scenarios) {
+        observer_certificates(sim, file, &mut o, &mut certs, &mut widths)?;
         progress.tick(&format!("simulation {sim} certificates"));
     }
     // 3. Simulations.
@@ -404,13 +467,21 @@ pub fn run_paper(
         "gtrack — guaranteed tracking of a wheeled mobile robot, reproduced soundly",
     );
     report.paragraph(introduction(seed));
+    if let Some(text) = scenarios_paragraph(scenarios) {
+        report.paragraph(text);
+    }
     report.paragraph(build_identity());
     what_is_certified(&mut report)?;
     let mut table = runs_table();
     let mut rows = Vec::new();
     let mut seeds = Vec::new();
-    for sim in [1u32, 2] {
-        let runs = simulate(sim, seed, &reference, &mut o, &mut table, &mut progress)?;
+    for ((sim, file), reference) in (1u32..).zip(scenarios).zip(&references) {
+        let c = SimInputs {
+            sim,
+            file,
+            reference,
+        };
+        let runs = simulate(&c, seed, &mut o, &mut table, &mut progress)?;
         seeds.push(json!({ "sim": sim, "seed": runs.seed }));
         simulation_section(sim, &runs, &mut o, &mut report)?;
         rows.extend(runs.rows);
@@ -427,7 +498,14 @@ pub fn run_paper(
     );
     report.table(widths_table(&widths)?);
     // 5. The uncertainty sweep of simulation 1.
-    let (sweep, largest) = sweep_section(&reference, seed, &mut o, &mut report, &mut progress)?;
+    let first = scenario_of(&scenarios[0], Mode::Certified, ObserverGains::Optimized)?;
+    let (sweep, largest) = sweep_section(
+        (&first, &references[0]),
+        seed,
+        &mut o,
+        &mut report,
+        &mut progress,
+    )?;
     let summary = json!({
         "seed": seed,
         "realization_seeds": seeds,
@@ -450,19 +528,69 @@ pub fn run_paper(
     })
 }
 
-/// Designs and certifies the reference and writes its certificate.
-fn reference_step(o: &mut Outputs) -> Result<(Reference, CertificateOutcome), PaperError> {
-    let d = design(&ReferenceSpec::paper(), &DesignOptions::default())
-        .map_err(PaperError::Reference)?;
-    let doc = reference_certificate(&d.certificate);
-    let file = "reference.cert.json".to_string();
-    o.write_json(o.certificates.join(&file), &doc)?;
-    let outcome = CertificateOutcome {
-        file,
-        verdict: DocumentVerdict::of(d.certificate.all_certified()),
-        reverification: Reverification::NotRun,
-    };
-    Ok((d.reference, outcome))
+/// Designs and certifies the reference of each scenario, once per distinct spec, and writes
+/// its certificate: `reference.cert.json` for the first, `reference-sim{k}.cert.json` for
+/// scenario k's when it differs from every earlier one. Returns the reference of each scenario.
+fn reference_steps(
+    o: &mut Outputs,
+    scenarios: &[ScenarioFile],
+) -> Result<(Vec<Reference>, Vec<CertificateOutcome>), PaperError> {
+    let (mut designed, mut certs): (Vec<(&ReferenceSpec, Reference)>, _) = (Vec::new(), Vec::new());
+    let mut out = Vec::with_capacity(scenarios.len());
+    for (k, f) in (1u32..).zip(scenarios) {
+        let spec = f.reference_spec();
+        if let Some((_, r)) = designed.iter().find(|(s, _)| *s == spec) {
+            out.push(r.clone());
+            continue;
+        }
+        let d = design(spec, &DesignOptions::default()).map_err(PaperError::Reference)?;
+        let doc = reference_certificate(&d.certificate);
+        let file = if designed.is_empty() {
+            "reference.cert.json".to_string()
+        } else {
+            format!("reference-sim{k}.cert.json")
+        };
+        o.write_json(o.certificates.join(&file), &doc)?;
+        certs.push(CertificateOutcome {
+            file,
+            verdict: DocumentVerdict::of(d.certificate.all_certified()),
+            reverification: Reverification::NotRun,
+        });
+        out.push(d.reference.clone());
+        designed.push((spec, d.reference));
+    }
+    Ok((out, certs))
+}
+
+/// The scenario of `file` for `mode` and `gains`, or why the job cannot run it.
+fn scenario_of(
+    file: &ScenarioFile,
+    mode: Mode,
+    gains: ObserverGains,
+) -> Result<Scenario, PaperError> {
+    file.scenario(mode, Some(gains))
+        .map_err(|e| PaperError::Scenario(e.to_string()))
+}
+
+/// Names the scenarios of the job when they are not the paper's two simulations.
+fn scenarios_paragraph(scenarios: &[ScenarioFile]) -> Option<String> {
+    let shipped = scenarios.len() == 2
+        && (1u32..)
+            .zip(scenarios)
+            .all(|(k, f)| ScenarioFile::simulation(k).as_ref() == Some(f));
+    if shipped {
+        return None;
+    }
+    let names: Vec<String> = (1u32..)
+        .zip(scenarios)
+        .map(|(k, f)| format!("simulation {k} = scenario \"{}\"", f.name()))
+        .collect();
+    Some(format!(
+        "This job runs scenario files instead of the paper's simulations: {}. The observer \
+         certificates use each scenario's paper gain set, noise and initial boxes with the \
+         paper's stand-ins for the disturbance box, the rate bound and P (docs/scenario-format.md).",
+        names.join("; ")
+    ))
 }
 
 /// The certified ultimate position width of one axis with the paper's gains (the Metzler
@@ -525,16 +653,18 @@ fn position_only() -> OptimizeSettings {
 /// (x and y axes, γ = 2 and γ derived), and records the axes' widths.
 fn observer_certificates(
     sim: u32,
+    file: &ScenarioFile,
     o: &mut Outputs,
     certs: &mut Vec<CertificateOutcome>,
     widths: &mut Vec<AxisWidths>,
 ) -> Result<(), PaperError> {
+    let s = scenario_of(file, Mode::Paper, ObserverGains::Paper)?;
     for (axis, name) in [(0usize, "x"), (1, "y")] {
         for (gamma, label) in [
             (GammaChoice::Given(q(2, 1)), "2"),
             (GammaChoice::Derived, "derived"),
         ] {
-            let spec = axis_spec(sim, axis, &gamma);
+            let spec = scenario_axis_spec(&s, axis, &gamma);
             let c = certify(&spec);
             let doc = observer_certificate(&spec, &c);
             let reverification = match verify(&doc) {
@@ -576,13 +706,13 @@ fn introduction(seed: u64) -> String {
 
 /// Runs the uncertainty sweep and adds its figure, table and conclusion to the report.
 fn sweep_section(
-    reference: &Reference,
+    (base, reference): (&Scenario, &Reference),
     seed: u64,
     o: &mut Outputs,
     report: &mut HtmlReport,
     progress: &mut Progress<'_>,
 ) -> Result<(Vec<SweepEntry>, Option<f64>), PaperError> {
-    let sweep = uncertainty_sweep(reference, seed, &mut |what| progress.tick(what))?;
+    let sweep = uncertainty_sweep(base, reference, seed, &mut |what| progress.tick(what))?;
     let largest = largest_informative_scale(&sweep);
     let grid = sweep::sweep_figure(&sweep);
     o.figure("sweep", &grid.to_svg()?)?;
@@ -743,9 +873,17 @@ impl RunKind {
     }
 }
 
+/// What a simulation of the job runs: its number, scenario file and reference.
+struct SimInputs<'a> {
+    sim: u32,
+    file: &'a ScenarioFile,
+    reference: &'a Reference,
+}
+
 /// The shared inputs of a simulation's runs.
 struct SimContext<'a> {
     sim: u32,
+    file: &'a ScenarioFile,
     seed: u64,
     reference: &'a Reference,
     r: Realization,
@@ -759,7 +897,7 @@ fn run_one(
     table: &mut Table,
     rows: &mut Vec<Row>,
 ) -> Result<Vec<Sample>, PaperError> {
-    let s = Scenario::for_mode(c.sim, kind.mode, kind.gains);
+    let s = scenario_of(c.file, kind.mode, kind.gains)?;
     let opts = RunOptions {
         estimator: kind.estimator,
         ..RunOptions::default()
@@ -803,19 +941,24 @@ fn run_one(
 /// fails (its envelope grew past what the error hull's rounding budget allows) is reported,
 /// not fatal.
 fn simulate(
-    sim: u32,
+    inputs: &SimInputs<'_>,
     seed: u64,
-    reference: &Reference,
     o: &mut Outputs,
     table: &mut Table,
     progress: &mut Progress<'_>,
 ) -> Result<SimRuns, PaperError> {
-    let s = Scenario::certified(sim);
+    let SimInputs {
+        sim,
+        file,
+        reference,
+    } = *inputs;
+    let s = scenario_of(file, Mode::Certified, ObserverGains::Optimized)?;
     let used = first_admissible_seed(&s, reference, RealizationKind::Smooth, seed, 100)
         .map_err(PaperError::Sim)?
         .unwrap_or(seed);
     let c = SimContext {
         sim,
+        file,
         seed: used,
         reference,
         r: Realization::draw(RealizationKind::Smooth, used, &s.bounds),

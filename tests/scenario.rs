@@ -42,7 +42,16 @@ fn log_text(s: &Scenario, spec: &ReferenceSpec, mode: Mode) -> String {
     let r = Realization::draw(RealizationKind::Smooth, 3, &s.bounds);
     let mut log = Vec::new();
     let opts = RunOptions::default();
-    run_with(s, &reference, &r, mode, ControllerKind::Gfbtc, Some(&mut log), opts).unwrap();
+    run_with(
+        s,
+        &reference,
+        &r,
+        mode,
+        ControllerKind::Gfbtc,
+        Some(&mut log),
+        opts,
+    )
+    .unwrap();
     format!("{log:?}")
 }
 
@@ -78,7 +87,11 @@ fn assert_same(a: &Scenario, b: &Scenario) {
     assert_eq!(a.v0, b.v0, "v0");
     assert_eq!(a.v_known, b.v_known, "v_known");
     assert_eq!(a.estimator_l, b.estimator_l, "estimator_l");
-    assert_eq!(a.heading_gain.to_bits(), b.heading_gain.to_bits(), "heading_gain");
+    assert_eq!(
+        a.heading_gain.to_bits(),
+        b.heading_gain.to_bits(),
+        "heading_gain"
+    );
     assert_eq!(a, b);
 }
 
@@ -95,15 +108,14 @@ fn shipped_files_are_the_built_in_simulations_field_by_field() {
             (Mode::Paper, None),
             (Mode::PaperNoise, Some(ObserverGains::Optimized)),
         ] {
-            let built_in =
-                Scenario::for_mode(k, mode, gains.unwrap_or(ObserverGains::Optimized));
+            let built_in = Scenario::for_mode(k, mode, gains.unwrap_or(ObserverGains::Optimized));
             assert_same(&f.scenario(mode, gains).unwrap(), &built_in);
         }
-        assert_same(&f.scenario(Mode::Certified, None).unwrap(), &Scenario::certified(k));
         assert_same(
-            &f.scenario(Mode::Paper, None).unwrap(),
-            &Scenario::paper(k),
+            &f.scenario(Mode::Certified, None).unwrap(),
+            &Scenario::certified(k),
         );
+        assert_same(&f.scenario(Mode::Paper, None).unwrap(), &Scenario::paper(k));
         // The embedded shorthand is the same file.
         let name = format!("examples/scenarios/sim{k}.toml");
         assert_eq!(
@@ -138,7 +150,10 @@ fn invalid(e: &SpecError) -> (&str, &str, &str) {
 
 #[test]
 fn a_missing_key_is_named() {
-    let text = sim_text(1).replace("half_axle = \"0.15\"     # b (m): the wheels are 2b apart\n", "");
+    let text = sim_text(1).replace(
+        "half_axle = \"0.15\"     # b (m): the wheels are 2b apart\n",
+        "",
+    );
     let e = error_of(&text);
     let msg = e.to_string();
     assert!(matches!(e, SpecError::Syntax { .. }), "{msg}");
@@ -266,23 +281,36 @@ fn bad_scenario_files_exit_2_with_file_key_value_why() {
     let dir = std::env::temp_dir().join(format!("gtrack-scenario-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.toml");
-    std::fs::write(&bad, sim_text(1).replace("half_axle = \"0.15\"", "half_axle = \"-1\"")).unwrap();
+    std::fs::write(
+        &bad,
+        sim_text(1).replace("half_axle = \"0.15\"", "half_axle = \"-1\""),
+    )
+    .unwrap();
     let bad = bad.to_str().unwrap();
     for args in [
         vec!["simulate", "--scenario", bad],
         vec!["falsify", "--scenario", bad, "--runs", "1"],
+        vec!["paper", "--scenario", bad, "--out", dir.to_str().unwrap()],
     ] {
         let (code, _, err) = gtrack(&args);
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(
-            err.contains(&format!("{bad}: key `robot.half_axle` = \"-1\": must be > 0")),
+            err.contains(&format!(
+                "{bad}: key `robot.half_axle` = \"-1\": must be > 0"
+            )),
             "{args:?}: {err}"
         );
     }
     let (code, _, err) = gtrack(&["simulate", "--scenario", "/nonexistent/s.toml"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("/nonexistent/s.toml: cannot read"), "{err}");
-    let (code, _, err) = gtrack(&["simulate", "--sim", "2", "--scenario", &sim_path(1).to_string_lossy()]);
+    let (code, _, err) = gtrack(&[
+        "simulate",
+        "--sim",
+        "2",
+        "--scenario",
+        &sim_path(1).to_string_lossy(),
+    ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("cannot be used with"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -394,7 +422,15 @@ fn falsify_attacks_a_scenario_file_as_it_attacks_the_simulation() {
     let dir = temp_dir("falsify");
     let run = |target: &[&str], name: &str| -> serde_json::Value {
         let out = dir.join(name);
-        let mut args = vec!["falsify", "--runs", "2", "--seed", "5", "--out", out.to_str().unwrap()];
+        let mut args = vec![
+            "falsify",
+            "--runs",
+            "2",
+            "--seed",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ];
         args.extend_from_slice(target);
         let (code, _, err) = gtrack(&args);
         assert_eq!(code, 0, "{args:?}: {err}");
@@ -415,5 +451,83 @@ fn falsify_attacks_a_scenario_file_as_it_attacks_the_simulation() {
     let (code, out, err) = gtrack(&["simulate", "--replay", witness.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("reproduced: true"), "{out}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_paper_jobs_certificates_of_the_shipped_files_are_the_built_in_specs() {
+    use gtrack::observer::GammaChoice;
+    use gtrack::paper::{axis_spec, scenario_axis_spec};
+    for k in [1, 2] {
+        let s = ScenarioFile::simulation(k)
+            .unwrap()
+            .scenario(Mode::Paper, None)
+            .unwrap();
+        for axis in 0..2 {
+            for gamma in [GammaChoice::Given(2.into()), GammaChoice::Derived] {
+                assert_eq!(
+                    scenario_axis_spec(&s, axis, &gamma),
+                    axis_spec(k, axis, &gamma),
+                    "sim {k} axis {axis}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn paper_runs_the_job_on_a_scenario_file() {
+    let dir = temp_dir("paper");
+    let small = sim_text(1)
+        .replace("name = \"simulation 1\"", "name = \"small robot\"")
+        .replace("wheel_radius = \"0.1\"", "wheel_radius = \"0.05\"");
+    let path = dir.join("small.toml");
+    std::fs::write(&path, small).unwrap();
+    let out = dir.join("out");
+    let (code, stdout, err) = gtrack(&[
+        "paper",
+        "--scenario",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(out.join("figures/sim1-xy.svg").exists());
+    assert!(
+        !out.join("figures/sim2-xy.svg").exists(),
+        "one scenario, one simulation"
+    );
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("scenario &quot;small robot&quot;"),
+        "the report names the scenario"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rows = summary["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    assert!(rows.iter().all(|r| r["sim"] == 1));
+    // The small wheels turn twice as fast as the paper's: ω = (v ± b·w)/r with r halved.
+    let (code, _, _) = gtrack(&[
+        "simulate",
+        "--sim",
+        "1",
+        "--out",
+        dir.join("s").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    let paper_robot: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("s/summary.json")).unwrap())
+            .unwrap();
+    let first = &rows[0]["summary"]["peak_wheel_speed"][0];
+    let ratio = first.as_f64().unwrap() / paper_robot["peak_wheel_speed"][0].as_f64().unwrap();
+    assert!((ratio - 2.0).abs() < 1e-12, "{ratio}");
+    for name in ["reference.cert.json", "sim1-x-gamma-2.cert.json"] {
+        let (code, out_v, _) = gtrack(&[
+            "verify",
+            out.join("certificates").join(name).to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{name}: {out_v}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

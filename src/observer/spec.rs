@@ -387,7 +387,13 @@ impl Cx<'_> {
     }
 
     /// A matrix that must be `rows`×`cols`.
-    pub(crate) fn sized(&self, key: &str, raw: &[Row], rows: usize, cols: usize) -> Result<RMat, SpecError> {
+    pub(crate) fn sized(
+        &self,
+        key: &str,
+        raw: &[Row],
+        rows: usize,
+        cols: usize,
+    ) -> Result<RMat, SpecError> {
         let m = self.matrix(key, raw)?;
         if m.shape() != (rows, cols) {
             return Err(self.invalid(

@@ -1,5 +1,5 @@
-//! The uncertainty sweep of `gtrack paper`: simulation 1 in certified mode (GFBTC, the
-//! optimized gains of [`Scenario::certified`]) with every
+//! The uncertainty sweep of `gtrack paper`: simulation 1 (or the job's first scenario) in
+//! certified mode (GFBTC, the optimized gains of [`Scenario::certified`]) with every
 //! slip, disturbance and noise bound multiplied by a scale s, and what the envelope says at
 //! each s (median widths after the transient, the fraction of informative headings).
 //!
@@ -47,8 +47,10 @@ pub struct SweepEntry {
     pub violations: usize,
 }
 
-/// Runs the sweep (progress through `tick` once per scale).
+/// Runs the sweep on `base` (the certified scenario of simulation 1 in `gtrack paper`) with
+/// its bounds scaled (progress through `tick` once per scale).
 pub fn uncertainty_sweep(
+    base: &Scenario,
     reference: &Reference,
     seed: u64,
     tick: &mut dyn FnMut(&str),
@@ -56,7 +58,7 @@ pub fn uncertainty_sweep(
     let mut out = Vec::new();
     for exact in SWEEP_SCALES {
         let scale = parse_rational(exact).map_err(|e| PaperError::Sweep(e.to_string()))?;
-        let mut s = Scenario::certified(1);
+        let mut s = base.clone();
         s.bounds = s
             .bounds
             .scaled(&scale)

@@ -244,7 +244,11 @@ impl ScenarioFile {
     /// simulations: certified mode runs `gains` (the file's default when `None`); the paper's
     /// modes run the `[observer.paper]` set, which must have its G (their formulas need the
     /// cooperative transform). A missing set is an error naming the key.
-    pub fn scenario(&self, mode: Mode, gains: Option<ObserverGains>) -> Result<Scenario, SpecError> {
+    pub fn scenario(
+        &self,
+        mode: Mode,
+        gains: Option<ObserverGains>,
+    ) -> Result<Scenario, SpecError> {
         let gains = match mode {
             Mode::Certified => gains.unwrap_or(self.default_gains),
             Mode::Paper | Mode::PaperNoise => {
@@ -335,7 +339,10 @@ fn default_gains(
         return Err(cx.invalid(
             "observer.default",
             written,
-            &format!("names a gain set the file lacks ([observer.{}])", gains.label()),
+            &format!(
+                "names a gain set the file lacks ([observer.{}])",
+                gains.label()
+            ),
         ));
     }
     Ok(gains)
@@ -459,7 +466,12 @@ fn initial(cx: &Cx<'_>, raw: &RawInitial) -> Result<([RBox; 2], [f64; 4], (f64, 
     let state = exact_vector(cx, "initial.true_state", &raw.true_state, 4)?;
     let mut x0 = [0.0; 4];
     for (i, v) in state.iter().enumerate() {
-        x0[i] = float(cx, &format!("initial.true_state[{i}]"), &raw.true_state[i], v)?;
+        x0[i] = float(
+            cx,
+            &format!("initial.true_state[{i}]"),
+            &raw.true_state[i],
+            v,
+        )?;
     }
     x0[3] = x0[3].to_radians();
     let [lo, hi] = pair(cx, "initial.speed_range", &raw.speed_range)?;
@@ -479,7 +491,10 @@ fn initial(cx: &Cx<'_>, raw: &RawInitial) -> Result<([RBox; 2], [f64; 4], (f64, 
 
 /// `[controller]`: K₁, K₂ > 0 per axis (s² + K₂s + K₁ Hurwitz), the estimator's l₁, l₂ > 0
 /// and the heading filter's gain ≥ 0.
-fn controller(cx: &Cx<'_>, raw: &RawController) -> Result<(TrackingGains, [f64; 2], f64), SpecError> {
+fn controller(
+    cx: &Cx<'_>,
+    raw: &RawController,
+) -> Result<(TrackingGains, [f64; 2], f64), SpecError> {
     let axis = |name: &str, g: &RawAxisGains| -> Result<AxisGains, SpecError> {
         let k1 = format!("controller.{name}.k1");
         let k2 = format!("controller.{name}.k2");
@@ -522,7 +537,11 @@ fn timing(cx: &Cx<'_>, raw: &RawTiming) -> Result<(Rational, usize, f64), SpecEr
             "must be at least one sample period",
         ));
     }
-    Ok((h, substeps, float(cx, "timing.horizon", &raw.horizon, &horizon)?))
+    Ok((
+        h,
+        substeps,
+        float(cx, "timing.horizon", &raw.horizon, &horizon)?,
+    ))
 }
 
 /// The scenario of the file with a placeholder gain set (replaced by the default's).
@@ -564,11 +583,19 @@ fn reference(cx: &Cx<'_>, raw: &RawReference, s: &Scenario) -> Result<ReferenceS
         .ok()
         .filter(|&d| (3..=40).contains(&d))
         .ok_or_else(|| {
-            cx.invalid("reference.degree", raw.degree.get_ref().to_string(), "must be in 3..=40")
+            cx.invalid(
+                "reference.degree",
+                raw.degree.get_ref().to_string(),
+                "must be in 3..=40",
+            )
         })?;
     let t0 = cx.number("reference.t0", &raw.t0)?;
     if t0 != 0 {
-        return Err(cx.invalid("reference.t0", cx.lit(&raw.t0), "must be 0 (the loop starts at t = 0)"));
+        return Err(cx.invalid(
+            "reference.t0",
+            cx.lit(&raw.t0),
+            "must be 0 (the loop starts at t = 0)",
+        ));
     }
     let tf = cx.number("reference.tf", &raw.tf)?;
     if float(cx, "reference.tf", &raw.tf, &tf)? < s.horizon {
