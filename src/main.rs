@@ -193,6 +193,10 @@ enum Command {
         /// σ(t) on [t_k, t_{k+1}].
         #[arg(long)]
         between: bool,
+        /// Also write an SVG figure: per state its envelope bounds over time, the measurements
+        /// of the outputs that measure it directly, and the inconsistent rows marked.
+        #[arg(long)]
+        figure: Option<PathBuf>,
     },
 }
 
@@ -514,7 +518,8 @@ fn run(cli: Cli) -> Result<Outcome> {
             data,
             out,
             between,
-        } => observe_command(&spec, &data, out.as_deref(), between),
+            figure,
+        } => observe_command(&spec, &data, (out.as_deref(), figure.as_deref()), between),
         Command::Falsify {
             campaign: args,
             merge,
@@ -585,11 +590,18 @@ fn certify_command(spec: &Path, out: Option<&Path>) -> Result<Outcome> {
 }
 
 /// `gtrack observe`: the tight certified envelope on recorded data, row by row.
-fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) -> Result<Outcome> {
+fn observe_command(
+    spec: &Path,
+    data: &Path,
+    (out, figure): (Option<&Path>, Option<&Path>),
+    between: bool,
+) -> Result<Outcome> {
     use gtrack::observe::{write_header, write_row, Observe};
     use std::io::{BufRead, Write};
     let s = load_spec(spec).map_err(BadInput::from)?;
     out.map(|o| check_writable("--out", o)).transpose()?;
+    figure.map(|f| check_writable("--figure", f)).transpose()?;
+    let mut drawn = (Vec::new(), Vec::new());
     let mut run = Observe::new(&s).map_err(|e| BadInput(format!("{}: {e}", spec.display())))?;
     let bad = |e: gtrack::observe::ObserveError| BadInput(format!("{}: {e}", data.display()));
     let io = |e: std::io::Error| BadInput(format!("writing the envelope: {e}"));
@@ -606,6 +618,10 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
     write_header(&mut sink, run.n(), between).map_err(io)?;
     let mut emit = |run: &mut Observe, sample: &gtrack::observe::Sample| -> Result<()> {
         let r = run.push(sample).map_err(bad)?;
+        if figure.is_some() {
+            drawn.0.push(r.clone());
+            drawn.1.push(sample.clone());
+        }
         if let (Some(why), 1) = (&r.inconsistency, run.inconsistent_rows()) {
             eprintln!(
                 "inconsistent: row {} (t = {}): {why}; the data contradict the spec's bounds, \
@@ -646,6 +662,10 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
     drop(sink);
     if run.rows() == 0 {
         return Err(bad(gtrack::observe::ObserveError::Empty).into());
+    }
+    if let Some(f) = figure {
+        let svg = gtrack::observe::envelope_figure(&s, &drawn.0, &drawn.1).to_svg()?;
+        write_atomic(f, svg.as_bytes())?;
     }
     if !streaming {
         match out {

@@ -544,3 +544,83 @@ pub fn write_row(w: &mut impl Write, r: &EnvelopeRow, between: bool) -> std::io:
     line.push_str(if r.consistent() { ",true" } else { ",false" });
     writeln!(w, "{line}")
 }
+
+/// The outputs of `spec` that measure state `i` directly: those o whose row of C is the unit
+/// vector eᵢ (exactly), 0-based.
+fn outputs_of_state(spec: &ObserverSpec, i: usize) -> Vec<usize> {
+    (0..spec.c.rows())
+        .filter(|&o| (0..spec.n()).all(|j| spec.c[(o, j)] == Rational::from(u8::from(i == j))))
+        .collect()
+}
+
+/// The envelope figure of an observed run (`gtrack observe --figure`): one panel per state
+/// xᵢ with its certified lower and upper bound over time (one curve each), the measurements
+/// y_o of the outputs that measure xᵢ directly (C's row o is eᵢ), and the inconsistent rows
+/// marked (at the measurement where the panel has one, else at the envelope's centre).
+/// `rows` and `samples` are the run's, in order (`samples[k]` produced `rows[k]`). A drawing
+/// of the computed bounds, not a further claim: after the first inconsistent row the bounds
+/// certify nothing (see the module documentation).
+pub fn envelope_figure(
+    spec: &ObserverSpec,
+    rows: &[EnvelopeRow],
+    samples: &[Sample],
+) -> crate::report::Grid {
+    use crate::report::{Color, Figure, Grid, LegendPos, Style};
+    let n = spec.n();
+    let t: Vec<f64> = rows.iter().map(|r| r.t).collect();
+    let bad: Vec<usize> = (0..rows.len()).filter(|&k| !rows[k].consistent()).collect();
+    let mut grid = Grid::new(n, 1).panel_size(720.0, 260.0).title(format!(
+        "Certified envelope on {} rows ({} inconsistent)",
+        rows.len(),
+        bad.len()
+    ));
+    for i in 0..n {
+        let lo: Vec<f64> = rows.iter().map(|r| r.lo[i]).collect();
+        let hi: Vec<f64> = rows.iter().map(|r| r.hi[i]).collect();
+        let mut fig = Figure::new(format!("x{}", i + 1))
+            .x_label("t (s)")
+            .y_label(format!("x{}", i + 1))
+            .legend(LegendPos::Auto)
+            .line(
+                format!("x{}_lo", i + 1),
+                &t,
+                &lo,
+                Style::auto().color(Color::palette(0)),
+            )
+            .line(
+                format!("x{}_hi", i + 1),
+                &t,
+                &hi,
+                Style::auto().color(Color::palette(1)),
+            );
+        let measured = outputs_of_state(spec, i);
+        for &o in &measured {
+            let y: Vec<f64> = samples.iter().map(|s| s.y[o]).collect();
+            fig = fig.points(
+                format!("y{} (measured)", o + 1),
+                &t,
+                &y,
+                Style::auto()
+                    .color(Color(90, 90, 90))
+                    .marker(1.2)
+                    .opacity(0.6),
+            );
+        }
+        if !bad.is_empty() {
+            let at = |k: usize| match measured.first() {
+                Some(&o) => samples[k].y[o],
+                None => 0.5 * (rows[k].lo[i] + rows[k].hi[i]),
+            };
+            let bt: Vec<f64> = bad.iter().map(|&k| t[k]).collect();
+            let by: Vec<f64> = bad.iter().map(|&k| at(k)).collect();
+            fig = fig.points(
+                "inconsistent row",
+                &bt,
+                &by,
+                Style::auto().color(Color(214, 39, 40)).marker(4.0),
+            );
+        }
+        grid = grid.push(fig);
+    }
+    grid
+}

@@ -305,3 +305,104 @@ fn streaming_glitch_exits_1_and_bad_row_exits_2() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("row 42, column `y1`"), "{err}");
 }
+
+/// The `<polyline class="line">` curves and the legend names of an SVG, after checking that it
+/// parses as XML.
+fn svg_curves(path: &std::path::Path) -> (usize, String) {
+    let svg = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{e}"));
+    let curves = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("class") == Some("line"))
+        .count();
+    let text: String = doc
+        .descendants()
+        .filter(|n| n.is_text())
+        .filter_map(|n| n.text())
+        .collect::<Vec<_>>()
+        .join("|");
+    (curves, text)
+}
+
+#[test]
+fn figure_draws_one_curve_per_state_bound_and_marks_the_glitch() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, _, csv) = trajectory(Some(2500));
+    let data = dir.path().join("meas.csv");
+    std::fs::write(&data, &csv).unwrap();
+    let fig = dir.path().join("env.svg");
+    let out = dir.path().join("env.csv");
+    let (code, _, err) = gtrack(&[
+        "observe",
+        SPEC,
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--figure",
+        fig.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    let (curves, text) = svg_curves(&fig);
+    assert_eq!(curves, 2 * 2, "x1_lo, x1_hi, x2_lo, x2_hi");
+    for name in [
+        "x1_lo",
+        "x1_hi",
+        "x2_lo",
+        "x2_hi",
+        "y1 (measured)",
+        "inconsistent row",
+    ] {
+        assert!(text.contains(name), "{name} in {text}");
+    }
+    assert!(text.contains("(1 inconsistent)"), "{text}");
+    // A spec with three states and two outputs, streamed: three panels, six curves.
+    let spec3 = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/specs/chain3-two-outputs.toml"
+    );
+    let rows: String = (0..200)
+        .map(|k| format!("{},0,0\n", k as f64 * H))
+        .collect();
+    let fig3 = dir.path().join("env3.svg");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gtrack"))
+        .args([
+            "observe",
+            spec3,
+            "--data",
+            "-",
+            "--figure",
+            fig3.to_str().unwrap(),
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(format!("t,y1,y2\n{rows}").as_bytes())
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0));
+    let (curves, text) = svg_curves(&fig3);
+    assert_eq!(curves, 2 * 3);
+    assert!(
+        text.contains("x3_hi") && text.contains("y2 (measured)"),
+        "{text}"
+    );
+    assert!(!text.contains("inconsistent row"), "{text}");
+    // An unwritable figure path is bad input, checked before the run.
+    let (code, _, err) = gtrack(&[
+        "observe",
+        SPEC,
+        "--data",
+        data.to_str().unwrap(),
+        "--figure",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--figure"), "{err}");
+}
