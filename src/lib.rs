@@ -27,6 +27,7 @@
 //! | read the envelope | [`observer::Observer::sigma_envelope`] |
 //! | run it on recorded data, consistency as a result (fault detection) | [`observe::Observe::push`], [`observe::parse_measurements`] |
 //! | attack it with admissible realizations | [`falsify::run_campaign`], [`falsify::merge`] |
+//! | state a robot scenario (TOML) and run its closed loop | [`sim::ScenarioFile::from_file`], [`sim::run_with`] |
 //!
 //! Layers, imports flowing one way: [`exact`] and [`interval`] (the trusted base) → [`observer`],
 //! [`lmi`] → [`robot`], [`control`], [`reference`] → [`sim`] → [`falsify`] → [`certificate`].
@@ -60,6 +61,51 @@
 //! assert_eq!(cert.design.as_ref().unwrap().width_sigma[0], 1);
 //! let doc = observer_certificate(&spec, &cert);
 //! assert!(verify(&doc).unwrap().ok());
+//! ```
+//!
+//! ## Observe recorded data
+//!
+//! The tightest certified envelope of a spec on a measurement CSV (`t`, then `y1…yp` and
+//! `u1…um`), with consistency as a result: a row whose measurement no state of the predicted
+//! envelope and no noise in its box can explain is marked, and rows after it certify nothing.
+//!
+//! ```
+//! use gtrack::observe::{observe, parse_measurements};
+//! use gtrack::observer::ObserverSpec;
+//! let spec = ObserverSpec::from_file(std::path::Path::new(concat!(
+//!     env!("CARGO_MANIFEST_DIR"),
+//!     "/examples/specs/paper-x.toml"
+//! )))
+//! .unwrap();
+//! // x(t) = 1 + t (σ(0) = (1, 1) is in the spec's initial box, Δ = 0), measured with noise
+//! // inside ±0.1, then a sensor glitch y = 10 at the fourth row.
+//! let csv = "t,y1,u1\n0,1.05,0\n0.001,0.97,0\n0.002,1.09,0\n0.003,10,0\n0.004,1.0,0\n";
+//! let data = parse_measurements(csv, &spec).unwrap();
+//! let rows = observe(&spec, &data).unwrap();
+//! for r in &rows[..3] {
+//!     assert!(r.consistent() && r.lo[0] <= 1.0 + r.t && 1.0 + r.t <= r.hi[0]);
+//! }
+//! assert!(!rows[3].consistent(), "no state of the envelope and no noise explain y = 10");
+//! ```
+//!
+//! ## Run a robot scenario from a file
+//!
+//! ```
+//! use gtrack::reference::{design, DesignOptions};
+//! use gtrack::sim::{run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, ScenarioFile};
+//! let file = ScenarioFile::from_file(std::path::Path::new(concat!(
+//!     env!("CARGO_MANIFEST_DIR"),
+//!     "/examples/scenarios/sim1.toml"
+//! )))
+//! .unwrap();
+//! let mut s = file.scenario(Mode::Certified, None).unwrap(); // the file's default gains
+//! s.horizon = 0.5; // a short run
+//! let reference = design(file.reference_spec(), &DesignOptions::default()).unwrap().reference;
+//! let r = Realization::draw(RealizationKind::Smooth, 1, &s.bounds);
+//! let opts = RunOptions::default();
+//! let sum = run_with(&s, &reference, &r, Mode::Certified, ControllerKind::Gfbtc, None, opts).unwrap();
+//! assert!(sum.inadmissible.is_none() && sum.contained());
+//! assert_eq!(sum.samples, 501);
 //! ```
 //!
 //! ## One allocation-free observer step
