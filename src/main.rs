@@ -597,7 +597,7 @@ fn observe_command(
     between: bool,
 ) -> Result<Outcome> {
     use gtrack::observe::{write_header, write_row, Observe};
-    use std::io::{BufRead, Write};
+    use std::io::Write;
     let s = load_spec(spec).map_err(BadInput::from)?;
     out.map(|o| check_writable("--out", o)).transpose()?;
     figure.map(|f| check_writable("--figure", f)).transpose()?;
@@ -636,21 +636,7 @@ fn observe_command(
         Ok(())
     };
     if streaming {
-        let mut lines = std::io::stdin().lock().lines();
-        let header = match lines.next() {
-            Some(h) => h.map_err(|e| BadInput(format!("stdin: {e}")))?,
-            None => return Err(bad(gtrack::observe::ObserveError::Empty).into()),
-        };
-        let cols = gtrack::observe::Columns::parse(&header, &s).map_err(bad)?;
-        let mut sample = gtrack::observe::Sample::default();
-        for (i, line) in lines.enumerate() {
-            let line = line.map_err(|e| BadInput(format!("stdin: {e}")))?;
-            if line.trim().is_empty() {
-                continue;
-            }
-            cols.parse_row(&line, i + 1, &mut sample).map_err(bad)?;
-            emit(&mut run, &sample)?;
-        }
+        stdin_samples(&s, &bad, |sample| emit(&mut run, sample))?;
     } else {
         let text = std::fs::read_to_string(data)
             .map_err(|e| BadInput(format!("{}: cannot read: {e}", data.display())))?;
@@ -683,6 +669,32 @@ fn observe_command(
         }
     );
     Ok(Outcome::of(run.first_inconsistency().is_none()))
+}
+
+/// Reads measurement rows from standard input (header first, blank lines skipped) and hands
+/// each parsed sample to `each` as soon as it is read.
+fn stdin_samples(
+    s: &ObserverSpec,
+    bad: &dyn Fn(gtrack::observe::ObserveError) -> BadInput,
+    mut each: impl FnMut(&gtrack::observe::Sample) -> Result<()>,
+) -> Result<()> {
+    use std::io::BufRead;
+    let mut lines = std::io::stdin().lock().lines();
+    let header = match lines.next() {
+        Some(h) => h.map_err(|e| BadInput(format!("stdin: {e}")))?,
+        None => return Err(bad(gtrack::observe::ObserveError::Empty).into()),
+    };
+    let cols = gtrack::observe::Columns::parse(&header, s).map_err(bad)?;
+    let mut sample = gtrack::observe::Sample::default();
+    for (i, line) in lines.enumerate() {
+        let line = line.map_err(|e| BadInput(format!("stdin: {e}")))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        cols.parse_row(&line, i + 1, &mut sample).map_err(bad)?;
+        each(&sample)?;
+    }
+    Ok(())
 }
 
 /// `gtrack verify`.
@@ -900,13 +912,12 @@ fn print_optimized(spec: &Path, res: &Optimized, seconds: f64) {
     }
 }
 
-/// `gtrack paper`.
-fn paper_command(out: &Path, seed: u64, scenarios: &[PathBuf]) -> Result<Outcome> {
-    let mut files = Vec::with_capacity(scenarios.len());
-    for p in scenarios {
-        files.push(gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?);
-    }
-    for (p, f) in scenarios.iter().zip(&files) {
+/// The scenario files of `gtrack paper --scenario`, read and checked to have what the job
+/// runs: both gain sets, the paper set with its G.
+fn paper_scenarios(paths: &[PathBuf]) -> Result<Vec<gtrack::sim::ScenarioFile>> {
+    let mut files = Vec::with_capacity(paths.len());
+    for p in paths {
+        let f = gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?;
         for (mode, gains) in [
             (Mode::Certified, ObserverGains::Optimized),
             (Mode::Paper, ObserverGains::Paper),
@@ -918,7 +929,14 @@ fn paper_command(out: &Path, seed: u64, scenarios: &[PathBuf]) -> Result<Outcome
                 ))
             })?;
         }
+        files.push(f);
     }
+    Ok(files)
+}
+
+/// `gtrack paper`.
+fn paper_command(out: &Path, seed: u64, scenarios: &[PathBuf]) -> Result<Outcome> {
+    let files = paper_scenarios(scenarios)?;
     let n = if files.is_empty() { 2 } else { files.len() };
     let ticker = Ticker::new("paper", gtrack::paper::paper_steps(n));
     let t0 = Instant::now();

@@ -463,15 +463,7 @@ pub fn run_paper_on(
         progress.tick(&format!("simulation {sim} certificates"));
     }
     // 3. Simulations.
-    let mut report = HtmlReport::new(
-        "gtrack — guaranteed tracking of a wheeled mobile robot, reproduced soundly",
-    );
-    report.paragraph(introduction(seed));
-    if let Some(text) = scenarios_paragraph(scenarios) {
-        report.paragraph(text);
-    }
-    report.paragraph(build_identity());
-    what_is_certified(&mut report)?;
+    let mut report = report_head(seed, scenarios)?;
     let mut table = runs_table();
     let mut rows = Vec::new();
     let mut seeds = Vec::new();
@@ -487,16 +479,7 @@ pub fn run_paper_on(
         rows.extend(runs.rows);
     }
     // 4. Summary tables, summary.json and the report.
-    report.section("Summary");
-    report.table(table);
-    inadmissible_paragraph(&rows, &mut report);
-    report.table(certificates_table(&certs)?);
-    report.paragraph(
-        "The γ = derived certificates are expected to be not_certified: with γ_z derived rigorously from the noise \
-         bounds (erratum E5) the LMI (41) is infeasible for every P and δ, while the envelope itself stays bounded \
-         (its ultimate width is certified exactly, erratum E6).",
-    );
-    report.table(widths_table(&widths)?);
+    summary_tables(&mut report, table, &rows, (&certs, &widths))?;
     // 5. The uncertainty sweep of simulation 1.
     let first = scenario_of(&scenarios[0], Mode::Certified, ObserverGains::Optimized)?;
     let (sweep, largest) = sweep_section(
@@ -526,6 +509,41 @@ pub fn run_paper_on(
         certificates: certs,
         files: o.files,
     })
+}
+
+/// The report's title and opening paragraphs.
+fn report_head(seed: u64, scenarios: &[ScenarioFile]) -> Result<HtmlReport, PaperError> {
+    let mut report = HtmlReport::new(
+        "gtrack — guaranteed tracking of a wheeled mobile robot, reproduced soundly",
+    );
+    report.paragraph(introduction(seed));
+    if let Some(text) = scenarios_paragraph(scenarios) {
+        report.paragraph(text);
+    }
+    report.paragraph(build_identity());
+    what_is_certified(&mut report)?;
+    Ok(report)
+}
+
+/// The summary section: the runs table, the inadmissible runs, the certificates and the
+/// observer widths.
+fn summary_tables(
+    report: &mut HtmlReport,
+    table: Table,
+    rows: &[Row],
+    (certs, widths): (&[CertificateOutcome], &[AxisWidths]),
+) -> Result<(), PaperError> {
+    report.section("Summary");
+    report.table(table);
+    inadmissible_paragraph(rows, report);
+    report.table(certificates_table(certs)?);
+    report.paragraph(
+        "The γ = derived certificates are expected to be not_certified: with γ_z derived rigorously from the noise \
+         bounds (erratum E5) the LMI (41) is infeasible for every P and δ, while the envelope itself stays bounded \
+         (its ultimate width is certified exactly, erratum E6).",
+    );
+    report.table(widths_table(widths)?);
+    Ok(())
 }
 
 /// Designs and certifies the reference of each scenario, once per distinct spec, and writes
