@@ -549,7 +549,7 @@ pub fn write_row(w: &mut impl Write, r: &EnvelopeRow, between: bool) -> std::io:
 /// vector eᵢ (exactly), 0-based.
 fn outputs_of_state(spec: &ObserverSpec, i: usize) -> Vec<usize> {
     (0..spec.c.rows())
-        .filter(|&o| (0..spec.n()).all(|j| spec.c[(o, j)] == Rational::from(u8::from(i == j))))
+        .filter(|&o| (0..spec.n()).all(|j| spec.c[(o, j)] == u8::from(i == j)))
         .collect()
 }
 

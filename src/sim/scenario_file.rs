@@ -457,8 +457,18 @@ fn bounds(cx: &Cx<'_>, raw: &RawBounds) -> Result<UncertaintyBounds, SpecError> 
     .map_err(|e| cx.invalid("bounds", "…".into(), &e.to_string()))
 }
 
+/// `[initial]`, validated.
+struct Initial {
+    /// σ(0) boxes per axis.
+    sigma0: [RBox; 2],
+    /// X(0) = [x, y, v, θ] (θ in radians).
+    x0: [f64; 4],
+    /// The assumed v(0) range.
+    v0: (f64, f64),
+}
+
 /// `[initial]`: the σ(0) boxes, the true state [x, y, v, θ in degrees] and the speed range.
-fn initial(cx: &Cx<'_>, raw: &RawInitial) -> Result<([RBox; 2], [f64; 4], (f64, f64)), SpecError> {
+fn initial(cx: &Cx<'_>, raw: &RawInitial) -> Result<Initial, SpecError> {
     let sigma0 = [
         cx.rbox("initial.x", &raw.x, 2)?,
         cx.rbox("initial.y", &raw.y, 2)?,
@@ -486,7 +496,7 @@ fn initial(cx: &Cx<'_>, raw: &RawInitial) -> Result<([RBox; 2], [f64; 4], (f64, 
         float(cx, "initial.speed_range[0]", &raw.speed_range[0], &lo)?,
         float(cx, "initial.speed_range[1]", &raw.speed_range[1], &hi)?,
     );
-    Ok((sigma0, x0, v0))
+    Ok(Initial { sigma0, x0, v0 })
 }
 
 /// `[controller]`: K₁, K₂ > 0 per axis (s² + K₂s + K₁ Hurwitz), the estimator's l₁, l₂ > 0
@@ -551,7 +561,7 @@ fn base_scenario(cx: &Cx<'_>, raw: &RawScenario) -> Result<Scenario, SpecError> 
     }
     let geometry = geometry(cx, &raw.robot)?;
     let bounds = bounds(cx, &raw.bounds)?;
-    let (sigma0, x0, v0) = initial(cx, &raw.initial)?;
+    let Initial { sigma0, x0, v0 } = initial(cx, &raw.initial)?;
     let (gains, estimator_l, heading_gain) = controller(cx, &raw.controller)?;
     let (h, substeps, horizon) = timing(cx, &raw.timing)?;
     let zero = || RMat::column(vec![Rational::new(), Rational::new()]);
