@@ -350,7 +350,8 @@ impl Progress<'_> {
     }
 }
 
-/// The steps of a job on `n` scenarios (see [`Progress`]).
+/// The progress steps of a job on `n` scenarios: the reference, per scenario its certificates
+/// and six runs, the sweep's scales, the report.
 pub fn paper_steps(n: usize) -> u64 {
     1 + 7 * n as u64 + SWEEP_SCALES.len() as u64 + 1
 }
