@@ -79,7 +79,8 @@ enum Command {
     /// Optimize the observer gain on the certified error hull of the spec.
     ///
     /// Searches real poles and complex conjugate pairs of A − LC with |λ|·h ≤ --max-pole-step
-    /// (any number of outputs; p > 1 by a rank-one gain), certifies every candidate's error
+    /// (any number of outputs; p > 1 by a rank-one gain, then a search on every entry of L
+    /// from the best of them, so that every output is used), certifies every candidate's error
     /// hull, and minimizes Σ wᵢ·Wᵢ/Wᵢ(given gain) over the σ components (--weights, default
     /// all 1). Prints, per component, the floor and the certified width at the given and at
     /// the optimized gain; writes the optimized spec, its certificate and its hull record.
@@ -871,19 +872,17 @@ fn print_optimized(spec: &Path, res: &Optimized, seconds: f64) {
         );
     }
     println!("  (certified upper bounds of the error-hull ultimate width; floors are binary64 reference values)");
-    let poles: Vec<String> = res
-        .spec
-        .poles
-        .iter()
-        .flatten()
-        .map(|p| p.to_decimal(6))
-        .collect();
     println!("  given L = {}", res.reference.l);
-    println!(
-        "  optimized poles [{}], L = {}",
-        poles.join(", "),
-        res.winner.l
-    );
+    match &res.spec.poles {
+        Some(p) => {
+            let p: Vec<String> = p.iter().map(|p| p.to_decimal(6)).collect();
+            println!("  optimized poles [{}], L = {}", p.join(", "), res.winner.l);
+        }
+        None => println!(
+            "  optimized L = {} (entry search over every output; no placed poles)",
+            res.winner.l
+        ),
+    }
     if res.lmi_p_dropped {
         println!("  note: the spec's [lmi] P belonged to the given gain's E and is dropped; the LMI is re-proposed");
     }
@@ -1026,6 +1025,11 @@ struct CampaignArgs {
     /// `observer.default` (optimized for --sim). Paper modes always run the paper's.
     #[arg(long)]
     gains: Option<String>,
+    /// Robot only: multiply every slip, disturbance and noise bound by this exact scale (e.g.
+    /// 1/10 or 0.1, as `simulate --scale`); realizations are drawn from the scaled bounds and
+    /// the scale is stored in the result and its witnesses.
+    #[arg(long, default_value = "1", allow_negative_numbers = true)]
+    scale: String,
     /// Number of runs (all shards together), ≥ 1.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     runs: u64,
@@ -1043,8 +1047,15 @@ struct CampaignArgs {
 /// The campaign of the command line, validated.
 fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
     let mode = parse_mode(&a.mode)?;
+    let scale = gtrack::exact::parse_rational(&a.scale)
+        .map_err(|e| BadInput(format!("--scale {}: {e}", a.scale)))?;
     let gains = a.gains.as_deref().map(parse_gains).transpose()?;
     let mut cfg = match (&a.spec, &a.scenario) {
+        (Some(_), _) if scale != 1 => return Err(BadInput(
+            "--scale applies to robot campaigns (--sim), not to an LTI --spec (edit its bounds)"
+                .into(),
+        )
+        .into()),
         (Some(p), _) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
         (None, Some(p)) => {
             let file = gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?;
@@ -1053,6 +1064,7 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
             cfg.target = gtrack::falsify::Target::Scenario {
                 gains: gains.unwrap_or(file.default_gains()),
                 file: Box::new(file),
+                scale,
             };
             cfg
         }
@@ -1062,6 +1074,7 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
             cfg.target = gtrack::falsify::Target::Robot {
                 sim: a.sim,
                 gains: gains.unwrap_or(ObserverGains::Optimized),
+                scale,
             };
             cfg
         }
@@ -1168,6 +1181,24 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
         pick("worst_margin")?,
         pick("complete")?
     );
+    if result.tally.between_checked > 0 {
+        println!(
+            "between samples: {} periods checked against the period box, escapes {}, worst margin {}",
+            result.tally.between_checked,
+            pick("between_escapes")?,
+            pick("worst_between_margin")?
+        );
+    }
+    if let Some(all) = &result.tally.worst_tracking_error_all {
+        let settled = result
+            .tally
+            .worst_tracking_error
+            .map_or_else(|| "no sample".to_owned(), |e| e.to_string());
+        println!(
+            "worst tracking error |σ − σ_d| over the admissible runs: t ≥ {} s {settled}; whole run {all}",
+            gtrack::sim::TRACKING_FROM
+        );
+    }
     let inf = &result.tally.theta_v_informative;
     if inf.samples > 0 {
         let pct = |n: u64| 100.0 * n as f64 / inf.samples as f64;

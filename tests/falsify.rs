@@ -130,6 +130,173 @@ fn lti_certified_mode_has_no_escape() {
     assert_eq!(r.exit_code(), 0);
 }
 
+/// Certified LTI with Δ switching inside periods (half the draws, bang-bang among them): no
+/// escape at samples or between them, and the between-sample check ran on every period.
+#[test]
+fn lti_certified_switching_has_no_escape_between_samples() {
+    let r = go(&lti(Mode::Certified, 200, 7, Strategy::MonteCarlo));
+    check_counts(&r);
+    println!(
+        "LTI certified switching: worst {:?}, between {:?} over {} periods",
+        r.tally.worst_margin, r.tally.worst_between_margin, r.tally.between_checked
+    );
+    assert_eq!(r.tally.escapes, 0, "{:#?}", r.tally.witnesses);
+    assert_eq!(r.tally.between_escapes, 0);
+    assert!(r.tally.between_checked > 0);
+    assert!(r.tally.worst_between_margin.unwrap() >= -1e-9);
+}
+
+/// A switching candidate (bang-bang at the extremes, θ = 0.3) replays bit-exactly and is
+/// contained at and between samples.
+#[test]
+fn lti_switching_witness_replays() {
+    let mut cand = lti_candidate();
+    cand.noise.pattern = Pattern::Zero;
+    cand.switch = Some(gtrack::falsify::IntraSwitch {
+        theta: 0.3,
+        second: SignalSpec {
+            pattern: Pattern::Lower,
+            seed: 0,
+        },
+    });
+    let cfg = lti(Mode::Certified, 1, 0, Strategy::MonteCarlo);
+    let a = evaluate(&cfg, &Candidate::Lti(cand.clone())).unwrap();
+    let b = evaluate(&cfg, &Candidate::Lti(cand.clone())).unwrap();
+    assert_eq!(a.classify(1e-9), Class::Contained, "{a:?}");
+    assert!(a.between_checked > 0);
+    assert_eq!(a.between_margin.to_bits(), b.between_margin.to_bits());
+    assert_eq!(a.margin.to_bits(), b.margin.to_bits());
+}
+
+mod between {
+    use super::*;
+    use gtrack::interval::Interval;
+    use gtrack::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
+    use gtrack::observer::{certify, IntervalObserver, ObserverError, RBox, TightObserver};
+    use gtrack::sim::{run_containment_switched, Containment, Disturbance, LinearPlant};
+
+    /// The certified envelope at the samples, and as period box the hull of the *true* states
+    /// σ(t_k), σ(t_{k+1}) (from a replica of the truth, widened by 1e−12): a box that is right
+    /// at both ends of every period and wrong inside it whenever the truth leaves the hull of
+    /// its end points.
+    struct EndpointBox {
+        tight: TightObserver,
+        replica: LinearPlant,
+        first: BoxSignal,
+        second: Option<BoxSignal>,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    }
+
+    impl IntervalObserver for EndpointBox {
+        type State = <TightObserver as IntervalObserver>::State;
+        fn init(&self, s: &RBox) -> Self::State {
+            self.tight.init(s)
+        }
+        fn step(
+            &mut self,
+            st: &mut Self::State,
+            y: &[f64],
+            v: &[f64],
+            d: &[Interval],
+        ) -> Result<(), ObserverError> {
+            let before = self.replica.state.clone();
+            let first = self.first.advance().to_vec();
+            match self.second.as_mut() {
+                Some(s) => self.replica.step_switched(v, &first, s.advance()),
+                None => self.replica.step(v, &first),
+            }
+            for (i, (a, b)) in before.iter().zip(&self.replica.state).enumerate() {
+                self.lo[i] = a.min(*b) - 1e-12;
+                self.hi[i] = a.max(*b) + 1e-12;
+            }
+            self.tight.step(st, y, v, d)
+        }
+        fn sigma_bounds(&self, st: &Self::State, lo: &mut [f64], hi: &mut [f64]) {
+            self.tight.sigma_bounds(st, lo, hi)
+        }
+        fn period_box(&self, _: &Self::State, lo: &mut [f64], hi: &mut [f64]) -> bool {
+            lo.copy_from_slice(&self.lo);
+            hi.copy_from_slice(&self.hi);
+            true
+        }
+    }
+
+    /// 300 periods of paper-x from σ(0) = (1, 2) with Δ = Δ̄ = 1 on [t_k, t_k + θh) and, when
+    /// `switching`, Δ = −1 on the rest of the period (θ = 0.3, η ≡ 0, v ≡ 0), against
+    /// [`EndpointBox`].
+    fn run(switching: bool) -> Containment {
+        let s = spec();
+        let design = certify(&s).design.unwrap();
+        let hull_spec = HullSpec {
+            a: s.a.clone(),
+            b: s.b.clone(),
+            c: s.c.clone(),
+            l: design.l.clone(),
+            h: s.sample_period.clone(),
+            disturbance: s.disturbance.clone(),
+            noise: s.noise.clone(),
+            initial: s.initial.clone(),
+        };
+        let hd = certify_hull(&hull_spec, &HullSettings::default()).unwrap();
+        let hull = HullObserver::new(std::sync::Arc::new(hd), DeltaMode::Constant).unwrap();
+        let mut plant = LinearPlant::new(&s.a, &s.b, &s.c, &s.sample_period, &[1.0, 2.0]).unwrap();
+        plant.set_switch(0.3).unwrap();
+        let signal = |p: Pattern| BoxSignal::new(&s.disturbance, p, 0);
+        let mut obs = EndpointBox {
+            tight: TightObserver::new(hull, None).unwrap(),
+            replica: plant.clone(),
+            first: signal(Pattern::Upper),
+            second: switching.then(|| signal(Pattern::Lower)),
+            lo: vec![0.0; 2],
+            hi: vec![0.0; 2],
+        };
+        let (mut first, mut second) = (signal(Pattern::Upper), signal(Pattern::Lower));
+        let mut eta = BoxSignal::new(&s.noise, Pattern::Zero, 0);
+        let delta: Vec<Interval> = s
+            .disturbance
+            .lower
+            .iter()
+            .zip(&s.disturbance.upper)
+            .map(|(l, u)| {
+                gtrack::interval::from_rational(l).convex_hull(gtrack::interval::from_rational(u))
+            })
+            .collect();
+        let dist = Disturbance {
+            first: &mut first,
+            second: switching.then_some(&mut second),
+        };
+        let zero = |_k: usize, _y: &[f64], v: &mut [f64]| v.iter_mut().for_each(|x| *x = 0.0);
+        run_containment_switched(
+            &mut obs, &mut plant, &s.initial, &delta, dist, &mut eta, 300, zero, 1e-9,
+        )
+        .unwrap()
+    }
+
+    /// With Δ held, v is affine and x monotone (v > 0) on every period, so the true states
+    /// between samples lie in the hull of the end points: nothing is flagged (the interior
+    /// points lie on the true trajectory). With Δ = +1 then −1, the speed peaks at t_k + θh,
+    /// θh·Δ̄ = 3e−4 above both end points: every period is caught, with exactly that margin.
+    #[test]
+    fn a_box_right_at_the_samples_and_wrong_inside_the_period_is_caught() {
+        let held = run(false);
+        assert_eq!(
+            (held.violations, held.between_checked),
+            (0, 300),
+            "{held:?}"
+        );
+        assert_eq!(held.between_violations, 0, "{held:?}");
+        assert!(held.between_margin > -1e-9, "{held:?}");
+        let switched = run(true);
+        assert_eq!(switched.violations, 0, "{switched:?}");
+        assert_eq!(switched.between_violations, 300, "{switched:?}");
+        assert!(
+            (switched.between_margin + 3e-4).abs() < 1e-9,
+            "{switched:?}"
+        );
+    }
+}
+
 #[test]
 fn robot_certified_small_campaign_has_no_escape() {
     let r = go(&robot(1, Mode::Certified, 40, 3));
@@ -433,6 +600,7 @@ fn inadmissible_candidates_never_count_as_escapes() {
             pattern: Pattern::Zero,
             seed: 0,
         },
+        switch: None,
     };
     let inside = evaluate(&lcfg, &Candidate::Lti(cand.clone())).unwrap();
     assert_eq!(inside.classify(1e-9), Class::Escape, "{inside:?}");
@@ -460,6 +628,7 @@ fn lti_candidate() -> LtiRealization {
             pattern: Pattern::Zero,
             seed: 0,
         },
+        switch: None,
     }
 }
 
@@ -579,8 +748,13 @@ fn result_json_lists_its_fields_in_order() {
             "escapes",
             "sigma_escapes",
             "theta_v_escapes",
+            "between_escapes",
+            "between_checked",
+            "worst_between_margin",
             "theta_v_informative",
             "worst_margin",
+            "worst_tracking_error",
+            "worst_tracking_error_all",
             "worst",
             "witnesses",
             "search",
@@ -602,6 +776,7 @@ fn witness_template(cfg: &CampaignConfig) -> Witness {
         margin: 0.0,
         sigma_violations: 0,
         theta_v_violations: 0,
+        between_violations: 0,
         escape: false,
     }
 }
@@ -888,5 +1063,214 @@ proptest! {
             prop_assert_eq!(x.sat_gain.to_bits(), y.sat_gain.to_bits());
         }
         prop_assert_eq!(back.margin.to_bits(), w.margin.to_bits());
+    }
+}
+
+/// `--scale` and the worst tracking error of robot campaigns.
+mod tracking {
+    use super::*;
+    use gtrack::exact::Rational;
+    use gtrack::falsify::{Target, TargetSummary, TrackingError};
+    use gtrack::sim::{run_with, ObserverGains, RunOptions, Sample, TRACKING_FROM};
+
+    /// A Monte Carlo campaign of simulation 1, certified mode, at `scale`.
+    fn scaled(runs: u64, seed: u64, scale: Rational) -> CampaignConfig {
+        let mut c = robot(1, Mode::Certified, runs, seed);
+        c.target = Target::Robot {
+            sim: 1,
+            gains: ObserverGains::Optimized,
+            scale,
+        };
+        c
+    }
+
+    fn tenth() -> Rational {
+        Rational::from((1, 10))
+    }
+
+    /// Runs 0..runs of `cfg`, each alone as the shard i/runs (Monte Carlo: one run per task),
+    /// and returns the realization of every admissible run (the shard's worst witness).
+    fn admissible_realizations(cfg: &CampaignConfig) -> Vec<Realization> {
+        (0..cfg.runs)
+            .filter_map(|i| {
+                let mut c = cfg.clone();
+                c.shard = Shard {
+                    index: i,
+                    count: cfg.runs,
+                };
+                let r = go(&c);
+                assert_eq!(r.tally.runs, 1);
+                r.tally.worst.map(|w| match w.candidate {
+                    Candidate::Robot(r) => r,
+                    other => panic!("not a robot candidate: {other:?}"),
+                })
+            })
+            .collect()
+    }
+
+    /// Per axis, max |x − x_d| and |y − y_d| over the logged samples with t ≥ `from`, read from
+    /// the log of a plain `sim::run_with` (not from any summary field).
+    fn max_from_log(log: &[Sample], from: f64) -> [f64; 2] {
+        log.iter()
+            .filter(|s| s.t >= from - 1e-9)
+            .fold([0.0f64; 2], |m, s| {
+                [
+                    m[0].max((s.truth[0] - s.reference[0]).abs()),
+                    m[1].max((s.truth[1] - s.reference[1]).abs()),
+                ]
+            })
+    }
+
+    /// The worst tracking error of a small campaign at scale 1/10 is the per-axis maximum over
+    /// its admissible runs, each re-run independently with `sim::run_with` at the scaled
+    /// bounds and measured on its log; the scale is in the result and the draws honour it.
+    #[test]
+    fn worst_tracking_error_is_the_max_over_the_admissible_runs() {
+        let cfg = scaled(10, 5, tenth());
+        let whole = go(&cfg);
+        check_counts(&whole);
+        assert!(whole.tally.admissible >= 8, "{:#?}", whole.tally);
+        assert_eq!(whole.tally.escapes, 0);
+        let TargetSummary::Robot { scale, .. } = &whole.config.target else {
+            panic!("robot target")
+        };
+        assert_eq!(scale, "1/10");
+        let rs = admissible_realizations(&cfg);
+        assert_eq!(rs.len() as u64, whole.tally.admissible);
+        let mut s = Scenario::for_mode(1, Mode::Certified, ObserverGains::Optimized);
+        s.bounds = s.bounds.scaled(&tenth()).unwrap();
+        let reference = design(&ReferenceSpec::paper(), &DesignOptions::default())
+            .unwrap()
+            .reference;
+        let (mut settled, mut all) = ([0.0f64; 2], [0.0f64; 2]);
+        for r in &rs {
+            let mut log = Vec::new();
+            let opts = RunOptions {
+                tolerance: cfg.tolerance,
+                ..RunOptions::default()
+            };
+            let sum = run_with(
+                &s,
+                &reference,
+                r,
+                Mode::Certified,
+                cfg.controller,
+                Some(&mut log),
+                opts,
+            )
+            .unwrap();
+            assert!(sum.inadmissible.is_none(), "{:?}", sum.inadmissible);
+            let (a, b) = (max_from_log(&log, TRACKING_FROM), max_from_log(&log, 0.0));
+            settled = [settled[0].max(a[0]), settled[1].max(a[1])];
+            all = [all[0].max(b[0]), all[1].max(b[1])];
+        }
+        let pair = |[x, y]: [f64; 2]| TrackingError { x, y };
+        assert_eq!(whole.tally.worst_tracking_error, Some(pair(settled)));
+        assert_eq!(whole.tally.worst_tracking_error_all, Some(pair(all)));
+        // The initial error of the box dominates the whole-run figure.
+        assert!(
+            all[0] > settled[0] && all[1] > settled[1],
+            "{all:?} {settled:?}"
+        );
+    }
+
+    /// Max |w_s(t)| and |d_x(t)| of a realization over the 5 s run.
+    fn peak_slip(r: &Realization) -> [f64; 2] {
+        (0..=500).fold([0.0f64; 2], |m, k| {
+            let v = r.slip(0.01 * k as f64);
+            [m[0].max(v.w_s.abs()), m[1].max(v.d_x.abs())]
+        })
+    }
+
+    /// At scale 1/10 the draws are admissible and their slip is a tenth: the speed-proportional
+    /// gains are 0.98·γ/10, and w_s, d_x stay within the scaled bounds, which the same
+    /// campaign at scale 1 exceeds. A witness replays at its scale.
+    #[test]
+    fn scale_a_tenth_draws_admissible_smaller_slip() {
+        let b = Scenario::paper(1).bounds;
+        let (g1, g3, d1) = (
+            b.gamma(1).to_f64(),
+            b.gamma(3).to_f64(),
+            b.d_upper(1).to_f64(),
+        );
+        let small = admissible_realizations(&scaled(6, 9, tenth()));
+        let large = admissible_realizations(&scaled(6, 9, Rational::from(1)));
+        assert!(
+            small.len() >= 5 && large.len() >= 5,
+            "{} {}",
+            small.len(),
+            large.len()
+        );
+        let peak = |rs: &[Realization]| {
+            rs.iter()
+                .map(peak_slip)
+                .fold([0.0f64; 2], |m, p| [m[0].max(p[0]), m[1].max(p[1])])
+        };
+        let (ps, pl) = (peak(&small), peak(&large));
+        assert!(
+            ps[0] <= 0.1 * g3 && ps[1] <= 0.1 * d1.abs() * 1.0001,
+            "{ps:?}"
+        );
+        assert!(pl[0] > 0.1 * g3 && pl[1] > 0.1 * d1.abs(), "{pl:?}");
+        for r in &small {
+            let gain = r.speed_slip.expect("speed-proportional slip").gain[0];
+            assert!((gain - 0.98 * 0.1 * g1).abs() <= 1e-12, "{gain}");
+        }
+        // A witness of the scaled campaign replays bit for bit at its scale.
+        let w = go(&scaled(3, 9, tenth())).tally.worst.unwrap();
+        let w = Witness::from_json(&w.to_json()).unwrap();
+        assert!(replay(&w).unwrap().reproduced);
+    }
+
+    /// Two shards merge to the unsharded campaign, tracking errors included, in either order;
+    /// shards of another scale do not merge; a result written before `scale` and the tracking
+    /// fields existed still parses (scale 1, no tracking figures).
+    #[test]
+    fn merged_shards_keep_the_worst_tracking_error_and_old_results_parse() {
+        let mut cfg = scaled(8, 2, tenth());
+        let whole = go(&cfg);
+        let shards: Vec<CampaignResult> = (0..2)
+            .map(|i| {
+                cfg.shard = Shard { index: i, count: 2 };
+                CampaignResult::from_json(&go(&cfg).to_json()).unwrap()
+            })
+            .collect();
+        let (a, b) = (
+            shards[0].tally.worst_tracking_error.unwrap(),
+            shards[1].tally.worst_tracking_error.unwrap(),
+        );
+        assert_ne!(
+            a, b,
+            "shards with equal worst errors would not test the max"
+        );
+        let max = TrackingError {
+            x: a.x.max(b.x),
+            y: a.y.max(b.y),
+        };
+        for order in [[0, 1], [1, 0]] {
+            let m = merge(&[shards[order[0]].clone(), shards[order[1]].clone()]).unwrap();
+            assert_eq!(json_without_timing(&m), json_without_timing(&whole));
+            assert_eq!(m.tally.worst_tracking_error, Some(max));
+        }
+        let mut other = scaled(8, 2, Rational::from(1));
+        other.shard = Shard { index: 1, count: 2 };
+        assert_eq!(
+            merge(&[shards[0].clone(), go(&other)]),
+            Err(MergeError::ConfigMismatch { index: 1 })
+        );
+        // An old result: no `scale`, no tracking fields.
+        let mut v: serde_json::Value =
+            serde_json::from_str(&go(&robot(1, Mode::Certified, 2, 2)).to_json()).unwrap();
+        let obj = v.as_object_mut().unwrap();
+        obj.remove("worst_tracking_error");
+        obj.remove("worst_tracking_error_all");
+        obj["config"]["target"]
+            .as_object_mut()
+            .unwrap()
+            .remove("scale");
+        let old = CampaignResult::from_json(&v.to_string()).unwrap();
+        assert!(old.tally.worst_tracking_error.is_none());
+        assert!(matches!(&old.config.target, TargetSummary::Robot { scale, .. } if scale == "1"));
+        assert_eq!(old.config, go(&robot(1, Mode::Certified, 2, 2)).config);
     }
 }

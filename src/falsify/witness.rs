@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::robot::RobotTarget;
 use super::target::{CampaignTarget, Candidate, Class, Inadmissible, Outcome};
 use super::{float, names, ConfigSummary, FalsifyError, Target, TargetSummary, FORMAT};
-use crate::sim::{ControllerKind, Mode, RunSummary, Sample, ScenarioFile};
+use crate::sim::{ControllerKind, Mode, RunSummary, Sample};
 
 /// One run of a campaign, self-contained: the campaign it came from (without the shard, which
 /// does not affect any run), the run index, the full candidate realization, mode, controller and
@@ -36,6 +36,10 @@ pub struct Witness {
     pub sigma_violations: u64,
     /// Samples where θ or v was outside its enclosure (robot only).
     pub theta_v_violations: u64,
+    /// Periods where a true state between samples left the period box (LTI; 0 in witnesses
+    /// written before the check existed).
+    #[serde(default)]
+    pub between_violations: u64,
     /// Whether the run is an escape (admissible, and σ or θ/v outside).
     pub escape: bool,
 }
@@ -57,6 +61,7 @@ impl Witness {
             margin: out.margin,
             sigma_violations: out.sigma_violations,
             theta_v_violations: out.theta_v_violations,
+            between_violations: out.between_violations,
             escape: out.classify(config.tolerance) == Class::Escape,
         }
     }
@@ -85,6 +90,8 @@ pub struct Replay {
     pub sigma_violations: u64,
     /// θ/v violations (robot only).
     pub theta_v_violations: u64,
+    /// Between-sample violations (LTI).
+    pub between_violations: u64,
     /// `None` = admissible.
     pub inadmissible: Option<Inadmissible>,
     /// The replayed run is an escape under the witness's tolerance.
@@ -109,11 +116,13 @@ impl Replay {
             && out.margin.to_bits() == w.margin.to_bits()
             && out.sigma_violations == w.sigma_violations
             && out.theta_v_violations == w.theta_v_violations
+            && out.between_violations == w.between_violations
             && escape == w.escape;
         Ok(Replay {
             margin: out.margin,
             sigma_violations: out.sigma_violations,
             theta_v_violations: out.theta_v_violations,
+            between_violations: out.between_violations,
             inadmissible: out.inadmissible,
             escape,
             summary,
@@ -150,14 +159,16 @@ pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
 /// when the realization is inadmissible, and a witness's never is), so `reproduced` means the
 /// same. A witness of another target is [`FalsifyError::NotRobot`].
 pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<Replay, FalsifyError> {
-    let target = match &w.config.target {
-        TargetSummary::Robot { sim, gains } => RobotTarget::prepare(*sim, *gains)?,
-        TargetSummary::Scenario {
-            scenario, gains, ..
-        } => {
-            let file = ScenarioFile::from_toml(scenario, std::path::Path::new("<witness>"))
-                .map_err(|e| FalsifyError::Spec(e.to_string()))?;
-            RobotTarget::prepare_file(&file, *gains, w.mode)?
+    if !matches!(
+        w.config.target,
+        TargetSummary::Robot { .. } | TargetSummary::Scenario { .. }
+    ) {
+        return Err(FalsifyError::NotRobot);
+    }
+    let target = match Target::from_summary(&w.config.target)? {
+        Target::Robot { sim, gains, scale } => RobotTarget::prepare(sim, gains, &scale)?,
+        Target::Scenario { file, gains, scale } => {
+            RobotTarget::prepare_file(&file, gains, w.mode, &scale)?
         }
         _ => return Err(FalsifyError::NotRobot),
     };

@@ -14,10 +14,14 @@ mod stats;
 pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Estimator, Mode,
     ObserverGains, RunOptions, RunSummary, Sample, Scenario, SimError, ADMISSIBILITY_WINDOW,
-    HEADING_ESTIMATE_WIDTH, HEADING_GAIN, TOLERANCE,
+    HEADING_ESTIMATE_WIDTH, HEADING_GAIN, TOLERANCE, TRACKING_FROM,
 };
 pub use coverage::{bound_coverage, BoundCoverage, HALF_BOUND, NEAR_BOUND};
-pub use linear::{run_containment, BoxSignal, Containment, LinearPlant, Pattern};
+pub use linear::{
+    run_containment, run_containment_switched, BoxSignal, Containment, Disturbance, LinearPlant,
+    Pattern, SwitchError,
+};
+pub(crate) use observers::loop_hull;
 pub use realization::{
     Channel, GridPlan, NoiseSequence, Realization, RealizationKind, HEADROOM_REACH, HEADROOM_SAFE,
     PLANNING_SPEED, REACH_SHARE, RESYNC_PERIODS,
