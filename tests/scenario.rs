@@ -445,6 +445,15 @@ fn falsify_attacks_a_scenario_file_as_it_attacks_the_simulation() {
         assert_eq!(by_sim[key], by_file[key], "{key}");
     }
     assert_eq!(by_sim["worst"]["candidate"], by_file["worst"]["candidate"]);
+    // --scale scales the file's bounds as it scales the simulation's.
+    let scaled_sim = run(&["--sim", "1", "--scale", "1/2"], "sim-half.json");
+    let scaled_file = run(
+        &["--scenario", path.to_str().unwrap(), "--scale", "1/2"],
+        "file-half.json",
+    );
+    assert_eq!(scaled_file["config"]["target"]["scale"], "1/2");
+    assert_eq!(scaled_sim["worst_margin"], scaled_file["worst_margin"]);
+    assert_ne!(scaled_file["worst_margin"], by_file["worst_margin"]);
     // The witness carries the file's text and replays from it alone.
     let witness = dir.join("witness.json");
     std::fs::write(&witness, by_file["worst"].to_string()).unwrap();
