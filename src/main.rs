@@ -91,9 +91,13 @@ enum Command {
     /// Exit 0 if the envelope (σ, θ, v) contained the true state at every sample, 1 if not, 3
     /// (no verdict) if the realization is not admissible.
     Simulate {
-        /// Simulation 1 or 2 of section VII.
+        /// Simulation 1 or 2 of section VII: a shorthand for --scenario
+        /// examples/scenarios/sim{1,2}.toml.
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         sim: u32,
+        /// A robot scenario file (see docs/scenario-format.md) instead of --sim.
+        #[arg(long, conflicts_with = "sim")]
+        scenario: Option<PathBuf>,
         /// certified (sound formulas), paper (as printed: errata E2, E3, E12), or paper-noise
         /// (the certified pipeline with only the observer's noise term as printed: E2 alone).
         #[arg(long, default_value = "certified")]
@@ -118,9 +122,10 @@ enum Command {
         estimator: String,
         /// Observer gains of certified mode: optimized (per axis, the error-hull optimizer's
         /// choice for the loop, see Scenario::certified) or paper (L = [25, 150] with its G,
-        /// envelope = error hull ∩ Metzler). Paper modes always run the paper's gains.
-        #[arg(long, default_value = "optimized")]
-        gains: String,
+        /// envelope = error hull ∩ Metzler); default: the scenario's `observer.default`
+        /// (optimized for --sim). Paper modes always run the paper's gains.
+        #[arg(long)]
+        gains: Option<String>,
         /// Output directory for the log and figures.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -161,6 +166,10 @@ enum Command {
         /// seed used is in the table and in summary.json).
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         seed: u64,
+        /// Run the job on these scenario files (docs/scenario-format.md; repeat the option,
+        /// each file needs both gain sets) instead of the paper's two simulations.
+        #[arg(long)]
+        scenario: Vec<PathBuf>,
     },
     /// Run the spec's tightest certified envelope on recorded data; consistency is a result.
     ///
@@ -185,6 +194,10 @@ enum Command {
         /// σ(t) on [t_k, t_{k+1}].
         #[arg(long)]
         between: bool,
+        /// Also write an SVG figure: per state its envelope bounds over time, the measurements
+        /// of the outputs that measure it directly, and the inconsistent rows marked.
+        #[arg(long)]
+        figure: Option<PathBuf>,
     },
 }
 
@@ -496,13 +509,18 @@ fn run(cli: Cli) -> Result<Outcome> {
         Command::Certify { spec, out } => certify_command(&spec, out.as_deref()),
         Command::Verify { cert } => verify_command(&cert),
         Command::Design(args) => design_command(&args),
-        Command::Paper { out, seed } => paper_command(&out, seed),
+        Command::Paper {
+            out,
+            seed,
+            scenario,
+        } => paper_command(&out, seed, &scenario),
         Command::Observe {
             spec,
             data,
             out,
             between,
-        } => observe_command(&spec, &data, out.as_deref(), between),
+            figure,
+        } => observe_command(&spec, &data, (out.as_deref(), figure.as_deref()), between),
         Command::Falsify {
             campaign: args,
             merge,
@@ -529,6 +547,7 @@ fn run(cli: Cli) -> Result<Outcome> {
         } => replay_command(&wpath, out.as_deref()),
         Command::Simulate {
             sim,
+            scenario,
             mode,
             controller,
             seed,
@@ -540,13 +559,14 @@ fn run(cli: Cli) -> Result<Outcome> {
             replay: None,
         } => simulate_command(&SimulateArgs {
             sim,
+            scenario: scenario.as_deref(),
             mode: &mode,
             controller: &controller,
             seed,
             kind: &kind,
             scale: &scale,
             estimator: &estimator,
-            gains: &gains,
+            gains: gains.as_deref(),
             out: out.as_deref(),
         }),
     }
@@ -571,11 +591,18 @@ fn certify_command(spec: &Path, out: Option<&Path>) -> Result<Outcome> {
 }
 
 /// `gtrack observe`: the tight certified envelope on recorded data, row by row.
-fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) -> Result<Outcome> {
+fn observe_command(
+    spec: &Path,
+    data: &Path,
+    (out, figure): (Option<&Path>, Option<&Path>),
+    between: bool,
+) -> Result<Outcome> {
     use gtrack::observe::{write_header, write_row, Observe};
-    use std::io::{BufRead, Write};
+    use std::io::Write;
     let s = load_spec(spec).map_err(BadInput::from)?;
     out.map(|o| check_writable("--out", o)).transpose()?;
+    figure.map(|f| check_writable("--figure", f)).transpose()?;
+    let mut drawn = (Vec::new(), Vec::new());
     let mut run = Observe::new(&s).map_err(|e| BadInput(format!("{}: {e}", spec.display())))?;
     let bad = |e: gtrack::observe::ObserveError| BadInput(format!("{}: {e}", data.display()));
     let io = |e: std::io::Error| BadInput(format!("writing the envelope: {e}"));
@@ -592,6 +619,10 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
     write_header(&mut sink, run.n(), between).map_err(io)?;
     let mut emit = |run: &mut Observe, sample: &gtrack::observe::Sample| -> Result<()> {
         let r = run.push(sample).map_err(bad)?;
+        if figure.is_some() {
+            drawn.0.push(r.clone());
+            drawn.1.push(sample.clone());
+        }
         if let (Some(why), 1) = (&r.inconsistency, run.inconsistent_rows()) {
             eprintln!(
                 "inconsistent: row {} (t = {}): {why}; the data contradict the spec's bounds, \
@@ -606,21 +637,7 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
         Ok(())
     };
     if streaming {
-        let mut lines = std::io::stdin().lock().lines();
-        let header = match lines.next() {
-            Some(h) => h.map_err(|e| BadInput(format!("stdin: {e}")))?,
-            None => return Err(bad(gtrack::observe::ObserveError::Empty).into()),
-        };
-        let cols = gtrack::observe::Columns::parse(&header, &s).map_err(bad)?;
-        let mut sample = gtrack::observe::Sample::default();
-        for (i, line) in lines.enumerate() {
-            let line = line.map_err(|e| BadInput(format!("stdin: {e}")))?;
-            if line.trim().is_empty() {
-                continue;
-            }
-            cols.parse_row(&line, i + 1, &mut sample).map_err(bad)?;
-            emit(&mut run, &sample)?;
-        }
+        stdin_samples(&s, &bad, |sample| emit(&mut run, sample))?;
     } else {
         let text = std::fs::read_to_string(data)
             .map_err(|e| BadInput(format!("{}: cannot read: {e}", data.display())))?;
@@ -632,6 +649,10 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
     drop(sink);
     if run.rows() == 0 {
         return Err(bad(gtrack::observe::ObserveError::Empty).into());
+    }
+    if let Some(f) = figure {
+        let svg = gtrack::observe::envelope_figure(&s, &drawn.0, &drawn.1).to_svg()?;
+        write_atomic(f, svg.as_bytes())?;
     }
     if !streaming {
         match out {
@@ -649,6 +670,32 @@ fn observe_command(spec: &Path, data: &Path, out: Option<&Path>, between: bool) 
         }
     );
     Ok(Outcome::of(run.first_inconsistency().is_none()))
+}
+
+/// Reads measurement rows from standard input (header first, blank lines skipped) and hands
+/// each parsed sample to `each` as soon as it is read.
+fn stdin_samples(
+    s: &ObserverSpec,
+    bad: &dyn Fn(gtrack::observe::ObserveError) -> BadInput,
+    mut each: impl FnMut(&gtrack::observe::Sample) -> Result<()>,
+) -> Result<()> {
+    use std::io::BufRead;
+    let mut lines = std::io::stdin().lock().lines();
+    let header = match lines.next() {
+        Some(h) => h.map_err(|e| BadInput(format!("stdin: {e}")))?,
+        None => return Err(bad(gtrack::observe::ObserveError::Empty).into()),
+    };
+    let cols = gtrack::observe::Columns::parse(&header, s).map_err(bad)?;
+    let mut sample = gtrack::observe::Sample::default();
+    for (i, line) in lines.enumerate() {
+        let line = line.map_err(|e| BadInput(format!("stdin: {e}")))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        cols.parse_row(&line, i + 1, &mut sample).map_err(bad)?;
+        each(&sample)?;
+    }
+    Ok(())
 }
 
 /// `gtrack verify`.
@@ -864,13 +911,42 @@ fn print_optimized(spec: &Path, res: &Optimized, seconds: f64) {
     }
 }
 
+/// The scenario files of `gtrack paper --scenario`, read and checked to have what the job
+/// runs: both gain sets, the paper set with its G.
+fn paper_scenarios(paths: &[PathBuf]) -> Result<Vec<gtrack::sim::ScenarioFile>> {
+    let mut files = Vec::with_capacity(paths.len());
+    for p in paths {
+        let f = gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?;
+        for (mode, gains) in [
+            (Mode::Certified, ObserverGains::Optimized),
+            (Mode::Paper, ObserverGains::Paper),
+        ] {
+            f.scenario(mode, Some(gains)).map_err(|e| {
+                BadInput(format!(
+                    "{e} (gtrack paper runs both gain sets of {})",
+                    p.display()
+                ))
+            })?;
+        }
+        files.push(f);
+    }
+    Ok(files)
+}
+
 /// `gtrack paper`.
-fn paper_command(out: &Path, seed: u64) -> Result<Outcome> {
-    let ticker = Ticker::new("paper", 14);
+fn paper_command(out: &Path, seed: u64, scenarios: &[PathBuf]) -> Result<Outcome> {
+    let files = paper_scenarios(scenarios)?;
+    let n = if files.is_empty() { 2 } else { files.len() };
+    let ticker = Ticker::new("paper", gtrack::paper::paper_steps(n));
     let t0 = Instant::now();
-    let res = gtrack::paper::run_paper(out, seed, &|done, total, what| {
+    let tick = |done, total, what: &str| {
         ticker.update(done, total, || what.to_string(), || what.to_string());
-    });
+    };
+    let res = if files.is_empty() {
+        gtrack::paper::run_paper(out, seed, &tick)
+    } else {
+        gtrack::paper::run_paper_on(out, seed, &files, &tick)
+    };
     ticker.finish();
     let res = res?;
     println!(
@@ -935,6 +1011,9 @@ struct CampaignArgs {
     /// An LTI observer spec to attack instead of the robot.
     #[arg(long)]
     spec: Option<PathBuf>,
+    /// A robot scenario file (docs/scenario-format.md) to attack instead of --sim.
+    #[arg(long, conflicts_with_all = ["sim", "spec"])]
+    scenario: Option<PathBuf>,
     /// certified, paper (errata E2, E3, E12 as printed) or paper-noise (E2 alone).
     #[arg(long, default_value = "certified")]
     mode: String,
@@ -942,9 +1021,10 @@ struct CampaignArgs {
     #[arg(long, default_value = "gfbtc")]
     controller: String,
     /// Observer gains of certified mode (robot only): optimized (the certified
-    /// configuration) or paper (L = [25, 150] with its G). Paper modes always run the paper's.
-    #[arg(long, default_value = "optimized")]
-    gains: String,
+    /// configuration) or paper (L = [25, 150] with its G); default: the scenario's
+    /// `observer.default` (optimized for --sim). Paper modes always run the paper's.
+    #[arg(long)]
+    gains: Option<String>,
     /// Robot only: multiply every slip, disturbance and noise bound by this exact scale (e.g.
     /// 1/10 or 0.1, as `simulate --scale`); realizations are drawn from the scaled bounds and
     /// the scale is stored in the result and its witnesses.
@@ -969,19 +1049,31 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
     let mode = parse_mode(&a.mode)?;
     let scale = gtrack::exact::parse_rational(&a.scale)
         .map_err(|e| BadInput(format!("--scale {}: {e}", a.scale)))?;
-    let mut cfg = match &a.spec {
-        Some(_) if scale != 1 => return Err(BadInput(
+    let gains = a.gains.as_deref().map(parse_gains).transpose()?;
+    let mut cfg = match (&a.spec, &a.scenario) {
+        (Some(_), _) if scale != 1 => return Err(BadInput(
             "--scale applies to robot campaigns (--sim), not to an LTI --spec (edit its bounds)"
                 .into(),
         )
         .into()),
-        Some(p) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
-        None => {
+        (Some(p), _) => CampaignConfig::lti(load_spec(p).map_err(BadInput::from)?, mode),
+        (None, Some(p)) => {
+            let file = gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?;
+            file.scenario(mode, gains).map_err(BadInput::from)?;
+            let mut cfg = CampaignConfig::robot(1, mode);
+            cfg.target = gtrack::falsify::Target::Scenario {
+                gains: gains.unwrap_or(file.default_gains()),
+                file: Box::new(file),
+                scale,
+            };
+            cfg
+        }
+        (None, None) => {
             check_sim(a.sim)?;
             let mut cfg = CampaignConfig::robot(a.sim, mode);
             cfg.target = gtrack::falsify::Target::Robot {
                 sim: a.sim,
-                gains: parse_gains(&a.gains)?,
+                gains: gains.unwrap_or(ObserverGains::Optimized),
                 scale,
             };
             cfg
@@ -1145,7 +1237,8 @@ fn replay_command(wpath: &Path, out: Option<&Path>) -> Result<Outcome> {
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", wpath.display())))?;
     let w = Witness::from_json(&text).map_err(|e| BadInput(format!("{}: {e}", wpath.display())))?;
     let bad = |e: gtrack::falsify::FalsifyError| BadInput(format!("{}: {e}", wpath.display()));
-    let rep = if let TargetSummary::Robot { .. } = w.config.target {
+    let rep = if let TargetSummary::Robot { .. } | TargetSummary::Scenario { .. } = w.config.target
+    {
         let mut log = Vec::new();
         let rep = replay_robot(&w, &mut log).map_err(bad)?;
         let sum = rep
@@ -1207,13 +1300,14 @@ fn print_reproduced(w: &Witness, rep: &Replay) {
 /// The options of `gtrack simulate` (without `--replay`).
 struct SimulateArgs<'a> {
     sim: u32,
+    scenario: Option<&'a Path>,
     mode: &'a str,
     controller: &'a str,
     seed: u64,
     kind: &'a str,
     scale: &'a str,
     estimator: &'a str,
-    gains: &'a str,
+    gains: Option<&'a str>,
     out: Option<&'a Path>,
 }
 
@@ -1235,16 +1329,29 @@ fn parse_estimator(s: &str) -> Result<Estimator> {
     }
 }
 
-/// The scenario of `sim` for `mode` and `gains`, its bounds scaled by `--scale`.
+/// The scenario file of a run: `--scenario FILE`, or the shipped file of `--sim 1|2`.
+fn load_scenario(sim: u32, scenario: Option<&Path>) -> Result<gtrack::sim::ScenarioFile> {
+    match scenario {
+        Some(p) => Ok(gtrack::sim::ScenarioFile::from_file(p).map_err(BadInput::from)?),
+        None => {
+            check_sim(sim)?;
+            gtrack::sim::ScenarioFile::simulation(sim)
+                .ok_or_else(|| BadInput(format!("--sim must be 1 or 2, got {sim}")).into())
+        }
+    }
+}
+
+/// The scenario `file` runs in `mode` with `gains` (`None`: the file's default), its bounds
+/// scaled by `--scale`.
 fn scaled_scenario(
-    sim: u32,
+    file: &gtrack::sim::ScenarioFile,
     mode: Mode,
-    gains: gtrack::sim::ObserverGains,
+    gains: Option<gtrack::sim::ObserverGains>,
     scale: &str,
 ) -> Result<gtrack::sim::Scenario> {
     let q = gtrack::exact::parse_rational(scale)
         .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
-    let mut s = gtrack::sim::Scenario::for_mode(sim, mode, gains);
+    let mut s = file.scenario(mode, gains).map_err(BadInput::from)?;
     s.bounds = s
         .bounds
         .scaled(&q)
@@ -1254,7 +1361,7 @@ fn scaled_scenario(
 
 /// `gtrack simulate`.
 fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
-    check_sim(a.sim)?;
+    let file = load_scenario(a.sim, a.scenario)?;
     let mode = parse_mode(a.mode)?;
     let controller = parse_controller(a.controller)?;
     let kind = parse_realization(a.kind)?;
@@ -1262,9 +1369,10 @@ fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
         estimator: parse_estimator(a.estimator)?,
         ..Default::default()
     };
-    let s = scaled_scenario(a.sim, mode, parse_gains(a.gains)?, a.scale)?;
+    let gains = a.gains.map(parse_gains).transpose()?;
+    let s = scaled_scenario(&file, mode, gains, a.scale)?;
     let reference = gtrack::reference::design(
-        &gtrack::reference::ReferenceSpec::paper(),
+        file.reference_spec(),
         &gtrack::reference::DesignOptions::default(),
     )
     .map_err(|e| anyhow::Error::new(e).context("reference"))?
@@ -1279,8 +1387,10 @@ fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
     println!("{}", serde_json::to_string_pretty(&report)?);
     if let Some(dir) = a.out {
         let title = format!(
-            "Simulation {}, {mode:?}, {controller:?}, seed {}, scale {}",
-            a.sim, a.seed, a.scale
+            "{}, {mode:?}, {controller:?}, seed {}, scale {}",
+            capitalized(file.name()),
+            a.seed,
+            a.scale
         );
         write_run_outputs(dir, &title, &log, &report)?;
     }
@@ -1294,6 +1404,15 @@ fn simulate_command(a: &SimulateArgs<'_>) -> Result<Outcome> {
         );
     }
     Ok(Outcome::of(sum.contained()))
+}
+
+/// `name` with its first letter upper-cased ("simulation 1" → "Simulation 1").
+fn capitalized(name: &str) -> String {
+    let mut c = name.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().chain(c).collect(),
+        None => String::new(),
+    }
 }
 
 /// A run's summary with its figures after the transient (`summary.json` of `simulate`).

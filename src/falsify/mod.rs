@@ -35,7 +35,7 @@ use std::sync::atomic::AtomicBool;
 
 use crate::exact::{parse_rational, Rational};
 use crate::observer::ObserverSpec;
-use crate::sim::{ControllerKind, Mode, ObserverGains};
+use crate::sim::{ControllerKind, Mode, ObserverGains, ScenarioFile};
 use lti::LtiTarget;
 use robot::RobotTarget;
 use target::{CampaignTarget, Evaluation, RunSettings};
@@ -170,6 +170,15 @@ pub enum Target {
         /// Horizon in sample periods.
         steps: usize,
     },
+    /// The robot closed loop of a scenario file (docs/scenario-format.md).
+    Scenario {
+        /// The validated file.
+        file: Box<ScenarioFile>,
+        /// The observer gains of certified mode (the paper's modes run the file's paper set).
+        gains: ObserverGains,
+        /// The uncertainty scale applied to the file's bounds (as for [`Target::Robot`]).
+        scale: Rational,
+    },
 }
 
 impl Target {
@@ -184,6 +193,12 @@ impl Target {
             Target::Lti { spec, steps } => TargetSummary::Lti {
                 spec: crate::observer::to_toml(spec),
                 steps: *steps,
+            },
+            Target::Scenario { file, gains, scale } => TargetSummary::Scenario {
+                name: file.name().to_owned(),
+                scenario: file.text().to_owned(),
+                gains: *gains,
+                scale: scale.to_string(),
             },
         }
     }
@@ -205,6 +220,22 @@ impl Target {
                         .map_err(|e| FalsifyError::Spec(e.to_string()))?,
                 ),
                 steps: *steps,
+            },
+            TargetSummary::Scenario {
+                scenario,
+                gains,
+                scale,
+                ..
+            } => Target::Scenario {
+                file: Box::new(
+                    ScenarioFile::from_toml(scenario, Path::new("<witness>"))
+                        .map_err(|e| FalsifyError::Spec(e.to_string()))?,
+                ),
+                gains: *gains,
+                scale: parse_rational(scale).map_err(|e| FalsifyError::BadScale {
+                    scale: scale.clone(),
+                    reason: e.to_string(),
+                })?,
             },
         })
     }
@@ -444,6 +475,18 @@ pub enum TargetSummary {
         spec: String,
         /// Horizon in sample periods.
         steps: usize,
+    },
+    /// A robot scenario file, as its text (read back to an equal scenario).
+    Scenario {
+        /// The scenario's name.
+        name: String,
+        /// The file's text.
+        scenario: String,
+        /// The observer gains of certified mode.
+        gains: ObserverGains,
+        /// The uncertainty scale, exact (as for `Robot`).
+        #[serde(default = "unit_scale")]
+        scale: String,
     },
 }
 
@@ -700,6 +743,11 @@ fn evaluate_target(
             on(&RobotTarget::prepare(*sim, *gains, scale)?, cand, how)
         }
         Target::Lti { spec, steps } => on(&LtiTarget::prepare(spec, *steps)?, cand, how),
+        Target::Scenario { file, gains, scale } => on(
+            &RobotTarget::prepare_file(file, *gains, how.mode, scale)?,
+            cand,
+            how,
+        ),
     }
 }
 
@@ -733,6 +781,10 @@ pub fn run_campaign(
                         .into(),
                 ));
             }
+            campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
+        }
+        Target::Scenario { file, gains, scale } => {
+            let t = RobotTarget::prepare_file(file, *gains, cfg.mode, scale)?;
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
     })
