@@ -103,6 +103,7 @@ pub mod reference;
 pub mod report;
 pub mod robot;
 pub mod sim;
+pub mod tube;
 pub mod verdict;
 
 pub use verdict::{Verdict, VerdictLabel};

@@ -1,0 +1,448 @@
+//! A certified tracking-error tube for the certified GFBTC closed loop (`proofs/tube.md`).
+//!
+//! [`certify_tube`] proves, for every admissible realization of a scenario whose uncertainty
+//! bounds are multiplied by S (the initial box is *not* scaled), that the tracking error
+//! e = σ − σ_d of the loop of [`crate::sim::run_with`] (certified mode, GFBTC, the default
+//! estimator [`crate::sim::Estimator::LuenbergerInEnvelope`]) satisfies |e_i(t_k)| ≤ ρ_i(t_k)
+//! on every grid time of the horizon. The argument is an induction over periods: a one-period
+//! bound map F, causal by construction (the bounds at t_{k+1} use those at t_k only), applied
+//! to a candidate tube T; the check is F(T_k) ⊆ T_{k+1} with a stated relative margin, every
+//! inequality decided in outward-rounded intervals. The candidate and the margins are the
+//! certificate's witnesses ([`TubeOutcome::tube`]).
+//!
+//! Layer: above [`crate::sim`], [`crate::robot`] and [`crate::reference`]; below the
+//! certificate writer and the report.
+
+mod bound;
+mod linear;
+
+pub use bound::{DeltaParts, TubeState};
+
+use crate::exact::Rational;
+use crate::reference::Reference;
+use crate::robot::UncertaintyBounds;
+use crate::sim::Scenario;
+
+/// Documented constants of the argument (`proofs/tube.md` §7). The rounding allowances bound
+/// the binary64 controller code the loop runs (the feedback, B̂⁻¹ and B̂·u, the point
+/// estimator's RK4, the heading filter); each is orders of magnitude above the standard
+/// rounding-error bound of that code.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TubeSettings {
+    /// The ultimate bound ρ∞ is the largest ρ over grid times t ≥ this (s).
+    pub ultimate_from: f64,
+    /// Relative inflation of each candidate bound over F's value (the invariance margin).
+    pub inflation: f64,
+    /// |θ − θ̂| when θ̂ is the heading enclosure's centre (enclosure narrower than
+    /// [`crate::sim::HEADING_ESTIMATE_WIDTH`], so half of it plus the midpoint's rounding).
+    pub centre_heading: f64,
+    /// Relative rounding allowance of the feedback and of v_cmd = B̂·B̂⁻¹·w.
+    pub command_rounding: f64,
+    /// Rounding allowance of one point-estimator step, relative to its operands' size.
+    pub estimator_rounding: f64,
+    /// Rounding allowance of one heading-filter step, relative to 1 + |θ̂| + π.
+    pub filter_rounding: f64,
+    /// Growth of the speed enclosure's width per period, relative to 1 + v̄ (outward rounding
+    /// of V + h·u₁).
+    pub speed_rounding: f64,
+    /// Error of the filter's binary64 atan2 (rad).
+    pub atan_rounding: f64,
+}
+
+impl Default for TubeSettings {
+    fn default() -> Self {
+        TubeSettings {
+            ultimate_from: 2.0,
+            inflation: 1e-9,
+            centre_heading: 0.5 * crate::sim::HEADING_ESTIMATE_WIDTH + 1e-6,
+            command_rounding: 1e-12,
+            estimator_rounding: 1e-13,
+            filter_rounding: 1e-13,
+            speed_rounding: 1e-13,
+            atan_rounding: 1e-12,
+        }
+    }
+}
+
+/// The inequality of the argument that the bounds could not establish.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum Inequality {
+    /// The initial heading error |θ(0) − θ̂(0)| < π over the initial box (§5).
+    InitialHeading,
+    /// v > 0 over the period (§6.2): excess = how far the lower bound is below 0.
+    SpeedPositive,
+    /// v̂ ≥ v_min (no saturation in B̂⁻¹, §6.2): excess = v_min − lower bound of v̂.
+    SpeedSaturation,
+    /// (‖ε_v‖ + ‖d‖) ≤ v(1 − γ₁): the estimated velocity's direction is within π/2 of the
+    /// true one (§6.6): excess = ratio − 1.
+    DirectionRatio,
+    /// The heading filter's innovation stays within (−π, π) (§6.6): excess = bound − π.
+    HeadingWrap,
+    /// A bound became non-finite or the heading bound reached π.
+    NonFinite,
+    /// The candidate does not contain F of itself (checker only): excess = F − T.
+    Invariance,
+}
+
+impl Inequality {
+    /// A short description for reports.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Inequality::InitialHeading => "initial heading error below π",
+            Inequality::SpeedPositive => "wheel speed v > 0",
+            Inequality::SpeedSaturation => "speed estimate v̂ ≥ v_min (no saturation)",
+            Inequality::DirectionRatio => "(‖ε_v‖ + ‖d‖) ≤ v(1 − γ₁) (estimated velocity direction)",
+            Inequality::HeadingWrap => "heading-filter innovation inside (−π, π)",
+            Inequality::NonFinite => "finite bounds, heading bound below π",
+            Inequality::Invariance => "F(T_k) ⊆ T_{k+1}",
+        }
+    }
+}
+
+/// Where and by how much the argument failed.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TubeFailure {
+    /// The inequality.
+    pub inequality: Inequality,
+    /// Grid time t_k of the failing period (s).
+    pub t: f64,
+    /// The axis (0 = x, 1 = y) when the inequality is per axis.
+    pub axis: Option<usize>,
+    /// By how much it fails (units of the inequality; see [`Inequality`]).
+    pub excess: f64,
+}
+
+impl std::fmt::Display for TubeFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} fails at t = {:.3} s by {:.4e}",
+            self.inequality.describe(),
+            self.t,
+            self.excess
+        )?;
+        if let Some(a) = self.axis {
+            write!(f, " (axis {})", ["x", "y"][a.min(1)])?;
+        }
+        Ok(())
+    }
+}
+
+/// The verdict of [`certify_tube`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[non_exhaustive]
+pub enum TubeVerdict {
+    /// Every admissible trajectory keeps |e_i(t_k)| ≤ rho[k][i] on the grid.
+    Certified {
+        /// Smallest relative slack min_k (T_{k+1} − F(T_k)) / T_{k+1} over all components.
+        margin: f64,
+        /// ρ per grid time t_k = k·h, per axis [x, y] (m).
+        rho: Vec<[f64; 2]>,
+        /// max of ρ over t_k ≥ [`TubeSettings::ultimate_from`], per axis (m).
+        rho_ultimate: [f64; 2],
+    },
+    /// The argument fails: which inequality, where, by how much.
+    Inconclusive {
+        /// The failure.
+        failure: TubeFailure,
+    },
+}
+
+/// The outcome of [`certify_tube`]: the verdict and the witnesses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TubeOutcome {
+    /// The uncertainty scale S.
+    pub scale: Rational,
+    /// The verdict.
+    pub verdict: TubeVerdict,
+    /// The candidate tube T_0, T_1, … (as far as the argument went).
+    pub tube: Vec<TubeState>,
+    /// Largest contribution to the Δ bound of each source over the run (m/s²).
+    pub delta_max: DeltaParts,
+    /// Settings used.
+    pub settings: TubeSettings,
+}
+
+impl TubeOutcome {
+    /// Certified?
+    pub fn certified(&self) -> bool {
+        matches!(self.verdict, TubeVerdict::Certified { .. })
+    }
+}
+
+/// Errors: the scenario is outside what the argument covers.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TubeError {
+    /// A configuration the argument does not cover.
+    #[error("tube: unsupported configuration: {0}")]
+    Unsupported(String),
+    /// The scaled bounds are invalid.
+    #[error("tube: bounds: {0}")]
+    Bounds(String),
+}
+
+/// The scenario's bounds times `scale`.
+fn scaled_bounds(s: &Scenario, scale: &Rational) -> Result<UncertaintyBounds, TubeError> {
+    s.bounds
+        .scaled(scale)
+        .map_err(|e| TubeError::Bounds(e.to_string()))
+}
+
+/// Certifies the tracking-error tube of `s` with its uncertainty bounds multiplied by `scale`
+/// against `reference` (the one the loop tracks). See the module docs and `proofs/tube.md`.
+pub fn certify_tube(
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+    settings: &TubeSettings,
+) -> Result<TubeOutcome, TubeError> {
+    if !s.v_known {
+        return Err(TubeError::Unsupported("the speed must be known (v_known)".into()));
+    }
+    let bounds = scaled_bounds(s, scale)?;
+    let model = bound::Model::new(s, &bounds, reference, settings)?;
+    let mut out = TubeOutcome {
+        scale: scale.clone(),
+        verdict: TubeVerdict::Inconclusive {
+            failure: TubeFailure {
+                inequality: Inequality::NonFinite,
+                t: 0.0,
+                axis: None,
+                excess: 0.0,
+            },
+        },
+        tube: Vec::with_capacity(model.samples()),
+        delta_max: DeltaParts::default(),
+        settings: settings.clone(),
+    };
+    let mut state = match model.initial(s, &bounds) {
+        Ok(st) => st,
+        Err(failure) => {
+            out.verdict = TubeVerdict::Inconclusive { failure };
+            return Ok(out);
+        }
+    };
+    out.tube.push(state);
+    let mut rho = vec![model.rho(&state)];
+    for k in 0..model.samples() - 1 {
+        match model.step(k, &state) {
+            Ok(pb) => {
+                let d = &mut out.delta_max;
+                d.rotation = d.rotation.max(pb.delta.rotation);
+                d.slip = d.slip.max(pb.delta.slip);
+                d.disturbance = d.disturbance.max(pb.delta.disturbance);
+                state = inflate(&pb.next, settings.inflation);
+                out.tube.push(state);
+                rho.push(model.rho(&state));
+            }
+            Err(failure) => {
+                out.verdict = TubeVerdict::Inconclusive { failure };
+                return Ok(out);
+            }
+        }
+    }
+    let margin = invariance_margin(&model, &out.tube).map_err(|f| {
+        TubeError::Unsupported(format!("the candidate fails its own check: {f}"))
+    })?;
+    let h = s.h.to_f64();
+    let rho_ultimate = std::array::from_fn(|i| {
+        rho.iter()
+            .enumerate()
+            .filter(|(k, _)| *k as f64 * h >= settings.ultimate_from - 1e-12)
+            .map(|(_, r)| r[i])
+            .fold(0.0, f64::max)
+    });
+    out.verdict = TubeVerdict::Certified {
+        margin,
+        rho,
+        rho_ultimate,
+    };
+    Ok(out)
+}
+
+/// Each upper bound raised by the relative `inflation` (and the speed's lower end lowered):
+/// the candidate T_{k+1} from F(T_k).
+fn inflate(s: &TubeState, inflation: f64) -> TubeState {
+    let up = |x: f64| x * (1.0 + inflation) + f64::MIN_POSITIVE;
+    TubeState {
+        z: s.z.map(|r| r.map(up)),
+        w: s.w.map(|r| r.map(up)),
+        psi: up(s.psi),
+        v: [s.v[0] * (1.0 - inflation), up(s.v[1])],
+        v_width: up(s.v_width),
+        theta_hat: up(s.theta_hat),
+    }
+}
+
+/// The invariance check of a candidate tube: F(T_k) ⊆ T_{k+1} for every k; returns the
+/// smallest relative slack, or the first failure.
+fn invariance_margin(model: &bound::Model, tube: &[TubeState]) -> Result<f64, TubeFailure> {
+    let mut margin = f64::INFINITY;
+    for k in 0..tube.len().saturating_sub(1) {
+        let f = model.step(k, &tube[k])?.next;
+        margin = margin.min(slack(&f, &tube[k + 1]).map_err(|excess| TubeFailure {
+            inequality: Inequality::Invariance,
+            t: k as f64 * model.h_f(),
+            axis: None,
+            excess,
+        })?);
+    }
+    Ok(margin)
+}
+
+/// min over the components of (T − F)/T (upper bounds; the speed's lower end reversed), or
+/// `Err(largest F − T)` when some component of F exceeds T.
+fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
+    let mut pairs: Vec<(f64, f64)> = Vec::with_capacity(14);
+    for i in 0..2 {
+        for j in 0..2 {
+            pairs.push((f.z[i][j], t.z[i][j]));
+            pairs.push((f.w[i][j], t.w[i][j]));
+        }
+    }
+    pairs.push((f.psi, t.psi));
+    pairs.push((f.v[1], t.v[1]));
+    pairs.push((-f.v[0], -t.v[0]));
+    pairs.push((f.v_width, t.v_width));
+    pairs.push((f.theta_hat, t.theta_hat));
+    let mut worst = f64::INFINITY;
+    let mut excess = f64::NEG_INFINITY;
+    for (fv, tv) in pairs {
+        if !(fv <= tv) {
+            excess = excess.max(fv - tv);
+        } else {
+            let rel = if tv.abs() > 0.0 { (tv - fv) / tv.abs() } else { f64::INFINITY };
+            worst = worst.min(rel);
+        }
+    }
+    if excess > f64::NEG_INFINITY {
+        Err(excess)
+    } else {
+        Ok(worst)
+    }
+}
+
+/// Re-checks a candidate tube: T_0 contains the initial bounds and F(T_k) ⊆ T_{k+1} for every
+/// k; returns the margin (the certificate checker's entry point). The candidate must cover the
+/// whole horizon.
+pub fn check_tube(
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+    settings: &TubeSettings,
+    tube: &[TubeState],
+) -> Result<Result<f64, TubeFailure>, TubeError> {
+    let bounds = scaled_bounds(s, scale)?;
+    let model = bound::Model::new(s, &bounds, reference, settings)?;
+    if tube.len() != model.samples() {
+        return Err(TubeError::Unsupported(format!(
+            "the candidate has {} grid times, the horizon {}",
+            tube.len(),
+            model.samples()
+        )));
+    }
+    let init = match model.initial(s, &bounds) {
+        Ok(i) => i,
+        Err(f) => return Ok(Err(f)),
+    };
+    if let Err(excess) = slack(&init, &tube[0]) {
+        return Ok(Err(TubeFailure {
+            inequality: Inequality::Invariance,
+            t: 0.0,
+            axis: None,
+            excess,
+        }));
+    }
+    Ok(invariance_margin(&model, tube))
+}
+
+/// ρ of a candidate tube per grid time (what it bounds |e_i(t_k)| by).
+pub fn tube_rho(
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+    settings: &TubeSettings,
+    tube: &[TubeState],
+) -> Result<Vec<[f64; 2]>, TubeError> {
+    let bounds = scaled_bounds(s, scale)?;
+    let model = bound::Model::new(s, &bounds, reference, settings)?;
+    Ok(tube.iter().map(|st| model.rho(st)).collect())
+}
+
+/// The result of [`max_scale`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaxScale {
+    /// The largest certified scale found (`None`: not even the smallest tried).
+    pub certified_scale: Option<Rational>,
+    /// The outcome at `certified_scale` (certified), or at the smallest scale tried.
+    pub outcome: TubeOutcome,
+    /// The outcome at the smallest uncertified scale of the bisection (what failed there).
+    pub first_failure: Option<TubeFailure>,
+    /// Scales tried, in order, with whether each certified.
+    pub tried: Vec<(Rational, bool)>,
+}
+
+/// Bisection on S ∈ [0, `upper`] (`steps` halvings; each step a full [`certify_tube`]): the
+/// largest certified S found. Tries `upper` first, then 0, then bisects. S* is a certified
+/// scale; certification is not claimed monotone in S, so S* is the largest certified scale
+/// *found*, not the supremum.
+pub fn max_scale(
+    s: &Scenario,
+    reference: &Reference,
+    upper: &Rational,
+    steps: u32,
+    settings: &TubeSettings,
+) -> Result<MaxScale, TubeError> {
+    let mut tried = Vec::new();
+    let top = certify_tube(s, reference, upper, settings)?;
+    tried.push((upper.clone(), top.certified()));
+    if top.certified() {
+        return Ok(MaxScale {
+            certified_scale: Some(upper.clone()),
+            outcome: top,
+            first_failure: None,
+            tried,
+        });
+    }
+    let mut fail = failure_of(&top);
+    let zero = Rational::new();
+    let bottom = certify_tube(s, reference, &zero, settings)?;
+    tried.push((zero.clone(), bottom.certified()));
+    if !bottom.certified() {
+        return Ok(MaxScale {
+            certified_scale: None,
+            first_failure: failure_of(&bottom),
+            outcome: bottom,
+            tried,
+        });
+    }
+    let (mut lo, mut hi, mut best) = (zero, upper.clone(), bottom);
+    for _ in 0..steps {
+        let mid = Rational::from(&lo + &hi) / 2u32;
+        let o = certify_tube(s, reference, &mid, settings)?;
+        tried.push((mid.clone(), o.certified()));
+        if o.certified() {
+            lo = mid;
+            best = o;
+        } else {
+            fail = failure_of(&o);
+            hi = mid;
+        }
+    }
+    Ok(MaxScale {
+        certified_scale: Some(lo),
+        outcome: best,
+        first_failure: fail,
+        tried,
+    })
+}
+
+fn failure_of(o: &TubeOutcome) -> Option<TubeFailure> {
+    match &o.verdict {
+        TubeVerdict::Inconclusive { failure } => Some(*failure),
+        _ => None,
+    }
+}
