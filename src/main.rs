@@ -146,6 +146,44 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Certify a tracking-error tube of the certified GFBTC closed loop (proofs/tube.md).
+    ///
+    /// Proves, for every admissible realization of simulation N with its slip, disturbance and
+    /// noise bounds multiplied by S (the initial box is not scaled), that the tracking error
+    /// e = σ − σ_d stays within ρ(t) per axis on the simulation's grid: an induction over
+    /// periods with a causal one-period bound map F, checked as F(T_k) ⊆ T_{k+1} in
+    /// outward-rounded intervals. Prints the verdict, ρ∞ (the largest ρ over t ≥ 2 s, per axis,
+    /// in metres), the invariance margin (smallest relative slack of the check) and the
+    /// largest Δ contributions (rotation/speed-ratio error, slip, disturbance, m/s²); when the
+    /// argument fails, which inequality fails, at which time and by how much.
+    /// --max-scale bisects S in [0, --scale] (each step a full certification) and reports the
+    /// largest certified S* with ρ∞ at S*. Exit 0 only when certified. Example:
+    ///
+    ///   gtrack tube --sim 1 --scale 0.01 --out TUBE.json
+    Tube {
+        /// Simulation 1 or 2 (its certified configuration: optimized observer gains).
+        #[arg(long, default_value_t = 1)]
+        sim: u32,
+        /// Uncertainty scale S, an exact decimal (with --max-scale: the upper end of the
+        /// bisection).
+        #[arg(long, default_value = "1")]
+        scale: String,
+        /// Bisect for the largest certified scale S* in [0, --scale].
+        #[arg(long)]
+        max_scale: bool,
+        /// Where the robot starts: `paper` (section VII's x0 and σ(0) box, not scaled) or
+        /// `on-reference` (on the reference, σ(0) box = σ_d(0) ± S × the paper's half-widths).
+        #[arg(long, default_value = "paper")]
+        start: String,
+        /// The loop's heading-estimate switch (rad): θ̂ is the heading enclosure's centre when
+        /// the enclosure is narrower than this, else the heading filter (default: the
+        /// scenario's, 0.5). The tube bounds |θ − θ̂| by half of it in the first case.
+        #[arg(long)]
+        heading_width: Option<f64>,
+        /// Where to write the tube certificate JSON (atomically).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// The main job: reproduce the paper's simulations soundly and write a report.
     ///
     /// Runs both simulations × certified/paper mode × FBTC/GFBTC, the certificates they rest
@@ -496,6 +534,21 @@ fn run(cli: Cli) -> Result<Outcome> {
         Command::Verify { cert } => verify_command(&cert),
         Command::Design(args) => design_command(&args),
         Command::Paper { out, seed } => paper_command(&out, seed),
+        Command::Tube {
+            sim,
+            scale,
+            max_scale,
+            start,
+            heading_width,
+            out,
+        } => tube_command(&TubeArgs {
+            sim,
+            scale: &scale,
+            max: max_scale,
+            start: &start,
+            heading_width,
+            out: out.as_deref(),
+        }),
         Command::Observe {
             spec,
             data,
@@ -1220,6 +1273,107 @@ fn scaled_scenario(
         .scaled(&q)
         .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
     Ok(s)
+}
+
+/// `gtrack tube`: certify one scale, or bisect for S* (`--max-scale`).
+/// The arguments of `gtrack tube`.
+struct TubeArgs<'a> {
+    sim: u32,
+    scale: &'a str,
+    max: bool,
+    start: &'a str,
+    heading_width: Option<f64>,
+    out: Option<&'a Path>,
+}
+
+fn tube_command(a: &TubeArgs<'_>) -> Result<Outcome> {
+    let TubeArgs {
+        sim, scale, max, out, ..
+    } = *a;
+    check_sim(sim)?;
+    let start = gtrack::tube::Start::parse(a.start)
+        .ok_or_else(|| BadInput(format!("--start {}: expected paper or on-reference", a.start)))?;
+    let q = gtrack::exact::parse_rational(scale)
+        .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
+    if let Some(out) = out {
+        check_writable("--out", out)?;
+    }
+    let mut s = gtrack::sim::Scenario::certified(sim);
+    if let Some(w) = a.heading_width {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(BadInput(format!("--heading-width {w}: expected a width ≥ 0")).into());
+        }
+        s.heading_estimate_width = w;
+    }
+    let reference = paper_reference()?;
+    let settings = gtrack::tube::TubeSettings::default();
+    let (outcome, certified_scale) = if max {
+        let m = gtrack::tube::max_scale(&s, &reference, start, &q, TUBE_BISECTION_STEPS, &settings)?;
+        for (sc, ok) in &m.tried {
+            println!("S = {:<12} {}", sc.to_f64(), if *ok { "certified" } else { "not certified" });
+        }
+        match (&m.certified_scale, &m.first_failure) {
+            (Some(c), _) => println!("S* = {} ({})", c.to_f64(), c),
+            (None, _) => println!("S*: nothing certified, not even S = 0"),
+        }
+        if let Some(f) = &m.first_failure {
+            println!("at the smallest uncertified scale tried: {f}");
+        }
+        (m.outcome, Some(m.certified_scale))
+    } else {
+        (gtrack::tube::certify_start(&s, &reference, start, &q, &settings)?, None)
+    };
+    print_tube(&s, &outcome);
+    if let Some(out) = out {
+        let _ = (out, certified_scale);
+        anyhow::bail!("TEMP");
+    }
+    Ok(Outcome::of(outcome.certified()))
+}
+
+/// Bisection steps of `gtrack tube --max-scale` (resolution 2⁻¹² of the upper end).
+const TUBE_BISECTION_STEPS: u32 = 12;
+
+/// The paper's reference (62), the one every simulation tracks.
+fn paper_reference() -> Result<gtrack::reference::Reference> {
+    Ok(gtrack::reference::design(
+        &gtrack::reference::ReferenceSpec::paper(),
+        &gtrack::reference::DesignOptions::default(),
+    )
+    .map_err(|e| anyhow::Error::new(e).context("reference"))?
+    .reference)
+}
+
+/// The summary of a tube outcome on standard output.
+fn print_tube(s: &gtrack::sim::Scenario, o: &gtrack::tube::TubeOutcome) {
+    println!(
+        "{}, S = {} ({}), heading switch {} rad",
+        s.name,
+        o.scale.to_f64(),
+        o.scale,
+        s.heading_estimate_width
+    );
+    match &o.verdict {
+        gtrack::tube::TubeVerdict::Certified {
+            margin,
+            rho,
+            rho_ultimate,
+        } => {
+            let max0 = rho.iter().fold([0.0f64; 2], |m, r| [m[0].max(r[0]), m[1].max(r[1])]);
+            println!("verdict: certified (invariance margin {margin:.3e})");
+            println!("rho_ultimate (t >= {} s): x {:.6} m, y {:.6} m", o.settings.ultimate_from, rho_ultimate[0], rho_ultimate[1]);
+            println!("rho max over the run:     x {:.6} m, y {:.6} m", max0[0], max0[1]);
+        }
+        gtrack::tube::TubeVerdict::Inconclusive { failure } => {
+            println!("verdict: inconclusive: {failure}");
+        }
+        _ => println!("verdict: unknown"),
+    }
+    let d = &o.delta_max;
+    println!(
+        "largest Δ bound by source (m/s²): rotation/speed ratio {:.4}, slip {:.4}, disturbance {:.4}",
+        d.rotation, d.slip, d.disturbance
+    );
 }
 
 /// `gtrack simulate`.

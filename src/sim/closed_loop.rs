@@ -119,6 +119,9 @@ pub struct Scenario {
     /// Correction gain (1/s) of the controller's heading estimate toward the direction of the
     /// estimated velocity (a complementary filter; not certified). Default [`HEADING_GAIN`].
     pub heading_gain: f64,
+    /// θ̂ is the heading enclosure's centre when the enclosure is narrower than this (rad),
+    /// otherwise the heading filter's value ([`Estimator`]). Default [`HEADING_ESTIMATE_WIDTH`].
+    pub heading_estimate_width: f64,
 }
 
 /// The observer gains of a scenario.
@@ -224,6 +227,7 @@ impl Scenario {
             v_known: true,
             estimator_l: [18.0, 80.0],
             heading_gain: HEADING_GAIN,
+            heading_estimate_width: HEADING_ESTIMATE_WIDTH,
         }
     }
 
@@ -396,7 +400,7 @@ pub struct RunOptions {
 /// The point estimate GFBTC consumes, a documented function of the certified envelope. It is
 /// not certified and needs not be: the certificate is the envelope, and the control law only
 /// needs some point of it. θ̂ is the centre of the heading enclosure when that is narrower
-/// than [`HEADING_ESTIMATE_WIDTH`], otherwise the heading filter's value; v̂ is the centre of
+/// than `Scenario::heading_estimate_width` (default [`HEADING_ESTIMATE_WIDTH`]), otherwise the heading filter's value; v̂ is the centre of
 /// the speed enclosure.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -421,8 +425,9 @@ impl Estimator {
     }
 }
 
-/// Below this width (rad) the heading enclosure's centre is the controller's θ̂; above it the
-/// centre of the arc says little and the heading filter's value is used.
+/// The default width (rad) below which the heading enclosure's centre is the controller's θ̂;
+/// above it the centre of the arc says little and the heading filter's value is used
+/// (`Scenario::heading_estimate_width`).
 pub const HEADING_ESTIMATE_WIDTH: f64 = 0.5;
 
 impl Default for RunOptions {
@@ -714,11 +719,13 @@ trait HeadingFormulas {
         vel: [Interval; 2],
         b: &UncertaintyBounds,
     ) -> (HeadingSpeed, bool);
-    /// The point GFBTC (48) consumes: this mode's estimate of σ, θ, v from the envelope.
+    /// The point GFBTC (48) consumes: this mode's estimate of σ, θ, v from the envelope
+    /// (`centre_width`: the scenario's `heading_estimate_width`).
     fn estimate(
         env: &EnvelopeEstimate,
         est: &PointEstimate,
         estimator: Estimator,
+        centre_width: f64,
     ) -> EnvelopeCentre;
 }
 
@@ -765,6 +772,7 @@ impl HeadingFormulas for SoundEnclosures {
         env: &EnvelopeEstimate,
         est: &PointEstimate,
         estimator: Estimator,
+        centre_width: f64,
     ) -> EnvelopeCentre {
         let centre = envelope_centre(env);
         let clamp = |x: f64, i: Interval| x.clamp(i.inf(), i.sup().max(i.inf()));
@@ -781,7 +789,7 @@ impl HeadingFormulas for SoundEnclosures {
                 ],
             ),
         };
-        let theta = if env.theta.wid() < HEADING_ESTIMATE_WIDTH {
+        let theta = if env.theta.wid() < centre_width {
             centre.theta
         } else {
             est.theta
@@ -833,6 +841,7 @@ impl HeadingFormulas for PaperCorners {
         env: &EnvelopeEstimate,
         _est: &PointEstimate,
         _estimator: Estimator,
+        _centre_width: f64,
     ) -> EnvelopeCentre {
         envelope_centre(env)
     }
@@ -1049,7 +1058,7 @@ impl<O: AxisObserver> LoopState<O> {
                     theta: theta_iv,
                     v: v_iv,
                 };
-                let c = H::estimate(&env, &self.est, setup.opts.estimator);
+                let c = H::estimate(&env, &self.est, setup.opts.estimator, s.heading_estimate_width);
                 let out = gfbtc_at(rf, &c, &s.gains, V_MIN);
                 let e = [
                     c.sigma_x[0],

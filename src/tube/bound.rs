@@ -3,9 +3,8 @@
 //! ([`Model::step`]). Every bound is an upper end of an outward-rounded interval expression of
 //! nonnegative upper bounds, so each is ≥ the exact expression it stands for.
 
-use super::linear::{
-    abs_apply, comparison, enclose, exact_loop, imul, inv_apply, mag, mv, Comparison, U2,
-};
+use super::kernel::{Channel, Convolution};
+use super::linear::{enclose, exact_loop, imul, ExactLoop, Q2};
 use super::{Inequality, TubeError, TubeFailure, TubeSettings};
 use crate::exact::Rational;
 use crate::interval::{atan2_box, from_rational, point, Heading, Interval};
@@ -13,22 +12,21 @@ use crate::reference::{Bernstein, Reference};
 use crate::robot::{UncertaintyBounds, V_MIN};
 use crate::sim::Scenario;
 
-/// The bounds carried from one sample to the next (the candidate tube at one grid time).
+/// The candidate tube at one grid time t_k: upper bounds of every quantity the argument
+/// carries (`proofs/tube.md` §2).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TubeState {
-    /// Per axis, the tracking error e = (σ − σ_d, σ̇ − σ̇_d) in the coordinates z = T⁻¹e:
-    /// upper bounds of |z₁|, |z₂|.
-    pub z: [[f64; 2]; 2],
-    /// Per axis, the point estimator's error x̂ − σ in its coordinates V⁻¹(x̂ − σ): upper
-    /// bounds of both components.
-    pub w: [[f64; 2]; 2],
-    /// Upper bound of |θ − θ̂_f| (modulo 2π) for the heading filter θ̂_f.
+    /// Per axis [x, y], upper bounds of |σ − σ_d| and |σ̇ − σ̇_d| (m, m/s).
+    pub e: [[f64; 2]; 2],
+    /// Per axis, upper bounds of the point estimator's error |x̂ − σ| (position, velocity).
+    pub eps: [[f64; 2]; 2],
+    /// Upper bound of |θ − θ̂_f| (modulo 2π) for the heading filter θ̂_f (rad).
     pub psi: f64,
-    /// [v̲, v̄]: the wheel speed v lies in it (and v > 0).
+    /// [v̲, v̄]: the wheel speed v lies in it (m/s).
     pub v: [f64; 2],
-    /// Upper bound of the width of the loop's speed enclosure.
+    /// Upper bound of the width of the loop's speed enclosure (m/s).
     pub v_width: f64,
-    /// Upper bound of |θ̂_f| (for the filter's rounding allowance).
+    /// Upper bound of |θ̂_f| (rad, for the filter's rounding allowance).
     pub theta_hat: f64,
 }
 
@@ -53,31 +51,6 @@ struct RefAt {
     err: [f64; 2],
 }
 
-/// Per axis, the constants of the tracking recursion in z = T⁻¹e.
-struct TrackAxis {
-    cmp: Comparison,
-    /// |T⁻¹ΓK| (the estimation-error channel).
-    gk: U2,
-    /// |T⁻¹Γ| (inputs constant over the period).
-    g: [f64; 2],
-    /// |T⁻¹|·Γ (inputs varying within the period).
-    g_abs: [f64; 2],
-    k: [f64; 2],
-}
-
-/// The point estimator's recursion in V⁻¹ coordinates.
-struct EstAxis {
-    cmp: Comparison,
-    /// |V⁻¹R|.
-    r: U2,
-    /// |V⁻¹Q_m l|, |V⁻¹(Q_m e₂ − Γ)|, |V⁻¹|·Γ.
-    ly: [f64; 2],
-    lv: [f64; 2],
-    g: [f64; 2],
-    /// |V⁻¹| row sums (for the rounding allowance).
-    rows: [f64; 2],
-}
-
 /// Upper bounds of the uncertainty bounds used (magnitudes).
 struct Unc {
     g: [f64; 6],
@@ -92,16 +65,36 @@ struct Unc {
 
 /// The constants of the bound map of one scenario at one scale.
 pub(crate) struct Model {
-    track: [TrackAxis; 2],
-    est: EstAxis,
+    /// Per axis, K = [K₁, K₂].
+    k: [[f64; 2]; 2],
+    /// Per axis, the exact M = Φ − ΓK; and the estimator's P and channel vectors.
+    m: [Q2; 2],
+    est: ExactLoop,
     unc: Unc,
     jerk: [f64; 2],
     refs: Vec<RefAt>,
+    /// Per grid time and axis, enclosures of the free responses M^k e(0) and P^k ε(0) over
+    /// the initial box.
+    free_e: Vec<[[Interval; 2]; 2]>,
+    free_eps: Vec<[[Interval; 2]; 2]>,
     h: Interval,
     h_f: f64,
     h_err: f64,
     k_h: f64,
+    /// |θ − θ̂| when θ̂ is the heading enclosure's centre.
+    centre_heading: f64,
+    l: [f64; 2],
     settings: TubeSettings,
+}
+
+/// Lags of the exact kernels (the rest is the certified tail): tracking loop, estimator.
+const TRACK_LAGS: usize = 2500;
+const EST_LAGS: usize = 1200;
+
+/// The forced parts of the two recursions per axis (their convolutions and histories).
+pub(crate) struct Forced {
+    track: [Convolution; 2],
+    est: [Convolution; 2],
 }
 
 fn up(x: Interval) -> f64 {
@@ -153,31 +146,6 @@ fn unc(b: &UncertaintyBounds) -> Unc {
     }
 }
 
-fn track_axis(h: &Rational, k: [f64; 2], l: [f64; 2]) -> Result<(TrackAxis, super::linear::ExactLoop), TubeError> {
-    let ex = exact_loop(h, k, l).ok_or(TubeError::Unsupported("non-finite gain".into()))?;
-    let cmp = comparison(&ex.m, [[0.0, 1.0], [-k[0], -k[1]]])
-        .ok_or(TubeError::Unsupported("no similarity for the tracking loop".into()))?;
-    let g = inv_apply(&cmp.t_inv, &ex.gamma);
-    let gk: U2 = std::array::from_fn(|j| std::array::from_fn(|l| up(p(g[j]) * p(k[l]))));
-    let g_abs = abs_apply(&cmp.t_inv, &ex.gamma);
-    Ok((TrackAxis { cmp, gk, g, g_abs, k }, ex))
-}
-
-fn est_axis(ex: &super::linear::ExactLoop, l: [f64; 2]) -> Result<EstAxis, TubeError> {
-    let cmp = comparison(&ex.p, [[-l[0], 1.0], [-l[1], 0.0]])
-        .ok_or(TubeError::Unsupported("no similarity for the point estimator".into()))?;
-    let r = mag(&imul(&cmp.t_inv, &enclose(&ex.r)));
-    let rows = std::array::from_fn(|i| up(p(cmp.t_inv[i][0].mag()) + p(cmp.t_inv[i][1].mag())));
-    Ok(EstAxis {
-        ly: inv_apply(&cmp.t_inv, &ex.ly),
-        lv: inv_apply(&cmp.t_inv, &ex.lv),
-        g: abs_apply(&cmp.t_inv, &ex.gamma),
-        r,
-        rows,
-        cmp,
-    })
-}
-
 impl Model {
     /// The model of `s` with bounds `bounds` (already scaled) against `reference`.
     pub(crate) fn new(
@@ -187,26 +155,77 @@ impl Model {
         settings: &TubeSettings,
     ) -> Result<Self, TubeError> {
         let k = [[s.gains.x.k1, s.gains.x.k2], [s.gains.y.k1, s.gains.y.k2]];
-        let (tx, ex) = track_axis(&s.h, k[0], s.estimator_l)?;
-        let (ty, _) = track_axis(&s.h, k[1], s.estimator_l)?;
-        let est = est_axis(&ex, s.estimator_l)?;
+        let bad = || TubeError::Unsupported("non-finite gain".into());
+        let ex = exact_loop(&s.h, k[0], s.estimator_l).ok_or_else(bad)?;
+        let ey = exact_loop(&s.h, k[1], s.estimator_l).ok_or_else(bad)?;
         let (jx, jy) = reference
             .derivative(3)
             .ok_or(TubeError::Unsupported("reference without a third derivative".into()))?;
         let h = from_rational(&s.h);
         let h_f = s.h.to_f64();
-        let refs = reference_grid(s, reference, [k[0], k[1]])?;
+        let refs = reference_grid(s, reference, k)?;
+        let (e0, eps0) = initial_boxes(s, &refs[0]);
+        let m = [ex.m.clone(), ey.m.clone()];
+        let p_est = enclose(&ex.p);
+        let free_e = free_responses(&[enclose(&m[0]), enclose(&m[1])], &e0, refs.len());
+        let free_eps = free_responses(&[p_est, p_est], &eps0, refs.len());
         Ok(Model {
-            track: [tx, ty],
-            est,
+            k,
+            m,
+            est: ex,
             unc: unc(bounds),
             jerk: [hull_mag(jx), hull_mag(jy)],
             refs,
+            free_e,
+            free_eps,
             h,
             h_f,
             h_err: (h - p(h_f)).mag(),
             k_h: s.heading_gain,
+            centre_heading: up(p(0.5) * p(s.heading_estimate_width) + p(settings.centre_rounding)),
+            l: s.estimator_l,
             settings: settings.clone(),
+        })
+    }
+
+    /// Fresh (empty) forced parts: the kernels of both recursions per axis.
+    pub(crate) fn forced(&self) -> Result<Forced, TubeError> {
+        let ex = &self.est;
+        let no_tail = || TubeError::Unsupported("a recursion's tail is not certified (ρ(Q) ≥ 1)".into());
+        let track = |i: usize| {
+            let k = self.k[i];
+            Convolution::new(
+                &self.m[i],
+                [[0.0, 1.0], [-k[0], -k[1]]],
+                &[
+                    (ex.gamma.clone(), Channel::Direction),
+                    (ex.gamma.clone(), Channel::Box),
+                ],
+                TRACK_LAGS,
+            )
+            .ok_or_else(no_tail)
+        };
+        let col = |j: usize| [ex.r[0][j].clone(), ex.r[1][j].clone()];
+        let ones = [Rational::from(1), Rational::from(1)];
+        let est = || {
+            Convolution::new(
+                &ex.p,
+                [[-self.l[0], 1.0], [-self.l[1], 0.0]],
+                &[
+                    (col(0), Channel::Direction),
+                    (col(1), Channel::Direction),
+                    (ex.ly.clone(), Channel::Direction),
+                    (ex.lv.clone(), Channel::Direction),
+                    (ex.gamma.clone(), Channel::Box),
+                    (ones.clone(), Channel::Box),
+                ],
+                EST_LAGS,
+            )
+            .ok_or_else(no_tail)
+        };
+        Ok(Forced {
+            track: [track(0)?, track(1)?],
+            est: [est()?, est()?],
         })
     }
 
@@ -222,29 +241,14 @@ impl Model {
 
     /// Upper bound of |σ_i − σ_d,i| at a state (per axis, position component of |T|·z).
     pub(crate) fn rho(&self, st: &TubeState) -> [f64; 2] {
-        std::array::from_fn(|i| mv(&self.track[i].cmp.t_mag, st.z[i])[0])
+        [st.e[0][0], st.e[1][0]]
     }
 
     /// The bounds at t = 0 for every σ(0) in the scenario's initial box (`proofs/tube.md` §5).
     pub(crate) fn initial(&self, s: &Scenario, bounds: &UncertaintyBounds) -> Result<TubeState, TubeFailure> {
-        let r0 = &self.refs[0];
-        let mut z = [[0.0; 2]; 2];
-        let mut w = [[0.0; 2]; 2];
-        let mut centre = [[0.0; 2]; 2];
-        for axis in 0..2 {
-            let b = &s.sigma0[axis];
-            let c = b.center();
-            let boxes: [Interval; 2] = std::array::from_fn(|j| {
-                from_rational(&b.lower[j]).convex_hull(from_rational(&b.upper[j]))
-            });
-            centre[axis] = [c[0].to_f64(), c[1].to_f64()];
-            let e0 = [boxes[0] - r0.pos[axis], boxes[1] - r0.vel[axis]];
-            let eps0 = [p(centre[axis][0]) - boxes[0], p(centre[axis][1]) - boxes[1]];
-            let ti = &self.track[axis].cmp.t_inv;
-            let vi = &self.est.cmp.t_inv;
-            z[axis] = std::array::from_fn(|i| (ti[i][0] * e0[0] + ti[i][1] * e0[1]).mag());
-            w[axis] = std::array::from_fn(|i| (vi[i][0] * eps0[0] + vi[i][1] * eps0[1]).mag());
-        }
+        let centre = box_centres(s);
+        let e = self.free_e[0].map(|v| v.map(|x| x.mag()));
+        let eps = self.free_eps[0].map(|v| v.map(|x| x.mag()));
         // θ(0) ≡ arg(σ̇(0) − d) + slip angle; θ̂_f(0) = atan2 of the box centre (the loop's).
         let iv = bounds.intervals();
         let vel = |a: usize| {
@@ -267,14 +271,64 @@ impl Model {
         }
         let v0 = s.x0[2];
         Ok(TubeState {
-            z,
-            w,
+            e,
+            eps,
             psi,
             v: [v0, v0],
             v_width: 0.0,
             theta_hat: th0.abs(),
         })
     }
+}
+
+/// The binary64 centres of the σ(0) boxes (the point estimator's start), per axis.
+fn box_centres(s: &Scenario) -> [[f64; 2]; 2] {
+    std::array::from_fn(|a| {
+        let c = s.sigma0[a].center();
+        [c[0].to_f64(), c[1].to_f64()]
+    })
+}
+
+/// Per axis, the boxes of e(0) = σ(0) − σ_d(0) and ε(0) = x̂(0) − σ(0) over the σ(0) box.
+fn initial_boxes(s: &Scenario, r0: &RefAt) -> ([[Interval; 2]; 2], [[Interval; 2]; 2]) {
+    let centre = box_centres(s);
+    let boxes = |a: usize| -> [Interval; 2] {
+        let b = &s.sigma0[a];
+        std::array::from_fn(|j| from_rational(&b.lower[j]).convex_hull(from_rational(&b.upper[j])))
+    };
+    let e0 = std::array::from_fn(|a| {
+        let b = boxes(a);
+        [b[0] - r0.pos[a], b[1] - r0.vel[a]]
+    });
+    let eps0 = std::array::from_fn(|a| {
+        let b = boxes(a);
+        [p(centre[a][0]) - b[0], p(centre[a][1]) - b[1]]
+    });
+    (e0, eps0)
+}
+
+/// Enclosures of A_a^k·x_a(0) for k < n per axis a: interval powers A^k (products of point
+/// matrices: only rounding widens them) applied to the initial box.
+fn free_responses(a: &[I2M; 2], x0: &[[Interval; 2]; 2], n: usize) -> Vec<[[Interval; 2]; 2]> {
+    let mut out = Vec::with_capacity(n);
+    let mut pow: [I2M; 2] = [identity(), identity()];
+    for _ in 0..n {
+        out.push(std::array::from_fn(|i| {
+            let m = &pow[i];
+            [
+                m[0][0] * x0[i][0] + m[0][1] * x0[i][1],
+                m[1][0] * x0[i][0] + m[1][1] * x0[i][1],
+            ]
+        }));
+        pow = [imul(&a[0], &pow[0]), imul(&a[1], &pow[1])];
+    }
+    out
+}
+
+type I2M = super::linear::I2;
+
+fn identity() -> I2M {
+    [[p(1.0), p(0.0)], [p(0.0), p(1.0)]]
 }
 
 /// The reference enclosures on the grid and the controller's float reference error there.
@@ -318,29 +372,34 @@ pub(crate) struct PeriodBounds {
     pub delta: DeltaParts,
 }
 
+/// The command of period k: per axis |w_i| ≤ wbar, |v_cmd,i − w_i| ≤ rbar; U ≥ ‖diag(1, v̂)u‖.
+struct Command {
+    wbar: [f64; 2],
+    rbar: [f64; 2],
+    big_u: f64,
+}
+
+/// The bounds over the period [t_k, t_{k+1}] (§6.2–§6.3).
+struct Period {
+    per_lo: f64,
+    per_hi: f64,
+    u2: f64,
+    omega: f64,
+    theta_rate: f64,
+    parts: DeltaParts,
+    delta: [f64; 2],
+}
+
 impl Model {
-    /// The map F from the bounds at t_k to those at t_{k+1} (`proofs/tube.md` §6): `Err` names
-    /// the first hypothesis of the argument the bounds fail, with its excess.
-    pub(crate) fn step(&self, k: usize, st: &TubeState) -> Result<PeriodBounds, TubeFailure> {
+    /// §6.1: the feedback's magnitude and the command's allowance from T_k.
+    fn command(&self, k: usize, st: &TubeState) -> Command {
         let cfg = &self.settings;
-        let (h, hf) = (self.h.sup(), self.h_f);
-        let t = k as f64 * hf;
-        let fail = |inequality, axis, excess: f64| TubeFailure {
-            inequality,
-            t,
-            axis,
-            excess,
-        };
         let r = &self.refs[k];
-        let u = &self.unc;
-        // Tracking and estimation errors in the original coordinates.
-        let e: [[f64; 2]; 2] = std::array::from_fn(|i| mv(&self.track[i].cmp.t_mag, st.z[i]));
-        let eps: [[f64; 2]; 2] = std::array::from_fn(|i| mv(&self.est.cmp.t_mag, st.w[i]));
-        // Feedback magnitude per axis and the command's allowance.
+        let (e, eps) = (&st.e, &st.eps);
         let mut wbar = [0.0; 2];
         let mut rbar = [0.0; 2];
         for i in 0..2 {
-            let kk = self.track[i].k;
+            let kk = self.k[i];
             let ehat = [up(p(e[i][0]) + p(eps[i][0])), up(p(e[i][1]) + p(eps[i][1]))];
             wbar[i] = up(p(r.acc[i].mag()) + p(kk[0]) * p(ehat[0]) + p(kk[1]) * p(ehat[1]));
             let size = p(1.0)
@@ -351,97 +410,161 @@ impl Model {
         }
         let vcmd = norm(up(p(wbar[0]) + p(rbar[0])), up(p(wbar[1]) + p(rbar[1])));
         let big_u = up(p(vcmd) / (p(1.0) - p(2.0 * cfg.command_rounding)));
-        // Speed: v > 0 over the period and no saturation of v̂ at v_min.
-        let per_lo = (p(st.v[0]) - self.h * p(big_u)).inf();
+        Command { wbar, rbar, big_u }
+    }
+
+    /// §6.2–§6.3: speed over the period (v > 0, no saturation) and the Δ bound by source.
+    fn period(&self, k: usize, st: &TubeState, c: &Command) -> Result<Period, TubeFailure> {
+        let cfg = &self.settings;
+        let u = &self.unc;
+        let fail = |inequality, excess| TubeFailure {
+            inequality,
+            t: k as f64 * self.h_f,
+            axis: None,
+            excess,
+        };
+        let per_lo = (p(st.v[0]) - self.h * p(c.big_u)).inf();
         if !(per_lo > 0.0) {
-            return Err(fail(Inequality::SpeedPositive, None, -per_lo));
+            return Err(fail(Inequality::SpeedPositive, -per_lo));
         }
         let vhat_lo = (p(st.v[0]) - p(st.v_width)).inf();
         if !(vhat_lo >= V_MIN) {
-            return Err(fail(Inequality::SpeedSaturation, None, V_MIN - vhat_lo));
+            return Err(fail(Inequality::SpeedSaturation, V_MIN - vhat_lo));
         }
-        let u2 = up(p(big_u) / p(vhat_lo));
-        let per_hi = up(p(st.v[1]) + self.h * p(big_u));
+        let u2 = up(p(c.big_u) / p(vhat_lo));
+        let per_hi = up(p(st.v[1]) + self.h * p(c.big_u));
         let omega = up(p(u.g[2]) + p(u.d_theta));
         let theta_rate = up(p(u2) + p(omega));
-        // Δ over the period (§6.3), by source.
-        let psi_used = up(p(st.psi.max(cfg.centre_heading)) + self.h * p(theta_rate));
-        let rot = up(p(psi_used.min(2.0)) * p(big_u)
-            + (p(st.v_width) + self.h * p(big_u)) * p(u2)
-            + p(2.0 * cfg.command_rounding) * p(big_u));
+        let psi_used = up(p(st.psi.max(self.centre_heading)) + self.h * p(theta_rate));
+        let rotation = up(p(psi_used.min(2.0)) * p(c.big_u)
+            + (p(st.v_width) + self.h * p(c.big_u)) * p(u2)
+            + p(2.0 * cfg.command_rounding) * p(c.big_u));
         let a = p(u.g[3]) + p(u.g[1]) * p(per_hi) * p(theta_rate);
         let b = p(per_hi) * p(u.g[2]) + p(u.g[0]) * p(per_hi) * p(theta_rate) + p(u.g[4]);
         let slip = up((a.sqr() + b.sqr()).sqrt());
         let dist: [f64; 2] = std::array::from_fn(|i| up(p(per_hi) * p(u.d_theta) + p(u.dd[i])));
-        let delta: [f64; 2] = std::array::from_fn(|i| up(p(rot) + p(slip) + p(dist[i])));
-        // Tracking error (§6.4) and point-estimator error (§6.5).
-        let mut next = *st;
-        for i in 0..2 {
-            let ta = &self.track[i];
-            let varying = up(p(delta[i]) + self.h * p(self.jerk[i]));
-            let a1 = mv(&ta.cmp.q, st.z[i]);
-            let a2 = mv(&ta.gk, eps[i]);
-            next.z[i] = std::array::from_fn(|j| {
-                up(p(a1[j]) + p(a2[j]) + p(ta.g_abs[j]) * p(varying) + p(ta.g[j]) * p(rbar[i]))
-            });
-            let es = &self.est;
-            let sig = [up(p(r.pos[i].mag()) + p(e[i][0])), up(p(r.vel[i].mag()) + p(e[i][1]))];
-            let b1 = mv(&es.cmp.q, st.w[i]);
-            let b2 = mv(&es.r, sig);
-            let vc_i = up(p(wbar[i]) + p(rbar[i]));
-            let size = p(1.0) + p(2.0) * (p(sig[0]) + p(sig[1]) + p(eps[i][0]) + p(eps[i][1])) + p(u.eta[i]) + self.h * p(vc_i);
-            let fl = up(p(cfg.estimator_rounding) * size);
-            next.w[i] = std::array::from_fn(|j| {
-                up(p(b1[j]) + p(b2[j]) + p(es.ly[j]) * p(u.eta[i]) + p(es.lv[j]) * p(vc_i)
-                    + p(es.g[j]) * p(delta[i]) + p(es.rows[j]) * p(fl))
-            });
-        }
-        // Speed at t_{k+1} (§6.2): the integrator and what σ̇ implies.
-        let r1 = &self.refs[(k + 1).min(self.refs.len() - 1)];
-        let edot: [f64; 2] = std::array::from_fn(|i| mv(&self.track[i].cmp.t_mag, next.z[i])[1]);
-        let edot_n = norm(edot[0], edot[1]);
-        let vd = (r1.vel[0].sqr() + r1.vel[1].sqr()).sqrt();
-        let from_vel_lo = ((p(vd.inf()) - p(edot_n) - p(u.d_xy)) / p(u.speed_gain)).inf();
-        let from_vel_hi = up((p(vd.sup()) + p(edot_n) + p(u.d_xy)) / p(u.one_minus_g1));
-        next.v = [per_lo.max(from_vel_lo), per_hi.min(from_vel_hi)];
-        next.v_width = up(p(st.v_width) + p(cfg.speed_rounding) * (p(1.0) + p(per_hi)));
-        next.theta_hat = up(p(st.theta_hat) + p(hf) * (p(u2) + p(self.k_h) * Interval::PI));
-        // Heading filter at t_{k+1} (§6.6).
-        let eps1: [[f64; 2]; 2] = std::array::from_fn(|i| mv(&self.est.cmp.t_mag, next.w[i]));
-        let ev = norm(eps1[0][1], eps1[1][1]);
-        let ratio = up((p(ev) + p(u.d_xy)) / (p(next.v[0]) * p(u.one_minus_g1)));
-        if !(ratio <= 1.0) || !(next.v[0] > 0.0) {
-            return Err(fail(Inequality::DirectionRatio, None, ratio - 1.0));
-        }
-        let bbar = up(p(u.beta) + Interval::PI / p(2.0) * p(ratio) + self.h * p(theta_rate) + p(cfg.atan_rounding));
-        let wrap = up(p(st.psi) + p(bbar));
-        if !(wrap < std::f64::consts::PI) {
-            return Err(fail(Inequality::HeadingWrap, None, wrap - std::f64::consts::PI));
-        }
-        let gain = p(hf) * p(self.k_h);
-        if !(gain.sup() <= 1.0) {
-            return Err(fail(Inequality::HeadingWrap, None, gain.sup() - 1.0));
-        }
-        let rounding = p(cfg.filter_rounding) * (p(1.0) + p(next.theta_hat) + Interval::PI)
-            + p(self.h_err) * (p(u2) + p(self.k_h) * Interval::PI);
-        next.psi = up((p(1.0) - gain) * p(st.psi) + self.h * p(omega) + gain * p(bbar) + rounding);
-        if !(next.psi < std::f64::consts::PI) || !next_finite(&next) {
-            return Err(fail(Inequality::NonFinite, None, next.psi));
-        }
-        let _ = h;
-        Ok(PeriodBounds {
-            next,
-            delta: DeltaParts {
-                rotation: rot,
+        let delta = std::array::from_fn(|i| up(p(rotation) + p(slip) + p(dist[i])));
+        Ok(Period {
+            per_lo,
+            per_hi,
+            u2,
+            omega,
+            theta_rate,
+            parts: DeltaParts {
+                rotation,
                 slip,
                 disturbance: dist[0].max(dist[1]),
             },
+            delta,
         })
+    }
+
+    /// §6.4–§6.5: pushes period k's channel bounds and returns |e|, |ε| at t_{k+1}.
+    fn errors_next(
+        &self,
+        k: usize,
+        st: &TubeState,
+        c: &Command,
+        per: &Period,
+        forced: &mut Forced,
+    ) -> ([[f64; 2]; 2], [[f64; 2]; 2]) {
+        let r = &self.refs[k];
+        let u = &self.unc;
+        let cfg = &self.settings;
+        let (e, eps) = (&st.e, &st.eps);
+        let mut e1 = [[0.0; 2]; 2];
+        let mut eps1 = [[0.0; 2]; 2];
+        for i in 0..2 {
+            let kk = self.k[i];
+            let direction = up(p(kk[0]) * p(eps[i][0]) + p(kk[1]) * p(eps[i][1]) + p(c.rbar[i]));
+            let varying = up(p(per.delta[i]) + self.h * p(self.jerk[i]));
+            forced.track[i].push(&[direction, varying]);
+            let sig = [up(p(r.pos[i].mag()) + p(e[i][0])), up(p(r.vel[i].mag()) + p(e[i][1]))];
+            let vc = up(p(c.wbar[i]) + p(c.rbar[i]));
+            let size = p(1.0)
+                + p(2.0) * (p(sig[0]) + p(sig[1]) + p(eps[i][0]) + p(eps[i][1]))
+                + p(u.eta[i])
+                + self.h * p(vc);
+            let fl = up(p(cfg.estimator_rounding) * size);
+            forced.est[i].push(&[sig[0], sig[1], u.eta[i], vc, per.delta[i], fl]);
+            let (fe, fx) = (forced.track[i].bound(), forced.est[i].bound());
+            e1[i] = std::array::from_fn(|j| up(p(self.free_e[k + 1][i][j].mag()) + p(fe[j])));
+            eps1[i] = std::array::from_fn(|j| up(p(self.free_eps[k + 1][i][j].mag()) + p(fx[j])));
+        }
+        (e1, eps1)
+    }
+
+    /// F at t_{k+1} from T_0 … T_k (`proofs/tube.md` §6); `forced` holds the channel bounds of
+    /// periods 0 … k − 1 and receives period k's. `Err` names the first hypothesis of the
+    /// argument the bounds fail, with its excess.
+    pub(crate) fn step(
+        &self,
+        k: usize,
+        st: &TubeState,
+        forced: &mut Forced,
+    ) -> Result<PeriodBounds, TubeFailure> {
+        let c = self.command(k, st);
+        let per = self.period(k, st, &c)?;
+        let (e, eps) = self.errors_next(k, st, &c, &per, forced);
+        let mut next = TubeState { e, eps, ..*st };
+        self.speed_next(k, st, &c, &per, &mut next);
+        self.heading_next(k, st, &per, &mut next)?;
+        Ok(PeriodBounds {
+            next,
+            delta: per.parts,
+        })
+    }
+
+    /// §6.2: v at t_{k+1} from the integrator v̇ = u₁ and from what σ̇ implies.
+    fn speed_next(&self, k: usize, st: &TubeState, c: &Command, per: &Period, next: &mut TubeState) {
+        let u = &self.unc;
+        let r1 = &self.refs[k + 1];
+        let edot_n = norm(next.e[0][1], next.e[1][1]);
+        let vd = (r1.vel[0].sqr() + r1.vel[1].sqr()).sqrt();
+        let from_vel_lo = ((p(vd.inf()) - p(edot_n) - p(u.d_xy)) / p(u.speed_gain)).inf();
+        let from_vel_hi = up((p(vd.sup()) + p(edot_n) + p(u.d_xy)) / p(u.one_minus_g1));
+        next.v = [per.per_lo.max(from_vel_lo), per.per_hi.min(from_vel_hi)];
+        next.v_width = up(p(st.v_width) + p(self.settings.speed_rounding) * (p(1.0) + p(per.per_hi)));
+        next.theta_hat = up(p(st.theta_hat) + p(self.h_f) * (p(per.u2) + p(self.k_h) * Interval::PI));
+        let _ = c;
+    }
+
+    /// §6.6: the heading filter's error at t_{k+1}.
+    fn heading_next(&self, k: usize, st: &TubeState, per: &Period, next: &mut TubeState) -> Result<(), TubeFailure> {
+        let cfg = &self.settings;
+        let u = &self.unc;
+        let fail = |inequality, excess| TubeFailure {
+            inequality,
+            t: k as f64 * self.h_f,
+            axis: None,
+            excess,
+        };
+        let ev = norm(next.eps[0][1], next.eps[1][1]);
+        let ratio = up((p(ev) + p(u.d_xy)) / (p(next.v[0]) * p(u.one_minus_g1)));
+        if std::env::var("TUBE_DEBUG").is_ok() && (k % 25 == 0 || ratio > 1.0) {
+            eprintln!("k={k} e={:?} eps={:?} psi={:.4} v={:?} ratio={ratio:.3}", next.e, next.eps, st.psi, next.v);
+        }
+        if !(next.v[0] > 0.0 && ratio <= 1.0) {
+            return Err(fail(Inequality::DirectionRatio, ratio - 1.0));
+        }
+        let bbar = up(p(u.beta) + Interval::PI / p(2.0) * p(ratio) + self.h * p(per.theta_rate) + p(cfg.atan_rounding));
+        let wrap = up(p(st.psi) + p(bbar));
+        let gain = p(self.h_f) * p(self.k_h);
+        if !(wrap < std::f64::consts::PI && gain.sup() <= 1.0) {
+            return Err(fail(Inequality::HeadingWrap, wrap - std::f64::consts::PI));
+        }
+        let rounding = p(cfg.filter_rounding) * (p(1.0) + p(next.theta_hat) + Interval::PI)
+            + p(self.h_err) * (p(per.u2) + p(self.k_h) * Interval::PI);
+        next.psi = up((p(1.0) - gain) * p(st.psi) + self.h * p(per.omega) + gain * p(bbar) + rounding);
+        if !(next.psi < std::f64::consts::PI) || !next_finite(next) {
+            return Err(fail(Inequality::NonFinite, next.psi));
+        }
+        Ok(())
     }
 }
 
 fn next_finite(s: &TubeState) -> bool {
-    s.z.iter().flatten().chain(s.w.iter().flatten()).all(|x| x.is_finite())
+    s.e.iter().flatten().chain(s.eps.iter().flatten()).all(|x| x.is_finite())
         && s.v.iter().all(|x| x.is_finite())
         && s.v_width.is_finite()
         && s.theta_hat.is_finite()

@@ -14,6 +14,7 @@
 //! certificate writer and the report.
 
 mod bound;
+mod kernel;
 mod linear;
 
 pub use bound::{DeltaParts, TubeState};
@@ -33,9 +34,9 @@ pub struct TubeSettings {
     pub ultimate_from: f64,
     /// Relative inflation of each candidate bound over F's value (the invariance margin).
     pub inflation: f64,
-    /// |θ − θ̂| when θ̂ is the heading enclosure's centre (enclosure narrower than
-    /// [`crate::sim::HEADING_ESTIMATE_WIDTH`], so half of it plus the midpoint's rounding).
-    pub centre_heading: f64,
+    /// Added to half the scenario's `heading_estimate_width` for |θ − θ̂| when θ̂ is the
+    /// heading enclosure's centre (the width test's and the midpoint's rounding, rad).
+    pub centre_rounding: f64,
     /// Relative rounding allowance of the feedback and of v_cmd = B̂·B̂⁻¹·w.
     pub command_rounding: f64,
     /// Rounding allowance of one point-estimator step, relative to its operands' size.
@@ -54,7 +55,7 @@ impl Default for TubeSettings {
         TubeSettings {
             ultimate_from: 2.0,
             inflation: 1e-9,
-            centre_heading: 0.5 * crate::sim::HEADING_ESTIMATE_WIDTH + 1e-6,
+            centre_rounding: 1e-6,
             command_rounding: 1e-12,
             estimator_rounding: 1e-13,
             filter_rounding: 1e-13,
@@ -184,6 +185,73 @@ pub enum TubeError {
     Bounds(String),
 }
 
+/// Where the robot starts, for the tube.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum Start {
+    /// The simulation's own start: x0 and the σ(0) box of section VII, not scaled by S.
+    #[default]
+    Paper,
+    /// On the reference: x0 is the reference's nominal state at t = 0 and the σ(0) box is
+    /// σ_d(0) ± S × the half-widths of the paper's box (S scales the initial box too).
+    OnReference,
+}
+
+impl Start {
+    /// The name on the command line: `paper`, `on-reference`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Start::Paper => "paper",
+            Start::OnReference => "on-reference",
+        }
+    }
+
+    /// Parses `paper` or `on-reference`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "paper" => Some(Start::Paper),
+            "on-reference" => Some(Start::OnReference),
+            _ => None,
+        }
+    }
+}
+
+/// The scenario the tube is about: `s` itself for [`Start::Paper`]; for
+/// [`Start::OnReference`], `s` started on the reference with its σ(0) box shrunk about σ_d(0)
+/// by `scale` (the bounds are not scaled here: [`certify_tube`] scales them). Simulations of
+/// this scenario with bounds scaled by `scale` are the trajectories the tube covers.
+pub fn tube_scenario(
+    s: &Scenario,
+    reference: &Reference,
+    start: Start,
+    scale: &Rational,
+) -> Result<Scenario, TubeError> {
+    let mut out = s.clone();
+    if start == Start::Paper {
+        return Ok(out);
+    }
+    if *scale < 0 {
+        return Err(TubeError::Bounds(format!("negative scale {scale}")));
+    }
+    let n = reference.nominal(0.0);
+    out.x0 = [n.x, n.y, n.v, n.theta];
+    let polys = [reference.position(), reference.velocity()];
+    for axis in 0..2 {
+        let b = &s.sigma0[axis];
+        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        for (j, (pos_x, pos_y)) in polys.iter().enumerate() {
+            let centre = if axis == 0 { pos_x.first() } else { pos_y.first() };
+            let half = Rational::from(&b.upper[j] - &b.lower[j]) / 2u32 * scale;
+            lower.push(Rational::from(centre - &half));
+            upper.push(Rational::from(centre + &half));
+        }
+        out.sigma0[axis] = crate::observer::RBox::new(lower, upper)
+            .ok_or(TubeError::Bounds("initial box: lower above upper".into()))?;
+    }
+    Ok(out)
+}
+
 /// The scenario's bounds times `scale`.
 fn scaled_bounds(s: &Scenario, scale: &Rational) -> Result<UncertaintyBounds, TubeError> {
     s.bounds
@@ -227,14 +295,19 @@ pub fn certify_tube(
     };
     out.tube.push(state);
     let mut rho = vec![model.rho(&state)];
+    let mut forced = model.forced()?;
+    let mut margin = f64::INFINITY;
     for k in 0..model.samples() - 1 {
-        match model.step(k, &state) {
+        match model.step(k, &state, &mut forced) {
             Ok(pb) => {
                 let d = &mut out.delta_max;
                 d.rotation = d.rotation.max(pb.delta.rotation);
                 d.slip = d.slip.max(pb.delta.slip);
                 d.disturbance = d.disturbance.max(pb.delta.disturbance);
                 state = inflate(&pb.next, settings.inflation);
+                margin = margin.min(slack(&pb.next, &state).map_err(|excess| {
+                    TubeError::Unsupported(format!("inflation did not contain F (by {excess})"))
+                })?);
                 out.tube.push(state);
                 rho.push(model.rho(&state));
             }
@@ -244,9 +317,6 @@ pub fn certify_tube(
             }
         }
     }
-    let margin = invariance_margin(&model, &out.tube).map_err(|f| {
-        TubeError::Unsupported(format!("the candidate fails its own check: {f}"))
-    })?;
     let h = s.h.to_f64();
     let rho_ultimate = std::array::from_fn(|i| {
         rho.iter()
@@ -268,8 +338,8 @@ pub fn certify_tube(
 fn inflate(s: &TubeState, inflation: f64) -> TubeState {
     let up = |x: f64| x * (1.0 + inflation) + f64::MIN_POSITIVE;
     TubeState {
-        z: s.z.map(|r| r.map(up)),
-        w: s.w.map(|r| r.map(up)),
+        e: s.e.map(|r| r.map(up)),
+        eps: s.eps.map(|r| r.map(up)),
         psi: up(s.psi),
         v: [s.v[0] * (1.0 - inflation), up(s.v[1])],
         v_width: up(s.v_width),
@@ -281,8 +351,14 @@ fn inflate(s: &TubeState, inflation: f64) -> TubeState {
 /// smallest relative slack, or the first failure.
 fn invariance_margin(model: &bound::Model, tube: &[TubeState]) -> Result<f64, TubeFailure> {
     let mut margin = f64::INFINITY;
+    let mut forced = model.forced().map_err(|_| TubeFailure {
+        inequality: Inequality::NonFinite,
+        t: 0.0,
+        axis: None,
+        excess: f64::INFINITY,
+    })?;
     for k in 0..tube.len().saturating_sub(1) {
-        let f = model.step(k, &tube[k])?.next;
+        let f = model.step(k, &tube[k], &mut forced)?.next;
         margin = margin.min(slack(&f, &tube[k + 1]).map_err(|excess| TubeFailure {
             inequality: Inequality::Invariance,
             t: k as f64 * model.h_f(),
@@ -299,8 +375,8 @@ fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
     let mut pairs: Vec<(f64, f64)> = Vec::with_capacity(14);
     for i in 0..2 {
         for j in 0..2 {
-            pairs.push((f.z[i][j], t.z[i][j]));
-            pairs.push((f.w[i][j], t.w[i][j]));
+            pairs.push((f.e[i][j], t.e[i][j]));
+            pairs.push((f.eps[i][j], t.eps[i][j]));
         }
     }
     pairs.push((f.psi, t.psi));
@@ -372,6 +448,17 @@ pub fn tube_rho(
     Ok(tube.iter().map(|st| model.rho(st)).collect())
 }
 
+/// [`certify_tube`] of [`tube_scenario`]`(s, reference, start, scale)`.
+pub fn certify_start(
+    s: &Scenario,
+    reference: &Reference,
+    start: Start,
+    scale: &Rational,
+    settings: &TubeSettings,
+) -> Result<TubeOutcome, TubeError> {
+    certify_tube(&tube_scenario(s, reference, start, scale)?, reference, scale, settings)
+}
+
 /// The result of [`max_scale`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct MaxScale {
@@ -392,12 +479,14 @@ pub struct MaxScale {
 pub fn max_scale(
     s: &Scenario,
     reference: &Reference,
+    start: Start,
     upper: &Rational,
     steps: u32,
     settings: &TubeSettings,
 ) -> Result<MaxScale, TubeError> {
+    let certify = |q: &Rational| certify_start(s, reference, start, q, settings);
     let mut tried = Vec::new();
-    let top = certify_tube(s, reference, upper, settings)?;
+    let top = certify(upper)?;
     tried.push((upper.clone(), top.certified()));
     if top.certified() {
         return Ok(MaxScale {
@@ -409,7 +498,7 @@ pub fn max_scale(
     }
     let mut fail = failure_of(&top);
     let zero = Rational::new();
-    let bottom = certify_tube(s, reference, &zero, settings)?;
+    let bottom = certify(&zero)?;
     tried.push((zero.clone(), bottom.certified()));
     if !bottom.certified() {
         return Ok(MaxScale {
@@ -422,7 +511,7 @@ pub fn max_scale(
     let (mut lo, mut hi, mut best) = (zero, upper.clone(), bottom);
     for _ in 0..steps {
         let mid = Rational::from(&lo + &hi) / 2u32;
-        let o = certify_tube(s, reference, &mid, settings)?;
+        let o = certify(&mid)?;
         tried.push((mid.clone(), o.certified()));
         if o.certified() {
             lo = mid;
