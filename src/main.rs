@@ -1325,8 +1325,15 @@ fn tube_command(a: &TubeArgs<'_>) -> Result<Outcome> {
     };
     print_tube(&s, &outcome);
     if let Some(out) = out {
-        let _ = (out, certified_scale);
-        anyhow::bail!("TEMP");
+        let doc = gtrack::certificate::tube_certificate(
+            sim,
+            &s,
+            &reference,
+            start,
+            &outcome,
+            certified_scale.as_ref(),
+        )?;
+        write_certificate(out, &doc)?;
     }
     Ok(Outcome::of(outcome.certified()))
 }

@@ -27,7 +27,7 @@ use crate::observer::{
 use crate::verdict::{Verdict, VerdictLabel};
 use serde_json::Value;
 
-/// Re-verifies a certificate (observer or reference) from its inputs and witnesses alone.
+/// Re-verifies a certificate (observer, reference or tube) from its inputs and witnesses alone.
 ///
 /// A document that is not a v2 gtrack certificate, or whose numbers do not parse or have the
 /// wrong shape, is an error; a number that does not check is a failed [`super::Check`].
@@ -52,9 +52,11 @@ pub fn verify(doc: &Value) -> Result<VerifyReport, CertificateError> {
             doc,
             &serde_json::from_value(doc.clone()).map_err(|e| typed(&e.to_string()))?,
         )?,
+        // The tube checker checks its own seal.
+        Some("tube") => return super::tube::verify_tube(doc),
         _ => {
             return Err(CertificateError::Unsupported(
-                "kind is not observer or reference".into(),
+                "kind is not observer, reference or tube".into(),
             ))
         }
     };

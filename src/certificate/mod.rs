@@ -12,6 +12,7 @@
 mod check;
 mod format;
 mod report;
+mod tube;
 mod write;
 
 pub use check::verify;
@@ -23,4 +24,5 @@ pub use format::{
 pub use report::{
     CertificateError, Check, CheckOutcome, Conclusion, DocumentVerdict, VerifyReport,
 };
+pub use tube::{tube_certificate, ReferenceText, TubeDocument, TubeInputs};
 pub use write::{inputs_json, observer_certificate, observer_document, reference_certificate};

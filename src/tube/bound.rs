@@ -541,13 +541,17 @@ impl Model {
         };
         let ev = norm(next.eps[0][1], next.eps[1][1]);
         let ratio = up((p(ev) + p(u.d_xy)) / (p(next.v[0]) * p(u.one_minus_g1)));
-        if std::env::var("TUBE_DEBUG").is_ok() && (k % 25 == 0 || ratio > 1.0) {
-            eprintln!("k={k} e={:?} eps={:?} psi={:.4} v={:?} ratio={ratio:.3}", next.e, next.eps, st.psi, next.v);
-        }
         if !(next.v[0] > 0.0 && ratio <= 1.0) {
             return Err(fail(Inequality::DirectionRatio, ratio - 1.0));
         }
-        let bbar = up(p(u.beta) + Interval::PI / p(2.0) * p(ratio) + self.h * p(per.theta_rate) + p(cfg.atan_rounding));
+        // asin x ≤ min(πx/2, x/√(1 − x²)) on [0, 1].
+        let angle = if ratio < 1.0 {
+            let r = p(ratio);
+            up((Interval::PI / p(2.0) * r).min(r / (p(1.0) - r.sqr()).sqrt()))
+        } else {
+            up(Interval::PI / p(2.0))
+        };
+        let bbar = up(p(u.beta) + p(angle) + self.h * p(per.theta_rate) + p(cfg.atan_rounding));
         let wrap = up(p(st.psi) + p(bbar));
         let gain = p(self.h_f) * p(self.k_h);
         if !(wrap < std::f64::consts::PI && gain.sup() <= 1.0) {

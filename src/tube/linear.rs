@@ -181,23 +181,3 @@ pub(crate) fn comparison(m: &Q2, a_cont: [[f64; 2]; 2]) -> Option<Comparison> {
         t_inv,
     })
 }
-
-/// Upper bound of the matrix–vector product of nonnegative bounds (outward).
-pub(crate) fn mv(a: &U2, x: [f64; 2]) -> [f64; 2] {
-    std::array::from_fn(|i| (point(a[i][0]) * point(x[0]) + point(a[i][1]) * point(x[1])).sup())
-}
-
-/// Upper bounds of |T⁻¹ v| for an exact vector v.
-pub(crate) fn inv_apply(t_inv: &I2, v: &[Rational; 2]) -> [f64; 2] {
-    let v = [from_rational(&v[0]), from_rational(&v[1])];
-    std::array::from_fn(|i| (t_inv[i][0] * v[0] + t_inv[i][1] * v[1]).mag())
-}
-
-/// Upper bounds of |T⁻¹|·|v| for an exact vector v (the box of T⁻¹∫g(s)d(s)ds over inputs
-/// |d(s)| ≤ 1 with |g| ≤ |v| componentwise).
-pub(crate) fn abs_apply(t_inv: &I2, v: &[Rational; 2]) -> [f64; 2] {
-    let v = [from_rational(&v[0]).mag(), from_rational(&v[1]).mag()];
-    std::array::from_fn(|i| {
-        (point(t_inv[i][0].mag()) * point(v[0]) + point(t_inv[i][1].mag()) * point(v[1])).sup()
-    })
-}

@@ -317,20 +317,24 @@ pub fn certify_tube(
             }
         }
     }
-    let h = s.h.to_f64();
-    let rho_ultimate = std::array::from_fn(|i| {
-        rho.iter()
-            .enumerate()
-            .filter(|(k, _)| *k as f64 * h >= settings.ultimate_from - 1e-12)
-            .map(|(_, r)| r[i])
-            .fold(0.0, f64::max)
-    });
+    let rho_ultimate = ultimate(&rho, s.h.to_f64(), settings.ultimate_from);
     out.verdict = TubeVerdict::Certified {
         margin,
         rho,
         rho_ultimate,
     };
     Ok(out)
+}
+
+/// ρ∞: per axis, the largest ρ over grid times k·h ≥ `from` (h the loop's binary64 period).
+pub fn ultimate(rho: &[[f64; 2]], h: f64, from: f64) -> [f64; 2] {
+    std::array::from_fn(|i| {
+        rho.iter()
+            .enumerate()
+            .filter(|(k, _)| *k as f64 * h >= from - 1e-12)
+            .map(|(_, r)| r[i])
+            .fold(0.0, f64::max)
+    })
 }
 
 /// Each upper bound raised by the relative `inflation` (and the speed's lower end lowered):

@@ -1,0 +1,202 @@
+//! TUBE.json: the tracking-tube certificate (`proofs/tube.md` §8) and its re-check.
+//!
+//! Inputs: the simulation, the start, the scale S (exact), the heading-switch width, the
+//! reference's exact control points and the argument's settings; witnesses: the candidate tube
+//! T_0 … T_N. [`verify_tube`] rebuilds the bound map from the inputs alone (no solver: the
+//! reference is read from its control points, not designed), checks T_0 ⊇ the initial bounds
+//! and F(T_0 … T_k) ⊆ T_{k+1} for every k in outward-rounded intervals, and regenerates ρ and
+//! ρ∞ from the witnesses.
+
+use super::format::{document_hash, input_hash, seal, FORMAT, VERSION};
+use super::report::{CertificateError, DocumentVerdict, VerifyReport};
+use crate::exact::{parse_rational, rational_to_string, Rational};
+use crate::reference::{Bernstein, Reference};
+use crate::sim::Scenario;
+use crate::tube::{
+    check_tube, tube_rho, tube_scenario, ultimate, Start, TubeError, TubeOutcome, TubeSettings,
+    TubeState, TubeVerdict,
+};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// The reference as exact control points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceText {
+    /// Start of the interval.
+    pub t0: String,
+    /// End of the interval.
+    pub tf: String,
+    /// Bernstein control points of x_d.
+    pub x: Vec<String>,
+    /// Bernstein control points of y_d.
+    pub y: Vec<String>,
+}
+
+/// The inputs of a tube certificate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TubeInputs {
+    /// Simulation 1 or 2 (its certified configuration, [`Scenario::certified`]).
+    pub simulation: u32,
+    /// Where the robot starts.
+    pub start: Start,
+    /// The uncertainty scale S (exact).
+    pub scale: String,
+    /// The loop's heading-switch width (rad).
+    pub heading_estimate_width: f64,
+    /// The reference.
+    pub reference: ReferenceText,
+    /// The argument's constants.
+    pub settings: TubeSettings,
+}
+
+/// What the document states beside the witnesses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TubeDocument {
+    /// [`FORMAT`].
+    pub format: String,
+    /// [`VERSION`].
+    pub version: u64,
+    /// `tube`.
+    pub kind: String,
+    /// The inputs.
+    pub inputs: TubeInputs,
+    /// SHA-256 of the canonical inputs.
+    pub input_sha256: String,
+    /// `certified` or `not_certified`.
+    pub verdict: DocumentVerdict,
+    /// S (exact).
+    pub scale: String,
+    /// With `--max-scale`: the largest certified S found (exact), or null when none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certified_scale: Option<Option<String>>,
+    /// ρ per grid time, per axis (m).
+    pub rho: Vec<[f64; 2]>,
+    /// ρ∞ per axis (m); zero when not certified.
+    pub rho_ultimate: [f64; 2],
+    /// The invariance margin (smallest relative slack of F(T) ⊆ T).
+    pub margin: Option<f64>,
+    /// Why the argument failed, when it did.
+    pub failure: Option<crate::tube::TubeFailure>,
+    /// The candidate tube T_0 … T_N (as far as the argument went).
+    pub witnesses: Vec<TubeState>,
+    /// Seal.
+    pub document_sha256: String,
+}
+
+fn reference_text(r: &Reference) -> ReferenceText {
+    let (x, y) = r.position();
+    let s = |b: &Bernstein| b.coeffs().iter().map(rational_to_string).collect();
+    ReferenceText {
+        t0: rational_to_string(x.t0()),
+        tf: rational_to_string(x.tf()),
+        x: s(x),
+        y: s(y),
+    }
+}
+
+/// The tube certificate of `outcome` (simulation `sim`, scenario `s` before
+/// [`tube_scenario`], start `start`); `certified_scale` for `--max-scale`.
+pub fn tube_certificate(
+    sim: u32,
+    s: &Scenario,
+    reference: &Reference,
+    start: Start,
+    outcome: &TubeOutcome,
+    certified_scale: Option<&Option<Rational>>,
+) -> Result<Value, TubeError> {
+    let inputs = TubeInputs {
+        simulation: sim,
+        start,
+        scale: rational_to_string(&outcome.scale),
+        heading_estimate_width: s.heading_estimate_width,
+        reference: reference_text(reference),
+        settings: outcome.settings.clone(),
+    };
+    let inputs_value = serde_json::to_value(&inputs).map_err(|e| TubeError::Bounds(e.to_string()))?;
+    let (rho, rho_ultimate, margin, failure) = match &outcome.verdict {
+        TubeVerdict::Certified {
+            margin,
+            rho,
+            rho_ultimate,
+        } => (rho.clone(), *rho_ultimate, Some(*margin), None),
+        TubeVerdict::Inconclusive { failure } => (Vec::new(), [0.0; 2], None, Some(*failure)),
+    };
+    let doc = TubeDocument {
+        format: FORMAT.into(),
+        version: VERSION,
+        kind: "tube".into(),
+        input_sha256: input_hash(&inputs_value),
+        inputs,
+        verdict: DocumentVerdict::of(outcome.certified()),
+        scale: rational_to_string(&outcome.scale),
+        certified_scale: certified_scale.map(|c| c.as_ref().map(rational_to_string)),
+        rho,
+        rho_ultimate,
+        margin,
+        failure,
+        witnesses: outcome.tube.clone(),
+        document_sha256: String::new(),
+    };
+    let mut v = serde_json::to_value(&doc).map_err(|e| TubeError::Bounds(e.to_string()))?;
+    seal(&mut v);
+    Ok(v)
+}
+
+fn malformed(what: impl std::fmt::Display) -> CertificateError {
+    CertificateError::Malformed(what.to_string())
+}
+
+/// The reference of the inputs.
+fn reference_of(t: &ReferenceText) -> Result<Reference, CertificateError> {
+    let q = |s: &str| parse_rational(s).map_err(malformed);
+    let qs = |v: &[String]| v.iter().map(|s| q(s)).collect::<Result<Vec<_>, _>>();
+    let (t0, tf) = (q(&t.t0)?, q(&t.tf)?);
+    let x = Bernstein::new(t0.clone(), tf.clone(), qs(&t.x)?).map_err(malformed)?;
+    let y = Bernstein::new(t0, tf, qs(&t.y)?).map_err(malformed)?;
+    Reference::new(x, y).map_err(malformed)
+}
+
+/// Re-checks a tube certificate (see the module docs).
+pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError> {
+    let d: TubeDocument = serde_json::from_value(doc.clone()).map_err(malformed)?;
+    let mut rep = VerifyReport {
+        checks: Vec::new(),
+        stated: Some(d.verdict),
+    };
+    let inputs_value = serde_json::to_value(&d.inputs).map_err(malformed)?;
+    let hash = input_hash(&inputs_value);
+    rep.push("input_sha256", hash == d.input_sha256, format!("recomputed {hash}"));
+    if !(d.inputs.simulation == 1 || d.inputs.simulation == 2) {
+        return Err(malformed("simulation must be 1 or 2"));
+    }
+    let scale = parse_rational(&d.inputs.scale).map_err(malformed)?;
+    rep.push("scale", d.scale == d.inputs.scale, format!("inputs say {}", d.inputs.scale));
+    let reference = reference_of(&d.inputs.reference)?;
+    let mut base = Scenario::certified(d.inputs.simulation);
+    base.heading_estimate_width = d.inputs.heading_estimate_width;
+    let s = tube_scenario(&base, &reference, d.inputs.start, &scale).map_err(malformed)?;
+    let set = &d.inputs.settings;
+    if d.verdict == DocumentVerdict::Certified {
+        let margin = check_tube(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
+        let (ok, detail) = match margin {
+            Ok(m) => (m >= 0.0, format!("F(T_k) ⊆ T_(k+1) for all k, margin {m:.3e}")),
+            Err(f) => (false, format!("fails: {f}")),
+        };
+        rep.push("invariance", ok, detail);
+        let rho = tube_rho(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
+        rep.push("rho", rho == d.rho, "ρ_k = the witnesses' position bounds");
+        let u = ultimate(&rho, s.h.to_f64(), set.ultimate_from);
+        rep.push("rho_ultimate", u == d.rho_ultimate, format!("recomputed [{:.6}, {:.6}]", u[0], u[1]));
+        if let Some(c) = &d.certified_scale {
+            rep.push("certified_scale", c.as_deref() == Some(d.scale.as_str()), "equals the certified S");
+        }
+    } else {
+        let stated = d.failure.map(|f| f.to_string()).unwrap_or_else(|| "no failure stated".into());
+        rep.push("not_certified", d.failure.is_some(), stated);
+    }
+    let seal = document_hash(doc);
+    rep.push("document_sha256", d.document_sha256 == seal, format!("recomputed {seal}"));
+    Ok(rep)
+}
