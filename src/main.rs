@@ -1288,11 +1288,19 @@ struct TubeArgs<'a> {
 
 fn tube_command(a: &TubeArgs<'_>) -> Result<Outcome> {
     let TubeArgs {
-        sim, scale, max, out, ..
+        sim,
+        scale,
+        max,
+        out,
+        ..
     } = *a;
     check_sim(sim)?;
-    let start = gtrack::tube::Start::parse(a.start)
-        .ok_or_else(|| BadInput(format!("--start {}: expected paper or on-reference", a.start)))?;
+    let start = gtrack::tube::Start::parse(a.start).ok_or_else(|| {
+        BadInput(format!(
+            "--start {}: expected paper or on-reference",
+            a.start
+        ))
+    })?;
     let q = gtrack::exact::parse_rational(scale)
         .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
     if let Some(out) = out {
@@ -1308,9 +1316,14 @@ fn tube_command(a: &TubeArgs<'_>) -> Result<Outcome> {
     let reference = paper_reference()?;
     let settings = gtrack::tube::TubeSettings::default();
     let (outcome, certified_scale) = if max {
-        let m = gtrack::tube::max_scale(&s, &reference, start, &q, TUBE_BISECTION_STEPS, &settings)?;
+        let m =
+            gtrack::tube::max_scale(&s, &reference, start, &q, TUBE_BISECTION_STEPS, &settings)?;
         for (sc, ok) in &m.tried {
-            println!("S = {:<12} {}", sc.to_f64(), if *ok { "certified" } else { "not certified" });
+            println!(
+                "S = {:<12} {}",
+                sc.to_f64(),
+                if *ok { "certified" } else { "not certified" }
+            );
         }
         match (&m.certified_scale, &m.first_failure) {
             (Some(c), _) => println!("S* = {} ({})", c.to_f64(), c),
@@ -1321,7 +1334,10 @@ fn tube_command(a: &TubeArgs<'_>) -> Result<Outcome> {
         }
         (m.outcome, Some(m.certified_scale))
     } else {
-        (gtrack::tube::certify_start(&s, &reference, start, &q, &settings)?, None)
+        (
+            gtrack::tube::certify_start(&s, &reference, start, &q, &settings)?,
+            None,
+        )
     };
     print_tube(&s, &outcome);
     if let Some(out) = out {
@@ -1366,10 +1382,18 @@ fn print_tube(s: &gtrack::sim::Scenario, o: &gtrack::tube::TubeOutcome) {
             rho,
             rho_ultimate,
         } => {
-            let max0 = rho.iter().fold([0.0f64; 2], |m, r| [m[0].max(r[0]), m[1].max(r[1])]);
+            let max0 = rho
+                .iter()
+                .fold([0.0f64; 2], |m, r| [m[0].max(r[0]), m[1].max(r[1])]);
             println!("verdict: certified (invariance margin {margin:.3e})");
-            println!("rho_ultimate (t >= {} s): x {:.6} m, y {:.6} m", o.settings.ultimate_from, rho_ultimate[0], rho_ultimate[1]);
-            println!("rho max over the run:     x {:.6} m, y {:.6} m", max0[0], max0[1]);
+            println!(
+                "rho_ultimate (t >= {} s): x {:.6} m, y {:.6} m",
+                o.settings.ultimate_from, rho_ultimate[0], rho_ultimate[1]
+            );
+            println!(
+                "rho max over the run:     x {:.6} m, y {:.6} m",
+                max0[0], max0[1]
+            );
         }
         gtrack::tube::TubeVerdict::Inconclusive { failure } => {
             println!("verdict: inconclusive: {failure}");

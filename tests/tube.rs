@@ -5,7 +5,9 @@
 use gtrack::certificate::{tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
 use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
-use gtrack::sim::{run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, Scenario};
+use gtrack::sim::{
+    run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, Scenario,
+};
 use gtrack::tube::{
     certify_start, check_tube, tube_scenario, Inequality, Start, TubeOutcome, TubeSettings,
     TubeVerdict,
@@ -35,8 +37,14 @@ fn scale() -> Rational {
 fn certified() -> &'static TubeOutcome {
     static O: OnceLock<TubeOutcome> = OnceLock::new();
     O.get_or_init(|| {
-        certify_start(&base(), reference(), Start::OnReference, &scale(), &TubeSettings::default())
-            .unwrap()
+        certify_start(
+            &base(),
+            reference(),
+            Start::OnReference,
+            &scale(),
+            &TubeSettings::default(),
+        )
+        .unwrap()
     })
 }
 
@@ -81,8 +89,16 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
         let r = Realization::draw(kind, seed, &s.bounds);
         let mut log = Vec::new();
         let opts = RunOptions::default();
-        let sum = run_with(&s, reference(), &r, Mode::Certified, ControllerKind::Gfbtc, Some(&mut log), opts)
-            .unwrap();
+        let sum = run_with(
+            &s,
+            reference(),
+            &r,
+            Mode::Certified,
+            ControllerKind::Gfbtc,
+            Some(&mut log),
+            opts,
+        )
+        .unwrap();
         if sum.inadmissible.is_some() {
             continue;
         }
@@ -113,7 +129,9 @@ fn a_too_small_candidate_is_not_certified() {
     let s = tube_scenario(&base(), reference(), Start::OnReference, &scale()).unwrap();
     let mut tube = certified().tube.clone();
     let settings = TubeSettings::default();
-    assert!(check_tube(&s, reference(), &scale(), &settings, &tube).unwrap().is_ok());
+    assert!(check_tube(&s, reference(), &scale(), &settings, &tube)
+        .unwrap()
+        .is_ok());
     tube[2000].e[1][0] *= 0.9;
     let f = check_tube(&s, reference(), &scale(), &settings, &tube)
         .unwrap()

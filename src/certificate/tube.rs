@@ -114,7 +114,8 @@ pub fn tube_certificate(
         reference: reference_text(reference),
         settings: outcome.settings.clone(),
     };
-    let inputs_value = serde_json::to_value(&inputs).map_err(|e| TubeError::Bounds(e.to_string()))?;
+    let inputs_value =
+        serde_json::to_value(&inputs).map_err(|e| TubeError::Bounds(e.to_string()))?;
     let (rho, rho_ultimate, margin, failure) = match &outcome.verdict {
         TubeVerdict::Certified {
             margin,
@@ -167,12 +168,20 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     };
     let inputs_value = serde_json::to_value(&d.inputs).map_err(malformed)?;
     let hash = input_hash(&inputs_value);
-    rep.push("input_sha256", hash == d.input_sha256, format!("recomputed {hash}"));
+    rep.push(
+        "input_sha256",
+        hash == d.input_sha256,
+        format!("recomputed {hash}"),
+    );
     if !(d.inputs.simulation == 1 || d.inputs.simulation == 2) {
         return Err(malformed("simulation must be 1 or 2"));
     }
     let scale = parse_rational(&d.inputs.scale).map_err(malformed)?;
-    rep.push("scale", d.scale == d.inputs.scale, format!("inputs say {}", d.inputs.scale));
+    rep.push(
+        "scale",
+        d.scale == d.inputs.scale,
+        format!("inputs say {}", d.inputs.scale),
+    );
     let reference = reference_of(&d.inputs.reference)?;
     let mut base = Scenario::certified(d.inputs.simulation);
     base.heading_estimate_width = d.inputs.heading_estimate_width;
@@ -181,22 +190,40 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     if d.verdict == DocumentVerdict::Certified {
         let margin = check_tube(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
         let (ok, detail) = match margin {
-            Ok(m) => (m >= 0.0, format!("F(T_k) ⊆ T_(k+1) for all k, margin {m:.3e}")),
+            Ok(m) => (
+                m >= 0.0,
+                format!("F(T_k) ⊆ T_(k+1) for all k, margin {m:.3e}"),
+            ),
             Err(f) => (false, format!("fails: {f}")),
         };
         rep.push("invariance", ok, detail);
         let rho = tube_rho(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
         rep.push("rho", rho == d.rho, "ρ_k = the witnesses' position bounds");
         let u = ultimate(&rho, s.h.to_f64(), set.ultimate_from);
-        rep.push("rho_ultimate", u == d.rho_ultimate, format!("recomputed [{:.6}, {:.6}]", u[0], u[1]));
+        rep.push(
+            "rho_ultimate",
+            u == d.rho_ultimate,
+            format!("recomputed [{:.6}, {:.6}]", u[0], u[1]),
+        );
         if let Some(c) = &d.certified_scale {
-            rep.push("certified_scale", c.as_deref() == Some(d.scale.as_str()), "equals the certified S");
+            rep.push(
+                "certified_scale",
+                c.as_deref() == Some(d.scale.as_str()),
+                "equals the certified S",
+            );
         }
     } else {
-        let stated = d.failure.map(|f| f.to_string()).unwrap_or_else(|| "no failure stated".into());
+        let stated = d
+            .failure
+            .map(|f| f.to_string())
+            .unwrap_or_else(|| "no failure stated".into());
         rep.push("not_certified", d.failure.is_some(), stated);
     }
     let seal = document_hash(doc);
-    rep.push("document_sha256", d.document_sha256 == seal, format!("recomputed {seal}"));
+    rep.push(
+        "document_sha256",
+        d.document_sha256 == seal,
+        format!("recomputed {seal}"),
+    );
     Ok(rep)
 }

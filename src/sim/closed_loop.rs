@@ -1058,7 +1058,12 @@ impl<O: AxisObserver> LoopState<O> {
                     theta: theta_iv,
                     v: v_iv,
                 };
-                let c = H::estimate(&env, &self.est, setup.opts.estimator, s.heading_estimate_width);
+                let c = H::estimate(
+                    &env,
+                    &self.est,
+                    setup.opts.estimator,
+                    s.heading_estimate_width,
+                );
                 let out = gfbtc_at(rf, &c, &s.gains, V_MIN);
                 let e = [
                     c.sigma_x[0],

@@ -158,9 +158,9 @@ impl Model {
         let bad = || TubeError::Unsupported("non-finite gain".into());
         let ex = exact_loop(&s.h, k[0], s.estimator_l).ok_or_else(bad)?;
         let ey = exact_loop(&s.h, k[1], s.estimator_l).ok_or_else(bad)?;
-        let (jx, jy) = reference
-            .derivative(3)
-            .ok_or(TubeError::Unsupported("reference without a third derivative".into()))?;
+        let (jx, jy) = reference.derivative(3).ok_or(TubeError::Unsupported(
+            "reference without a third derivative".into(),
+        ))?;
         let h = from_rational(&s.h);
         let h_f = s.h.to_f64();
         let refs = reference_grid(s, reference, k)?;
@@ -191,7 +191,8 @@ impl Model {
     /// Fresh (empty) forced parts: the kernels of both recursions per axis.
     pub(crate) fn forced(&self) -> Result<Forced, TubeError> {
         let ex = &self.est;
-        let no_tail = || TubeError::Unsupported("a recursion's tail is not certified (ρ(Q) ≥ 1)".into());
+        let no_tail =
+            || TubeError::Unsupported("a recursion's tail is not certified (ρ(Q) ≥ 1)".into());
         let track = |i: usize| {
             let k = self.k[i];
             Convolution::new(
@@ -245,7 +246,11 @@ impl Model {
     }
 
     /// The bounds at t = 0 for every σ(0) in the scenario's initial box (`proofs/tube.md` §5).
-    pub(crate) fn initial(&self, s: &Scenario, bounds: &UncertaintyBounds) -> Result<TubeState, TubeFailure> {
+    pub(crate) fn initial(
+        &self,
+        s: &Scenario,
+        bounds: &UncertaintyBounds,
+    ) -> Result<TubeState, TubeFailure> {
         let centre = box_centres(s);
         let e = self.free_e[0].map(|v| v.map(|x| x.mag()));
         let eps = self.free_eps[0].map(|v| v.map(|x| x.mag()));
@@ -336,10 +341,13 @@ fn reference_grid(s: &Scenario, r: &Reference, k: [[f64; 2]; 2]) -> Result<Vec<R
     let steps = s.steps();
     let tf = r.tf().to_f64();
     if r.t0() != &Rational::new() || s.horizon > tf {
-        return Err(TubeError::Unsupported("the reference must span [0, horizon]".into()));
+        return Err(TubeError::Unsupported(
+            "the reference must span [0, horizon]".into(),
+        ));
     }
-    let polys: Vec<(&Bernstein, &Bernstein)> =
-        (0..3).map(|o| r.derivative(o).expect("orders 0..3 exist")).collect();
+    let polys: Vec<(&Bernstein, &Bernstein)> = (0..3)
+        .map(|o| r.derivative(o).expect("orders 0..3 exist"))
+        .collect();
     let h_f = s.h.to_f64();
     let mut out = Vec::with_capacity(steps + 1);
     for kk in 0..=steps {
@@ -479,7 +487,10 @@ impl Model {
             let direction = up(p(kk[0]) * p(eps[i][0]) + p(kk[1]) * p(eps[i][1]) + p(c.rbar[i]));
             let varying = up(p(per.delta[i]) + self.h * p(self.jerk[i]));
             forced.track[i].push(&[direction, varying]);
-            let sig = [up(p(r.pos[i].mag()) + p(e[i][0])), up(p(r.vel[i].mag()) + p(e[i][1]))];
+            let sig = [
+                up(p(r.pos[i].mag()) + p(e[i][0])),
+                up(p(r.vel[i].mag()) + p(e[i][1])),
+            ];
             let vc = up(p(c.wbar[i]) + p(c.rbar[i]));
             let size = p(1.0)
                 + p(2.0) * (p(sig[0]) + p(sig[1]) + p(eps[i][0]) + p(eps[i][1]))
@@ -516,7 +527,14 @@ impl Model {
     }
 
     /// §6.2: v at t_{k+1} from the integrator v̇ = u₁ and from what σ̇ implies.
-    fn speed_next(&self, k: usize, st: &TubeState, c: &Command, per: &Period, next: &mut TubeState) {
+    fn speed_next(
+        &self,
+        k: usize,
+        st: &TubeState,
+        c: &Command,
+        per: &Period,
+        next: &mut TubeState,
+    ) {
         let u = &self.unc;
         let r1 = &self.refs[k + 1];
         let edot_n = norm(next.e[0][1], next.e[1][1]);
@@ -524,13 +542,21 @@ impl Model {
         let from_vel_lo = ((p(vd.inf()) - p(edot_n) - p(u.d_xy)) / p(u.speed_gain)).inf();
         let from_vel_hi = up((p(vd.sup()) + p(edot_n) + p(u.d_xy)) / p(u.one_minus_g1));
         next.v = [per.per_lo.max(from_vel_lo), per.per_hi.min(from_vel_hi)];
-        next.v_width = up(p(st.v_width) + p(self.settings.speed_rounding) * (p(1.0) + p(per.per_hi)));
-        next.theta_hat = up(p(st.theta_hat) + p(self.h_f) * (p(per.u2) + p(self.k_h) * Interval::PI));
+        next.v_width =
+            up(p(st.v_width) + p(self.settings.speed_rounding) * (p(1.0) + p(per.per_hi)));
+        next.theta_hat =
+            up(p(st.theta_hat) + p(self.h_f) * (p(per.u2) + p(self.k_h) * Interval::PI));
         let _ = c;
     }
 
     /// §6.6: the heading filter's error at t_{k+1}.
-    fn heading_next(&self, k: usize, st: &TubeState, per: &Period, next: &mut TubeState) -> Result<(), TubeFailure> {
+    fn heading_next(
+        &self,
+        k: usize,
+        st: &TubeState,
+        per: &Period,
+        next: &mut TubeState,
+    ) -> Result<(), TubeFailure> {
         let cfg = &self.settings;
         let u = &self.unc;
         let fail = |inequality, excess| TubeFailure {
@@ -559,7 +585,8 @@ impl Model {
         }
         let rounding = p(cfg.filter_rounding) * (p(1.0) + p(next.theta_hat) + Interval::PI)
             + p(self.h_err) * (p(per.u2) + p(self.k_h) * Interval::PI);
-        next.psi = up((p(1.0) - gain) * p(st.psi) + self.h * p(per.omega) + gain * p(bbar) + rounding);
+        next.psi =
+            up((p(1.0) - gain) * p(st.psi) + self.h * p(per.omega) + gain * p(bbar) + rounding);
         if !(next.psi < std::f64::consts::PI) || !next_finite(next) {
             return Err(fail(Inequality::NonFinite, next.psi));
         }
@@ -568,7 +595,10 @@ impl Model {
 }
 
 fn next_finite(s: &TubeState) -> bool {
-    s.e.iter().flatten().chain(s.eps.iter().flatten()).all(|x| x.is_finite())
+    s.e.iter()
+        .flatten()
+        .chain(s.eps.iter().flatten())
+        .all(|x| x.is_finite())
         && s.v.iter().all(|x| x.is_finite())
         && s.v_width.is_finite()
         && s.theta_hat.is_finite()

@@ -8,7 +8,7 @@
 //! The sums are evaluated in binary64 round-to-nearest over nonnegative terms and raised by
 //! [`dot_upper`]'s rounding bound, so each result is an upper bound of the exact sum.
 
-use super::linear::{comparison, enclose, imul, Q2, I2};
+use super::linear::{comparison, enclose, imul, I2, Q2};
 use crate::exact::Rational;
 use crate::interval::{from_rational, point, Interval};
 
@@ -148,9 +148,8 @@ impl Convolution {
 fn image(pow: &I2, g: [Interval; 2], kind: Channel) -> [f64; 2] {
     std::array::from_fn(|i| match kind {
         Channel::Direction => (pow[i][0] * g[0] + pow[i][1] * g[1]).mag(),
-        Channel::Box => {
-            (point(pow[i][0].mag()) * point(g[0].mag()) + point(pow[i][1].mag()) * point(g[1].mag()))
-                .sup()
-        }
+        Channel::Box => (point(pow[i][0].mag()) * point(g[0].mag())
+            + point(pow[i][1].mag()) * point(g[1].mag()))
+        .sup(),
     })
 }

@@ -18,7 +18,9 @@ pub(crate) type U2 = [[f64; 2]; 2];
 
 fn qmul(a: &Q2, b: &Q2) -> Q2 {
     std::array::from_fn(|i| {
-        std::array::from_fn(|j| Rational::from(&a[i][0] * &b[0][j]) + Rational::from(&a[i][1] * &b[1][j]))
+        std::array::from_fn(|j| {
+            Rational::from(&a[i][0] * &b[0][j]) + Rational::from(&a[i][1] * &b[1][j])
+        })
     })
 }
 
@@ -83,14 +85,15 @@ pub(crate) fn exact_loop(h: &Rational, k: [f64; 2], l: [f64; 2]) -> Option<Exact
         Rational::from(&qm[0][0] * &l1) + Rational::from(&qm[0][1] * &l2),
         Rational::from(&qm[1][0] * &l1) + Rational::from(&qm[1][1] * &l2),
     ];
-    let lv = [
-        qm[0][1].clone() - &gamma[0],
-        qm[1][1].clone() - &gamma[1],
-    ];
+    let lv = [qm[0][1].clone() - &gamma[0], qm[1][1].clone() - &gamma[1]];
     // R = P + (Q_m l)·C − Φ, C = [1, 0].
     let r: Q2 = std::array::from_fn(|i| {
         std::array::from_fn(|j| {
-            let lc = if j == 0 { ly[i].clone() } else { Rational::new() };
+            let lc = if j == 0 {
+                ly[i].clone()
+            } else {
+                Rational::new()
+            };
             p[i][j].clone() + lc - &phi[i][j]
         })
     });

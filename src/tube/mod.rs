@@ -94,7 +94,9 @@ impl Inequality {
             Inequality::InitialHeading => "initial heading error below π",
             Inequality::SpeedPositive => "wheel speed v > 0",
             Inequality::SpeedSaturation => "speed estimate v̂ ≥ v_min (no saturation)",
-            Inequality::DirectionRatio => "(‖ε_v‖ + ‖d‖) ≤ v(1 − γ₁) (estimated velocity direction)",
+            Inequality::DirectionRatio => {
+                "(‖ε_v‖ + ‖d‖) ≤ v(1 − γ₁) (estimated velocity direction)"
+            }
             Inequality::HeadingWrap => "heading-filter innovation inside (−π, π)",
             Inequality::NonFinite => "finite bounds, heading bound below π",
             Inequality::Invariance => "F(T_k) ⊆ T_{k+1}",
@@ -241,7 +243,11 @@ pub fn tube_scenario(
         let b = &s.sigma0[axis];
         let (mut lower, mut upper) = (Vec::new(), Vec::new());
         for (j, (pos_x, pos_y)) in polys.iter().enumerate() {
-            let centre = if axis == 0 { pos_x.first() } else { pos_y.first() };
+            let centre = if axis == 0 {
+                pos_x.first()
+            } else {
+                pos_y.first()
+            };
             let half = Rational::from(&b.upper[j] - &b.lower[j]) / 2u32 * scale;
             lower.push(Rational::from(centre - &half));
             upper.push(Rational::from(centre + &half));
@@ -268,7 +274,9 @@ pub fn certify_tube(
     settings: &TubeSettings,
 ) -> Result<TubeOutcome, TubeError> {
     if !s.v_known {
-        return Err(TubeError::Unsupported("the speed must be known (v_known)".into()));
+        return Err(TubeError::Unsupported(
+            "the speed must be known (v_known)".into(),
+        ));
     }
     let bounds = scaled_bounds(s, scale)?;
     let model = bound::Model::new(s, &bounds, reference, settings)?;
@@ -394,7 +402,11 @@ fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
         if !(fv <= tv) {
             excess = excess.max(fv - tv);
         } else {
-            let rel = if tv.abs() > 0.0 { (tv - fv) / tv.abs() } else { f64::INFINITY };
+            let rel = if tv.abs() > 0.0 {
+                (tv - fv) / tv.abs()
+            } else {
+                f64::INFINITY
+            };
             worst = worst.min(rel);
         }
     }
@@ -460,7 +472,12 @@ pub fn certify_start(
     scale: &Rational,
     settings: &TubeSettings,
 ) -> Result<TubeOutcome, TubeError> {
-    certify_tube(&tube_scenario(s, reference, start, scale)?, reference, scale, settings)
+    certify_tube(
+        &tube_scenario(s, reference, start, scale)?,
+        reference,
+        scale,
+        settings,
+    )
 }
 
 /// The result of [`max_scale`].
