@@ -105,14 +105,13 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
         admissible += 1;
         assert_eq!(log.len(), rho.len());
         for (k, row) in log.iter().enumerate() {
-            for axis in 0..2 {
+            for (axis, bound) in rho[k].iter().enumerate() {
                 let err = (row.truth[axis] - row.reference[axis]).abs();
-                worst = worst.max(err / rho[k][axis]);
+                worst = worst.max(err / bound);
                 assert!(
-                    err <= rho[k][axis],
-                    "seed {seed}, t = {}, axis {axis}: |e| = {err} > ρ = {}",
-                    row.t,
-                    rho[k][axis]
+                    err <= *bound,
+                    "seed {seed}, t = {}, axis {axis}: |e| = {err} > ρ = {bound}",
+                    row.t
                 );
             }
         }

@@ -271,7 +271,8 @@ impl Model {
         };
         let th0 = centre[1][1].atan2(centre[0][1]);
         let psi = (arc - p(th0)).mag();
-        if !(psi < std::f64::consts::PI) {
+        let below_pi = psi < std::f64::consts::PI;
+        if !below_pi {
             return Err(fail(psi - std::f64::consts::PI));
         }
         let v0 = s.x0[2];
@@ -432,11 +433,13 @@ impl Model {
             excess,
         };
         let per_lo = (p(st.v[0]) - self.h * p(c.big_u)).inf();
-        if !(per_lo > 0.0) {
+        let positive = per_lo > 0.0;
+        if !positive {
             return Err(fail(Inequality::SpeedPositive, -per_lo));
         }
         let vhat_lo = (p(st.v[0]) - p(st.v_width)).inf();
-        if !(vhat_lo >= V_MIN) {
+        let unsaturated = vhat_lo >= V_MIN;
+        if !unsaturated {
             return Err(fail(Inequality::SpeedSaturation, V_MIN - vhat_lo));
         }
         let u2 = up(p(c.big_u) / p(vhat_lo));
@@ -587,7 +590,8 @@ impl Model {
             + p(self.h_err) * (p(per.u2) + p(self.k_h) * Interval::PI);
         next.psi =
             up((p(1.0) - gain) * p(st.psi) + self.h * p(per.omega) + gain * p(bbar) + rounding);
-        if !(next.psi < std::f64::consts::PI) || !next_finite(next) {
+        let below_pi = next.psi < std::f64::consts::PI;
+        if !below_pi || !next_finite(next) {
             return Err(fail(Inequality::NonFinite, next.psi));
         }
         Ok(())

@@ -399,7 +399,8 @@ fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
     let mut worst = f64::INFINITY;
     let mut excess = f64::NEG_INFINITY;
     for (fv, tv) in pairs {
-        if !(fv <= tv) {
+        let inside = fv <= tv;
+        if !inside {
             excess = excess.max(fv - tv);
         } else {
             let rel = if tv.abs() > 0.0 {
