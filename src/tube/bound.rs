@@ -77,6 +77,10 @@ pub(crate) struct Model {
     /// the initial box.
     free_e: Vec<[[Interval; 2]; 2]>,
     free_eps: Vec<[[Interval; 2]; 2]>,
+    /// Per grid time and axis, an enclosure of the estimator error's response to the known
+    /// input R·σ_d(t_j): b_{k+1} = P b_k + R σ_d(t_k), b_0 = 0 (the reference's part of the
+    /// R σ_k channel; only e_k goes through the ℓ₁ bound).
+    ref_bias: Vec<[[Interval; 2]; 2]>,
     h: Interval,
     h_f: f64,
     h_err: f64,
@@ -169,6 +173,7 @@ impl Model {
         let p_est = enclose(&ex.p);
         let free_e = free_responses(&[enclose(&m[0]), enclose(&m[1])], &e0, refs.len());
         let free_eps = free_responses(&[p_est, p_est], &eps0, refs.len());
+        let ref_bias = reference_bias(&p_est, &enclose(&ex.r), &refs);
         Ok(Model {
             k,
             m,
@@ -178,6 +183,7 @@ impl Model {
             refs,
             free_e,
             free_eps,
+            ref_bias,
             h,
             h_f,
             h_err: (h - p(h_f)).mag(),
@@ -332,6 +338,24 @@ fn free_responses(a: &[I2M; 2], x0: &[[Interval; 2]; 2], n: usize) -> Vec<[[Inte
 }
 
 type I2M = super::linear::I2;
+
+/// The interval recursion b_{k+1} = P b_k + R σ_d(t_k), b_0 = 0, per axis (see
+/// `Model::ref_bias`): every step encloses the exact one (interval arithmetic), so b_k encloses
+/// Σ_{j<k} P^{k−1−j} R σ_d(t_j) for the exact P and R.
+fn reference_bias(p_est: &I2M, r: &I2M, refs: &[RefAt]) -> Vec<[[Interval; 2]; 2]> {
+    let mut out = Vec::with_capacity(refs.len());
+    let mut b = [[point(0.0); 2]; 2];
+    for rf in refs {
+        out.push(b);
+        b = std::array::from_fn(|i| {
+            let s = [rf.pos[i], rf.vel[i]];
+            std::array::from_fn(|j| {
+                p_est[j][0] * b[i][0] + p_est[j][1] * b[i][1] + r[j][0] * s[0] + r[j][1] * s[1]
+            })
+        });
+    }
+    out
+}
 
 fn identity() -> I2M {
     [[p(1.0), p(0.0)], [p(0.0), p(1.0)]]
@@ -500,10 +524,12 @@ impl Model {
                 + p(u.eta[i])
                 + self.h * p(vc);
             let fl = up(p(cfg.estimator_rounding) * size);
-            forced.est[i].push(&[sig[0], sig[1], u.eta[i], vc, per.delta[i], fl]);
+            // R σ_k = R σ_d(t_k) (in `ref_bias`) + R e_k (the ℓ₁ channels).
+            forced.est[i].push(&[e[i][0], e[i][1], u.eta[i], vc, per.delta[i], fl]);
             let (fe, fx) = (forced.track[i].bound(), forced.est[i].bound());
+            let (free, bias) = (&self.free_eps[k + 1][i], &self.ref_bias[k + 1][i]);
             e1[i] = std::array::from_fn(|j| up(p(self.free_e[k + 1][i][j].mag()) + p(fe[j])));
-            eps1[i] = std::array::from_fn(|j| up(p(self.free_eps[k + 1][i][j].mag()) + p(fx[j])));
+            eps1[i] = std::array::from_fn(|j| up(p(free[j].mag()) + p(bias[j].mag()) + p(fx[j])));
         }
         (e1, eps1)
     }
