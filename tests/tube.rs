@@ -152,11 +152,26 @@ fn the_paper_start_is_inconclusive_with_a_named_inequality() {
         &TubeSettings::default(),
     )
     .unwrap();
-    let TubeVerdict::Inconclusive { failure } = o.verdict else {
+    let TubeVerdict::Inconclusive { failure } = &o.verdict else {
         panic!("unexpectedly certified");
     };
     assert_eq!(failure.inequality, Inequality::DirectionRatio);
     assert!(failure.t < 0.01 && failure.excess > 0.0);
+    // Its certificate is consistent and says not_certified.
+    let doc = tube_certificate(
+        1,
+        &Scenario::certified(1),
+        reference(),
+        Start::Paper,
+        &o,
+        None,
+    )
+    .unwrap();
+    assert_eq!(doc["verdict"], "not_certified");
+    assert_eq!(
+        verify(&doc).unwrap().conclusion(),
+        Conclusion::ConsistentNotCertified
+    );
 }
 
 #[test]

@@ -13,8 +13,8 @@ use crate::exact::{parse_rational, rational_to_string, Rational};
 use crate::reference::{Bernstein, Reference};
 use crate::sim::Scenario;
 use crate::tube::{
-    check_tube, tube_rho, tube_scenario, ultimate, Start, TubeError, TubeOutcome, TubeSettings,
-    TubeState, TubeVerdict,
+    check_tube, tube_rho, tube_scenario, ultimate, Start, TubeError, TubeFailure, TubeOutcome,
+    TubeSettings, TubeState, TubeVerdict,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -78,11 +78,39 @@ pub struct TubeDocument {
     /// The invariance margin (smallest relative slack of F(T) ⊆ T).
     pub margin: Option<f64>,
     /// Why the argument failed, when it did.
-    pub failure: Option<crate::tube::TubeFailure>,
+    pub failure: Option<FailureText>,
     /// The candidate tube T_0 … T_N (as far as the argument went).
     pub witnesses: Vec<TubeState>,
     /// Seal.
     pub document_sha256: String,
+}
+
+/// A [`TubeFailure`] as written (the excess as a decimal string: it may be infinite).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FailureText {
+    /// The inequality.
+    pub inequality: crate::tube::Inequality,
+    /// Grid time (s).
+    pub t: f64,
+    /// Axis, when per axis.
+    pub axis: Option<usize>,
+    /// The excess (`inf` when unbounded).
+    pub excess: String,
+    /// The failure in words.
+    pub text: String,
+}
+
+impl From<&TubeFailure> for FailureText {
+    fn from(f: &TubeFailure) -> Self {
+        FailureText {
+            inequality: f.inequality,
+            t: f.t,
+            axis: f.axis,
+            excess: format!("{:?}", f.excess),
+            text: f.to_string(),
+        }
+    }
 }
 
 fn reference_text(r: &Reference) -> ReferenceText {
@@ -122,7 +150,9 @@ pub fn tube_certificate(
             rho,
             rho_ultimate,
         } => (rho.clone(), *rho_ultimate, Some(*margin), None),
-        TubeVerdict::Inconclusive { failure } => (Vec::new(), [0.0; 2], None, Some(*failure)),
+        TubeVerdict::Inconclusive { failure } => {
+            (Vec::new(), [0.0; 2], None, Some(FailureText::from(failure)))
+        }
     };
     let doc = TubeDocument {
         format: FORMAT.into(),
@@ -213,10 +243,10 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
             );
         }
     } else {
-        let stated = d
-            .failure
-            .map(|f| f.to_string())
-            .unwrap_or_else(|| "no failure stated".into());
+        let stated = match &d.failure {
+            Some(f) => f.text.clone(),
+            None => "no failure stated".into(),
+        };
         rep.push("not_certified", d.failure.is_some(), stated);
     }
     let seal = document_hash(doc);
