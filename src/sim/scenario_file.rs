@@ -12,7 +12,7 @@
 //! state, horizon, controller and estimator gains) are the nearest binary64 values of the
 //! exact ones; the bounds, boxes, observer gains and the sample period stay exact.
 
-use super::closed_loop::{Mode, ObserverGains, Scenario};
+use super::closed_loop::{Mode, ObserverGains, Scenario, HEADING_ESTIMATE_WIDTH};
 use crate::control::{AxisGains, TrackingGains};
 use crate::exact::{RMat, Rational};
 use crate::observer::spec::{Cx, Num, RawBox, Row};
@@ -75,6 +75,8 @@ struct RawController {
     y: RawAxisGains,
     estimator_l: Row,
     heading_gain: Num,
+    /// Optional; default [`HEADING_ESTIMATE_WIDTH`].
+    heading_switch: Option<Num>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -504,7 +506,7 @@ fn initial(cx: &Cx<'_>, raw: &RawInitial) -> Result<Initial, SpecError> {
 fn controller(
     cx: &Cx<'_>,
     raw: &RawController,
-) -> Result<(TrackingGains, [f64; 2], f64), SpecError> {
+) -> Result<(TrackingGains, [f64; 2], [f64; 2]), SpecError> {
     let axis = |name: &str, g: &RawAxisGains| -> Result<AxisGains, SpecError> {
         let k1 = format!("controller.{name}.k1");
         let k2 = format!("controller.{name}.k2");
@@ -528,7 +530,14 @@ fn controller(
     }
     let hg = nonnegative(cx, "controller.heading_gain", &raw.heading_gain, false)?;
     let heading_gain = float(cx, "controller.heading_gain", &raw.heading_gain, &hg)?;
-    Ok((gains, estimator_l, heading_gain))
+    let switch = match &raw.heading_switch {
+        None => HEADING_ESTIMATE_WIDTH,
+        Some(n) => {
+            let key = "controller.heading_switch";
+            float(cx, key, n, &nonnegative(cx, key, n, false)?)?
+        }
+    };
+    Ok((gains, estimator_l, [heading_gain, switch]))
 }
 
 /// `[timing]`: h > 0, substeps ≥ 1, horizon ≥ h.
@@ -562,7 +571,8 @@ fn base_scenario(cx: &Cx<'_>, raw: &RawScenario) -> Result<Scenario, SpecError> 
     let geometry = geometry(cx, &raw.robot)?;
     let bounds = bounds(cx, &raw.bounds)?;
     let Initial { sigma0, x0, v0 } = initial(cx, &raw.initial)?;
-    let (gains, estimator_l, heading_gain) = controller(cx, &raw.controller)?;
+    let (gains, estimator_l, [heading_gain, heading_estimate_width]) =
+        controller(cx, &raw.controller)?;
     let (h, substeps, horizon) = timing(cx, &raw.timing)?;
     let zero = || RMat::column(vec![Rational::new(), Rational::new()]);
     Ok(Scenario {
@@ -582,6 +592,7 @@ fn base_scenario(cx: &Cx<'_>, raw: &RawScenario) -> Result<Scenario, SpecError> 
         v_known: raw.initial.speed_known,
         estimator_l,
         heading_gain,
+        heading_estimate_width,
     })
 }
 
