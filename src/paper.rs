@@ -27,12 +27,14 @@ use std::path::{Path, PathBuf};
 
 mod log;
 mod sweep;
+mod tube_section;
 
 pub use log::{log_schema, write_log};
 pub use sweep::{
     largest_informative_scale, uncertainty_sweep, SweepEntry, INFORMATIVE_SHARE, SWEEP_RUNS,
     SWEEP_SCALES,
 };
+pub use tube_section::{TubeEntry, TUBE_HEADING_SWITCH};
 
 /// Why the job failed (nothing is left half-written: every file is written atomically).
 #[derive(Debug, thiserror::Error)]
@@ -54,6 +56,9 @@ pub enum PaperError {
     /// given.
     #[error("scenario: {0}")]
     Scenario(String),
+    /// The tracking tube could not be set up.
+    #[error("tube: {0}")]
+    Tube(String),
 }
 
 /// One simulation/mode/controller row of the summary.
@@ -139,6 +144,8 @@ pub struct PaperOutput {
     pub certificates: Vec<CertificateOutcome>,
     /// Files written.
     pub files: Vec<PathBuf>,
+    /// The certified tube of each simulation, with the simulated runs checked against it.
+    pub tubes: Vec<TubeEntry>,
 }
 
 impl PaperOutput {
@@ -152,6 +159,7 @@ impl PaperOutput {
             .filter(|r| r.summary.mode == Mode::Certified && r.summary.inadmissible.is_none())
             .all(|r| r.summary.contained())
             && self.certificates.iter().all(CertificateOutcome::verifies)
+            && self.tubes.iter().all(|t| t.exceedances == 0)
     }
 }
 
@@ -353,7 +361,7 @@ impl Progress<'_> {
 /// The progress steps of a job on `n` scenarios: the reference, per scenario its certificates
 /// and six runs, the sweep's scales, the report.
 pub fn paper_steps(n: usize) -> u64 {
-    1 + 7 * n as u64 + SWEEP_SCALES.len() as u64 + 1
+    1 + 7 * n as u64 + SWEEP_SCALES.len() as u64 + 2
 }
 
 /// The output directories and every file written so far.
@@ -491,6 +499,20 @@ pub fn run_paper_on(
         &mut report,
         &mut progress,
     )?;
+    // 6. The certified tracking tube per simulation.
+    let tube_inputs = scenarios
+        .iter()
+        .zip(&references)
+        .map(|(f, r)| {
+            Ok((
+                scenario_of(f, Mode::Certified, ObserverGains::Optimized)?,
+                r,
+            ))
+        })
+        .collect::<Result<Vec<_>, PaperError>>()?;
+    let (tubes, grid) = tube_section::tube_section(&tube_inputs, seed, &mut report)?;
+    o.figure("tube", &grid.to_svg()?)?;
+    progress.tick("tracking tube certified");
     let summary = json!({
         "seed": seed,
         "realization_seeds": seeds,
@@ -499,6 +521,7 @@ pub fn run_paper_on(
         "observer_widths": widths.iter().map(AxisWidths::to_json).collect::<Vec<_>>(),
         "sweep": sweep,
         "sweep_largest_informative_scale": largest,
+        "tube": tubes,
     });
     report.details("summary.json", pretty(&summary));
     o.write_json(out.join("summary.json"), &summary)?;
@@ -510,6 +533,7 @@ pub fn run_paper_on(
         rows,
         certificates: certs,
         files: o.files,
+        tubes,
     })
 }
 
