@@ -155,7 +155,9 @@ enum Command {
     /// Certify a tracking-error tube of the certified GFBTC closed loop (proofs/tube.md).
     ///
     /// Proves, for every admissible realization of simulation N with its slip, disturbance and
-    /// noise bounds multiplied by S (the initial box is not scaled), that the tracking error
+    /// noise bounds multiplied by S (with --start paper the initial state and box are section
+    /// VII's, not scaled; with --start on-reference the robot starts on the reference and the
+    /// box is S × the paper's about σ_d(0)), that the tracking error
     /// e = σ − σ_d stays within ρ(t) per axis on the simulation's grid: an induction over
     /// periods with a causal one-period bound map F, checked as F(T_k) ⊆ T_{k+1} in
     /// outward-rounded intervals. Prints the verdict, ρ∞ (the largest ρ over t ≥ 2 s, per axis,
@@ -163,33 +165,12 @@ enum Command {
     /// largest Δ contributions (rotation/speed-ratio error, slip, disturbance, m/s²); when the
     /// argument fails, which inequality fails, at which time and by how much.
     /// --max-scale bisects S in [0, --scale] (each step a full certification) and reports the
-    /// largest certified S* with ρ∞ at S*. Exit 0 only when certified. Example:
+    /// largest certified S* with ρ∞ at S*. Exit 0 only when certified. Today the argument
+    /// certifies only a start on the reference with a small heading switch (the paper's start
+    /// fails at t = 0: its heading error is too large); for example, S* ≈ 0.0037 here:
     ///
-    ///   gtrack tube --sim 1 --scale 0.01 --out TUBE.json
-    Tube {
-        /// Simulation 1 or 2 (its certified configuration: optimized observer gains).
-        #[arg(long, default_value_t = 1)]
-        sim: u32,
-        /// Uncertainty scale S, an exact decimal (with --max-scale: the upper end of the
-        /// bisection).
-        #[arg(long, default_value = "1")]
-        scale: String,
-        /// Bisect for the largest certified scale S* in [0, --scale].
-        #[arg(long)]
-        max_scale: bool,
-        /// Where the robot starts: `paper` (section VII's x0 and σ(0) box, not scaled) or
-        /// `on-reference` (on the reference, σ(0) box = σ_d(0) ± S × the paper's half-widths).
-        #[arg(long, default_value = "paper")]
-        start: String,
-        /// The loop's heading-estimate switch (rad): θ̂ is the heading enclosure's centre when
-        /// the enclosure is narrower than this, else the heading filter (default: the
-        /// scenario's, 0.5). The tube bounds |θ − θ̂| by half of it in the first case.
-        #[arg(long)]
-        heading_width: Option<f64>,
-        /// Where to write the tube certificate JSON (atomically).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    ///   gtrack tube --sim 1 --start on-reference --heading-width 0.05 --max-scale --out TUBE.json
+    Tube(TubeArgs),
     /// The main job: reproduce the paper's simulations soundly and write a report.
     ///
     /// Runs both simulations × certified/paper mode × FBTC/GFBTC, the certificates they rest
@@ -552,21 +533,7 @@ fn run(cli: Cli) -> Result<Outcome> {
             seed,
             scenario,
         } => paper_command(&out, seed, &scenario),
-        Command::Tube {
-            sim,
-            scale,
-            max_scale,
-            start,
-            heading_width,
-            out,
-        } => tube_command(&TubeArgs {
-            sim,
-            scale: &scale,
-            max: max_scale,
-            start: &start,
-            heading_width,
-            out: out.as_deref(),
-        }),
+        Command::Tube(args) => tube_command(&args),
         Command::Observe {
             spec,
             data,
@@ -1413,26 +1380,37 @@ fn scaled_scenario(
 }
 
 /// `gtrack tube`: certify one scale, or bisect for S* (`--max-scale`).
-/// The arguments of `gtrack tube`.
-struct TubeArgs<'a> {
+/// The options of `gtrack tube`.
+#[derive(clap::Args)]
+struct TubeArgs {
+    /// Simulation 1 or 2 (its certified configuration: optimized observer gains).
+    #[arg(long, default_value_t = 1)]
     sim: u32,
-    scale: &'a str,
-    max: bool,
-    start: &'a str,
+    /// Uncertainty scale S, an exact decimal (with --max-scale: the upper end of the
+    /// bisection).
+    #[arg(long, default_value = "1")]
+    scale: String,
+    /// Bisect for the largest certified scale S* in [0, --scale].
+    #[arg(long)]
+    max_scale: bool,
+    /// Where the robot starts: `paper` (section VII's x0 and σ(0) box, not scaled) or
+    /// `on-reference` (on the reference, σ(0) box = σ_d(0) ± S × the paper's half-widths).
+    #[arg(long, default_value = "paper")]
+    start: String,
+    /// The loop's heading-estimate switch (rad): θ̂ is the heading enclosure's centre when
+    /// the enclosure is narrower than this, else the heading filter (default: the
+    /// scenario's, 0.5). The tube bounds |θ − θ̂| by half of it in the first case.
+    #[arg(long)]
     heading_width: Option<f64>,
-    out: Option<&'a Path>,
+    /// Where to write the tube certificate JSON (atomically).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
-fn tube_command(a: &TubeArgs<'_>) -> Result<Outcome> {
-    let TubeArgs {
-        sim,
-        scale,
-        max,
-        out,
-        ..
-    } = *a;
+fn tube_command(a: &TubeArgs) -> Result<Outcome> {
+    let (sim, scale, max, out) = (a.sim, a.scale.as_str(), a.max_scale, a.out.as_deref());
     check_sim(sim)?;
-    let start = gtrack::tube::Start::parse(a.start).ok_or_else(|| {
+    let start = gtrack::tube::Start::parse(&a.start).ok_or_else(|| {
         BadInput(format!(
             "--start {}: expected paper or on-reference",
             a.start

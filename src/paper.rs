@@ -500,18 +500,7 @@ pub fn run_paper_on(
         &mut progress,
     )?;
     // 6. The certified tracking tube per simulation.
-    let tube_inputs = scenarios
-        .iter()
-        .zip(&references)
-        .map(|(f, r)| {
-            Ok((
-                scenario_of(f, Mode::Certified, ObserverGains::Optimized)?,
-                r,
-            ))
-        })
-        .collect::<Result<Vec<_>, PaperError>>()?;
-    let (tubes, grid) = tube_section::tube_section(&tube_inputs, seed, &mut report)?;
-    o.figure("tube", &grid.to_svg()?)?;
+    let tubes = tubes_step(scenarios, &references, seed, (&mut o, &mut report))?;
     progress.tick("tracking tube certified");
     let summary = json!({
         "seed": seed,
@@ -535,6 +524,28 @@ pub fn run_paper_on(
         files: o.files,
         tubes,
     })
+}
+
+/// The tube section on the certified configuration of every scenario, with its figure.
+fn tubes_step(
+    scenarios: &[ScenarioFile],
+    references: &[Reference],
+    seed: u64,
+    (o, report): (&mut Outputs, &mut HtmlReport),
+) -> Result<Vec<TubeEntry>, PaperError> {
+    let inputs = scenarios
+        .iter()
+        .zip(references)
+        .map(|(f, r)| {
+            Ok((
+                scenario_of(f, Mode::Certified, ObserverGains::Optimized)?,
+                r,
+            ))
+        })
+        .collect::<Result<Vec<_>, PaperError>>()?;
+    let (tubes, grid) = tube_section::tube_section(&inputs, seed, report)?;
+    o.figure("tube", &grid.to_svg()?)?;
+    Ok(tubes)
 }
 
 /// The report's title and opening paragraphs.
