@@ -14,7 +14,7 @@ use crate::report::{Cell, ReportError};
 use crate::report::{Color, Figure, Grid, Style, Table};
 use crate::sim::{
     first_admissible_seed, log_stats, run, ControllerKind, LogStats, Mode, Realization,
-    RealizationKind, Sample, Scenario, STATS_FROM,
+    RealizationKind, RunSummary, Sample, Scenario, STATS_FROM,
 };
 use serde::Serialize;
 
@@ -69,17 +69,18 @@ pub fn uncertainty_sweep(
     Ok(out)
 }
 
-/// The pooled runs of one scale.
-fn one_scale(
+/// The first `count` admissible certified GFBTC runs of `s` (smooth realizations from `seed`
+/// on, each the first admissible seed after the previous one; fewer when 100 seeds in a row
+/// are inadmissible): each run's seed, summary and log.
+pub(super) fn admissible_runs(
     s: &Scenario,
     reference: &Reference,
     seed: u64,
-    exact: &str,
-) -> Result<SweepEntry, PaperError> {
-    let (mut pooled, mut seeds) = (Vec::<Sample>::new(), Vec::new());
-    let (mut final_error_max, mut violations) = (0.0f64, 0usize);
+    count: usize,
+) -> Result<Vec<(u64, RunSummary, Vec<Sample>)>, PaperError> {
+    let mut out = Vec::new();
     let mut next = seed;
-    while seeds.len() < SWEEP_RUNS {
+    while out.len() < count {
         let Some(used) = first_admissible_seed(s, reference, RealizationKind::Smooth, next, 100)
             .map_err(PaperError::Sim)?
         else {
@@ -96,11 +97,26 @@ fn one_scale(
             Some(&mut log),
         )
         .map_err(PaperError::Sim)?;
+        out.push((used, sum, log));
+        next = used + 1;
+    }
+    Ok(out)
+}
+
+/// The pooled runs of one scale.
+fn one_scale(
+    s: &Scenario,
+    reference: &Reference,
+    seed: u64,
+    exact: &str,
+) -> Result<SweepEntry, PaperError> {
+    let (mut pooled, mut seeds) = (Vec::<Sample>::new(), Vec::new());
+    let (mut final_error_max, mut violations) = (0.0f64, 0usize);
+    for (used, sum, log) in admissible_runs(s, reference, seed, SWEEP_RUNS)? {
         final_error_max = final_error_max.max(sum.final_error);
         violations += sum.violations + sum.theta_v_violations;
         pooled.extend(log);
         seeds.push(used);
-        next = used + 1;
     }
     let stats: LogStats = log_stats(&pooled, STATS_FROM)
         .ok_or_else(|| PaperError::Sweep(format!("no admissible run at s = {exact}")))?;

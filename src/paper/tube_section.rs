@@ -11,10 +11,7 @@ use super::PaperError;
 use crate::exact::Rational;
 use crate::reference::Reference;
 use crate::report::{Cell, Color, Figure, Grid, Style, Table};
-use crate::sim::{
-    first_admissible_seed, run, ControllerKind, Mode, Realization, RealizationKind, Sample,
-    Scenario,
-};
+use crate::sim::{Sample, Scenario};
 use crate::tube::{
     certify_start, max_scale, tube_scenario, Start, TubeFailure, TubeSettings, TubeVerdict,
 };
@@ -156,30 +153,12 @@ fn runs_at(
         .bounds
         .scaled(scale)
         .map_err(|e| PaperError::Tube(e.to_string()))?;
-    let mut logs = Vec::new();
-    let mut next = seed;
-    while logs.len() < TUBE_RUNS {
-        let Some(used) =
-            first_admissible_seed(&scaled, reference, RealizationKind::Smooth, next, 100)
-                .map_err(PaperError::Sim)?
-        else {
-            break;
-        };
-        let r = Realization::draw(RealizationKind::Smooth, used, &scaled.bounds);
-        let mut log = Vec::new();
-        run(
-            &scaled,
-            reference,
-            &r,
-            Mode::Certified,
-            ControllerKind::Gfbtc,
-            Some(&mut log),
-        )
-        .map_err(PaperError::Sim)?;
-        logs.push(log);
-        next = used + 1;
-    }
-    Ok(logs)
+    Ok(
+        super::sweep::admissible_runs(&scaled, reference, seed, TUBE_RUNS)?
+            .into_iter()
+            .map(|(_, _, log)| log)
+            .collect(),
+    )
 }
 
 /// Adds each run's |σ − σ_d| per axis to `fig`; returns the largest error over t ≥ 2 s per axis
