@@ -316,6 +316,29 @@ fn bad_scenario_files_exit_2_with_file_key_value_why() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A gain set whose A − LC is not Hurwitz is refused when the run builds its observers: exit 2,
+/// with a message that says the error hull could not be certified for that axis.
+#[test]
+fn an_unstable_gain_is_refused_with_the_axis_named() {
+    let dir = temp_dir("unstable");
+    let bad = dir.join("unstable.toml");
+    std::fs::write(
+        &bad,
+        sim_text(1).replace(
+            r#"Lx = [["142297/5000"], ["304650672577/1250000000"]]"#,
+            r#"Lx = [["-1"], ["1"]]"#,
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = gtrack(&["simulate", "--scenario", bad.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("error hull of axis x could not be certified"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A fresh directory under the system's temporary directory.
 fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("gtrack-scenario-{tag}-{}", std::process::id()));

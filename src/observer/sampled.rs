@@ -54,6 +54,15 @@ pub enum ObserverError {
     /// The error-hull observer refused a step ([`super::hull::HullStepError`]).
     #[error("error-hull observer: {0}")]
     Hull(super::hull::HullStepError),
+    /// The error hull of a gain could not be certified (A − LC not Hurwitz, or its sampled
+    /// error recursion too slow to contract within the lag budget).
+    #[error("the error hull of {what} could not be certified (is A − LC Hurwitz for this gain?): {error}")]
+    HullNotCertified {
+        /// Which observer (e.g. "axis x").
+        what: String,
+        /// The hull's own reason.
+        error: String,
+    },
 }
 
 /// The observer's state: the bounds [Z̲_k,i, Z̄_k,i] of each coordinate i. For the certified

@@ -144,7 +144,10 @@ fn hull_design(s: &Scenario, axis: usize) -> Result<Arc<HullDesign>, ObserverErr
     }
     let design = certify_hull(&spec, &HullSettings::default())
         .map(Arc::new)
-        .map_err(|e| ObserverError::Dimension(format!("error hull of axis {axis}: {e}")))?;
+        .map_err(|e| ObserverError::HullNotCertified {
+            what: format!("axis {}", ["x", "y"][axis.min(1)]),
+            error: e.to_string(),
+        })?;
     if let Ok(mut c) = HULLS.lock() {
         if c.len() >= 16 {
             c.remove(0);
