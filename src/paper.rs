@@ -17,9 +17,9 @@ use crate::report::{
 };
 use crate::report::{write_atomic, ReportError};
 use crate::sim::{
-    first_admissible_seed, log_stats, loop_hull, run_with, ControllerKind, Estimator, LogStats,
-    Mode, ObserverGains, Realization, RealizationKind, RunOptions, RunSummary, Sample, Scenario,
-    ScenarioFile, SimError, STATS_FROM,
+    axis_hull_spec, first_admissible_seed, log_stats, run_with, ControllerKind, Estimator,
+    LogStats, Mode, ObserverGains, Realization, RealizationKind, RunOptions, RunSummary, Sample,
+    Scenario, ScenarioFile, SimError, STATS_FROM,
 };
 use serde_json::{json, Value};
 use std::fmt;
@@ -579,9 +579,10 @@ fn summary_tables(
          bounds (erratum E5) the LMI (41) is infeasible for every P and δ, while the envelope itself stays bounded \
          (its ultimate width is certified exactly, erratum E6). These eight reproduce the paper's section VII with its \
          gains and a stand-in disturbance box |Δ| ≤ 1. The sim1-x-loop … sim2-y-loop certificates are the observers \
-         the certified-mode rows actually run: the optimized gain of each axis on the loop's own inputs, its error hull \
-         certified with a verified majorant through which each period's Δ bound (from (22)–(25), not a stand-in) \
-         enters at run time; the widths of the runs table are those per-step certified envelopes.",
+         the certified-mode rows actually run: the optimized gain of each axis on the loop's own inputs, with its error \
+         hull at the unit box |Δ| ≤ 1. Each run scales that design by the period's own Δ bound (from (22)–(25), not a \
+         stand-in) through a majorant verified when the run builds its observer (not stored in these files); the widths \
+         of the runs table are those per-step certified envelopes.",
     );
     report.table(widths_table(widths)?);
     Ok(())
@@ -733,9 +734,10 @@ fn write_observer_certificate(
 }
 
 /// The certificates of the observers the certified runs of simulation `sim` use: per axis the
-/// optimized gain on the loop's exact hull inputs (its design box |Δ| ≤ 1 is the unit of the
-/// verified majorant; each run's own per-period Δ radii enter through it at run time), so a
-/// reviewer can re-check with `gtrack verify` the design behind every certified-mode row.
+/// optimized gain on the loop's exact hull inputs with their unit box |Δ| ≤ 1, so a reviewer can
+/// re-check with `gtrack verify` the gain and error hull behind every certified-mode row. The
+/// run scales that unit design by each period's Δ bound through a majorant that is verified
+/// when the run builds its observer; the majorant is not part of this file.
 fn loop_certificates(
     sim: u32,
     file: &ScenarioFile,
@@ -744,10 +746,9 @@ fn loop_certificates(
 ) -> Result<(), PaperError> {
     let scenario = scenario_of(file, Mode::Certified, ObserverGains::Optimized)?;
     for (axis, name) in [(0usize, "x"), (1, "y")] {
-        let (hull_spec, _) =
-            loop_hull(&scenario, axis).map_err(|e| PaperError::Sim(SimError::from(e)))?;
+        let spec = axis_hull_spec(&scenario, axis).to_observer_spec();
         let file = format!("sim{sim}-{name}-loop.cert.json");
-        write_observer_certificate(&hull_spec.to_observer_spec(), file, o, certs)?;
+        write_observer_certificate(&spec, file, o, certs)?;
     }
     Ok(())
 }

@@ -11,17 +11,8 @@ const H: f64 = 0.001;
 const NOISE: f64 = 0.1;
 const ROWS: usize = 5000;
 
-fn gtrack(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gtrack"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::gtrack;
 
 /// A deterministic generator in [0, 1).
 struct Xorshift(u64);

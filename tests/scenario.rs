@@ -12,7 +12,6 @@ use gtrack::sim::{
     Scenario, ScenarioFile,
 };
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const SCENARIOS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/scenarios");
 
@@ -24,17 +23,8 @@ fn sim_text(k: u32) -> String {
     std::fs::read_to_string(sim_path(k)).unwrap()
 }
 
-fn gtrack(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_gtrack"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::gtrack;
 
 /// The log of one run, as text (NaN-safe to compare).
 fn log_text(s: &Scenario, spec: &ReferenceSpec, mode: Mode) -> String {

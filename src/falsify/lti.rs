@@ -5,7 +5,6 @@
 //! so admissibility reduces to σ(0) ∈ initial box, decided exactly, and well-formed patterns.
 
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
 
 use super::target::{
     normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, InformativeSamples,
@@ -14,7 +13,7 @@ use super::target::{
 use super::FalsifyError;
 use crate::exact::Rational;
 use crate::interval::{from_rational, Interval};
-use crate::observer::hull::{certify_hull, DeltaMode, HullObserver, HullSettings, HullSpec};
+use crate::observer::hull::{DeltaMode, HullObserver};
 use crate::observer::{
     certify, Certification, IntervalObserver, Observer, ObserverError, ObserverMatrices,
     ObserverSpec, RBox, TightObserver,
@@ -374,23 +373,10 @@ impl LtiObservers {
             };
             Observer::new(&mx, mode.formulas()).map(Some).map_err(obs)
         };
-        let hull_design = match &cert.hull {
-            Some(h) => h.clone(),
-            None => {
-                let l = cert.design.as_ref().map(|d| d.l.clone());
-                let spec_l = ObserverSpec {
-                    l,
-                    poles: None,
-                    ..spec.clone()
-                };
-                let hull_spec = HullSpec::from_observer_spec(&spec_l)
-                    .map_err(|e| FalsifyError::Observer(format!("error hull: {e}")))?;
-                Arc::new(
-                    certify_hull(&hull_spec, &HullSettings::default())
-                        .map_err(|e| FalsifyError::Observer(format!("error hull: {e}")))?,
-                )
-            }
-        };
+        // The certification's hull (constant Δ box, what DeltaMode::Constant needs).
+        let hull_design = cert.hull.clone().ok_or_else(|| {
+            FalsifyError::Observer("the error hull of the gain is not certified".into())
+        })?;
         let hull = HullObserver::new(hull_design, DeltaMode::Constant)
             .map_err(|e| obs(ObserverError::Hull(e)))?;
         let certified = TightObserver::new(hull, build(Mode::Certified)?).map_err(obs)?;

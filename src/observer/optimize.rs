@@ -581,9 +581,9 @@ impl Evaluator<'_, '_> {
     }
 
     /// The objective of gain `l` under the search settings (`None`: hull not certified), with
-    /// the rejection count and the progress report updated.
+    /// the rejection count updated.
     fn searched(&mut self, l: &RMat) -> Option<f64> {
-        let v = match certify_hull(&hull_spec(self.spec, l), &self.settings.search_hull) {
+        match certify_hull(&hull_spec(self.spec, l), &self.settings.search_hull) {
             Ok(h) => Some(objective(
                 self.weights,
                 self.reference,
@@ -593,13 +593,16 @@ impl Evaluator<'_, '_> {
                 self.rejected += 1;
                 None
             }
-        };
-        self.at.evaluated = self.evaluated() + 1;
+        }
+    }
+
+    /// Reports progress after a candidate with objective `v` was recorded.
+    fn recorded(&mut self, v: Option<f64>) {
+        self.at.evaluated = self.evaluated();
         if let Some(v) = v {
             self.at.best = Some(self.at.best.map_or(v, |b| b.min(v)));
         }
         (self.progress)(&self.at);
-        v
     }
 
     /// For p > 1 outputs, the entry search from the pole search's winner (`poles`, `hull`);
@@ -642,6 +645,7 @@ impl Evaluate for Evaluator<'_, '_> {
         let l = self.placed(&poles)?;
         let v = self.searched(&l);
         self.seen.insert(poles, v);
+        self.recorded(v);
         Ok(v)
     }
 
@@ -665,6 +669,7 @@ impl EvaluateGain for Evaluator<'_, '_> {
         }
         let v = self.searched(l);
         self.seen_gains.insert(key, v);
+        self.recorded(v);
         Ok(v)
     }
 

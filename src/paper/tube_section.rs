@@ -227,8 +227,8 @@ fn sentence(entries: &[TubeEntry]) -> String {
          reference inside S* times the paper's initial box and the heading switch at {TUBE_HEADING_SWITCH} rad, the \
          tracking error stays inside the tube at every sample ({}; proofs/tube.md). Not guaranteed: anything at \
          larger uncertainty, and the paper's own start at any scale (the heading error at t = 0 breaks the \
-         argument, last column). At the paper's full bounds the falsifier finds admissible runs that lose the \
-         reference while every envelope stays sound: a certified envelope is not a certified tracking.",
+         argument, last column). A certified envelope is not a certified tracking: the runs table above \
+         gives the tracking errors of single realizations at the full bounds, which prove nothing about the next.",
         scales.join(", ")
     )
 }

@@ -21,7 +21,7 @@ pub use linear::{
     run_containment, run_containment_switched, BoxSignal, Containment, Disturbance, LinearPlant,
     Pattern, SwitchError,
 };
-pub(crate) use observers::loop_hull;
+pub(crate) use observers::axis_hull_spec;
 pub use realization::{
     Channel, GridPlan, NoiseSequence, Realization, RealizationKind, HEADROOM_REACH, HEADROOM_SAFE,
     PLANNING_SPEED, REACH_SHARE, RESYNC_PERIODS,

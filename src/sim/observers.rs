@@ -102,7 +102,7 @@ impl AxisObserver for TightObserver {
 /// The hull inputs of one axis: the double integrator with the scenario's L and period, the
 /// axis's noise and σ(0) boxes, and a nominal design Δ box [−1, 1] (the time-varying mode uses
 /// the period's own box; the design box only fixes the constant-mode tables).
-fn axis_hull_spec(s: &Scenario, axis: usize) -> HullSpec {
+pub(crate) fn axis_hull_spec(s: &Scenario, axis: usize) -> HullSpec {
     let (a, b, c) = double_integrator();
     HullSpec {
         a,
@@ -121,16 +121,6 @@ fn axis_hull_spec(s: &Scenario, axis: usize) -> HullSpec {
 
 /// Certified hull designs already built in this process, keyed by their exact inputs.
 static HULLS: Mutex<Vec<(HullSpec, Arc<HullDesign>)>> = Mutex::new(Vec::new());
-
-/// The error-hull inputs and certified design of the observer that certified mode runs on
-/// `axis` of `s` (the design behind every run of `s`: the per-period Δ radii enter through its
-/// verified majorant at run time).
-pub(crate) fn loop_hull(
-    s: &Scenario,
-    axis: usize,
-) -> Result<(HullSpec, Arc<HullDesign>), ObserverError> {
-    Ok((axis_hull_spec(s, axis), hull_design(s, axis)?))
-}
 
 /// The certified hull design of an axis (cached: the same exact inputs give the same design).
 fn hull_design(s: &Scenario, axis: usize) -> Result<Arc<HullDesign>, ObserverError> {

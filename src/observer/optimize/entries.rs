@@ -96,8 +96,8 @@ fn sweep(
 }
 
 /// `l` with entry (i, j) moved by `by` and rounded to [`DIGITS`] significant digits (exactly 0
-/// when the move lands within a millionth of the row scale of 0); `None` when the rounding
-/// gives the entry back unchanged.
+/// when the move lands within a millionth of |by| of 0, so an entry can return to 0); `None`
+/// when the rounding gives the entry back unchanged.
 fn moved(l: &RMat, i: usize, j: usize, by: f64) -> Option<RMat> {
     let x = l[(i, j)].to_f64() + by;
     let entry = if x.abs() <= by.abs() * 1e-6 {
