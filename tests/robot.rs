@@ -534,6 +534,54 @@ fn lumped_enclosure_handles_unbounded_and_huge_inputs() {
     assert!(enc.delta_x.mag() > 1e199);
 }
 
+/// With a heading enclosure wider than 2π, sin/cos are [−1, 1] and the grouped formula alone
+/// adds both components' magnitudes; the rotation bound of `proofs/uncertainty.md` §2 caps
+/// |Δ + v_cmd − ḋ| by the norm of the heading-free vector ξ. The width must be at most that
+/// norm bound (recomputed here from the exact bounds) and well below the grouped-only width,
+/// and true values at headings that align ξ with an axis come close to it (tight, not just
+/// smaller). Fails if the intersection with the rotation bound is dropped.
+#[test]
+fn lumped_enclosure_of_an_uninformative_heading_is_a_norm_bound() {
+    let b = UncertaintyBounds::simulation_1();
+    let f = |r: &Rational| r.to_f64();
+    let g = |i: usize| f(b.gamma(i));
+    let d_mag = |i: usize| f(b.d_lower(i)).abs().max(f(b.d_upper(i)).abs());
+    let (v, u): (f64, [f64; 2]) = (1.5, [5.0, 1.0]);
+    let theta_dot = u[1].abs() + g(3) + d_mag(3);
+    let (a_t, dv_s) = (u[0].abs() + g(4), g(5));
+    let n = v * ((1.0 + g(1)).powi(2) + g(2).powi(2)).sqrt();
+    let by_components = (a_t + theta_dot * g(2) * v).hypot(theta_dot * (1.0 + g(1)) * v + dv_s);
+    let by_parts = a_t.hypot(dv_s) + theta_dot * n;
+    let r = by_components.min(by_parts);
+    let grouped = a_t + dv_s + theta_dot * n;
+    let dd_x = f(b.d_upper(4)) - f(b.d_lower(4));
+    let enc = lumped_uncertainty(iv(-4.0, 4.0), point(v), u, [0.0, 0.0], &b);
+    let width = enc.delta_x.wid();
+    assert!(
+        width <= (2.0 * r + dd_x) * (1.0 + 1e-12),
+        "{width} vs {}",
+        2.0 * r + dd_x
+    );
+    assert!(
+        width < 0.9 * (2.0 * grouped + dd_x),
+        "{width} vs grouped {grouped}"
+    );
+    assert!(enc.delta_y.wid() <= (2.0 * r + f(b.d_upper(5)) - f(b.d_lower(5))) * (1.0 + 1e-12));
+    // A true Δ_x near the top: slip at its bounds, θ turning ξ onto the x axis.
+    let fr = [1.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, -1.0, 0.0, 1.0, 0.0, 0.0];
+    let s = admissible_value(&b, v, &fr);
+    let best = (0..3600)
+        .map(|i| {
+            let theta = -PI + 2.0 * PI * f64::from(i) / 3600.0;
+            true_acc_enclosure(theta, v, u, &s)[0].sup()
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        best <= enc.delta_x.sup() && best >= enc.delta_x.sup() - 0.2 * width,
+        "{best}"
+    );
+}
+
 #[test]
 fn zero_uncertainty_gives_only_the_model_mismatch() {
     // With every bound zero, Δ = B(θ, v)u − v_cmd: zero when v_cmd is commanded at the truth,

@@ -44,6 +44,14 @@ pub struct LumpedBounds {
 /// cos). w ∈ V·[1 − γ₁, 1 + γ₁] (one product, not V + γ₁|V|·[−1, 1]), and the rotated
 /// pair (v_s cos θ − w sin θ, w cos θ + v_s sin θ), of norm √(w² + v_s²) ≤ |v|·√((1+γ₁)² + γ₂²),
 /// is intersected componentwise with that norm bound.
+///
+/// ## Rotation bound (wide headings)
+/// The same identities read (ẍ − ḋ_x, ÿ − ḋ_y) = Rot(θ)·ξ with ξ = (a_t + θ̇·v_s, θ̇·w − v̇_s),
+/// a_t = u₁ + v̇_t: ξ does not depend on θ, and a rotation keeps the norm, so each component lies
+/// in [−‖ξ‖, ‖ξ‖] for *every* θ. Each Δ is intersected with [−R, R] + ḋ − v_cmd, R ≥ ‖ξ‖
+/// (`rotation_radius`). For a narrow heading the grouped form above is tighter; for a heading
+/// enclosure of width ≥ π the interval sin/cos are [−1, 1] and the grouped form adds the
+/// magnitudes of both components, which the norm bound replaces by their Euclidean norm.
 #[inline]
 pub fn lumped_uncertainty(
     theta: Interval,
@@ -176,10 +184,47 @@ fn lumped<T: Arith>(
     let q_y = rot_y.intersect(norm_sym).unwrap_or(rot_y);
     let delta_x = c * a_t + s * dv_s + theta_dot * q_x + e(iv.d[3]) - T::point(v_cmd[0]);
     let delta_y = s * a_t - c * dv_s + theta_dot * q_y + e(iv.d[4]) - T::point(v_cmd[1]);
+    // Whatever θ, the heading-dependent part is a rotated vector of bounded norm (see the doc).
+    let r = rotation_radius(a_t, dv_s, theta_dot, v_s, w, norm);
+    let delta_x = delta_x
+        .intersect(r + e(iv.d[3]) - T::point(v_cmd[0]))
+        .unwrap_or(delta_x);
+    let delta_y = delta_y
+        .intersect(r + e(iv.d[4]) - T::point(v_cmd[1]))
+        .unwrap_or(delta_y);
     if T::NEEDS_FINITE && !(delta_x.is_finite() && delta_y.is_finite()) {
         return None;
     }
     Some((delta_x, delta_y))
+}
+
+/// [−R, R] with R ≥ ‖ξ‖ for every ξ = (a_t + θ̇·v_s, θ̇·w − v̇_s) with its quantities in the
+/// given enclosures, where `norm` ≥ ‖(v_s, w)‖ (see [`lumped_uncertainty`], "Rotation bound").
+/// R is the smaller of two upper bounds, each sound on its own:
+///
+/// ```text
+/// ‖ξ‖ ≤ √(mag(ξ₁)² + mag(ξ₂)²)                     (componentwise magnitudes)
+/// ‖ξ‖ ≤ √(mag(a_t)² + mag(v̇_s)²) + mag(θ̇)·mag(norm)   (ξ = (a_t, −v̇_s) + θ̇·(v_s, w))
+/// ```
+///
+/// The squares and sums are evaluated in `T` (upper ends rounded up for the sound
+/// arithmetics); the binary64 square root is correctly rounded, so its successor is above the
+/// exact root. A non-finite magnitude gives R = ∞ (no information, still sound).
+#[inline]
+fn rotation_radius<T: Arith>(a_t: T, dv_s: T, theta_dot: T, v_s: T, w: T, norm: T) -> T {
+    let mag = |x: T| x.abs().hi();
+    let root_up = |a: f64, b: f64| {
+        let (a, b) = (T::point(a), T::point(b));
+        let sq = (a * a + b * b).hi();
+        sq.sqrt().next_up()
+    };
+    let xi_1 = a_t + theta_dot * v_s;
+    let xi_2 = theta_dot * w - dv_s;
+    let by_components = root_up(mag(xi_1), mag(xi_2));
+    let turn = (T::point(mag(theta_dot)) * T::point(mag(norm))).hi();
+    let by_parts = (T::point(root_up(mag(a_t), mag(dv_s))) + T::point(turn)).hi();
+    let r = by_components.min(by_parts);
+    T::from_ends(-r, r)
 }
 
 /// Enclosures of the true heading (radians, modulo 2π, see the module docs) and speed.
