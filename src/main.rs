@@ -1219,6 +1219,13 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
             gtrack::sim::TRACKING_FROM
         );
     }
+    let hist = &result.tally.tracking_histogram;
+    if hist.total() > 0 {
+        println!(
+            "tracking error per admissible run (max of the axes, t ≥ {} s), runs at or below: {hist}",
+            gtrack::sim::TRACKING_FROM
+        );
+    }
     let inf = &result.tally.theta_v_informative;
     if inf.samples > 0 {
         let pct = |n: u64| 100.0 * n as f64 / inf.samples as f64;

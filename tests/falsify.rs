@@ -775,6 +775,7 @@ fn result_json_lists_its_fields_in_order() {
             "worst_margin",
             "worst_tracking_error",
             "worst_tracking_error_all",
+            "tracking_histogram",
             "worst",
             "witnesses",
             "search",
@@ -1090,7 +1091,7 @@ proptest! {
 mod tracking {
     use super::*;
     use gtrack::exact::Rational;
-    use gtrack::falsify::{Target, TargetSummary, TrackingError};
+    use gtrack::falsify::{Target, TargetSummary, TrackingError, TRACKING_EDGES};
     use gtrack::sim::{run_with, ObserverGains, RunOptions, Sample, TRACKING_FROM};
 
     /// A Monte Carlo campaign of simulation 1, certified mode, at `scale`.
@@ -1163,6 +1164,7 @@ mod tracking {
             .unwrap()
             .reference;
         let (mut settled, mut all) = ([0.0f64; 2], [0.0f64; 2]);
+        let mut bins = vec![0u64; TRACKING_EDGES.len() + 1];
         for r in &rs {
             let mut log = Vec::new();
             let opts = RunOptions {
@@ -1182,11 +1184,20 @@ mod tracking {
             assert!(sum.inadmissible.is_none(), "{:?}", sum.inadmissible);
             let (a, b) = (max_from_log(&log, TRACKING_FROM), max_from_log(&log, 0.0));
             settled = [settled[0].max(a[0]), settled[1].max(a[1])];
+            let e = a[0].max(a[1]);
+            bins[TRACKING_EDGES.partition_point(|&edge| edge < e)] += 1;
             all = [all[0].max(b[0]), all[1].max(b[1])];
         }
         let pair = |[x, y]: [f64; 2]| TrackingError { x, y };
         assert_eq!(whole.tally.worst_tracking_error, Some(pair(settled)));
         assert_eq!(whole.tally.worst_tracking_error_all, Some(pair(all)));
+        // The histogram counts every admissible run once, in the bin of its own settled error.
+        let hist = &whole.tally.tracking_histogram;
+        assert_eq!(hist.runs, bins);
+        assert_eq!(hist.edges, TRACKING_EDGES.to_vec());
+        assert_eq!(hist.total(), whole.tally.admissible);
+        assert_eq!(hist.at_most(100.0), Some(hist.total() - hist.runs[8]));
+        assert_eq!(hist.at_most(0.3), None);
         // The initial error of the box dominates the whole-run figure.
         assert!(
             all[0] > settled[0] && all[1] > settled[1],
@@ -1284,6 +1295,7 @@ mod tracking {
         let obj = v.as_object_mut().unwrap();
         obj.remove("worst_tracking_error");
         obj.remove("worst_tracking_error_all");
+        obj.remove("tracking_histogram");
         obj["config"]["target"]
             .as_object_mut()
             .unwrap()

@@ -69,6 +69,11 @@ pub struct Tally {
     /// Robot: the same over the whole run, initial transient included.
     #[serde(default)]
     pub worst_tracking_error_all: Option<TrackingError>,
+    /// Robot: the admissible runs counted by their settled tracking error (a distribution,
+    /// where the two fields above give only its maximum; empty for LTI and in results written
+    /// before it existed).
+    #[serde(default)]
+    pub tracking_histogram: TrackingHistogram,
     /// The admissible run with the smallest margin (ties: smallest index).
     pub worst: Option<Witness>,
     /// Escapes with the smallest margins (ties: smallest index), at most [`MAX_WITNESSES`].
@@ -215,6 +220,85 @@ impl fmt::Display for Coverage {
     }
 }
 
+/// Upper edges (m) of the bins of a [`TrackingHistogram`]; one more bin holds the errors above
+/// the last edge.
+pub const TRACKING_EDGES: [f64; 8] = [0.01, 0.05, 0.1, 0.2, 0.5, 1.0, 10.0, 100.0];
+
+/// Admissible robot runs counted by their settled tracking error e = max(|x − x_d|, |y − y_d|)
+/// over t ≥ [`crate::sim::TRACKING_FROM`]: `runs[i]` counts e ≤ `edges[i]` (and above the
+/// previous edge), the last entry e above the last edge or NaN (a diverged truth is never
+/// hidden in a low bin). The edges are fixed ([`TRACKING_EDGES`]), so counts add over runs and
+/// shards in any order. A statistic of the campaign, not a claim.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrackingHistogram {
+    /// Upper edges of the bins, m (empty when no run was counted).
+    pub edges: Vec<f64>,
+    /// Runs per bin: `edges.len() + 1` entries (empty when no run was counted).
+    pub runs: Vec<u64>,
+}
+
+impl TrackingHistogram {
+    fn ensure_bins(&mut self) {
+        if self.runs.is_empty() {
+            self.edges = TRACKING_EDGES.to_vec();
+            self.runs = vec![0; TRACKING_EDGES.len() + 1];
+        }
+    }
+
+    /// Counts one run whose settled error is `e` (m).
+    fn add(&mut self, e: f64) {
+        self.ensure_bins();
+        let bin = TRACKING_EDGES
+            .iter()
+            .position(|&edge| e <= edge)
+            .unwrap_or(TRACKING_EDGES.len());
+        self.runs[bin] += 1;
+    }
+
+    /// Adds the counts of another histogram (same fixed edges, or empty).
+    fn absorb(&mut self, o: &TrackingHistogram) {
+        if o.runs.is_empty() {
+            return;
+        }
+        self.ensure_bins();
+        for (a, b) in self.runs.iter_mut().zip(&o.runs) {
+            *a += b;
+        }
+    }
+
+    /// Runs counted.
+    pub fn total(&self) -> u64 {
+        self.runs.iter().sum()
+    }
+
+    /// Runs with a settled error at most `edge` (m), which must be one of the edges; `None`
+    /// otherwise.
+    pub fn at_most(&self, edge: f64) -> Option<u64> {
+        let i = self.edges.iter().position(|&e| e == edge)?;
+        Some(self.runs[..=i].iter().sum())
+    }
+}
+
+impl fmt::Display for TrackingHistogram {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let total = self.total().max(1) as f64;
+        let mut below = 0;
+        for (i, (edge, n)) in self.edges.iter().zip(&self.runs).enumerate() {
+            below += n;
+            let sep = if i == 0 { "" } else { ", " };
+            write!(
+                f,
+                "{sep}≤ {edge} m {below} ({:.1} %)",
+                100.0 * below as f64 / total
+            )?;
+        }
+        if let (Some(last), Some(n)) = (self.edges.last(), self.runs.last()) {
+            write!(f, "; > {last} m {n}")?;
+        }
+        Ok(())
+    }
+}
+
 /// Per-axis tracking errors (m): |x − x_d| and |y − y_d| (a NaN, a truth that became NaN, is
 /// written `"nan"`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -314,6 +398,7 @@ impl Tally {
             worst_margin: None,
             worst_tracking_error: None,
             worst_tracking_error_all: None,
+            tracking_histogram: TrackingHistogram::default(),
             worst: None,
             witnesses: Vec::new(),
             search: SearchStats::default(),
@@ -380,6 +465,15 @@ impl Tally {
             let all = Some(TrackingError::of(t.all));
             self.worst_tracking_error_all =
                 TrackingError::worst(self.worst_tracking_error_all, all);
+            if let Some([x, y]) = t.settled {
+                // NaN on either axis goes to the top bin (`max` would drop it).
+                let e = if x.is_nan() || y.is_nan() {
+                    f64::NAN
+                } else {
+                    x.max(y)
+                };
+                self.tracking_histogram.add(e);
+            }
             let settled = t.settled.map(TrackingError::of);
             self.worst_tracking_error = TrackingError::worst(self.worst_tracking_error, settled);
         }
@@ -431,6 +525,7 @@ impl Tally {
             TrackingError::worst(self.worst_tracking_error, o.worst_tracking_error);
         self.worst_tracking_error_all =
             TrackingError::worst(self.worst_tracking_error_all, o.worst_tracking_error_all);
+        self.tracking_histogram.absorb(&o.tracking_histogram);
         self.theta_v_informative.add(&o.theta_v_informative);
         for (k, v) in o.inadmissible_reasons {
             *self.inadmissible_reasons.entry(k).or_default() += v;
