@@ -34,7 +34,7 @@
 //! the second term bounding the lags j ≥ K by the certified tail y times the largest radius
 //! that old. α may have either sign because only f ≥ G on j < K is used, never f ≥ 0.
 
-use super::tables::{up, up_mul};
+use super::tables::{pred, succ, up, up_mul};
 use super::HullError;
 use crate::interval::{point, Interval};
 
@@ -165,6 +165,38 @@ pub struct Majorant {
     tail: Vec<f64>,
     /// Upper bound of Σ_{j<K} f_{j,ic} + y_{ic} (n×m): the steady state per unit radius.
     steady: Vec<f64>,
+    /// The run-time constants of [`Majorant::push`], derived from the fields above once:
+    /// the ends of μ_l^K, and per rotation (|c_l|, |s_l|) and |x̃_K| + |ỹ_K| rounded up.
+    hot: HotConstants,
+}
+
+/// Constants the recursion would otherwise recompute every period (structure of arrays, so the
+/// decay loop runs over contiguous slices). Each is the same binary64 value the loop computed
+/// from the verified fields before, so the recursion's results are unchanged bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+struct HotConstants {
+    /// inf and sup of [μ_l^K].
+    decay_lag_lo: Vec<f64>,
+    decay_lag_hi: Vec<f64>,
+    /// (|c_l|, |s_l|).
+    rot_abs: Vec<(f64, f64)>,
+    /// up(|x̃_K|, |ỹ_K|) of z̃_l^K.
+    rot_lag_mag: Vec<f64>,
+}
+
+impl HotConstants {
+    fn new(basis: &MajorantBasis, decay_lags: &[Interval], rot_lags: &[RotPower]) -> Self {
+        HotConstants {
+            decay_lag_lo: decay_lags.iter().map(|q| q.inf()).collect(),
+            decay_lag_hi: decay_lags.iter().map(|q| q.sup()).collect(),
+            rot_abs: basis
+                .rotation
+                .iter()
+                .map(|(c, s)| (c.abs(), s.abs()))
+                .collect(),
+            rot_lag_mag: rot_lags.iter().map(|q| up(q.x.abs(), q.y.abs())).collect(),
+        }
+    }
 }
 
 impl Majorant {
@@ -242,6 +274,7 @@ pub(crate) fn verify_majorant(
         }
     }
     let steady = sums.iter().zip(tail).map(|(s, y)| up(*s, *y)).collect();
+    let hot = HotConstants::new(basis, &dec, &rot);
     Ok(Majorant {
         n,
         m,
@@ -253,6 +286,7 @@ pub(crate) fn verify_majorant(
         alpha: alpha.to_vec(),
         tail: tail.to_vec(),
         steady,
+        hot,
     })
 }
 
@@ -340,49 +374,71 @@ impl Majorant {
 
     /// One period with Δ radii `r` (m entries, each finite and ≥ 0, checked by the caller).
     /// Keeps each exact truncated sum inside its enclosure (module docs) with every operation
-    /// rounded outward; decay sums are ≥ 0 exactly, so their lower ends are clamped at 0.
-    /// No allocation.
+    /// rounded outward (one float up or down after each round-to-nearest operation, by
+    /// [`succ`] and [`pred`]: the exact result lies within one float of it); decay sums are ≥ 0
+    /// exactly, so their lower ends are clamped at 0. No allocation.
     pub(crate) fn push(&self, st: &mut MajorantState, r: &[f64]) {
         let (m, nd, nr) = (self.m, self.basis.decay.len(), self.basis.rotation.len());
         let slot = (st.steps % self.lags as u64) as usize * m;
         let full = st.steps >= self.lags as u64;
-        for c in 0..m {
+        for (c, &rc) in r.iter().enumerate().take(m) {
             let old = if full { st.ring[slot + c] } else { 0.0 };
             st.old_max[c] = st.old_max[c].max(old);
-            for l in 0..nd {
-                let (u, q) = (self.basis.decay[l], self.decay_lags[l]);
-                let k = c * nd + l;
-                let hi = up(up_mul(u, st.s_hi[k]), r[c]);
-                let hi = (hi - (q.inf() * old).next_down()).next_up();
-                let lo = ((u * st.s_lo[k]).next_down() + r[c]).next_down();
-                let lo = (lo - up_mul(q.sup(), old)).next_down();
-                st.s_hi[k] = hi;
-                st.s_lo[k] = lo.max(0.0);
-            }
-            for l in 0..nr {
-                let (cc, ss) = self.basis.rotation[l];
-                let q = self.rot_lags[l];
-                let z = &mut st.rot[c * nr + l];
-                let (x, y) = (z.x, z.y);
-                // Two dot products of at most four terms: the dot-product lemma.
-                let terms = up(
-                    up(
-                        up(up_mul(cc.abs(), x.abs()), up_mul(ss.abs(), y.abs())),
-                        r[c],
-                    ),
-                    up(
-                        up(up_mul(ss.abs(), x.abs()), up_mul(cc.abs(), y.abs())),
-                        up_mul(up(q.x.abs(), q.y.abs()), old),
-                    ),
-                );
-                let e = up(up_mul(self.rot_norm[l], z.e), up_mul(GAMMA4, terms));
-                z.e = up(up(e, ROT_FLOOR), up_mul(q.e, old));
-                z.x = cc * x - ss * y + r[c] - q.x * old;
-                z.y = ss * x + cc * y - q.y * old;
-            }
-            st.ring[slot + c] = r[c];
+            self.push_decays(
+                &mut st.s_lo[c * nd..(c + 1) * nd],
+                &mut st.s_hi[c * nd..(c + 1) * nd],
+                rc,
+                old,
+            );
+            self.push_rotations(&mut st.rot[c * nr..(c + 1) * nr], rc, old);
+            st.ring[slot + c] = rc;
         }
         st.steps += 1;
+    }
+
+    /// The decay sums of one channel: [lo, hi] ∋ s with s ← μ s + r − μ^K·old, each end
+    /// rounded its own way (upper: μ·hi up, + r up, − inf(μ^K)·old rounded down, result up;
+    /// lower: the mirror with sup(μ^K)), so s stays enclosed since s, r, old ≥ 0.
+    #[inline]
+    fn push_decays(&self, s_lo: &mut [f64], s_hi: &mut [f64], rc: f64, old: f64) {
+        let hot = &self.hot;
+        let lanes = s_lo
+            .iter_mut()
+            .zip(s_hi.iter_mut())
+            .zip(&self.basis.decay)
+            .zip(hot.decay_lag_lo.iter().zip(&hot.decay_lag_hi));
+        for (((lo, hi), u), (q_lo, q_hi)) in lanes {
+            let h = up(up_mul(*u, *hi), rc);
+            let h = succ(h - pred(q_lo * old));
+            let l = pred(pred(*u * *lo) + rc);
+            let l = pred(l - up_mul(*q_hi, old));
+            *hi = h;
+            *lo = l.max(0.0);
+        }
+    }
+
+    /// The rotation sums of one channel: z̃ ← z z̃ + r − z̃^K·old in binary64 with the error
+    /// bound e (module docs: two dot products of at most four terms, the dot-product lemma).
+    #[inline]
+    fn push_rotations(&self, rot: &mut [RotPower], rc: f64, old: f64) {
+        let hot = &self.hot;
+        let lanes = rot
+            .iter_mut()
+            .zip(&self.basis.rotation)
+            .zip(hot.rot_abs.iter().zip(&hot.rot_lag_mag))
+            .zip(self.rot_norm.iter().zip(&self.rot_lags));
+        for (((z, &(cc, ss)), (&(ca, sa), &qmag)), (&nu, q)) in lanes {
+            let (x, y) = (z.x, z.y);
+            let (xa, ya) = (x.abs(), y.abs());
+            let terms = up(
+                up(up(up_mul(ca, xa), up_mul(sa, ya)), rc),
+                up(up(up_mul(sa, xa), up_mul(ca, ya)), up_mul(qmag, old)),
+            );
+            let e = up(up_mul(nu, z.e), up_mul(GAMMA4, terms));
+            z.e = up(up(e, ROT_FLOOR), up_mul(q.e, old));
+            z.x = cc * x - ss * y + rc - q.x * old;
+            z.y = ss * x + cc * y - q.y * old;
+        }
     }
 
     /// `out_i` ← upper bound of `out_i` + W^Δ_{k,i} (module docs): Σ_c Σ_f α·s with each
@@ -399,19 +455,18 @@ impl Majorant {
             let mut acc = *o;
             for c in 0..m {
                 let a = &self.alpha[(i * m + c) * nf..(i * m + c + 1) * nf];
-                for l in 0..nd {
-                    let s = if a[l] >= 0.0 {
-                        st.s_hi[c * nd + l]
-                    } else {
-                        st.s_lo[c * nd + l]
-                    };
-                    acc = up(acc, (a[l] * s).next_up());
+                let (a_dec, a_rot) = a.split_at(nd);
+                let dec = st.s_lo[c * nd..(c + 1) * nd]
+                    .iter()
+                    .zip(&st.s_hi[c * nd..(c + 1) * nd]);
+                for (al, (lo, hi)) in a_dec.iter().zip(dec) {
+                    let s = if *al >= 0.0 { *hi } else { *lo };
+                    acc = up(acc, succ(al * s));
                 }
-                for l in 0..nr {
-                    let z = &st.rot[c * nr + l];
-                    let (ax, ay) = (a[nd + 2 * l], a[nd + 2 * l + 1]);
-                    acc = up(acc, (ax * z.x).next_up());
-                    acc = up(acc, (ay * z.y).next_up());
+                for (ab, z) in a_rot.chunks_exact(2).zip(&st.rot[c * nr..(c + 1) * nr]) {
+                    let (ax, ay) = (ab[0], ab[1]);
+                    acc = up(acc, succ(ax * z.x));
+                    acc = up(acc, succ(ay * z.y));
                     acc = up(acc, up_mul(up(ax.abs(), ay.abs()), z.e));
                 }
                 acc = up(acc, up_mul(self.tail[i * m + c], st.old_max[c]));

@@ -6,7 +6,7 @@
 use super::design::HullDesign;
 use super::discrete::centred;
 use super::majorant::MajorantState;
-use super::tables::up;
+use super::tables::{pred, up};
 use crate::interval::{point, Ends, IMat, Interval, SparseMat};
 use crate::observer::spec::RBox;
 use crate::observer::{IntervalObserver, ObserverError};
@@ -299,8 +299,7 @@ impl HullObserver {
         v: &[f64],
         delta: &[Interval],
     ) -> Result<(), HullStepError> {
-        let d = Arc::clone(&self.design);
-        let (n, m, p) = (d.disc.n, d.disc.m, d.disc.p);
+        let (n, m, p) = (self.design.disc.n, self.design.disc.m, self.design.disc.p);
         assert!(
             y.len() == p && v.len() == m && delta.len() == m && state.sigma_hat.len() == n,
             "HullObserver::step: shape"
@@ -320,7 +319,7 @@ impl HullObserver {
         // Commit.
         state.sigma_hat.copy_from_slice(&self.ws.next);
         std::mem::swap(&mut state.period, &mut self.ws.s);
-        if let (Some(ms), Some(mj)) = (state.majorant.as_mut(), d.majorant.as_ref()) {
+        if let (Some(ms), Some(mj)) = (state.majorant.as_mut(), self.design.majorant.as_ref()) {
             mj.push(ms, &self.ws.radius);
         }
         state.k += 1;
@@ -508,7 +507,7 @@ impl IntervalObserver for HullObserver {
         for i in 0..state.sigma_hat.len() {
             if state.valid {
                 let h = state.half[i];
-                lo[i] = (state.sigma_hat[i] - h).next_down();
+                lo[i] = pred(state.sigma_hat[i] - h);
                 hi[i] = up(state.sigma_hat[i], h);
             } else {
                 lo[i] = f64::NEG_INFINITY;

@@ -41,28 +41,60 @@ pub(crate) struct Radii {
     pub delta_lower: Vec<f64>,
 }
 
-/// An upper bound of a + b.
+/// The least binary64 above `x`: the same value as `x.next_up()` for every `x` that is not
+/// NaN (NaN gives a NaN), without its branches (the hot loop of the majorant does about a
+/// hundred of these per period).
+///
+/// Why it equals `next_up`: `z = x + 0.0` is `x` except that −0 becomes +0 (round to
+/// nearest). For finite or −∞ `z`, the integer order of the sign-magnitude bit pattern `b`
+/// (read as `i64`) gives the successor as `b + 1` when `b ≥ 0` (+0 ↦ the least subnormal,
+/// the largest float ↦ +∞) and `b − 1` when `b < 0` (a negative float moves toward 0; the
+/// least negative subnormal ↦ −0, −∞ ↦ the most negative finite float): `(b >> 63) | 1` is
+/// +1 or −1 by the sign. The only other inputs, +∞ and NaN, fail `z < ∞` and are returned as
+/// `z` (+∞, or a NaN), as `next_up` does. Checked against `next_up` on the special values
+/// and on random bit patterns (tests below).
 #[inline(always)]
-pub(crate) fn up(a: f64, b: f64) -> f64 {
-    (a + b).next_up()
+pub(crate) fn succ(x: f64) -> f64 {
+    let z = x + 0.0;
+    let b = z.to_bits() as i64;
+    let next = f64::from_bits(b.wrapping_add((b >> 63) | 1) as u64);
+    if z < f64::INFINITY {
+        next
+    } else {
+        z
+    }
 }
 
-/// An upper bound of a·b.
+/// The greatest binary64 below `x`: `x.next_down()` for every `x` that is not NaN (NaN gives
+/// a NaN). `next_down(x) = −next_up(−x)` and negation is exact, so this is [`succ`] mirrored.
+#[inline(always)]
+pub(crate) fn pred(x: f64) -> f64 {
+    -succ(-x)
+}
+
+/// An upper bound of a + b: the successor of the round-to-nearest sum (the exact sum lies
+/// within one float of it).
+#[inline(always)]
+pub(crate) fn up(a: f64, b: f64) -> f64 {
+    succ(a + b)
+}
+
+/// An upper bound of a·b (as [`up`]).
 #[inline(always)]
 pub(crate) fn up_mul(a: f64, b: f64) -> f64 {
-    (a * b).next_up()
+    succ(a * b)
 }
 
 /// A lower bound of a + b (round to nearest, stepped down: the mirror of [`up`]).
 #[inline(always)]
-fn dn(a: f64, b: f64) -> f64 {
-    (a + b).next_down()
+pub(crate) fn dn(a: f64, b: f64) -> f64 {
+    pred(a + b)
 }
 
 /// A lower bound of a·b.
 #[inline(always)]
-fn dn_mul(a: f64, b: f64) -> f64 {
-    (a * b).next_down()
+pub(crate) fn dn_mul(a: f64, b: f64) -> f64 {
+    pred(a * b)
 }
 
 /// The certified lag tables of one design (module docs).
@@ -306,5 +338,52 @@ pub(crate) fn half_widths(t: &LagTables, tails: &Tails, delta: &[f64]) -> HalfWi
         ultimate,
         after_tables: after,
         lower: t.lower.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{pred, succ};
+    use proptest::prelude::*;
+
+    /// Same value as std's `next_up` / `next_down` (bit for bit), or both NaN.
+    fn same(a: f64, b: f64) -> bool {
+        (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits()
+    }
+
+    #[test]
+    fn succ_and_pred_match_std_on_special_values() {
+        let specials = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::from_bits(1),
+            -f64::from_bits(1),
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::from_bits(0x7fff_ffff_ffff_ffff),
+            f64::from_bits(0xfff0_0000_0000_0001),
+            1.0,
+            -1.0,
+            f64::EPSILON,
+        ];
+        for x in specials {
+            assert!(same(succ(x), x.next_up()), "succ({x:e})");
+            assert!(same(pred(x), x.next_down()), "pred({x:e})");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn succ_and_pred_match_std_on_random_bits(bits in any::<u64>()) {
+            let x = f64::from_bits(bits);
+            prop_assert!(same(succ(x), x.next_up()));
+            prop_assert!(same(pred(x), x.next_down()));
+        }
     }
 }
