@@ -182,11 +182,24 @@ struct HotConstants {
     rot_abs: Vec<(f64, f64)>,
     /// up(|x̃_K|, |ỹ_K|) of z̃_l^K.
     rot_lag_mag: Vec<f64>,
+    /// up(|α_x|, |α_y|) of each rotation's coefficient pair, at (i·m + c)·L_r + l.
+    alpha_rot_mag: Vec<f64>,
 }
 
 impl HotConstants {
-    fn new(basis: &MajorantBasis, decay_lags: &[Interval], rot_lags: &[RotPower]) -> Self {
+    fn new(
+        basis: &MajorantBasis,
+        decay_lags: &[Interval],
+        rot_lags: &[RotPower],
+        alpha: &[f64],
+    ) -> Self {
+        let (nd, nf) = (basis.decay.len(), basis.functions());
+        let alpha_rot_mag = alpha
+            .chunks_exact(nf.max(1))
+            .flat_map(|a| a[nd..].chunks_exact(2).map(|p| up(p[0].abs(), p[1].abs())))
+            .collect();
         HotConstants {
+            alpha_rot_mag,
             decay_lag_lo: decay_lags.iter().map(|q| q.inf()).collect(),
             decay_lag_hi: decay_lags.iter().map(|q| q.sup()).collect(),
             rot_abs: basis
@@ -274,7 +287,7 @@ pub(crate) fn verify_majorant(
         }
     }
     let steady = sums.iter().zip(tail).map(|(s, y)| up(*s, *y)).collect();
-    let hot = HotConstants::new(basis, &dec, &rot);
+    let hot = HotConstants::new(basis, &dec, &rot, alpha);
     Ok(Majorant {
         n,
         m,
@@ -443,7 +456,8 @@ impl Majorant {
 
     /// `out_i` ← upper bound of `out_i` + W^Δ_{k,i} (module docs): Σ_c Σ_f α·s with each
     /// product at its worst end (decays: the end of [s_lo, s_hi] by the sign of α; rotations:
-    /// a x̃ + b ỹ + (|a| + |b|)e), plus y·max of the old radii.
+    /// a x̃ + b ỹ + (|a| + |b|)e, with |a| + |b| rounded up once at the design), plus y·max of
+    /// the old radii; every product and every addition rounded up, in the basis order.
     pub(crate) fn add_radius(&self, st: &MajorantState, out: &mut [f64]) {
         let (n, m) = (self.n, self.m);
         let (nd, nr, nf) = (
@@ -454,8 +468,8 @@ impl Majorant {
         for (i, o) in out.iter_mut().enumerate().take(n) {
             let mut acc = *o;
             for c in 0..m {
-                let a = &self.alpha[(i * m + c) * nf..(i * m + c + 1) * nf];
-                let (a_dec, a_rot) = a.split_at(nd);
+                let ic = i * m + c;
+                let (a_dec, a_rot) = self.alpha[ic * nf..(ic + 1) * nf].split_at(nd);
                 let dec = st.s_lo[c * nd..(c + 1) * nd]
                     .iter()
                     .zip(&st.s_hi[c * nd..(c + 1) * nd]);
@@ -463,13 +477,15 @@ impl Majorant {
                     let s = if *al >= 0.0 { *hi } else { *lo };
                     acc = up(acc, succ(al * s));
                 }
-                for (ab, z) in a_rot.chunks_exact(2).zip(&st.rot[c * nr..(c + 1) * nr]) {
-                    let (ax, ay) = (ab[0], ab[1]);
-                    acc = up(acc, succ(ax * z.x));
-                    acc = up(acc, succ(ay * z.y));
-                    acc = up(acc, up_mul(up(ax.abs(), ay.abs()), z.e));
+                let rots = st.rot[c * nr..(c + 1) * nr]
+                    .iter()
+                    .zip(&self.hot.alpha_rot_mag[ic * nr..(ic + 1) * nr]);
+                for (ab, (z, mag)) in a_rot.chunks_exact(2).zip(rots) {
+                    acc = up(acc, succ(ab[0] * z.x));
+                    acc = up(acc, succ(ab[1] * z.y));
+                    acc = up(acc, up_mul(*mag, z.e));
                 }
-                acc = up(acc, up_mul(self.tail[i * m + c], st.old_max[c]));
+                acc = up(acc, up_mul(self.tail[ic], st.old_max[c]));
             }
             *o = acc;
         }
