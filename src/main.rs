@@ -1232,6 +1232,13 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
             pct(inf.speed)
         );
     }
+    if result.tally.coverage.samples > 0 {
+        // The generators' reach (a statistic, not a claim); the rates are in the JSON.
+        println!(
+            "coverage over the admissible runs' samples: {}",
+            result.tally.coverage
+        );
+    }
     let verdict = result.verdict();
     match verdict {
         CampaignVerdict::NoEscape { .. } => {}

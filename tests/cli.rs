@@ -387,6 +387,11 @@ fn falsify_scale_is_recorded_and_checked() {
         out.contains("worst tracking error |σ − σ_d| over the admissible runs: t ≥ 2 s x "),
         "{out}"
     );
+    // The campaign's coverage of the bounds is printed, not only written to the JSON.
+    assert!(
+        out.contains("coverage over the admissible runs' samples: within 5 % of the bound: v_t "),
+        "{out}"
+    );
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r).unwrap()).unwrap();
     assert_eq!(v["config"]["target"]["scale"], "1/10");
     assert!(v["worst_tracking_error"]["x"].as_f64().unwrap() > 0.0);
