@@ -49,19 +49,23 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("observe");
     g.sample_size(10);
     g.throughput(Throughput::Elements(ROWS as u64));
-    g.bench_function("observe 5000 rows (paper x spec, incl. certification)", |b| {
-        b.iter(|| observe(&spec, black_box(&data)).expect("observe"))
-    });
+    g.bench_function(
+        "observe 5000 rows (paper x spec, incl. certification)",
+        |b| b.iter(|| observe(&spec, black_box(&data)).expect("observe")),
+    );
     let built = Observe::new(&spec).expect("certified spec");
-    g.bench_function("observe 5000 rows (streaming only, observer built once)", |b| {
-        b.iter(|| {
-            let mut run = built.clone();
-            for s in &data.rows {
-                black_box(run.push(s).expect("row"));
-            }
-            run.inconsistent_rows()
-        })
-    });
+    g.bench_function(
+        "observe 5000 rows (streaming only, observer built once)",
+        |b| {
+            b.iter(|| {
+                let mut run = built.clone();
+                for s in &data.rows {
+                    black_box(run.push(s).expect("row"));
+                }
+                run.inconsistent_rows()
+            })
+        },
+    );
     g.finish();
 }
 

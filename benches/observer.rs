@@ -39,24 +39,30 @@ fn bench(c: &mut Criterion) {
     let mut sx = ox.initial_state(&sigma0);
     let mut sy = sx.clone();
     let delta: [Interval; 1] = [from_rational(&q("-1")).convex_hull(from_rational(&q("1")))];
-    c.bench_function("certified Metzler observer step, both axes (n = 2)", |bch| {
-        bch.iter(|| {
-            ox.step(&mut sx, black_box(&[1.0]), black_box(&[0.5]), &delta)
-                .unwrap();
-            oy.step(&mut sy, black_box(&[1.0]), black_box(&[0.5]), &delta)
-                .unwrap();
-        })
-    });
+    c.bench_function(
+        "certified Metzler observer step, both axes (n = 2)",
+        |bch| {
+            bch.iter(|| {
+                ox.step(&mut sx, black_box(&[1.0]), black_box(&[0.5]), &delta)
+                    .unwrap();
+                oy.step(&mut sy, black_box(&[1.0]), black_box(&[0.5]), &delta)
+                    .unwrap();
+            })
+        },
+    );
     let (mut ix, mut isx) = (ox.clone(), ox.initial_state(&sigma0));
     let (mut iy, mut isy) = (ox.clone(), ox.initial_state(&sigma0));
-    c.bench_function("certified Metzler observer step_inari, both axes (n = 2)", |bch| {
-        bch.iter(|| {
-            ix.step_inari(&mut isx, black_box(&[1.0]), black_box(&[0.5]), &delta)
-                .unwrap();
-            iy.step_inari(&mut isy, black_box(&[1.0]), black_box(&[0.5]), &delta)
-                .unwrap();
-        })
-    });
+    c.bench_function(
+        "certified Metzler observer step_inari, both axes (n = 2)",
+        |bch| {
+            bch.iter(|| {
+                ix.step_inari(&mut isx, black_box(&[1.0]), black_box(&[0.5]), &delta)
+                    .unwrap();
+                iy.step_inari(&mut isy, black_box(&[1.0]), black_box(&[0.5]), &delta)
+                    .unwrap();
+            })
+        },
+    );
     let mut px = Observer::new(&mx, Formulas::PAPER).unwrap();
     let mut ps = px.init(&sigma0);
     c.bench_function("paper-mode observer step, one axis (n = 2)", |bch| {
@@ -87,12 +93,17 @@ fn hull_observer(s: &Scenario, axis: usize) -> HullObserver {
 fn hull(c: &mut Criterion) {
     let s = Scenario::certified(1);
     let mut obs = [hull_observer(&s, 0), hull_observer(&s, 1)];
-    let mut st = [obs[0].initial_state(&s.sigma0[0]), obs[1].initial_state(&s.sigma0[1])];
+    let mut st = [
+        obs[0].initial_state(&s.sigma0[0]),
+        obs[1].initial_state(&s.sigma0[1]),
+    ];
     // Past the lag tables' start-up, as in most of a run.
     let delta: [Interval; 1] = [from_rational(&q("-1")).convex_hull(from_rational(&q("1")))];
     for _ in 0..1000 {
         for axis in 0..2 {
-            obs[axis].step(&mut st[axis], &[1.0], &[0.5], &delta).unwrap();
+            obs[axis]
+                .step(&mut st[axis], &[1.0], &[0.5], &delta)
+                .unwrap();
         }
     }
     c.bench_function(

@@ -165,8 +165,9 @@ pub struct Majorant {
     tail: Vec<f64>,
     /// Upper bound of Σ_{j<K} f_{j,ic} + y_{ic} (n×m): the steady state per unit radius.
     steady: Vec<f64>,
-    /// The run-time constants of [`Majorant::push`], derived from the fields above once:
-    /// the ends of μ_l^K, and per rotation (|c_l|, |s_l|) and |x̃_K| + |ỹ_K| rounded up.
+    /// The run-time constants of [`Majorant::push`] and [`Majorant::add_radius`], derived
+    /// from the fields above once: the ends of μ_l^K; per rotation (|c_l|, |s_l|) and
+    /// |x̃_K| + |ỹ_K| rounded up; per coefficient pair |α_x| + |α_y| rounded up.
     hot: HotConstants,
 }
 
