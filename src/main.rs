@@ -1515,10 +1515,33 @@ fn print_tube(s: &gtrack::sim::Scenario, o: &gtrack::tube::TubeOutcome) {
         }
         _ => println!("verdict: unknown"),
     }
+    print_heading_width(s.heading_estimate_width, s.h.to_f64(), &o.tube);
     let d = &o.delta_max;
     println!(
         "largest Δ bound by source (m/s²): rotation/speed ratio {:.4}, slip {:.4}, disturbance {:.4}",
         d.rotation, d.slip, d.disturbance
+    );
+}
+
+/// The a priori width bound A_k of the loop's heading enclosure: A_0, its last value, and up to
+/// which grid time it proves that the loop uses the enclosure's centre (A_k < W).
+fn print_heading_width(w: f64, h: f64, tube: &[gtrack::tube::TubeState]) {
+    let (Some(first), Some(last)) = (tube.first(), tube.last()) else {
+        return;
+    };
+    let centre = tube.iter().take_while(|st| st.theta_width < w).count();
+    let until = if centre == tube.len() {
+        "the whole run".to_string()
+    } else if centre == 0 {
+        "no grid time".to_string()
+    } else {
+        format!("t ≤ {:.3} s", (centre - 1) as f64 * h)
+    };
+    println!(
+        "heading enclosure width bound: A_0 {:.4} rad, A at t = {:.3} s {:.4} rad; centre branch proved for {until}",
+        first.theta_width,
+        (tube.len() - 1) as f64 * h,
+        last.theta_width
     );
 }
 

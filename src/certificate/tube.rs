@@ -3,9 +3,10 @@
 //! Inputs: the simulation, the start, the scale S (exact), the heading-switch width, the
 //! reference's exact control points and the argument's settings; witnesses: the candidate tube
 //! T_0 … T_N. [`verify_tube`] rebuilds the bound map from the inputs alone (no solver: the
-//! reference is read from its control points, not designed), checks T_0 ⊇ the initial bounds
-//! and F(T_0 … T_k) ⊆ T_{k+1} for every k in outward-rounded intervals, and regenerates ρ and
-//! ρ∞ from the witnesses.
+//! reference is read from its control points, not designed), recomputes A_0 (the width bound
+//! of the loop's initial heading enclosure, stated as `initial_heading_width`), checks T_0 ⊇ the
+//! initial bounds and F(T_0 … T_k) ⊆ T_{k+1} for every k in outward-rounded intervals, and
+//! regenerates ρ and ρ∞ from the witnesses.
 
 use super::format::{document_hash, input_hash, seal, FORMAT, VERSION};
 use super::report::{CertificateError, DocumentVerdict, VerifyReport};
@@ -13,8 +14,8 @@ use crate::exact::{parse_rational, rational_to_string, Rational};
 use crate::reference::{Bernstein, Reference};
 use crate::sim::Scenario;
 use crate::tube::{
-    check_tube, tube_rho, tube_scenario, ultimate, Start, TubeError, TubeFailure, TubeOutcome,
-    TubeSettings, TubeState, TubeVerdict,
+    check_tube, initial_heading_width, tube_rho, tube_scenario, ultimate, Start, TubeError,
+    TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -77,6 +78,9 @@ pub struct TubeDocument {
     pub rho_ultimate: [f64; 2],
     /// The invariance margin (smallest relative slack of F(T) ⊆ T).
     pub margin: Option<f64>,
+    /// A_0: the upper bound of the width of the loop's initial heading enclosure Θ_0 (rad),
+    /// the start of the a priori width bound A_k (witness component `theta_width`).
+    pub initial_heading_width: f64,
     /// Why the argument failed, when it did.
     pub failure: Option<FailureText>,
     /// The candidate tube T_0 … T_N (as far as the argument went).
@@ -144,6 +148,10 @@ pub fn tube_certificate(
     };
     let inputs_value =
         serde_json::to_value(&inputs).map_err(|e| TubeError::Bounds(e.to_string()))?;
+    let initial_heading_width = initial_heading_width(
+        &tube_scenario(s, reference, start, &outcome.scale)?,
+        &outcome.scale,
+    )?;
     let (rho, rho_ultimate, margin, failure) = match &outcome.verdict {
         TubeVerdict::Certified {
             margin,
@@ -166,6 +174,7 @@ pub fn tube_certificate(
         rho,
         rho_ultimate,
         margin,
+        initial_heading_width,
         failure,
         witnesses: outcome.tube.clone(),
         document_sha256: String::new(),
@@ -217,6 +226,12 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     base.heading_estimate_width = d.inputs.heading_estimate_width;
     let s = tube_scenario(&base, &reference, d.inputs.start, &scale).map_err(malformed)?;
     let set = &d.inputs.settings;
+    let a0 = initial_heading_width(&s, &scale).map_err(malformed)?;
+    rep.push(
+        "initial_heading_width",
+        a0 == d.initial_heading_width,
+        format!("recomputed A_0 = {a0:.6e} rad (the loop's Θ_0)"),
+    );
     if d.verdict == DocumentVerdict::Certified {
         let margin = check_tube(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
         let (ok, detail) = match margin {

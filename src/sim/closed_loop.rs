@@ -700,6 +700,39 @@ pub fn run_with(
     }
 }
 
+/// The velocity box [ẋ] × [ẏ] of envelope ends [x, ẋ, y, ẏ].
+fn velocity_box(lo: &[f64; 4], hi: &[f64; 4]) -> [Interval; 2] {
+    [iv(lo[1], hi[1]), iv(lo[3], hi[3])]
+}
+
+/// The heading/speed enclosure a run starts from: θ ∈ [−π, π] and v ∈ `v_start`, cut by `H`'s
+/// start formula with the envelope's velocity box at t = 0. The loop and the tube
+/// ([`certified_start_heading`]) both call this, so the tube sees the loop's own Θ₀.
+fn start_heading_speed<H: HeadingFormulas>(
+    s: &Scenario,
+    v_start: Interval,
+    vel: [Interval; 2],
+) -> HeadingSpeed {
+    let hs = HeadingSpeed {
+        theta: (-Interval::PI).convex_hull(Interval::PI),
+        v: v_start,
+    };
+    H::start(hs, vel, &s.bounds)
+}
+
+/// The heading enclosure Θ₀ at t = 0 of every certified-mode run of `s` (speed known): the
+/// loop's own start ([`start_heading_speed`] on the certified envelope's initial velocity box).
+/// It depends on the scenario only (the σ(0) box, x0's speed and the bounds), not on the
+/// realization, because the loop starts from the envelope, not from the true state.
+pub(crate) fn certified_start_heading(s: &Scenario) -> Result<Interval, SimError> {
+    let observers = AxisObservers::<TightObserver>::new(s, Mode::Certified, false)?;
+    let (mut lo, mut hi) = ([0.0; 4], [0.0; 4]);
+    observers.bounds(&mut lo, &mut hi);
+    let v_start = point(s.x0[2]);
+    let hs = start_heading_speed::<SoundEnclosures>(s, v_start, velocity_box(&lo, &hi));
+    Ok(hs.theta)
+}
+
 /// What a run is made of (the arguments of [`run_with`]).
 struct RunSetup<'a> {
     s: &'a Scenario,
@@ -1027,29 +1060,23 @@ impl<O: AxisObserver> LoopState<O> {
         } else {
             iv(s.v0.0, s.v0.1)
         };
-        let hs = HeadingSpeed {
-            theta: (-Interval::PI).convex_hull(Interval::PI),
-            v: v_start,
-        };
         let n = setup.reference.nominal(0.0);
-        let mut st = LoopState {
+        Ok(LoopState {
             x: s.x0,
             x_nom: [n.x, n.y, n.v, n.theta],
             lo,
             hi,
-            hs,
+            hs: start_heading_speed::<H>(s, v_start, velocity_box(&lo, &hi)),
             period_lo: [f64::NAN; 4],
             period_hi: [f64::NAN; 4],
             est: PointEstimate::start(s),
             observers,
-        };
-        st.hs = H::start(st.hs, st.velocity_box(), &s.bounds);
-        Ok(st)
+        })
     }
 
     /// The envelope's velocity box [ẋ] × [ẏ].
     fn velocity_box(&self) -> [Interval; 2] {
-        [iv(self.lo[1], self.hi[1]), iv(self.lo[3], self.hi[3])]
+        velocity_box(&self.lo, &self.hi)
     }
 
     /// The σ containment margin (min over components; −∞ for NaN) of the true σ.

@@ -11,6 +11,7 @@ mod scenario_file;
 mod speed_slip;
 mod stats;
 
+pub(crate) use closed_loop::certified_start_heading;
 pub use closed_loop::{
     first_admissible_seed, run, run_with, Arithmetic, ControllerKind, Estimator, Mode,
     ObserverGains, RunOptions, RunSummary, Sample, Scenario, SimError, ADMISSIBILITY_WINDOW,

@@ -28,6 +28,9 @@ pub struct TubeState {
     pub v_width: f64,
     /// Upper bound of |θ̂_f| (rad, for the filter's rounding allowance).
     pub theta_hat: f64,
+    /// A_k: while A_k < W (the scenario's `heading_estimate_width`), an upper bound of the
+    /// width of the loop's heading enclosure Θ_k; A_k ≥ W claims nothing (rad, §6.7).
+    pub theta_width: f64,
 }
 
 /// What one period contributed to the lumped Δ (upper bounds, max over the axes), by source.
@@ -85,10 +88,22 @@ pub(crate) struct Model {
     h_f: f64,
     h_err: f64,
     k_h: f64,
-    /// |θ − θ̂| when θ̂ is the heading enclosure's centre.
-    centre_heading: f64,
+    /// The loop's heading switch W (`Scenario::heading_estimate_width`, rad).
+    switch_width: f64,
+    /// Upper bound of the width of the rate interval u₂ + [−γ₃, γ₃] + [d̲₃, d̄₃] less its
+    /// point u₂: wid [−γ₃, γ₃] + wid [d̲₃, d̄₃] of the loop's interval constants (rad/s).
+    width_rate: f64,
+    /// A_0: an upper bound of the width of the loop's Θ_0 (rad, §5).
+    theta0_width: f64,
     l: [f64; 2],
     settings: TubeSettings,
+}
+
+/// A bound of |ψ| that holds trivially (ψ is taken in (−π, π]; the upper end of the enclosure
+/// of π): the filter's bound once its analysis failed at a time the loop provably used the
+/// centre.
+fn psi_trivial() -> f64 {
+    Interval::PI.sup()
 }
 
 /// Lags of the exact kernels (the rest is the certified tail): tracking loop, estimator.
@@ -134,6 +149,34 @@ fn eval_bernstein(b: &Bernstein, t: Interval) -> Interval {
 fn hull_mag(b: &Bernstein) -> f64 {
     let (lo, hi) = b.hull();
     from_rational(lo).mag().max(from_rational(hi).mag())
+}
+
+/// Upper bound of wid([−γ₃, γ₃] + [d̲₃, d̄₃]) for the loop's interval constants of `b`.
+fn rate_width(b: &UncertaintyBounds) -> f64 {
+    let iv = b.intervals();
+    let w = |x: Interval| p(x.sup()) - p(x.inf());
+    up(w(iv.gamma_sym[2]) + w(iv.d[2]))
+}
+
+/// A_0 (`proofs/tube.md` §5): an upper bound of the width of the heading enclosure Θ_0 every
+/// certified-mode run of `s` with bounds `bounds` starts from. Θ_0 is computed by the loop's
+/// own start ([`crate::sim::certified_start_heading`]); it depends on the scenario, not on the
+/// realization.
+pub(crate) fn start_heading_width(
+    s: &Scenario,
+    bounds: &UncertaintyBounds,
+) -> Result<f64, TubeError> {
+    let mut loop_scenario = s.clone();
+    loop_scenario.bounds = bounds.clone();
+    let theta0 = crate::sim::certified_start_heading(&loop_scenario)
+        .map_err(|e| TubeError::Unsupported(format!("the loop's start: {e}")))?;
+    let width = up(p(theta0.sup()) - p(theta0.inf()));
+    if theta0.is_empty() || !width.is_finite() {
+        return Err(TubeError::Unsupported(format!(
+            "the loop's initial heading enclosure {theta0:?} has no finite width"
+        )));
+    }
+    Ok(width)
 }
 
 fn unc(b: &UncertaintyBounds) -> Unc {
@@ -188,7 +231,9 @@ impl Model {
             h_f,
             h_err: (h - p(h_f)).mag(),
             k_h: s.heading_gain,
-            centre_heading: up(p(0.5) * p(s.heading_estimate_width) + p(settings.centre_rounding)),
+            switch_width: s.heading_estimate_width,
+            width_rate: rate_width(bounds),
+            theta0_width: start_heading_width(s, bounds)?,
             l: s.estimator_l,
             settings: settings.clone(),
         })
@@ -271,16 +316,19 @@ impl Model {
             axis: None,
             excess,
         };
-        let arc = match atan2_box(vel(0) - iv.d[0], vel(1) - iv.d[1]) {
-            Heading::Arc(a) => a + iv.slip_angle,
-            _ => return Err(fail(f64::INFINITY)),
-        };
         let th0 = centre[1][1].atan2(centre[0][1]);
-        let psi = (arc - p(th0)).mag();
-        let below_pi = psi < std::f64::consts::PI;
-        if !below_pi {
+        let psi = match atan2_box(vel(0) - iv.d[0], vel(1) - iv.d[1]) {
+            Heading::Arc(a) => (a + iv.slip_angle - p(th0)).mag(),
+            _ => f64::INFINITY,
+        };
+        // The filter's bound is needed at t = 0 only when the loop may use the filter there.
+        let psi = if psi < std::f64::consts::PI {
+            psi
+        } else if self.centre_certain(self.theta0_width) {
+            psi_trivial()
+        } else {
             return Err(fail(psi - std::f64::consts::PI));
-        }
+        };
         let v0 = s.x0[2];
         Ok(TubeState {
             e,
@@ -289,7 +337,40 @@ impl Model {
             v: [v0, v0],
             v_width: 0.0,
             theta_hat: th0.abs(),
+            theta_width: self.theta0_width,
         })
+    }
+
+    /// Does A < W prove that the loop takes the heading enclosure's centre? (A ≥ the exact
+    /// width, so the loop's binary64 width, rounded monotonically, is ≤ A < W.)
+    fn centre_certain(&self, theta_width: f64) -> bool {
+        theta_width < self.switch_width
+    }
+
+    /// Upper bound of |θ_k − θ̂_k| (modulo 2π) at a candidate state (§2): A_k/2 + the
+    /// midpoint's rounding when A_k < W (the loop takes the centre), otherwise
+    /// max(W/2 + rounding, ψ̄_k) (either branch). Nondecreasing in A_k and ψ̄_k.
+    fn heading_error(&self, st: &TubeState) -> f64 {
+        let c = p(self.settings.centre_rounding);
+        if self.centre_certain(st.theta_width) {
+            up(p(0.5) * p(st.theta_width) + c)
+        } else {
+            up(p(0.5) * p(self.switch_width) + c).max(st.psi)
+        }
+    }
+
+    /// §6.7: A_{k+1} from A_k. While the bound a = A_k + h·(width_rate) + allowance of the
+    /// propagated enclosure stays below 2π (lower end), the intersection does not widen it;
+    /// otherwise A_{k+1} = max(a, W) (no claim).
+    fn width_next(&self, st: &TubeState, per: &Period) -> f64 {
+        let allowance =
+            p(self.settings.heading_width_rounding) * (p(1.0) + self.h * p(per.theta_rate));
+        let a = up(p(st.theta_width) + self.h * p(self.width_rate) + allowance);
+        if a < Interval::TAU.inf() {
+            a
+        } else {
+            a.max(self.switch_width)
+        }
     }
 }
 
@@ -470,7 +551,7 @@ impl Model {
         let per_hi = up(p(st.v[1]) + self.h * p(c.big_u));
         let omega = up(p(u.g[2]) + p(u.d_theta));
         let theta_rate = up(p(u2) + p(omega));
-        let psi_used = up(p(st.psi.max(self.centre_heading)) + self.h * p(theta_rate));
+        let psi_used = up(p(self.heading_error(st)) + self.h * p(theta_rate));
         let rotation = up(p(psi_used.min(2.0)) * p(c.big_u)
             + (p(st.v_width) + self.h * p(c.big_u)) * p(u2)
             + p(2.0 * cfg.command_rounding) * p(c.big_u));
@@ -548,6 +629,7 @@ impl Model {
         let (e, eps) = self.errors_next(k, st, &c, &per, forced);
         let mut next = TubeState { e, eps, ..*st };
         self.speed_next(k, st, &c, &per, &mut next);
+        next.theta_width = self.width_next(st, &per);
         self.heading_next(k, st, &per, &mut next)?;
         Ok(PeriodBounds {
             next,
@@ -578,7 +660,9 @@ impl Model {
         let _ = c;
     }
 
-    /// §6.6: the heading filter's error at t_{k+1}.
+    /// §6.6: the heading filter's error at t_{k+1} (`next.theta_width` already set). The
+    /// filter's checks are required only when the loop may use the filter at t_{k+1}
+    /// (A_{k+1} ≥ W); otherwise a failed check leaves the trivial bound ψ̄_{k+1} = π.
     fn heading_next(
         &self,
         k: usize,
@@ -586,14 +670,37 @@ impl Model {
         per: &Period,
         next: &mut TubeState,
     ) -> Result<(), TubeFailure> {
-        let cfg = &self.settings;
-        let u = &self.unc;
-        let fail = |inequality, excess| TubeFailure {
+        if !next_finite(next) {
+            return Err(self.failure(k, Inequality::NonFinite, f64::INFINITY));
+        }
+        match self.filter_next(k, st, per, next) {
+            Ok(psi) => next.psi = psi,
+            Err(_) if self.centre_certain(next.theta_width) => next.psi = psi_trivial(),
+            Err(f) => return Err(f),
+        }
+        Ok(())
+    }
+
+    fn failure(&self, k: usize, inequality: Inequality, excess: f64) -> TubeFailure {
+        TubeFailure {
             inequality,
             t: k as f64 * self.h_f,
             axis: None,
             excess,
-        };
+        }
+    }
+
+    /// §6.6: ψ̄_{k+1} by the filter's recursion, or the first of its hypotheses that fails.
+    fn filter_next(
+        &self,
+        k: usize,
+        st: &TubeState,
+        per: &Period,
+        next: &TubeState,
+    ) -> Result<f64, TubeFailure> {
+        let cfg = &self.settings;
+        let u = &self.unc;
+        let fail = |inequality, excess| self.failure(k, inequality, excess);
         let ev = norm(next.eps[0][1], next.eps[1][1]);
         let ratio = up((p(ev) + p(u.d_xy)) / (p(next.v[0]) * p(u.one_minus_g1)));
         if !(next.v[0] > 0.0 && ratio <= 1.0) {
@@ -614,13 +721,13 @@ impl Model {
         }
         let rounding = p(cfg.filter_rounding) * (p(1.0) + p(next.theta_hat) + Interval::PI)
             + p(self.h_err) * (p(per.u2) + p(self.k_h) * Interval::PI);
-        next.psi =
+        let psi =
             up((p(1.0) - gain) * p(st.psi) + self.h * p(per.omega) + gain * p(bbar) + rounding);
-        let below_pi = next.psi < std::f64::consts::PI;
-        if !below_pi || !next_finite(next) {
-            return Err(fail(Inequality::NonFinite, next.psi));
+        let below_pi = psi < std::f64::consts::PI;
+        if !below_pi {
+            return Err(fail(Inequality::NonFinite, psi));
         }
-        Ok(())
+        Ok(psi)
     }
 }
 
@@ -632,4 +739,5 @@ fn next_finite(s: &TubeState) -> bool {
         && s.v.iter().all(|x| x.is_finite())
         && s.v_width.is_finite()
         && s.theta_hat.is_finite()
+        && s.theta_width.is_finite()
 }

@@ -34,9 +34,17 @@ pub struct TubeSettings {
     pub ultimate_from: f64,
     /// Relative inflation of each candidate bound over F's value (the invariance margin).
     pub inflation: f64,
-    /// Added to half the scenario's `heading_estimate_width` for |θ − θ̂| when θ̂ is the
-    /// heading enclosure's centre (the width test's and the midpoint's rounding, rad).
+    /// Added to half the heading enclosure's width (its bound A_k, or the switch width W) for
+    /// |θ − θ̂| when θ̂ is the enclosure's centre: the width test's and the midpoint's rounding
+    /// (rad). Under A4 (endpoints below 2³⁰) each errs by at most a spacing, 2⁻²² ≈ 2.4·10⁻⁷.
     pub centre_rounding: f64,
+    /// Growth of the heading enclosure's width per period by outward rounding, times
+    /// (1 + h·θ̇̄) (rad, §6.7). Θ + h·(u₂ + [−γ₃, γ₃] + [d̲₃, d̄₃]) rounds each end of Θ + ·
+    /// outward by at most one spacing below 2³⁰ (A4), 2·2⁻²³ ≈ 2.4·10⁻⁷ for both, and the
+    /// rate's two sums and the product by h by a few units in the last place of
+    /// h·(|u₂| + γ₃ + |d₃|), about 10⁻¹⁵·h·θ̇̄: 5·10⁻⁷ is twice the first and 10⁸ times the
+    /// second.
+    pub heading_width_rounding: f64,
     /// Relative rounding allowance of the feedback and of v_cmd = B̂·B̂⁻¹·w.
     pub command_rounding: f64,
     /// Rounding allowance of one point-estimator step, relative to its operands' size.
@@ -56,6 +64,7 @@ impl Default for TubeSettings {
             ultimate_from: 2.0,
             inflation: 1e-9,
             centre_rounding: 1e-6,
+            heading_width_rounding: 5e-7,
             command_rounding: 1e-12,
             estimator_rounding: 1e-13,
             filter_rounding: 1e-13,
@@ -356,6 +365,7 @@ fn inflate(s: &TubeState, inflation: f64) -> TubeState {
         v: [s.v[0] * (1.0 - inflation), up(s.v[1])],
         v_width: up(s.v_width),
         theta_hat: up(s.theta_hat),
+        theta_width: up(s.theta_width),
     }
 }
 
@@ -384,7 +394,7 @@ fn invariance_margin(model: &bound::Model, tube: &[TubeState]) -> Result<f64, Tu
 /// min over the components of (T − F)/T (upper bounds; the speed's lower end reversed), or
 /// `Err(largest F − T)` when some component of F exceeds T.
 fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
-    let mut pairs: Vec<(f64, f64)> = Vec::with_capacity(14);
+    let mut pairs: Vec<(f64, f64)> = Vec::with_capacity(15);
     for i in 0..2 {
         for j in 0..2 {
             pairs.push((f.e[i][j], t.e[i][j]));
@@ -396,6 +406,7 @@ fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
     pairs.push((-f.v[0], -t.v[0]));
     pairs.push((f.v_width, t.v_width));
     pairs.push((f.theta_hat, t.theta_hat));
+    pairs.push((f.theta_width, t.theta_width));
     let mut worst = f64::INFINITY;
     let mut excess = f64::NEG_INFINITY;
     for (fv, tv) in pairs {
@@ -450,6 +461,13 @@ pub fn check_tube(
         }));
     }
     Ok(invariance_margin(&model, tube))
+}
+
+/// A_0 (`proofs/tube.md` §5): the upper bound of the width of the heading enclosure Θ_0 that
+/// every certified-mode run of `s` with its bounds multiplied by `scale` starts from (the
+/// loop's own start, computed from the scenario alone; `s` as given to [`certify_tube`]).
+pub fn initial_heading_width(s: &Scenario, scale: &Rational) -> Result<f64, TubeError> {
+    bound::start_heading_width(s, &scaled_bounds(s, scale)?)
 }
 
 /// ρ of a candidate tube per grid time (what it bounds |e_i(t_k)| by).
