@@ -1399,7 +1399,8 @@ struct TubeArgs {
     start: String,
     /// The loop's heading-estimate switch (rad): θ̂ is the heading enclosure's centre when
     /// the enclosure is narrower than this, else the heading filter (default: the
-    /// scenario's, 0.5). The tube bounds |θ − θ̂| by half of it in the first case.
+    /// scenario's, 0.5). The tube bounds the enclosure's width a priori (A_k, open loop):
+    /// while A_k < W the loop provably uses the centre and |θ − θ̂| ≤ A_k/2.
     #[arg(long)]
     heading_width: Option<f64>,
     /// Where to write the tube certificate JSON (atomically).

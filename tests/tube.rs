@@ -1,8 +1,10 @@
 //! The tracking-error tube (`proofs/tube.md`): certified at a small scale, never exceeded by
-//! admissible closed-loop runs at that scale, a too-small candidate refused, the documented
-//! failure of the paper's start, and a tampered TUBE.json rejected.
+//! admissible closed-loop runs at that scale (nor the a priori width bound of the loop's heading
+//! enclosure), the loop's default heading switch certified thanks to that bound, a too-small
+//! candidate refused, the documented failure of the paper's start, and a tampered TUBE.json
+//! rejected.
 
-use gtrack::certificate::{tube_certificate, verify, Conclusion};
+use gtrack::certificate::{seal, tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
 use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use gtrack::sim::{
@@ -79,7 +81,7 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
     let mut s = tube_scenario(&base(), reference(), Start::OnReference, &scale()).unwrap();
     s.bounds = s.bounds.scaled(&scale()).unwrap();
     let rho = rho();
-    let (mut admissible, mut worst) = (0, 0.0f64);
+    let (mut admissible, mut worst, mut width_used) = (0, 0.0f64, 0.0f64);
     for seed in 1..=24u64 {
         let kind = [
             RealizationKind::Smooth,
@@ -104,7 +106,19 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
         }
         admissible += 1;
         assert_eq!(log.len(), rho.len());
+        let tube = &certified().tube;
         for (k, row) in log.iter().enumerate() {
+            // §6.7: while A_k < W, the loop's heading enclosure is at most A_k wide.
+            let a = tube[k].theta_width;
+            if a < s.heading_estimate_width {
+                let wid = row.theta[1] - row.theta[0];
+                assert!(
+                    wid <= a,
+                    "seed {seed}, t = {}: wid Θ = {wid} > A = {a}",
+                    row.t
+                );
+                width_used = width_used.max(wid / a);
+            }
             for (axis, bound) in rho[k].iter().enumerate() {
                 let err = (row.truth[axis] - row.reference[axis]).abs();
                 worst = worst.max(err / bound);
@@ -116,9 +130,40 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
             }
         }
     }
-    eprintln!("{admissible} admissible runs, largest |e|/ρ = {worst:.4}");
+    eprintln!(
+        "{admissible} admissible runs, largest |e|/ρ = {worst:.4}, largest wid Θ / A = {width_used:.4}"
+    );
     assert!(admissible >= 8, "only {admissible} admissible runs");
-    assert!(worst > 0.0);
+    assert!(worst > 0.0 && width_used > 0.0);
+}
+
+/// With the loop's default heading switch (W = 0.5 rad) the heading filter's analysis used to
+/// fail even at S = 0 (the 0.25 rad allowed to the centre); the a priori width bound A_k stays
+/// below W on the whole horizon at S = 1/1000, so the loop provably uses the enclosure's centre
+/// and the tube is certified.
+#[test]
+fn the_default_heading_switch_is_certified_by_the_width_bound() {
+    let s = Scenario::certified(1);
+    assert_eq!(s.heading_estimate_width, 0.5);
+    let o = certify_start(
+        &s,
+        reference(),
+        Start::OnReference,
+        &scale(),
+        &TubeSettings::default(),
+    )
+    .unwrap();
+    assert!(o.certified(), "{:?}", o.verdict);
+    assert!(o.tube.iter().all(|st| st.theta_width < 0.5));
+    // A grows open loop: S·h·(2γ₃ + d̄₃ − d̲₃) = 1.3·10⁻⁶ rad per period here, plus the
+    // rounding allowance a·(1 + h·θ̇̄) with a = 5·10⁻⁷ and h·θ̇̄ small.
+    let a0 = o.tube[0].theta_width;
+    let growth = (o.tube[5000].theta_width - a0) / 5000.0;
+    let a = TubeSettings::default().heading_width_rounding;
+    assert!(
+        a0 > 0.0 && growth > 1.3e-6 + a && growth < 1.3e-6 + 1.1 * a,
+        "A_0 {a0}, growth {growth}"
+    );
 }
 
 /// The check can fail: a candidate tube shrunk at one grid time is refused with the
@@ -187,7 +232,41 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
     let mut bad = doc.clone();
     bad["rho_ultimate"][0] = serde_json::json!(1e-6);
     assert_eq!(verify(&bad).unwrap().conclusion(), Conclusion::Rejected);
-    let mut bad = doc;
+    let mut bad = doc.clone();
     bad["inputs"]["scale"] = serde_json::json!("1/10");
     assert_eq!(verify(&bad).unwrap().conclusion(), Conclusion::Rejected);
+    // The heading-width witness, re-sealed so that only the re-check can refuse it: shrunk at
+    // one grid time, at t = 0 below A_0, or A_0 misstated.
+    let a0 = doc["initial_heading_width"].as_f64().unwrap();
+    assert!(a0 > 0.0 && doc["witnesses"][0]["theta_width"].as_f64() == Some(a0));
+    let a = doc["witnesses"][1500]["theta_width"].as_f64().unwrap();
+    for (path, value, check) in [
+        ((1500, "theta_width"), a * 0.99, "invariance"),
+        ((0, "theta_width"), a0 * 0.99, "invariance"),
+    ] {
+        let mut bad = doc.clone();
+        bad["witnesses"][path.0][path.1] = serde_json::json!(value);
+        seal(&mut bad);
+        assert_rejected_by(&bad, check);
+    }
+    let mut bad = doc;
+    bad["initial_heading_width"] = serde_json::json!(a0 * 0.5);
+    seal(&mut bad);
+    assert_rejected_by(&bad, "initial_heading_width");
+}
+
+/// `doc` is rejected, and the check named `name` is among the failed ones.
+fn assert_rejected_by(doc: &serde_json::Value, name: &str) {
+    let rep = verify(doc).unwrap();
+    assert_eq!(rep.conclusion(), Conclusion::Rejected);
+    let failed: Vec<&str> = rep
+        .checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.name)
+        .collect();
+    assert!(
+        failed.contains(&name),
+        "failed checks {failed:?}, expected {name}"
+    );
 }
