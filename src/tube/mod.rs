@@ -79,16 +79,18 @@ impl Default for TubeSettings {
 #[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum Inequality {
-    /// The initial heading error |θ(0) − θ̂(0)| < π over the initial box (§5).
+    /// The initial heading error |θ(0) − θ̂(0)| < π over the initial box (§5; required only
+    /// when A_0 ≥ W, i.e. the loop may use the heading filter at t = 0).
     InitialHeading,
     /// v > 0 over the period (§6.2): excess = how far the lower bound is below 0.
     SpeedPositive,
     /// v̂ ≥ v_min (no saturation in B̂⁻¹, §6.2): excess = v_min − lower bound of v̂.
     SpeedSaturation,
     /// (‖ε_v‖ + ‖d‖) ≤ v(1 − γ₁): the estimated velocity's direction is within π/2 of the
-    /// true one (§6.6): excess = ratio − 1.
+    /// true one (§6.6, required only where A ≥ W): excess = ratio − 1.
     DirectionRatio,
-    /// The heading filter's innovation stays within (−π, π) (§6.6): excess = bound − π.
+    /// The heading filter's innovation stays within (−π, π) (§6.6, required only where
+    /// A ≥ W): excess = bound − π.
     HeadingWrap,
     /// A bound became non-finite or the heading bound reached π.
     NonFinite,
