@@ -18,8 +18,11 @@ use crate::tube::{
 use serde::Serialize;
 
 /// The heading switch of the tube's configuration (rad): θ̂ is the heading enclosure's centre
-/// only when the enclosure is narrower than this (see `Scenario::heading_estimate_width`).
-pub const TUBE_HEADING_SWITCH: f64 = 0.05;
+/// only when the enclosure is narrower than this (see `Scenario::heading_estimate_width`). The
+/// loop's default, so the tube covers the controller as every other run of the report is
+/// configured (a switch of 0.05 rad certifies a smaller S* with a narrower tube,
+/// `proofs/tube.md` §8).
+pub const TUBE_HEADING_SWITCH: f64 = crate::sim::HEADING_ESTIMATE_WIDTH;
 
 /// Halvings of the bisection on S ∈ [0, 1].
 const TUBE_BISECTION_STEPS: u32 = 12;
@@ -63,7 +66,7 @@ pub(super) fn tube_section(
         grid = grid.push(fig);
     }
     report.section("Guaranteed tracking: the certified tube");
-    report.figure(&grid, "|x − x_d| and |y − y_d| of admissible GFBTC runs at S* (all bounds S* × (22)–(25), start on the reference, heading switch 0.05 rad) under the certified tube ρ(t) of each axis.")?;
+    report.figure(&grid, "|x − x_d| and |y − y_d| of admissible GFBTC runs at S* (all bounds S* × (22)–(25), start on the reference, the loop's default heading switch) under the certified tube ρ(t) of each axis.")?;
     report.table(tube_table(&entries)?);
     report.paragraph(sentence(&entries));
     Ok((entries, grid))
