@@ -1201,6 +1201,13 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
         pick("worst_margin")?,
         pick("complete")?
     );
+    for (key, e) in &result.tally.failure_examples {
+        let n = result.tally.failures.get(key).copied().unwrap_or(0);
+        println!(
+            "failed runs ({key}): {n}, neither admissible nor escapes; the first, run {}: {}",
+            e.run, e.message
+        );
+    }
     if result.tally.between_checked > 0 {
         println!(
             "between samples: {} periods checked against the period box, escapes {}, worst margin {}",

@@ -65,6 +65,7 @@ fn check_counts(r: &CampaignResult) {
         r.tally.inadmissible_reasons.values().sum::<u64>()
     );
     assert_eq!(r.tally.failed, r.tally.failures.values().sum::<u64>());
+    assert!(r.tally.failures.keys().eq(r.tally.failure_examples.keys()));
     assert!(r.tally.escapes <= r.tally.admissible);
     assert!(r.tally.escapes <= r.tally.sigma_escapes + r.tally.theta_v_escapes);
     assert!(r.tally.witnesses.len() as u64 == r.tally.escapes.min(20));
@@ -765,6 +766,7 @@ fn result_json_lists_its_fields_in_order() {
             "inadmissible_reasons",
             "failed",
             "failures",
+            "failure_examples",
             "escapes",
             "sigma_escapes",
             "theta_v_escapes",

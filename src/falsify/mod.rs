@@ -42,7 +42,7 @@ use target::{CampaignTarget, Evaluation, RunSettings};
 
 pub use lti::{IntraSwitch, LtiRealization, SignalSpec};
 pub use names::{parse_controller, parse_mode};
-pub use tally::{Coverage, NearBound, Tally};
+pub use tally::{Coverage, FailureExample, NearBound, Tally};
 pub use tally::{TrackingError, TrackingHistogram, TRACKING_EDGES};
 pub use target::{
     Candidate, Class, Inadmissible, InformativeSamples, Outcome, RunTracking, Signal, TargetKind,

@@ -35,6 +35,10 @@ pub struct Tally {
     pub failed: u64,
     /// Failures by reason: the summary of the error message (`observer`, …).
     pub failures: BTreeMap<String, u64>,
+    /// Per failure reason, the failed run with the smallest index and its whole message, so a
+    /// failure can be looked into (empty in results written before it existed).
+    #[serde(default)]
+    pub failure_examples: BTreeMap<String, FailureExample>,
     /// Admissible runs that escaped (σ or θ/v).
     pub escapes: u64,
     /// Admissible runs whose σ margin is below −tolerance.
@@ -220,6 +224,24 @@ impl fmt::Display for Coverage {
     }
 }
 
+/// One failed run: its index in the campaign and its error message.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FailureExample {
+    /// Run index (the campaign's seed and this index determine the realization).
+    pub run: u64,
+    /// The error message of the run.
+    pub message: String,
+}
+
+impl FailureExample {
+    /// Keeps the example with the smaller run index (commutative and associative).
+    fn keep_first(slot: &mut Option<FailureExample>, new: FailureExample) {
+        if slot.as_ref().is_none_or(|old| new.run < old.run) {
+            *slot = Some(new);
+        }
+    }
+}
+
 /// Upper edges (m) of the bins of a [`TrackingHistogram`]; one more bin holds the errors above
 /// the last edge.
 pub const TRACKING_EDGES: [f64; 8] = [0.01, 0.05, 0.1, 0.2, 0.5, 1.0, 10.0, 100.0];
@@ -388,6 +410,7 @@ impl Tally {
             inadmissible_reasons: BTreeMap::new(),
             failed: 0,
             failures: BTreeMap::new(),
+            failure_examples: BTreeMap::new(),
             escapes: 0,
             sigma_escapes: 0,
             theta_v_escapes: 0,
@@ -419,7 +442,15 @@ impl Tally {
         match status {
             Status::Failed(reason) => {
                 self.failed += 1;
-                *self.failures.entry(failure_key(reason)).or_default() += 1;
+                let key = failure_key(reason);
+                *self.failures.entry(key.clone()).or_default() += 1;
+                self.keep_failure_example(
+                    key,
+                    FailureExample {
+                        run,
+                        message: reason.to_owned(),
+                    },
+                );
                 return Class::Failed;
             }
             Status::Inadmissible(reason) => {
@@ -447,6 +478,15 @@ impl Tally {
             Class::Escape
         } else {
             Class::Contained
+        }
+    }
+
+    /// Keeps `e` as the example of failure reason `key` if its run index is the smallest yet.
+    fn keep_failure_example(&mut self, key: String, e: FailureExample) {
+        let mut slot = self.failure_examples.remove(&key);
+        FailureExample::keep_first(&mut slot, e);
+        if let Some(first) = slot {
+            self.failure_examples.insert(key, first);
         }
     }
 
@@ -533,6 +573,9 @@ impl Tally {
         for (k, v) in o.failures {
             *self.failures.entry(k).or_default() += v;
         }
+        for (k, e) in o.failure_examples {
+            self.keep_failure_example(k, e);
+        }
         self.search.add(&o.search);
         self.coverage.absorb(&o.coverage);
         if let Some(w) = o.worst {
@@ -602,6 +645,32 @@ mod tests {
             Coverage::default().to_string(),
             "no admissible robot samples"
         );
+    }
+
+    /// Per reason, the failure kept is the one with the smallest run index, whichever shard or
+    /// run order delivers them; absorbing an empty tally changes nothing.
+    #[test]
+    fn failure_examples_keep_the_first_run_per_reason_in_any_order() {
+        let ex = |run: u64, m: &str| FailureExample {
+            run,
+            message: m.to_owned(),
+        };
+        let mut a = Tally::empty();
+        a.keep_failure_example("observer".into(), ex(7, "observer: late"));
+        a.keep_failure_example("observer".into(), ex(3, "observer: early"));
+        let mut b = Tally::empty();
+        b.keep_failure_example("observer".into(), ex(5, "observer: middle"));
+        b.keep_failure_example("closed loop".into(), ex(9, "closed loop: x"));
+        let (mut ab, mut ba) = (a.clone(), b.clone());
+        ab.absorb(b.clone());
+        ba.absorb(a.clone());
+        assert_eq!(ab.failure_examples, ba.failure_examples);
+        assert_eq!(ab.failure_examples["observer"], ex(3, "observer: early"));
+        assert_eq!(ab.failure_examples["closed loop"], ex(9, "closed loop: x"));
+        let before = ab.failure_examples.clone();
+        ab.absorb(Tally::empty());
+        assert_eq!(ab.failure_examples, before);
+        assert_eq!(failure_key("observer at sample 12: residual"), "observer");
     }
 
     #[test]
