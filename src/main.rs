@@ -1216,43 +1216,7 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
             pick("worst_between_margin")?
         );
     }
-    if let Some(all) = &result.tally.worst_tracking_error_all {
-        let settled = result
-            .tally
-            .worst_tracking_error
-            .map_or_else(|| "no sample".to_owned(), |e| e.to_string());
-        println!(
-            "worst tracking error |σ − σ_d| over the admissible runs: t ≥ {} s {settled}; whole run {all}",
-            gtrack::sim::TRACKING_FROM
-        );
-    }
-    let hist = &result.tally.tracking_histogram;
-    if hist.total() > 0 {
-        println!(
-            "tracking error per admissible run (max of the axes, t ≥ {} s), runs at or below: {hist}",
-            gtrack::sim::TRACKING_FROM
-        );
-    }
-    let inf = &result.tally.theta_v_informative;
-    if inf.samples > 0 {
-        let pct = |n: u64| 100.0 * n as f64 / inf.samples as f64;
-        println!(
-            "θ/v checks: heading informative at {} of {} samples ({:.1} %), speed at {} ({:.1} %); \
-             an uninformative enclosure cannot be left and is not counted as a pass",
-            inf.heading,
-            inf.samples,
-            pct(inf.heading),
-            inf.speed,
-            pct(inf.speed)
-        );
-    }
-    if result.tally.coverage.samples > 0 {
-        // The generators' reach (a statistic, not a claim); the rates are in the JSON.
-        println!(
-            "coverage over the admissible runs' samples: {}",
-            result.tally.coverage
-        );
-    }
+    print_robot_statistics(&result.tally);
     let verdict = result.verdict();
     match verdict {
         CampaignVerdict::NoEscape { .. } => {}
@@ -1268,6 +1232,47 @@ fn report_falsify(result: &CampaignResult, out: Option<&Path>) -> Result<Outcome
         println!("result: {}", path.display());
     }
     Ok(Outcome::of_campaign(verdict))
+}
+
+/// The robot campaign's statistics (tracking, informative θ/v samples, coverage of the
+/// bounds): observations over the drawn realizations, printed only when there are any.
+fn print_robot_statistics(tally: &gtrack::falsify::Tally) {
+    if let Some(all) = &tally.worst_tracking_error_all {
+        let settled = tally
+            .worst_tracking_error
+            .map_or_else(|| "no sample".to_owned(), |e| e.to_string());
+        println!(
+            "worst tracking error |σ − σ_d| over the admissible runs: t ≥ {} s {settled}; whole run {all}",
+            gtrack::sim::TRACKING_FROM
+        );
+    }
+    let hist = &tally.tracking_histogram;
+    if hist.total() > 0 {
+        println!(
+            "tracking error per admissible run (max of the axes, t ≥ {} s), runs at or below: {hist}",
+            gtrack::sim::TRACKING_FROM
+        );
+    }
+    let inf = &tally.theta_v_informative;
+    if inf.samples > 0 {
+        let pct = |n: u64| 100.0 * n as f64 / inf.samples as f64;
+        println!(
+            "θ/v checks: heading informative at {} of {} samples ({:.1} %), speed at {} ({:.1} %); \
+             an uninformative enclosure cannot be left and is not counted as a pass",
+            inf.heading,
+            inf.samples,
+            pct(inf.heading),
+            inf.speed,
+            pct(inf.speed)
+        );
+    }
+    if tally.coverage.samples > 0 {
+        // The generators' reach (a statistic, not a claim); the rates are in the JSON.
+        println!(
+            "coverage over the admissible runs' samples: {}",
+            tally.coverage
+        );
+    }
 }
 
 /// `gtrack simulate --replay`: re-runs a robot witness with its log and figures, or an LTI
