@@ -355,12 +355,7 @@ fn tampered_input_with_a_fixed_hash_is_still_rejected() {
     seal(&mut doc);
     let rep = verify(&doc).unwrap();
     assert!(!rep.ok());
-    let failed: Vec<&str> = rep
-        .checks
-        .iter()
-        .filter(|c| !c.passed())
-        .map(|c| c.name)
-        .collect();
+    let failed = rep.failed();
     // The stored E and the stated characteristic polynomial no longer fit A − LC.
     assert!(failed.contains(&"E"), "{failed:?}");
     assert!(failed.contains(&"A_minus_LC_hurwitz"), "{failed:?}");

@@ -259,12 +259,7 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
 fn assert_rejected_by(doc: &serde_json::Value, name: &str) {
     let rep = verify(doc).unwrap();
     assert_eq!(rep.conclusion(), Conclusion::Rejected);
-    let failed: Vec<&str> = rep
-        .checks
-        .iter()
-        .filter(|c| !c.passed())
-        .map(|c| c.name)
-        .collect();
+    let failed = rep.failed();
     assert!(
         failed.contains(&name),
         "failed checks {failed:?}, expected {name}"

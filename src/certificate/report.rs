@@ -108,6 +108,15 @@ impl VerifyReport {
         !self.checks.is_empty() && self.checks.iter().all(Check::passed)
     }
 
+    /// The names of the checks that failed, in the order they ran (empty when all passed).
+    pub fn failed(&self) -> Vec<&'static str> {
+        self.checks
+            .iter()
+            .filter(|c| !c.passed())
+            .map(|c| c.name)
+            .collect()
+    }
+
     /// Verified, consistent but not certified, or rejected.
     pub fn conclusion(&self) -> Conclusion {
         match (self.ok(), self.stated) {
