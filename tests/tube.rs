@@ -4,7 +4,7 @@
 //! candidate refused, the documented failure of the paper's start, and a tampered TUBE.json
 //! rejected.
 
-use gtrack::certificate::{seal, tube_certificate, verify, Conclusion};
+use gtrack::certificate::{input_hash, seal, tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
 use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use gtrack::sim::{
@@ -249,10 +249,35 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
         seal(&mut bad);
         assert_rejected_by(&bad, check);
     }
-    let mut bad = doc;
+    let mut bad = doc.clone();
     bad["initial_heading_width"] = serde_json::json!(a0 * 0.5);
     seal(&mut bad);
     assert_rejected_by(&bad, "initial_heading_width");
+    // Settings the proof's allowances do not cover, with both hashes recomputed: a negative
+    // width allowance (A would shrink), a zero centre allowance, NaN, and a ρ∞ window after
+    // the horizon (ρ∞ over no sample).
+    assert!(TubeSettings::default().check_sound(5.0).is_ok());
+    for (field, value) in [
+        ("heading_width_rounding", serde_json::json!(-2e-6)),
+        ("centre_rounding", serde_json::json!(0.0)),
+        ("atan_rounding", serde_json::json!(1e-13)),
+        ("ultimate_from", serde_json::json!(10.0)),
+        ("inflation", serde_json::json!(-1e-9)),
+    ] {
+        let mut bad = doc.clone();
+        bad["inputs"]["settings"][field] = value;
+        bad["input_sha256"] = serde_json::Value::String(input_hash(&bad["inputs"]));
+        seal(&mut bad);
+        assert_rejected_by(&bad, "settings");
+    }
+    let nan = TubeSettings {
+        filter_rounding: f64::NAN,
+        ..TubeSettings::default()
+    };
+    assert!(nan
+        .check_sound(5.0)
+        .unwrap_err()
+        .contains("filter_rounding"));
 }
 
 /// `doc` is rejected, and the check named `name` is among the failed ones.

@@ -74,6 +74,59 @@ impl Default for TubeSettings {
     }
 }
 
+impl TubeSettings {
+    /// Whether a certificate's settings may be trusted by a checker: every rounding allowance
+    /// the proof's assumption A3 rests on is at least its documented default (a smaller one
+    /// is a claim about the float code nobody has argued), the inflation is nonnegative, and ρ∞'s
+    /// window [`TubeSettings::ultimate_from`, horizon] is non-empty (otherwise ρ∞ would be the
+    /// maximum over no sample). `Err` names the first field that is not, with its value.
+    pub fn check_sound(&self, horizon: f64) -> Result<(), String> {
+        let d = TubeSettings::default();
+        let allowances = [
+            ("centre_rounding", self.centre_rounding, d.centre_rounding),
+            (
+                "heading_width_rounding",
+                self.heading_width_rounding,
+                d.heading_width_rounding,
+            ),
+            (
+                "command_rounding",
+                self.command_rounding,
+                d.command_rounding,
+            ),
+            (
+                "estimator_rounding",
+                self.estimator_rounding,
+                d.estimator_rounding,
+            ),
+            ("filter_rounding", self.filter_rounding, d.filter_rounding),
+            ("speed_rounding", self.speed_rounding, d.speed_rounding),
+            ("atan_rounding", self.atan_rounding, d.atan_rounding),
+        ];
+        for (name, value, least) in allowances {
+            // `!(≥)` also rejects NaN.
+            if !(value >= least) {
+                return Err(format!(
+                    "settings.{name} = {value:e} is below the documented allowance {least:e}"
+                ));
+            }
+        }
+        if !(self.inflation >= 0.0) {
+            return Err(format!(
+                "settings.inflation = {:e} is negative",
+                self.inflation
+            ));
+        }
+        if !(self.ultimate_from >= 0.0 && self.ultimate_from <= horizon) {
+            return Err(format!(
+                "settings.ultimate_from = {} s is outside the horizon [0, {horizon}] s",
+                self.ultimate_from
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The inequality of the argument that the bounds could not establish.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -414,7 +467,13 @@ fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
     for (fv, tv) in pairs {
         let inside = fv <= tv;
         if !inside {
-            excess = excess.max(fv - tv);
+            // A NaN on either side is outside by an unbounded amount (`max` would drop it).
+            let by = fv - tv;
+            excess = if by.is_nan() {
+                f64::INFINITY
+            } else {
+                excess.max(by)
+            };
         } else {
             let rel = if tv.abs() > 0.0 {
                 (tv - fv) / tv.abs()
@@ -575,5 +634,36 @@ fn failure_of(o: &TubeOutcome) -> Option<TubeFailure> {
     match &o.verdict {
         TubeVerdict::Inconclusive { failure } => Some(*failure),
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(x: f64) -> TubeState {
+        TubeState {
+            e: [[x; 2]; 2],
+            eps: [[x; 2]; 2],
+            psi: x,
+            v: [-x, x],
+            v_width: x,
+            theta_hat: x,
+            theta_width: x,
+        }
+    }
+
+    /// F inside T gives the relative slack; F above T, or a NaN on either side, is refused
+    /// (a NaN must never pass as inside).
+    #[test]
+    fn slack_refuses_excess_and_nan() {
+        assert_eq!(slack(&state(1.0), &state(2.0)), Ok(0.5));
+        assert_eq!(slack(&state(3.0), &state(2.0)), Err(1.0));
+        let mut f = state(1.0);
+        f.theta_width = f64::NAN;
+        assert_eq!(slack(&f, &state(2.0)), Err(f64::INFINITY));
+        let mut t = state(2.0);
+        t.psi = f64::NAN;
+        assert_eq!(slack(&state(1.0), &t), Err(f64::INFINITY));
     }
 }
