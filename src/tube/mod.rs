@@ -104,20 +104,19 @@ impl TubeSettings {
             ("atan_rounding", self.atan_rounding, d.atan_rounding),
         ];
         for (name, value, least) in allowances {
-            // `!(≥)` also rejects NaN.
-            if !(value >= least) {
+            if value.is_nan() || value < least {
                 return Err(format!(
                     "settings.{name} = {value:e} is below the documented allowance {least:e}"
                 ));
             }
         }
-        if !(self.inflation >= 0.0) {
+        if self.inflation.is_nan() || self.inflation < 0.0 {
             return Err(format!(
                 "settings.inflation = {:e} is negative",
                 self.inflation
             ));
         }
-        if !(self.ultimate_from >= 0.0 && self.ultimate_from <= horizon) {
+        if !(0.0..=horizon).contains(&self.ultimate_from) {
             return Err(format!(
                 "settings.ultimate_from = {} s is outside the horizon [0, {horizon}] s",
                 self.ultimate_from
