@@ -226,14 +226,10 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     base.heading_estimate_width = d.inputs.heading_estimate_width;
     let s = tube_scenario(&base, &reference, d.inputs.start, &scale).map_err(malformed)?;
     let set = &d.inputs.settings;
-    let sound = set.check_sound(s.horizon);
-    rep.push(
-        "settings",
-        sound.is_ok(),
-        sound
-            .err()
-            .unwrap_or_else(|| "rounding allowances at least the documented ones".to_owned()),
-    );
+    match set.check_sound(s.horizon) {
+        Ok(()) => rep.push("settings", true, "allowances at least the documented ones"),
+        Err(why) => rep.push("settings", false, why),
+    }
     let a0 = initial_heading_width(&s, &scale).map_err(malformed)?;
     rep.push(
         "initial_heading_width",

@@ -233,15 +233,6 @@ pub struct FailureExample {
     pub message: String,
 }
 
-impl FailureExample {
-    /// Keeps the example with the smaller run index (commutative and associative).
-    fn keep_first(slot: &mut Option<FailureExample>, new: FailureExample) {
-        if slot.as_ref().is_none_or(|old| new.run < old.run) {
-            *slot = Some(new);
-        }
-    }
-}
-
 /// Upper edges (m) of the bins of a [`TrackingHistogram`]; one more bin holds the errors above
 /// the last edge.
 pub const TRACKING_EDGES: [f64; 8] = [0.01, 0.05, 0.1, 0.2, 0.5, 1.0, 10.0, 100.0];
@@ -481,12 +472,15 @@ impl Tally {
         }
     }
 
-    /// Keeps `e` as the example of failure reason `key` if its run index is the smallest yet.
+    /// Keeps `e` as the example of failure reason `key` if its run index is the smallest yet
+    /// (a minimum: commutative and associative).
     fn keep_failure_example(&mut self, key: String, e: FailureExample) {
-        let mut slot = self.failure_examples.remove(&key);
-        FailureExample::keep_first(&mut slot, e);
-        if let Some(first) = slot {
-            self.failure_examples.insert(key, first);
+        let slot = self
+            .failure_examples
+            .entry(key)
+            .or_insert_with(|| e.clone());
+        if e.run < slot.run {
+            *slot = e;
         }
     }
 

@@ -209,7 +209,7 @@ fn lumped<T: Arith>(
 ///
 /// The squares and sums are evaluated in `T` (upper ends rounded up for the sound
 /// arithmetics); the binary64 square root is correctly rounded, so its successor is above the
-/// exact root. A non-finite magnitude gives R = ∞ (no information, still sound).
+/// exact root. A non-finite magnitude, or a NaN, gives R = ∞ (no information, still sound).
 #[inline]
 fn rotation_radius<T: Arith>(a_t: T, dv_s: T, theta_dot: T, v_s: T, w: T, norm: T) -> T {
     let mag = |x: T| x.abs().hi();
@@ -223,7 +223,9 @@ fn rotation_radius<T: Arith>(a_t: T, dv_s: T, theta_dot: T, v_s: T, w: T, norm: 
     let by_components = root_up(mag(xi_1), mag(xi_2));
     let turn = (T::point(mag(theta_dot)) * T::point(mag(norm))).hi();
     let by_parts = (T::point(root_up(mag(a_t), mag(dv_s))) + T::point(turn)).hi();
+    // A NaN or negative value (from an empty or unbounded enclosure) says nothing: R = ∞.
     let r = by_components.min(by_parts);
+    let r = if r >= 0.0 { r } else { f64::INFINITY };
     T::from_ends(-r, r)
 }
 
