@@ -249,6 +249,13 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
         seal(&mut bad);
         assert_rejected_by(&bad, check);
     }
+    // The feedback bound |K(e + λ₀ε)| of the joint recursion, shrunk and re-sealed.
+    let mut bad = doc.clone();
+    let kq = bad["witnesses"][1500]["kq"][1].as_f64().unwrap();
+    assert!(kq > 0.0);
+    bad["witnesses"][1500]["kq"][1] = serde_json::json!(kq * 0.99);
+    seal(&mut bad);
+    assert_rejected_by(&bad, "invariance");
     let mut bad = doc.clone();
     bad["initial_heading_width"] = serde_json::json!(a0 * 0.5);
     seal(&mut bad);
@@ -263,6 +270,8 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
         ("atan_rounding", serde_json::json!(1e-13)),
         ("ultimate_from", serde_json::json!(10.0)),
         ("inflation", serde_json::json!(-1e-9)),
+        ("clamp_nominal", serde_json::json!(1.5)),
+        ("clamp_nominal", serde_json::json!(-0.25)),
     ] {
         let mut bad = doc.clone();
         bad["inputs"]["settings"][field] = value;

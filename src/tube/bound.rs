@@ -3,8 +3,8 @@
 //! ([`Model::step`]). Every bound is an upper end of an outward-rounded interval expression of
 //! nonnegative upper bounds, so each is ≥ the exact expression it stands for.
 
-use super::kernel::{Channel, Convolution};
-use super::linear::{enclose, exact_loop, imul, ExactLoop, Q2};
+use super::kernel::{apply4, dot4, row_apply4, Channel, Convolution, I4, OUTPUTS, V4};
+use super::linear::{enclose, enclose4, exact_loop, joint_matrix};
 use super::{Inequality, TubeError, TubeFailure, TubeSettings};
 use crate::exact::Rational;
 use crate::interval::{atan2_box, from_rational, point, Heading, Interval};
@@ -20,6 +20,9 @@ pub struct TubeState {
     pub e: [[f64; 2]; 2],
     /// Per axis, upper bounds of the point estimator's error |x̂ − σ| (position, velocity).
     pub eps: [[f64; 2]; 2],
+    /// Per axis, an upper bound of |K·(e + λ₀ε)| (m/s²): the feedback's nominal part, with
+    /// λ₀ = [`TubeSettings::clamp_nominal`] (§6.1).
+    pub kq: [f64; 2],
     /// Upper bound of |θ − θ̂_f| (modulo 2π) for the heading filter θ̂_f (rad).
     pub psi: f64,
     /// [v̲, v̄]: the wheel speed v lies in it (m/s).
@@ -70,20 +73,19 @@ struct Unc {
 pub(crate) struct Model {
     /// Per axis, K = [K₁, K₂].
     k: [[f64; 2]; 2],
-    /// Per axis, the exact M = Φ − ΓK; and the estimator's P and channel vectors.
-    m: [Q2; 2],
-    est: ExactLoop,
+    /// Per axis, the enclosure of the exact joint matrix A = [[M, −λ₀ΓK], [R, P]] (§3).
+    a: [I4; 2],
+    /// Per axis, the channel directions (enclosures of the exact vectors), in [`Ch`] order.
+    dirs: [[V4; CHANNELS]; 2],
+    /// Per axis, the output rows: e₁, e₂, ε₁, ε₂, K·(e + λ₀ε).
+    outputs: [[V4; OUTPUTS]; 2],
     unc: Unc,
     jerk: [f64; 2],
     refs: Vec<RefAt>,
-    /// Per grid time and axis, enclosures of the free responses M^k e(0) and P^k ε(0) over
-    /// the initial box.
-    free_e: Vec<[[Interval; 2]; 2]>,
-    free_eps: Vec<[[Interval; 2]; 2]>,
-    /// Per grid time and axis, an enclosure of the estimator error's response to the known
-    /// input R·σ_d(t_j): b_{k+1} = P b_k + R σ_d(t_k), b_0 = 0 (the reference's part of the
-    /// R σ_k channel; only e_k goes through the ℓ₁ bound).
-    ref_bias: Vec<[[Interval; 2]; 2]>,
+    /// Per grid time and axis, upper bounds of |c_o·(A^k z_0 + b_k)| per output over the
+    /// initial box: the free response and the response b to the known input R·σ_d(t_j)
+    /// (b_{k+1} = A b_k + (0, R σ_d(t_k)), b_0 = 0).
+    known: Vec<[[f64; OUTPUTS]; 2]>,
     h: Interval,
     h_f: f64,
     h_err: f64,
@@ -95,7 +97,6 @@ pub(crate) struct Model {
     width_rate: f64,
     /// A_0: an upper bound of the width of the loop's Θ_0 (rad, §5).
     theta0_width: f64,
-    l: [f64; 2],
     settings: TubeSettings,
 }
 
@@ -106,14 +107,56 @@ fn psi_trivial() -> f64 {
     Interval::PI.sup()
 }
 
-/// Lags of the exact kernels (the rest is the certified tail): tracking loop, estimator.
-const TRACK_LAGS: usize = 2500;
-const EST_LAGS: usize = 1200;
+/// Lags of the convolved kernels (the rest is the certified tail).
+const LAGS: usize = 2500;
 
-/// The forced parts of the two recursions per axis (their convolutions and histories).
+/// The channels of the joint recursion (§3), in push order.
+#[derive(Clone, Copy)]
+enum Ch {
+    /// (Γ, 0): the clamp's residual −K(λ − λ₀)ε and the command's float error r.
+    Clamp,
+    /// (0, 1, 0, −1): the lumped Δ's velocity part, bound h̄·Δ̄.
+    DeltaVel,
+    /// (1, 0, −1, 0): the lumped Δ's position part, bound h̄²/2·Δ̄.
+    DeltaPos,
+    /// (0, 1, 0, 0) and (1, 0, 0, 0): the reference's σ̈_d variation over the period (e only).
+    JerkVel,
+    JerkPos,
+    /// (0, Q_m l): the measurement noise.
+    Noise,
+    /// (0, Q_m e₂ − Γ): the estimator's RK4 against the exact hold, times v_cmd.
+    Command,
+    /// (0, 0, 1, 0) and (0, 0, 0, 1): the estimator's float rounding.
+    RoundPos,
+    RoundVel,
+}
+
+const CHANNELS: usize = 9;
+
+impl Ch {
+    fn kind(self) -> Channel {
+        match self {
+            Ch::Clamp | Ch::DeltaVel => Channel::Convolved,
+            _ => Channel::Crude,
+        }
+    }
+}
+
+const ALL: [Ch; CHANNELS] = [
+    Ch::Clamp,
+    Ch::DeltaVel,
+    Ch::DeltaPos,
+    Ch::JerkVel,
+    Ch::JerkPos,
+    Ch::Noise,
+    Ch::Command,
+    Ch::RoundPos,
+    Ch::RoundVel,
+];
+
+/// The forced part of the joint recursion per axis (its convolution and history).
 pub(crate) struct Forced {
-    track: [Convolution; 2],
-    est: [Convolution; 2],
+    joint: [Convolution; 2],
 }
 
 fn up(x: Interval) -> f64 {
@@ -202,31 +245,52 @@ impl Model {
         settings: &TubeSettings,
     ) -> Result<Self, TubeError> {
         let k = [[s.gains.x.k1, s.gains.x.k2], [s.gains.y.k1, s.gains.y.k2]];
-        let bad = || TubeError::Unsupported("non-finite gain".into());
-        let ex = exact_loop(&s.h, k[0], s.estimator_l).ok_or_else(bad)?;
-        let ey = exact_loop(&s.h, k[1], s.estimator_l).ok_or_else(bad)?;
+        let bad = || TubeError::Unsupported("non-finite gain or clamp factor".into());
+        let lambda0 = settings.clamp_nominal;
+        let ex = [
+            exact_loop(&s.h, k[0], s.estimator_l).ok_or_else(bad)?,
+            exact_loop(&s.h, k[1], s.estimator_l).ok_or_else(bad)?,
+        ];
+        let a = [
+            enclose4(&joint_matrix(&ex[0], k[0], lambda0).ok_or_else(bad)?),
+            enclose4(&joint_matrix(&ex[1], k[1], lambda0).ok_or_else(bad)?),
+        ];
         let (jx, jy) = reference.derivative(3).ok_or(TubeError::Unsupported(
             "reference without a third derivative".into(),
         ))?;
         let h = from_rational(&s.h);
         let h_f = s.h.to_f64();
         let refs = reference_grid(s, reference, k)?;
-        let (e0, eps0) = initial_boxes(s, &refs[0]);
-        let m = [ex.m.clone(), ey.m.clone()];
-        let p_est = enclose(&ex.p);
-        let free_e = free_responses(&[enclose(&m[0]), enclose(&m[1])], &e0, refs.len());
-        let free_eps = free_responses(&[p_est, p_est], &eps0, refs.len());
-        let ref_bias = reference_bias(&p_est, &enclose(&ex.r), &refs);
+        let dirs = std::array::from_fn(|i| {
+            let e = &ex[i];
+            let g = [from_rational(&e.gamma[0]), from_rational(&e.gamma[1])];
+            let ly = [from_rational(&e.ly[0]), from_rational(&e.ly[1])];
+            let lv = [from_rational(&e.lv[0]), from_rational(&e.lv[1])];
+            let (o, one) = (p(0.0), p(1.0));
+            ALL.map(|c| match c {
+                Ch::Clamp => [g[0], g[1], o, o],
+                Ch::DeltaVel => [o, one, o, -one],
+                Ch::DeltaPos => [one, o, -one, o],
+                Ch::JerkVel => [o, one, o, o],
+                Ch::JerkPos => [one, o, o, o],
+                Ch::Noise => [o, o, ly[0], ly[1]],
+                Ch::Command => [o, o, lv[0], lv[1]],
+                Ch::RoundPos => [o, o, one, o],
+                Ch::RoundVel => [o, o, o, one],
+            })
+        });
+        let outputs = std::array::from_fn(|i| output_rows(k[i], lambda0));
+        let r_est = [enclose(&ex[0].r), enclose(&ex[1].r)];
+        let known = known_responses(s, &a, &outputs, &r_est, &refs);
         Ok(Model {
             k,
-            m,
-            est: ex,
+            a,
+            dirs,
+            outputs,
             unc: unc(bounds),
             jerk: [hull_mag(jx), hull_mag(jy)],
             refs,
-            free_e,
-            free_eps,
-            ref_bias,
+            known,
             h,
             h_f,
             h_err: (h - p(h_f)).mag(),
@@ -234,50 +298,23 @@ impl Model {
             switch_width: s.heading_estimate_width,
             width_rate: rate_width(bounds),
             theta0_width: start_heading_width(s, bounds)?,
-            l: s.estimator_l,
             settings: settings.clone(),
         })
     }
 
-    /// Fresh (empty) forced parts: the kernels of both recursions per axis.
+    /// A fresh (empty) forced part: the kernels of the joint recursion per axis.
     pub(crate) fn forced(&self) -> Result<Forced, TubeError> {
-        let ex = &self.est;
-        let no_tail =
-            || TubeError::Unsupported("a recursion's tail is not certified (ρ(Q) ≥ 1)".into());
-        let track = |i: usize| {
-            let k = self.k[i];
-            Convolution::new(
-                &self.m[i],
-                [[0.0, 1.0], [-k[0], -k[1]]],
-                &[
-                    (ex.gamma.clone(), Channel::Direction),
-                    (ex.gamma.clone(), Channel::Box),
-                ],
-                TRACK_LAGS,
-            )
-            .ok_or_else(no_tail)
-        };
-        let col = |j: usize| [ex.r[0][j].clone(), ex.r[1][j].clone()];
-        let ones = [Rational::from(1), Rational::from(1)];
-        let est = || {
-            Convolution::new(
-                &ex.p,
-                [[-self.l[0], 1.0], [-self.l[1], 0.0]],
-                &[
-                    (col(0), Channel::Direction),
-                    (col(1), Channel::Direction),
-                    (ex.ly.clone(), Channel::Direction),
-                    (ex.lv.clone(), Channel::Direction),
-                    (ex.gamma.clone(), Channel::Box),
-                    (ones.clone(), Channel::Box),
-                ],
-                EST_LAGS,
-            )
-            .ok_or_else(no_tail)
+        let conv = |i: usize| {
+            let channels: Vec<(V4, Channel)> = ALL
+                .iter()
+                .map(|c| (self.dirs[i][*c as usize], c.kind()))
+                .collect();
+            Convolution::new(&self.a[i], &channels, &self.outputs[i], LAGS).ok_or_else(|| {
+                TubeError::Unsupported("the joint recursion's tail is not certified".into())
+            })
         };
         Ok(Forced {
-            track: [track(0)?, track(1)?],
-            est: [est()?, est()?],
+            joint: [conv(0)?, conv(1)?],
         })
     }
 
@@ -303,8 +340,10 @@ impl Model {
         bounds: &UncertaintyBounds,
     ) -> Result<TubeState, TubeFailure> {
         let centre = box_centres(s);
-        let e = self.free_e[0].map(|v| v.map(|x| x.mag()));
-        let eps = self.free_eps[0].map(|v| v.map(|x| x.mag()));
+        let k0 = &self.known[0];
+        let e = k0.map(|o| [o[0], o[1]]);
+        let eps = k0.map(|o| [o[2], o[3]]);
+        let kq = k0.map(|o| o[4]);
         // θ(0) ≡ arg(σ̇(0) − d) + slip angle; θ̂_f(0) = atan2 of the box centre (the loop's).
         let iv = bounds.intervals();
         let vel = |a: usize| {
@@ -333,6 +372,7 @@ impl Model {
         Ok(TubeState {
             e,
             eps,
+            kq,
             psi,
             v: [v0, v0],
             v_width: 0.0,
@@ -382,64 +422,72 @@ fn box_centres(s: &Scenario) -> [[f64; 2]; 2] {
     })
 }
 
-/// Per axis, the boxes of e(0) = σ(0) − σ_d(0) and ε(0) = x̂(0) − σ(0) over the σ(0) box.
-fn initial_boxes(s: &Scenario, r0: &RefAt) -> ([[Interval; 2]; 2], [[Interval; 2]; 2]) {
+/// The output rows of one axis with gains `k` (§4): e₁, e₂, ε₁, ε₂ and K·(e + λ₀ε).
+fn output_rows(k: [f64; 2], lambda0: f64) -> [V4; OUTPUTS] {
+    let (o, one) = (p(0.0), p(1.0));
+    let (k1, k2, l0) = (p(k[0]), p(k[1]), p(lambda0));
+    [
+        [one, o, o, o],
+        [o, one, o, o],
+        [o, o, one, o],
+        [o, o, o, one],
+        [k1, k2, l0 * k1, l0 * k2],
+    ]
+}
+
+/// Per grid time and axis, upper bounds of |c_o·(A^k z_0 + b_k)| (see `Model::known`).
+/// z_0 = (σ(0) − σ_d(0), x̂(0) − σ(0)) with σ(0) = c + s, c the box centre and |s| ≤ r its
+/// half-widths: c_o·A^k z_0 = y·z_c + (y₁ − y₃, y₂ − y₄)·s with y = c_o·A^k (interval rows,
+/// iterated) and z_c = (c − σ_d(0), x̂(0) − c), so the σ(0)-correlation of e(0) and ε(0) is
+/// kept. The rows and b are interval recursions: each step encloses the exact one.
+fn known_responses(
+    s: &Scenario,
+    a: &[I4; 2],
+    outputs: &[[V4; OUTPUTS]; 2],
+    r_est: &[super::linear::I2; 2],
+    refs: &[RefAt],
+) -> Vec<[[f64; OUTPUTS]; 2]> {
     let centre = box_centres(s);
-    let boxes = |a: usize| -> [Interval; 2] {
-        let b = &s.sigma0[a];
-        std::array::from_fn(|j| from_rational(&b.lower[j]).convex_hull(from_rational(&b.upper[j])))
-    };
-    let e0 = std::array::from_fn(|a| {
-        let b = boxes(a);
-        [b[0] - r0.pos[a], b[1] - r0.vel[a]]
+    let z_c: [V4; 2] = std::array::from_fn(|i| {
+        let b = &s.sigma0[i];
+        let c = b.center();
+        let (c0, c1) = (from_rational(&c[0]), from_rational(&c[1]));
+        [
+            c0 - refs[0].pos[i],
+            c1 - refs[0].vel[i],
+            p(centre[i][0]) - c0,
+            p(centre[i][1]) - c1,
+        ]
     });
-    let eps0 = std::array::from_fn(|a| {
-        let b = boxes(a);
-        [p(centre[a][0]) - b[0], p(centre[a][1]) - b[1]]
+    let half: [[f64; 2]; 2] = std::array::from_fn(|i| {
+        let b = &s.sigma0[i];
+        std::array::from_fn(|j| {
+            ((from_rational(&b.upper[j]) - from_rational(&b.lower[j])) / p(2.0)).sup()
+        })
     });
-    (e0, eps0)
-}
-
-/// Enclosures of A_a^k·x_a(0) for k < n per axis a: interval powers A^k (products of point
-/// matrices: only rounding widens them) applied to the initial box.
-fn free_responses(a: &[I2M; 2], x0: &[[Interval; 2]; 2], n: usize) -> Vec<[[Interval; 2]; 2]> {
-    let mut out = Vec::with_capacity(n);
-    let mut pow: [I2M; 2] = [identity(), identity()];
-    for _ in 0..n {
-        out.push(std::array::from_fn(|i| {
-            let m = &pow[i];
-            [
-                m[0][0] * x0[i][0] + m[0][1] * x0[i][1],
-                m[1][0] * x0[i][0] + m[1][1] * x0[i][1],
-            ]
-        }));
-        pow = [imul(&a[0], &pow[0]), imul(&a[1], &pow[1])];
-    }
-    out
-}
-
-type I2M = super::linear::I2;
-
-/// The interval recursion b_{k+1} = P b_k + R σ_d(t_k), b_0 = 0, per axis (see
-/// `Model::ref_bias`): every step encloses the exact one (interval arithmetic), so b_k encloses
-/// Σ_{j<k} P^{k−1−j} R σ_d(t_j) for the exact P and R.
-fn reference_bias(p_est: &I2M, r: &I2M, refs: &[RefAt]) -> Vec<[[Interval; 2]; 2]> {
+    let mut rows = *outputs;
+    let mut bias: [V4; 2] = [[p(0.0); 4]; 2];
     let mut out = Vec::with_capacity(refs.len());
-    let mut b = [[point(0.0); 2]; 2];
     for rf in refs {
-        out.push(b);
-        b = std::array::from_fn(|i| {
-            let s = [rf.pos[i], rf.vel[i]];
-            std::array::from_fn(|j| {
-                p_est[j][0] * b[i][0] + p_est[j][1] * b[i][1] + r[j][0] * s[0] + r[j][1] * s[1]
+        out.push(std::array::from_fn(|i| {
+            std::array::from_fn(|o| {
+                let y = &rows[i][o];
+                let spread =
+                    p((y[0] - y[2]).mag()) * p(half[i][0]) + p((y[1] - y[3]).mag()) * p(half[i][1]);
+                (p(dot4(y, &z_c[i]).mag()) + spread + p(dot4(&outputs[i][o], &bias[i]).mag())).sup()
             })
-        });
+        }));
+        for i in 0..2 {
+            rows[i] = rows[i].map(|y| row_apply4(&y, &a[i]));
+            let sd = [rf.pos[i], rf.vel[i]];
+            let r = &r_est[i];
+            let mut b = apply4(&a[i], &bias[i]);
+            b[2] = b[2] + r[0][0] * sd[0] + r[0][1] * sd[1];
+            b[3] = b[3] + r[1][0] * sd[0] + r[1][1] * sd[1];
+            bias[i] = b;
+        }
     }
     out
-}
-
-fn identity() -> I2M {
-    [[p(1.0), p(0.0)], [p(0.0), p(1.0)]]
 }
 
 /// The reference enclosures on the grid and the controller's float reference error there.
@@ -515,7 +563,7 @@ impl Model {
         for i in 0..2 {
             let kk = self.k[i];
             let ehat = [up(p(e[i][0]) + p(eps[i][0])), up(p(e[i][1]) + p(eps[i][1]))];
-            wbar[i] = up(p(r.acc[i].mag()) + p(kk[0]) * p(ehat[0]) + p(kk[1]) * p(ehat[1]));
+            wbar[i] = up(p(r.acc[i].mag()) + p(st.kq[i]) + p(self.clamp_residual(i, st)));
             let size = p(1.0)
                 + p(r.acc[i].mag())
                 + p(kk[0]) * (p(2.0 * r.pos[i].mag()) + p(ehat[0]))
@@ -525,6 +573,15 @@ impl Model {
         let vcmd = norm(up(p(wbar[0]) + p(rbar[0])), up(p(wbar[1]) + p(rbar[1])));
         let big_u = up(p(vcmd) / (p(1.0) - p(2.0 * cfg.command_rounding)));
         Command { wbar, rbar, big_u }
+    }
+
+    /// §6.1: an upper bound of the clamp's residual |K·(λ − λ₀)ε| (λ_j ∈ [0, 1] per
+    /// component): max(λ₀, 1 − λ₀)·(|K₁|ε̄₁ + |K₂|ε̄₂).
+    fn clamp_residual(&self, i: usize, st: &TubeState) -> f64 {
+        let l0 = p(self.settings.clamp_nominal);
+        let m = (p(1.0) - l0).sup().max(l0.sup());
+        let kk = self.k[i];
+        up(p(m) * (p(kk[0].abs()) * p(st.eps[i][0]) + p(kk[1].abs()) * p(st.eps[i][1])))
     }
 
     /// §6.2–§6.3: speed over the period (v > 0, no saturation) and the Δ bound by source.
@@ -575,7 +632,8 @@ impl Model {
         })
     }
 
-    /// §6.4–§6.5: pushes period k's channel bounds and returns |e|, |ε| at t_{k+1}.
+    /// §6.4–§6.5: pushes period k's channel bounds and returns |e|, |ε|, |K(e + λ₀ε)| at
+    /// t_{k+1}.
     fn errors_next(
         &self,
         k: usize,
@@ -583,18 +641,17 @@ impl Model {
         c: &Command,
         per: &Period,
         forced: &mut Forced,
-    ) -> ([[f64; 2]; 2], [[f64; 2]; 2]) {
+    ) -> ([[f64; 2]; 2], [[f64; 2]; 2], [f64; 2]) {
         let r = &self.refs[k];
         let u = &self.unc;
         let cfg = &self.settings;
         let (e, eps) = (&st.e, &st.eps);
+        let hb = self.h.sup();
+        let half_h2 = up(p(hb) * p(hb) / p(2.0));
         let mut e1 = [[0.0; 2]; 2];
         let mut eps1 = [[0.0; 2]; 2];
+        let mut kq1 = [0.0; 2];
         for i in 0..2 {
-            let kk = self.k[i];
-            let direction = up(p(kk[0]) * p(eps[i][0]) + p(kk[1]) * p(eps[i][1]) + p(c.rbar[i]));
-            let varying = up(p(per.delta[i]) + self.h * p(self.jerk[i]));
-            forced.track[i].push(&[direction, varying]);
             let sig = [
                 up(p(r.pos[i].mag()) + p(e[i][0])),
                 up(p(r.vel[i].mag()) + p(e[i][1])),
@@ -605,14 +662,26 @@ impl Model {
                 + p(u.eta[i])
                 + self.h * p(vc);
             let fl = up(p(cfg.estimator_rounding) * size);
-            // R σ_k = R σ_d(t_k) (in `ref_bias`) + R e_k (the ℓ₁ channels).
-            forced.est[i].push(&[e[i][0], e[i][1], u.eta[i], vc, per.delta[i], fl]);
-            let (fe, fx) = (forced.track[i].bound(), forced.est[i].bound());
-            let (free, bias) = (&self.free_eps[k + 1][i], &self.ref_bias[k + 1][i]);
-            e1[i] = std::array::from_fn(|j| up(p(self.free_e[k + 1][i][j].mag()) + p(fe[j])));
-            eps1[i] = std::array::from_fn(|j| up(p(free[j].mag()) + p(bias[j].mag()) + p(fx[j])));
+            let jerk = up(p(hb) * p(self.jerk[i]));
+            let bounds = ALL.map(|ch| match ch {
+                Ch::Clamp => up(p(self.clamp_residual(i, st)) + p(c.rbar[i])),
+                Ch::DeltaVel => up(p(hb) * p(per.delta[i])),
+                Ch::DeltaPos => up(p(half_h2) * p(per.delta[i])),
+                Ch::JerkVel => up(p(hb) * p(jerk)),
+                Ch::JerkPos => up(p(half_h2) * p(jerk)),
+                Ch::Noise => u.eta[i],
+                Ch::Command => vc,
+                Ch::RoundPos | Ch::RoundVel => fl,
+            });
+            forced.joint[i].push(&bounds);
+            let f = forced.joint[i].bound();
+            let kn = &self.known[k + 1][i];
+            let out: [f64; OUTPUTS] = std::array::from_fn(|o| up(p(kn[o]) + p(f[o])));
+            e1[i] = [out[0], out[1]];
+            eps1[i] = [out[2], out[3]];
+            kq1[i] = out[4];
         }
-        (e1, eps1)
+        (e1, eps1, kq1)
     }
 
     /// F at t_{k+1} from T_0 … T_k (`proofs/tube.md` §6); `forced` holds the channel bounds of
@@ -626,8 +695,8 @@ impl Model {
     ) -> Result<PeriodBounds, TubeFailure> {
         let c = self.command(k, st);
         let per = self.period(k, st, &c)?;
-        let (e, eps) = self.errors_next(k, st, &c, &per, forced);
-        let mut next = TubeState { e, eps, ..*st };
+        let (e, eps, kq) = self.errors_next(k, st, &c, &per, forced);
+        let mut next = TubeState { e, eps, kq, ..*st };
         self.speed_next(k, st, &c, &per, &mut next);
         next.theta_width = self.width_next(st, &per);
         self.heading_next(k, st, &per, &mut next)?;

@@ -1,20 +1,16 @@
-//! The two linear error recursions of the tube (`proofs/tube.md` §3–§4), as exact rational
-//! matrices enclosed in outward intervals, and the comparison matrices |T⁻¹ M T| they are
-//! bounded by.
+//! The tube's linear error recursions (`proofs/tube.md` §3): the exact rational sampled-data
+//! matrices of the tracking loop and the point estimator, and the joint 4×4 matrix of
+//! z = (e, ε) per axis, enclosed in outward intervals.
 //!
-//! Trusted: every matrix here is the exact one (rational) or an outward enclosure of it; the
-//! similarities T are binary64 proposals, and only the interval products T⁻¹·M·T, which contain
-//! the exact products for that T, are used.
+//! Trusted: every matrix here is the exact one (rational) or an outward enclosure of it.
 
 use crate::exact::Rational;
-use crate::interval::{from_rational, point, Interval};
+use crate::interval::{from_rational, Interval};
 
 /// A 2×2 exact matrix.
 pub(crate) type Q2 = [[Rational; 2]; 2];
 /// A 2×2 interval matrix.
 pub(crate) type I2 = [[Interval; 2]; 2];
-/// A 2×2 matrix of nonnegative upper bounds.
-pub(crate) type U2 = [[f64; 2]; 2];
 
 fn qmul(a: &Q2, b: &Q2) -> Q2 {
     std::array::from_fn(|i| {
@@ -107,80 +103,35 @@ pub(crate) fn exact_loop(h: &Rational, k: [f64; 2], l: [f64; 2]) -> Option<Exact
     })
 }
 
-/// Outward enclosure of an exact matrix.
-pub(crate) fn enclose(a: &Q2) -> I2 {
+/// A 4×4 exact matrix.
+pub(crate) type Q4 = [[Rational; 4]; 4];
+
+/// The joint matrix of one axis (`proofs/tube.md` §3): with z = (e, ε),
+/// A = [[M, −λ₀ΓK], [R, P]], where λ₀ ∈ [0, 1] is the clamp's nominal factor. `None` for a
+/// non-finite gain or λ₀.
+pub(crate) fn joint_matrix(ex: &ExactLoop, k: [f64; 2], lambda0: f64) -> Option<Q4> {
+    let f = |x: f64| Rational::from_f64(x);
+    let (k1, k2, l0) = (f(k[0])?, f(k[1])?, f(lambda0)?);
+    let gk = |i: usize, j: usize| {
+        let kj = if j == 0 { &k1 } else { &k2 };
+        -Rational::from(&Rational::from(&ex.gamma[i] * kj) * &l0)
+    };
+    Some(std::array::from_fn(|i| {
+        std::array::from_fn(|j| match (i < 2, j < 2) {
+            (true, true) => ex.m[i][j].clone(),
+            (true, false) => gk(i, j - 2),
+            (false, true) => ex.r[i - 2][j].clone(),
+            (false, false) => ex.p[i - 2][j - 2].clone(),
+        })
+    }))
+}
+
+/// Outward enclosure of an exact 4×4 matrix.
+pub(crate) fn enclose4(a: &Q4) -> super::kernel::I4 {
     std::array::from_fn(|i| std::array::from_fn(|j| from_rational(&a[i][j])))
 }
 
-/// Interval product.
-pub(crate) fn imul(a: &I2, b: &I2) -> I2 {
-    std::array::from_fn(|i| std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j]))
-}
-
-/// Interval inverse of a binary64 matrix (`None` when the determinant's enclosure meets 0).
-pub(crate) fn iinv(t: &[[f64; 2]; 2]) -> Option<I2> {
-    let a = t.map(|r| r.map(point));
-    let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-    if det.contains(0.0) || det.is_empty() {
-        return None;
-    }
-    Some([
-        [a[1][1] / det, -a[0][1] / det],
-        [-a[1][0] / det, a[0][0] / det],
-    ])
-}
-
-/// Entrywise magnitudes (upper bounds of |a_ij|).
-pub(crate) fn mag(a: &I2) -> U2 {
-    a.map(|r| r.map(|x| x.mag()))
-}
-
-/// The binary64 matrix as points.
-pub(crate) fn points(t: &[[f64; 2]; 2]) -> I2 {
-    t.map(|r| r.map(point))
-}
-
-/// A similarity T proposed for the 2×2 matrix `a` (binary64; only a proposal): its
-/// eigenvectors for distinct real eigenvalues, the real Jordan basis [[b, 0], [α − a₁₁, β]]
-/// for complex ones α ± iβ, the Jordan chain [[b, 0], [α − a₁₁, 1]] for a (near) double
-/// eigenvalue α. `None` when a₁₂ = 0 (not needed here: the matrices have a₁₂ = 1).
-pub(crate) fn similarity(a: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
-    let [[a11, b], [c, d]] = a;
-    if b == 0.0 {
-        return None;
-    }
-    let tr = a11 + d;
-    let disc = (a11 - d) * (a11 - d) + 4.0 * b * c;
-    let alpha = 0.5 * tr;
-    let scale = tr.abs().max(1.0);
-    if disc > 1e-6 * scale * scale {
-        let s = disc.sqrt();
-        let (l1, l2) = (alpha + 0.5 * s, alpha - 0.5 * s);
-        Some([[b, b], [l1 - a11, l2 - a11]])
-    } else if disc < -1e-6 * scale * scale {
-        Some([[b, 0.0], [alpha - a11, 0.5 * (-disc).sqrt()]])
-    } else {
-        Some([[b, 0.0], [alpha - a11, 1.0]])
-    }
-}
-
-/// The comparison data of one recursion x_{k+1} = M x_k + (inputs) in the coordinates
-/// z = T⁻¹x: |T⁻¹MT| (entrywise upper bounds), |T|, T⁻¹ (interval).
-pub(crate) struct Comparison {
-    pub q: U2,
-    pub t_mag: U2,
-    pub t_inv: I2,
-}
-
-/// [`Comparison`] of the exact matrix `m` with the similarity T proposed from the continuous
-/// matrix `a_cont`.
-pub(crate) fn comparison(m: &Q2, a_cont: [[f64; 2]; 2]) -> Option<Comparison> {
-    let t = similarity(a_cont)?;
-    let t_inv = iinv(&t)?;
-    let q = mag(&imul(&imul(&t_inv, &enclose(m)), &points(&t)));
-    Some(Comparison {
-        q,
-        t_mag: mag(&points(&t)),
-        t_inv,
-    })
+/// Outward enclosure of an exact matrix.
+pub(crate) fn enclose(a: &Q2) -> I2 {
+    std::array::from_fn(|i| std::array::from_fn(|j| from_rational(&a[i][j])))
 }

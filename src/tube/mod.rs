@@ -1,7 +1,7 @@
 //! A certified tracking-error tube for the certified GFBTC closed loop (`proofs/tube.md`).
 //!
 //! [`certify_tube`] proves, for every admissible realization of a scenario whose uncertainty
-//! bounds are multiplied by S (the initial box is *not* scaled), that the tracking error
+//! bounds are multiplied by S (and, with [`Start::OnReference`], its initial box too), that the tracking error
 //! e = σ − σ_d of the loop of [`crate::sim::run_with`] (certified mode, GFBTC, the default
 //! estimator [`crate::sim::Estimator::LuenbergerInEnvelope`]) satisfies |e_i(t_k)| ≤ ρ_i(t_k)
 //! on every grid time of the horizon. The argument is an induction over periods: a one-period
@@ -56,6 +56,16 @@ pub struct TubeSettings {
     pub speed_rounding: f64,
     /// Error of the filter's binary64 atan2 (rad).
     pub atan_rounding: f64,
+    /// λ₀ ∈ [0, 1], the clamp's nominal factor (§3, §6.1): the clamped estimate is
+    /// σ̂ − σ = λ·ε with λ_j ∈ [0, 1] per component; the joint recursion carries the feedback
+    /// K·(e + λ₀ε) and the rest, |K(λ − λ₀)ε| ≤ max(λ₀, 1 − λ₀)·K·|ε|, as an input. Any value
+    /// in [0, 1] is sound; ½ halves the residual.
+    #[serde(default = "default_clamp_nominal")]
+    pub clamp_nominal: f64,
+}
+
+fn default_clamp_nominal() -> f64 {
+    0.5
 }
 
 impl Default for TubeSettings {
@@ -70,6 +80,7 @@ impl Default for TubeSettings {
             filter_rounding: 1e-13,
             speed_rounding: 1e-13,
             atan_rounding: 1e-12,
+            clamp_nominal: default_clamp_nominal(),
         }
     }
 }
@@ -114,6 +125,12 @@ impl TubeSettings {
             return Err(format!(
                 "settings.inflation = {:e} is negative",
                 self.inflation
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.clamp_nominal) {
+            return Err(format!(
+                "settings.clamp_nominal = {} is outside [0, 1]",
+                self.clamp_nominal
             ));
         }
         if !(0.0..=horizon).contains(&self.ultimate_from) {
@@ -415,6 +432,7 @@ fn inflate(s: &TubeState, inflation: f64) -> TubeState {
     TubeState {
         e: s.e.map(|r| r.map(up)),
         eps: s.eps.map(|r| r.map(up)),
+        kq: s.kq.map(up),
         psi: up(s.psi),
         v: [s.v[0] * (1.0 - inflation), up(s.v[1])],
         v_width: up(s.v_width),
@@ -454,6 +472,7 @@ fn slack(f: &TubeState, t: &TubeState) -> Result<f64, f64> {
             pairs.push((f.e[i][j], t.e[i][j]));
             pairs.push((f.eps[i][j], t.eps[i][j]));
         }
+        pairs.push((f.kq[i], t.kq[i]));
     }
     pairs.push((f.psi, t.psi));
     pairs.push((f.v[1], t.v[1]));
@@ -644,6 +663,7 @@ mod tests {
         TubeState {
             e: [[x; 2]; 2],
             eps: [[x; 2]; 2],
+            kq: [x; 2],
             psi: x,
             v: [-x, x],
             v_width: x,
