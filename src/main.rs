@@ -166,10 +166,11 @@ enum Command {
     /// argument fails, which inequality fails, at which time and by how much.
     /// --max-scale bisects S in [0, --scale] (each step a full certification) and reports the
     /// largest certified S* with ρ∞ at S*. Exit 0 only when certified. Today the argument
-    /// certifies only a start on the reference with a small heading switch (the paper's start
-    /// fails at t = 0: its heading error is too large); for example, S* ≈ 0.0037 here:
+    /// certifies only a start on the reference (the paper's start fails within the first
+    /// periods: its heading error is too large); with the loop's default heading switch,
+    /// S* = 75/4096 ≈ 0.018 for simulation 1 here:
     ///
-    ///   gtrack tube --sim 1 --start on-reference --heading-width 0.05 --max-scale --out TUBE.json
+    ///   gtrack tube --sim 1 --start on-reference --max-scale --out TUBE.json
     Tube(TubeArgs),
     /// The main job: reproduce the paper's simulations soundly and write a report.
     ///
@@ -1463,12 +1464,12 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
         for (sc, ok) in &m.tried {
             println!(
                 "S = {:<12} {}",
-                sc.to_f64(),
+                nearest_f64(sc),
                 if *ok { "certified" } else { "not certified" }
             );
         }
         match (&m.certified_scale, &m.first_failure) {
-            (Some(c), _) => println!("S* = {} ({})", c.to_f64(), c),
+            (Some(c), _) => println!("S* = {} ({})", nearest_f64(c), c),
             (None, _) => println!("S*: nothing certified, not even S = 0"),
         }
         if let Some(f) = &m.first_failure {
@@ -1509,12 +1510,24 @@ fn paper_reference() -> Result<gtrack::reference::Reference> {
     .reference)
 }
 
+/// The binary64 nearest to `q`, for display (`Rational::to_f64` rounds toward zero, which
+/// prints 1/50 as 0.019999999999999997).
+fn nearest_f64(q: &gtrack::exact::Rational) -> f64 {
+    let f = q.to_f64();
+    let g = if *q > 0 { f.next_up() } else { f.next_down() };
+    use gtrack::exact::Rational;
+    match (Rational::from_f64(f), Rational::from_f64(g)) {
+        (Some(a), Some(b)) if Rational::from(q - &b).abs() < Rational::from(q - &a).abs() => g,
+        _ => f,
+    }
+}
+
 /// The summary of a tube outcome on standard output.
 fn print_tube(s: &gtrack::sim::Scenario, o: &gtrack::tube::TubeOutcome) {
     println!(
         "{}, S = {} ({}), heading switch {} rad",
         s.name,
-        o.scale.to_f64(),
+        nearest_f64(&o.scale),
         o.scale,
         s.heading_estimate_width
     );

@@ -82,6 +82,7 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
     s.bounds = s.bounds.scaled(&scale()).unwrap();
     let rho = rho();
     let (mut admissible, mut worst, mut width_used) = (0, 0.0f64, 0.0f64);
+    let mut feedback_used = 0.0f64;
     for seed in 1..=24u64 {
         let kind = [
             RealizationKind::Smooth,
@@ -119,6 +120,35 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
                 );
                 width_used = width_used.max(wid / a);
             }
+            // The velocity error, the controller's estimation error (|σ̂ − σ| = λ|ε| ≤ ε̄) and
+            // the feedback |K(σ̂ − σ_d)| ≤ κ̄ + ½K·ε̄ (§2, §6.1) at every sample.
+            for (axis, gains) in [&s.gains.x, &s.gains.y].iter().enumerate() {
+                let (st, tol) = (&tube[k], 1e-12);
+                let sigma = [row.truth[axis], row.truth_vel[axis]];
+                let refs = [row.reference[axis], row.reference[2 + axis]];
+                let est = [row.estimate[2 * axis], row.estimate[2 * axis + 1]];
+                assert!(
+                    (sigma[1] - refs[1]).abs() <= st.e[axis][1] + tol,
+                    "seed {seed}, t = {}: ė",
+                    row.t
+                );
+                for j in 0..2 {
+                    assert!(
+                        (est[j] - sigma[j]).abs() <= st.eps[axis][j] + tol,
+                        "seed {seed}, t = {}: ε",
+                        row.t
+                    );
+                }
+                let fb = gains.k1 * (est[0] - refs[0]) + gains.k2 * (est[1] - refs[1]);
+                let allowed =
+                    st.kq[axis] + 0.5 * (gains.k1 * st.eps[axis][0] + gains.k2 * st.eps[axis][1]);
+                assert!(
+                    fb.abs() <= allowed * (1.0 + 1e-9),
+                    "seed {seed}, t = {}: feedback {fb} > {allowed}",
+                    row.t
+                );
+                feedback_used = feedback_used.max(fb.abs() / allowed);
+            }
             for (axis, bound) in rho[k].iter().enumerate() {
                 let err = (row.truth[axis] - row.reference[axis]).abs();
                 worst = worst.max(err / bound);
@@ -131,10 +161,10 @@ fn simulated_admissible_runs_stay_inside_the_tube() {
         }
     }
     eprintln!(
-        "{admissible} admissible runs, largest |e|/ρ = {worst:.4}, largest wid Θ / A = {width_used:.4}"
+        "{admissible} admissible runs, largest |e|/ρ = {worst:.4}, largest wid Θ / A = {width_used:.4}, largest |K(σ̂ − σ_d)| / bound = {feedback_used:.4}"
     );
     assert!(admissible >= 8, "only {admissible} admissible runs");
-    assert!(worst > 0.0 && width_used > 0.0);
+    assert!(worst > 0.0 && width_used > 0.0 && feedback_used > 0.0);
 }
 
 /// With the loop's default heading switch (W = 0.5 rad) the heading filter's analysis used to
