@@ -2,7 +2,9 @@
 //! (`proofs/tube.md` §3–§4): z_{k+1} = A z_k + Σ_c g_c s_{c,k}, z_0 = 0, z = (e, ε) ∈ ℝ⁴, each
 //! channel of fixed direction g_c with |s_{c,k}| ≤ s̄_{c,k}. For an output row c_o,
 //!
-//!     |c_o·z_k| ≤ Σ_c Σ_{m<k} G_{c,o,m} s̄_{c,k−1−m},   G_{c,o,m} ≥ |c_o·A^m g_c|,
+//! ```text
+//! |c_o·z_k| ≤ Σ_c Σ_{m<k} G_{c,o,m} s̄_{c,k−1−m},   G_{c,o,m} ≥ |c_o·A^m g_c|,
+//! ```
 //!
 //! with G from interval images A^m g_c of the exact A for m < J and a certified tail for
 //! m ≥ J: the same images for J ≤ m < 2J, and with q ≥ ‖A^J‖_∞ < 1 (interval power),
