@@ -214,6 +214,23 @@ fn a_too_small_candidate_is_not_certified() {
     assert!(f.excess > 0.0);
 }
 
+/// A4 is checked, not assumed: a candidate whose filter-heading bound exceeds 2³⁰ rad from
+/// some grid time on (so that F(T) ⊆ T still holds there) is refused by the magnitude
+/// inequality, not accepted.
+#[test]
+fn a_heading_beyond_two_to_the_thirty_is_refused() {
+    let s = tube_scenario(&base(), reference(), Start::OnReference, &scale()).unwrap();
+    let mut tube = certified().tube.clone();
+    for st in tube.iter_mut().skip(1000) {
+        st.theta_hat = 2f64.powi(31);
+    }
+    let f = check_tube(&s, reference(), &scale(), &TubeSettings::default(), &tube)
+        .unwrap()
+        .expect_err("a heading bound above 2³⁰ must fail");
+    assert_eq!(f.inequality, Inequality::HeadingMagnitude);
+    assert!((f.t - 1.0).abs() < 2e-3 && f.excess > 0.0, "{f:?}");
+}
+
 /// The paper's start (7.74 m/s at 60° against a reference at √2 m/s, 45°, box unscaled) is not
 /// certified at any scale: the bounds fail within the first periods, and the verdict says
 /// which inequality.

@@ -97,6 +97,8 @@ pub(crate) struct Model {
     width_rate: f64,
     /// A_0: an upper bound of the width of the loop's Θ_0 (rad, §5).
     theta0_width: f64,
+    /// An upper bound of the magnitude of Θ_0's endpoints (rad, for A4, §6.7).
+    theta0_mag: f64,
     settings: TubeSettings,
 }
 
@@ -209,6 +211,12 @@ pub(crate) fn start_heading_width(
     s: &Scenario,
     bounds: &UncertaintyBounds,
 ) -> Result<f64, TubeError> {
+    start_heading(s, bounds).map(|(width, _)| width)
+}
+
+/// The loop's Θ_0 (see [`start_heading_width`]): its width and the magnitude of its
+/// endpoints, both rounded upward.
+fn start_heading(s: &Scenario, bounds: &UncertaintyBounds) -> Result<(f64, f64), TubeError> {
     let mut loop_scenario = s.clone();
     loop_scenario.bounds = bounds.clone();
     let theta0 = crate::sim::certified_start_heading(&loop_scenario)
@@ -219,7 +227,7 @@ pub(crate) fn start_heading_width(
             "the loop's initial heading enclosure {theta0:?} has no finite width"
         )));
     }
-    Ok(width)
+    Ok((width, theta0.mag()))
 }
 
 fn unc(b: &UncertaintyBounds) -> Unc {
@@ -282,6 +290,7 @@ impl Model {
         let outputs = std::array::from_fn(|i| output_rows(k[i], lambda0));
         let r_est = [enclose(&ex[0].r), enclose(&ex[1].r)];
         let known = known_responses(s, &a, &outputs, &r_est, &refs);
+        let theta0 = start_heading(s, bounds)?;
         Ok(Model {
             k,
             a,
@@ -297,7 +306,8 @@ impl Model {
             k_h: s.heading_gain,
             switch_width: s.heading_estimate_width,
             width_rate: rate_width(bounds),
-            theta0_width: start_heading_width(s, bounds)?,
+            theta0_width: theta0.0,
+            theta0_mag: theta0.1,
             settings: settings.clone(),
         })
     }
@@ -699,6 +709,7 @@ impl Model {
         let mut next = TubeState { e, eps, kq, ..*st };
         self.speed_next(k, st, &c, &per, &mut next);
         next.theta_width = self.width_next(st, &per);
+        self.heading_magnitude(k, &next)?;
         self.heading_next(k, st, &per, &mut next)?;
         Ok(PeriodBounds {
             next,
@@ -748,6 +759,26 @@ impl Model {
             Err(f) => return Err(f),
         }
         Ok(())
+    }
+
+    /// A4 at t_{k+1} (`proofs/tube.md` §6.7): |Θ_{k+1}|, |P_{k+1}| ≤ |Θ_0| + Σ_{j≤k}
+    /// (h̄·θ̇̄_j + 9π + 10⁻⁶), with Σ_j h̄·ū₂,j ≤ (h̄/h)·θ̂̄_{k+1} (the filter bound's recursion adds
+    /// h·ū₂ each period) and ω̄ for the rest of θ̇̄; and |θ̂_f| ≤ θ̂̄_{k+1}. Both must stay below
+    /// 2³⁰.
+    fn heading_magnitude(&self, k: usize, next: &TubeState) -> Result<(), TubeFailure> {
+        let limit = (1u64 << 30) as f64;
+        let periods = p((k + 1) as f64);
+        let omega = p(self.unc.g[2]) + p(self.unc.d_theta);
+        let per_step = self.h * omega + Interval::PI * p(9.0) + p(1e-6);
+        let ends =
+            up(p(self.theta0_mag) + self.h / p(self.h_f) * p(next.theta_hat) + periods * per_step);
+        let worst = ends.max(next.theta_hat);
+        let below = worst < limit;
+        if below {
+            Ok(())
+        } else {
+            Err(self.failure(k, Inequality::HeadingMagnitude, worst - limit))
+        }
     }
 
     fn failure(&self, k: usize, inequality: Inequality, excess: f64) -> TubeFailure {

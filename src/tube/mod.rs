@@ -161,6 +161,9 @@ pub enum Inequality {
     /// The heading filter's innovation stays within (−π, π) (§6.6, required only where
     /// A ≥ W): excess = bound − π.
     HeadingWrap,
+    /// Assumption A4 (§1, §6.7): the heading enclosure's endpoints and the filter's θ̂ stay
+    /// below 2³⁰ rad in magnitude: excess = the bound − 2³⁰.
+    HeadingMagnitude,
     /// A bound became non-finite or the heading bound reached π.
     NonFinite,
     /// The candidate does not contain F of itself (checker only): excess = F − T.
@@ -178,6 +181,7 @@ impl Inequality {
                 "(‖ε_v‖ + ‖d‖) ≤ v(1 − γ₁) (estimated velocity direction)"
             }
             Inequality::HeadingWrap => "heading-filter innovation inside (−π, π)",
+            Inequality::HeadingMagnitude => "heading endpoints and θ̂ below 2³⁰ rad (A4)",
             Inequality::NonFinite => "finite bounds, heading bound below π",
             Inequality::Invariance => "F(T_k) ⊆ T_{k+1}",
         }
