@@ -841,3 +841,76 @@ fn next_finite(s: &TubeState) -> bool {
         && s.theta_hat.is_finite()
         && s.theta_width.is_finite()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::{design, DesignOptions, ReferenceSpec};
+
+    /// The known part (§4) against the exact free response: for each corner of simulation 1's
+    /// σ(0) box (the paper's, not on the reference, so e(0) and ε(0) are both large), z_0 is
+    /// propagated by the binary64 joint matrix with the reference's input R·σ_d(t_j); every
+    /// output must stay within `known` at every grid time, and the worst corner must come
+    /// within 10⁻⁶ (relative) of it while the response is large: a misaligned grid time, a
+    /// wrong sign in the σ(0) correlation or a dropped reference input breaks one of the two.
+    #[test]
+    fn the_known_part_bounds_and_attains_the_free_response() {
+        let s = Scenario::certified(1);
+        let reference = design(&ReferenceSpec::paper(), &DesignOptions::default())
+            .unwrap()
+            .reference;
+        let model = Model::new(&s, &s.bounds, &reference, &TubeSettings::default()).unwrap();
+        let mid = |x: Interval| 0.5 * (x.inf() + x.sup());
+        for axis in 0..2 {
+            let a: [[f64; 4]; 4] = model.a[axis].map(|r| r.map(mid));
+            let ex = exact_loop(&s.h, model.k[axis], s.estimator_l).unwrap();
+            let r = ex.r.clone().map(|row| row.map(|x| x.to_f64()));
+            let b = &s.sigma0[axis];
+            let xhat = box_centres(&s)[axis];
+            let rows = output_rows(model.k[axis], 0.5).map(|r| r.map(mid));
+            let mut closest = [f64::INFINITY; OUTPUTS];
+            for corner in 0..4 {
+                let sig: [f64; 2] = std::array::from_fn(|j| {
+                    let end = if corner >> j & 1 == 1 {
+                        &b.upper[j]
+                    } else {
+                        &b.lower[j]
+                    };
+                    end.to_f64()
+                });
+                let r0 = &model.refs[0];
+                let mut z = [
+                    sig[0] - mid(r0.pos[axis]),
+                    sig[1] - mid(r0.vel[axis]),
+                    xhat[0] - sig[0],
+                    xhat[1] - sig[1],
+                ];
+                for (k, rf) in model.refs.iter().enumerate().take(400) {
+                    for o in 0..OUTPUTS {
+                        let v: f64 = (0..4).map(|i| rows[o][i] * z[i]).sum::<f64>().abs();
+                        let bound = model.known[k][axis][o];
+                        assert!(
+                            v <= bound * (1.0 + 1e-9) + 1e-12,
+                            "axis {axis}, corner {corner}, k {k}, output {o}: {v} > {bound}"
+                        );
+                        if k % 50 == 0 && bound > 1e-3 {
+                            closest[o] = closest[o].min((bound - v) / bound);
+                        }
+                    }
+                    let sd = [mid(rf.pos[axis]), mid(rf.vel[axis])];
+                    let mut next: [f64; 4] =
+                        std::array::from_fn(|i| (0..4).map(|j| a[i][j] * z[j]).sum());
+                    next[2] += r[0][0] * sd[0] + r[0][1] * sd[1];
+                    next[3] += r[1][0] * sd[0] + r[1][1] * sd[1];
+                    z = next;
+                }
+            }
+            for (o, c) in closest.iter().enumerate() {
+                assert!(
+                    *c < 1e-6,
+                    "axis {axis}, output {o}: no corner attains the bound ({c})"
+                );
+            }
+        }
+    }
+}
