@@ -1433,6 +1433,13 @@ struct TubeArgs {
     /// Where to write the tube certificate JSON (atomically).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Where to write the bounds the argument carried, per grid time, as CSV (atomically):
+    /// ρ, the velocity and estimator error bounds, the feedback bound |K(e + ½ε)|, the heading
+    /// width bound A, the speed range, and per period the command bound U and the lumped Δ
+    /// bound by source (rotation, slip, disturbance) and per axis. With --max-scale, at S*.
+    /// Shows where the bound grows, e.g. why a scale is not certified.
+    #[arg(long)]
+    trace: Option<PathBuf>,
 }
 
 fn tube_command(a: &TubeArgs) -> Result<Outcome> {
@@ -1448,6 +1455,9 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
         .map_err(|e| BadInput(format!("--scale {scale}: {e}")))?;
     if let Some(out) = out {
         check_writable("--out", out)?;
+    }
+    if let Some(trace) = &a.trace {
+        check_writable("--trace", trace)?;
     }
     let mut s = gtrack::sim::Scenario::certified(sim);
     if let Some(w) = a.heading_width {
@@ -1483,6 +1493,13 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
         )
     };
     print_tube(&s, &outcome);
+    if let Some(trace) = &a.trace {
+        write_atomic(
+            trace,
+            gtrack::tube::trace_csv(&outcome, s.h.to_f64()).as_bytes(),
+        )?;
+        println!("trace: {}", trace.display());
+    }
     if let Some(out) = out {
         let doc = gtrack::certificate::tube_certificate(
             sim,

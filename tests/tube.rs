@@ -346,3 +346,34 @@ fn assert_rejected_by(doc: &serde_json::Value, name: &str) {
         "failed checks {failed:?}, expected {name}"
     );
 }
+
+/// `gtrack tube --trace`: one row per grid time with the outcome's own numbers (round trip),
+/// the period columns filled for every period the argument went through, and each Δ part
+/// below the per-axis Δ bound it is part of.
+#[test]
+fn the_trace_has_the_outcomes_bounds_row_by_row() {
+    let o = certified();
+    let h = base().h.to_f64();
+    let csv = gtrack::tube::trace_csv(o, h);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), o.tube.len() + 1);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    for (k, line) in lines[1..].iter().enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), header.len(), "row {k}");
+        let num = |name: &str| f[col(name)].parse::<f64>().unwrap();
+        assert_eq!(num("rho_x_m"), o.tube[k].e[0][0]);
+        assert_eq!(num("feedback_y_mps2"), o.tube[k].kq[1]);
+        let reported = f[col("period_reported")] == "1";
+        assert_eq!(reported, k < o.periods.len(), "row {k}");
+        if reported {
+            let bound = num("delta_bound_x_mps2");
+            for part in ["delta_rotation_mps2", "delta_slip_mps2"] {
+                assert!(num(part) > 0.0 && num(part) < bound, "row {k}: {part}");
+            }
+            assert!(num("command_bound_mps2") > 0.0);
+        }
+    }
+    assert_eq!(o.periods.len(), o.tube.len() - 1);
+}

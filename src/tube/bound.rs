@@ -538,10 +538,23 @@ fn reference_grid(s: &Scenario, r: &Reference, k: [[f64; 2]; 2]) -> Result<Vec<R
     Ok(out)
 }
 
+/// What one period [t_k, t_{k+1}] of the map used besides the state: the lumped Δ bound by
+/// source and the command bound (for the report and `gtrack tube --trace`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PeriodReport {
+    /// The Δ bound's parts (m/s², max over the axes).
+    pub delta: DeltaParts,
+    /// Δ̄ per axis [x, y]: the bound of |Δ_i| over the period that drives the recursion
+    /// (m/s², the parts summed upward).
+    pub delta_bound: [f64; 2],
+    /// U ≥ ‖v_cmd‖ (m/s², §6.1).
+    pub command: f64,
+}
+
 /// The intermediate bounds of one period (for the step and the report).
 pub(crate) struct PeriodBounds {
     pub next: TubeState,
-    pub delta: DeltaParts,
+    pub report: PeriodReport,
 }
 
 /// The command of period k: per axis |w_i| ≤ wbar, |v_cmd,i − w_i| ≤ rbar; U ≥ ‖diag(1, v̂)u‖.
@@ -713,7 +726,11 @@ impl Model {
         self.heading_next(k, st, &per, &mut next)?;
         Ok(PeriodBounds {
             next,
-            delta: per.parts,
+            report: PeriodReport {
+                delta: per.parts,
+                delta_bound: per.delta,
+                command: c.big_u,
+            },
         })
     }
 

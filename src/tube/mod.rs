@@ -16,8 +16,10 @@
 mod bound;
 mod kernel;
 mod linear;
+mod trace;
 
-pub use bound::{DeltaParts, TubeState};
+pub use bound::{DeltaParts, PeriodReport, TubeState};
+pub use trace::trace_csv;
 
 use crate::exact::Rational;
 use crate::reference::Reference;
@@ -248,6 +250,9 @@ pub struct TubeOutcome {
     pub tube: Vec<TubeState>,
     /// Largest contribution to the Δ bound of each source over the run (m/s²).
     pub delta_max: DeltaParts,
+    /// Per period k (from t_k to t_{k+1}, as far as the argument went): the Δ bound's parts
+    /// and the command bound.
+    pub periods: Vec<PeriodReport>,
     /// Settings used.
     pub settings: TubeSettings,
 }
@@ -376,6 +381,7 @@ pub fn certify_tube(
         },
         tube: Vec::with_capacity(model.samples()),
         delta_max: DeltaParts::default(),
+        periods: Vec::with_capacity(model.samples()),
         settings: settings.clone(),
     };
     let mut state = match model.initial(s, &bounds) {
@@ -392,10 +398,11 @@ pub fn certify_tube(
     for k in 0..model.samples() - 1 {
         match model.step(k, &state, &mut forced) {
             Ok(pb) => {
-                let d = &mut out.delta_max;
-                d.rotation = d.rotation.max(pb.delta.rotation);
-                d.slip = d.slip.max(pb.delta.slip);
-                d.disturbance = d.disturbance.max(pb.delta.disturbance);
+                let (d, p) = (&mut out.delta_max, &pb.report.delta);
+                d.rotation = d.rotation.max(p.rotation);
+                d.slip = d.slip.max(p.slip);
+                d.disturbance = d.disturbance.max(p.disturbance);
+                out.periods.push(pb.report);
                 state = inflate(&pb.next, settings.inflation);
                 margin = margin.min(slack(&pb.next, &state).map_err(|excess| {
                     TubeError::Unsupported(format!("inflation did not contain F (by {excess})"))
