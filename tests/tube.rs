@@ -319,6 +319,9 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
         ("inflation", serde_json::json!(-1e-9)),
         ("clamp_nominal", serde_json::json!(1.5)),
         ("clamp_nominal", serde_json::json!(-0.25)),
+        // Above the default but not conservative: U = ‖v_cmd‖/(1 − 2ε_r) turns negative.
+        ("command_rounding", serde_json::json!(0.5)),
+        ("command_rounding", serde_json::json!(0.75)),
     ] {
         let mut bad = doc.clone();
         bad["inputs"]["settings"][field] = value;

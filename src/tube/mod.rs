@@ -90,7 +90,8 @@ impl Default for TubeSettings {
 impl TubeSettings {
     /// Whether a certificate's settings may be trusted by a checker: every rounding allowance
     /// the proof's assumption A3 rests on is at least its documented default (a smaller one
-    /// is a claim about the float code nobody has argued), the inflation is nonnegative, and ρ∞'s
+    /// is a claim about the float code nobody has argued), `command_rounding` is below ½
+    /// (U's denominator 1 − 2ε_r stays positive), the inflation is nonnegative, and ρ∞'s
     /// window [`TubeSettings::ultimate_from`, horizon] is non-empty (otherwise ρ∞ would be the
     /// maximum over no sample). `Err` names the first field that is not, with its value.
     pub fn check_sound(&self, horizon: f64) -> Result<(), String> {
@@ -122,6 +123,14 @@ impl TubeSettings {
                     "settings.{name} = {value:e} is below the documented allowance {least:e}"
                 ));
             }
+        }
+        // U = ‖v_cmd‖/(1 − 2ε_r) (§6.1) bounds ‖B̂u‖ only while 2ε_r < 1: a larger allowance
+        // is not more conservative there, it flips the sign of U and of the Δ bound.
+        if self.command_rounding.is_nan() || self.command_rounding >= 0.5 {
+            return Err(format!(
+                "settings.command_rounding = {:e} is not below 1/2 (U = ‖v_cmd‖/(1 − 2ε_r))",
+                self.command_rounding
+            ));
         }
         if self.inflation.is_nan() || self.inflation < 0.0 {
             return Err(format!(
