@@ -337,6 +337,26 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
         .check_sound(5.0)
         .unwrap_err()
         .contains("filter_rounding"));
+    // An infinite allowance or inflation would make every bound infinite and the invariance
+    // check pass vacuously (JSON cannot carry one, a library caller can).
+    for (settings, name) in [
+        (
+            TubeSettings {
+                inflation: f64::INFINITY,
+                ..TubeSettings::default()
+            },
+            "inflation",
+        ),
+        (
+            TubeSettings {
+                speed_rounding: f64::INFINITY,
+                ..TubeSettings::default()
+            },
+            "speed_rounding",
+        ),
+    ] {
+        assert!(settings.check_sound(5.0).unwrap_err().contains(name));
+    }
 }
 
 /// `doc` is rejected, and the check named `name` is among the failed ones.

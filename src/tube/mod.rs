@@ -118,9 +118,10 @@ impl TubeSettings {
             ("atan_rounding", self.atan_rounding, d.atan_rounding),
         ];
         for (name, value, least) in allowances {
-            if value.is_nan() || value < least {
+            if !value.is_finite() || value < least {
                 return Err(format!(
-                    "settings.{name} = {value:e} is below the documented allowance {least:e}"
+                    "settings.{name} = {value:e} is not a finite number at or above the \
+                     documented allowance {least:e}"
                 ));
             }
         }
@@ -132,9 +133,9 @@ impl TubeSettings {
                 self.command_rounding
             ));
         }
-        if self.inflation.is_nan() || self.inflation < 0.0 {
+        if !self.inflation.is_finite() || self.inflation < 0.0 {
             return Err(format!(
-                "settings.inflation = {:e} is negative",
+                "settings.inflation = {:e} is not a finite nonnegative number",
                 self.inflation
             ));
         }
@@ -376,6 +377,9 @@ pub fn certify_tube(
             "the speed must be known (v_known)".into(),
         ));
     }
+    settings
+        .check_sound(s.horizon)
+        .map_err(TubeError::Unsupported)?;
     let bounds = scaled_bounds(s, scale)?;
     let model = bound::Model::new(s, &bounds, reference, settings)?;
     let mut out = TubeOutcome {
