@@ -7,7 +7,7 @@ use gtrack::certificate::{observer_certificate, verify, Conclusion};
 use gtrack::exact::{rational_to_decimal, rational_to_string};
 use gtrack::falsify::{
     merge as merge_results, replay, replay_robot, run_campaign, CampaignConfig, CampaignResult,
-    CampaignVerdict, Replay, TargetSummary, Witness,
+    CampaignVerdict, Replay, Strategy, TargetSummary, Witness,
 };
 use gtrack::observer::{
     certify, optimize_with_progress, Certification, ObserverSpec, OptimizeError, OptimizeSettings,
@@ -1063,6 +1063,18 @@ struct CampaignArgs {
     /// mc, adversarial or mixed.
     #[arg(long, default_value = "mc")]
     strategy: String,
+    /// What adversarial chains minimize: margin (the σ margin, the soundness search) or
+    /// tracking (minus the settled tracking error max(|x − x_d|, |y − y_d|) over t ≥ 2 s,
+    /// robot only: the worst tracking error to hold against a certified tube). Needs
+    /// --strategy adversarial or mixed.
+    #[arg(long, default_value = "margin")]
+    objective: String,
+    /// Random draws at the start of each adversarial chain (default 4).
+    #[arg(long)]
+    restarts: Option<u32>,
+    /// Local moves of each adversarial chain after its draws (default 28).
+    #[arg(long)]
+    moves: Option<u32>,
 }
 
 /// The campaign of the command line, validated.
@@ -1111,8 +1123,45 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
         .strategy
         .parse()
         .map_err(|e| BadInput(format!("--strategy {}: {e}", a.strategy)))?;
+    cfg.strategy = chain_lengths(cfg.strategy, a.restarts, a.moves)?;
+    cfg.objective = a
+        .objective
+        .parse()
+        .map_err(|e| BadInput(format!("--objective {}: {e}", a.objective)))?;
     cfg.validate().map_err(|e| BadInput(format!("{e}")))?;
     Ok(cfg)
+}
+
+/// `strategy` with the chain lengths of `--restarts` and `--moves` (refused for Monte Carlo,
+/// which has no chains).
+fn chain_lengths(
+    strategy: Strategy,
+    restarts: Option<u32>,
+    moves: Option<u32>,
+) -> Result<Strategy> {
+    let set = |r: &mut u32, m: &mut u32| {
+        *r = restarts.unwrap_or(*r);
+        *m = moves.unwrap_or(*m);
+    };
+    let mut strategy = strategy;
+    match &mut strategy {
+        Strategy::Adversarial {
+            restarts: r,
+            moves: m,
+        }
+        | Strategy::Mixed {
+            restarts: r,
+            moves: m,
+        } => set(r, m),
+        _ if restarts.is_some() || moves.is_some() => {
+            return Err(BadInput(
+                "--restarts and --moves set adversarial chains; --strategy mc has none".into(),
+            )
+            .into())
+        }
+        _ => {}
+    }
+    Ok(strategy)
 }
 
 /// Sets `stop` on Ctrl-C, SIGTERM (what batch schedulers send before killing a job) or SIGHUP,

@@ -4,7 +4,7 @@
 use gtrack::falsify::{
     evaluate, merge, replay, replay_robot, run_campaign, CampaignConfig, CampaignResult,
     CampaignVerdict, Candidate, Class, FalsifyError, Inadmissible, LtiRealization, MergeError,
-    Shard, SignalSpec, Strategy, TargetKind, Witness,
+    Objective, Shard, SignalSpec, Strategy, TargetKind, Witness,
 };
 use gtrack::observer::ObserverSpec;
 use gtrack::reference::{design, DesignOptions, ReferenceSpec};
@@ -1307,4 +1307,58 @@ mod tracking {
         assert!(matches!(&old.config.target, TargetSummary::Robot { scale, .. } if scale == "1"));
         assert_eq!(old.config, go(&robot(1, Mode::Certified, 2, 2)).config);
     }
+}
+
+/// `--objective tracking`: the chains climb the settled tracking error instead of descending
+/// the margin. The same chain (seed, draws) takes other moves under the two objectives, the
+/// objective is in the result (and absent for the default, so earlier results read the same),
+/// shards of different objectives do not merge, and Monte Carlo or LTI campaigns refuse it.
+#[test]
+fn the_tracking_objective_steers_the_chains_and_is_recorded() {
+    let mut c = robot(1, Mode::Certified, 13, 4);
+    c.target = gtrack::falsify::Target::Robot {
+        sim: 1,
+        gains: gtrack::sim::ObserverGains::Optimized,
+        scale: gtrack::exact::parse_rational("1/50").unwrap(),
+    };
+    c.strategy = Strategy::Adversarial {
+        restarts: 1,
+        moves: 12,
+    };
+    let by_margin = go(&c);
+    c.objective = Objective::Tracking;
+    let by_tracking = go(&c);
+    check_counts(&by_tracking);
+    // The first draw is the same run; what the chain keeps afterwards is not.
+    assert_eq!(by_margin.tally.search.moves, by_tracking.tally.search.moves);
+    let worst = |r: &CampaignResult| {
+        let w = r.tally.worst_tracking_error.as_ref().unwrap();
+        (w.x, w.y, r.tally.worst_margin)
+    };
+    assert_ne!(worst(&by_margin), worst(&by_tracking));
+    let margin_json = json_without_timing(&by_margin);
+    let tracking_json = json_without_timing(&by_tracking);
+    assert!(!margin_json.contains("objective"));
+    assert!(tracking_json.contains("\"objective\": \"tracking\""));
+    let back = CampaignResult::from_json(&tracking_json).unwrap();
+    assert_eq!(back.config.objective, Objective::Tracking);
+    assert!(merge(&[by_margin, by_tracking]).is_err());
+    // Nothing to steer: refused before anything runs.
+    let stop = AtomicBool::new(false);
+    c.strategy = Strategy::MonteCarlo;
+    let err = run_campaign(&c, |_| {}, &stop).unwrap_err();
+    assert!(format!("{err}").contains("tracking objective"));
+    let mut l = lti(
+        Mode::Paper,
+        4,
+        0,
+        Strategy::Adversarial {
+            restarts: 1,
+            moves: 3,
+        },
+    );
+    l.objective = Objective::Tracking;
+    assert!(run_campaign(&l, |_| {}, &stop).is_err());
+    assert!("Tracking".parse::<Objective>() == Ok(Objective::Tracking));
+    assert!("deepest".parse::<Objective>().is_err());
 }

@@ -97,11 +97,12 @@ struct Campaign<'a, T, F> {
 
 impl<T: CampaignTarget, F: Fn(Progress) + Sync> Campaign<'_, T, F> {
     /// Runs `cand` as run `run`, counts it in `t` and reports it; returns its class and margin.
+    /// The second value is the objective's score (by default the margin).
     fn run_one(&self, t: &mut Tally, run: u64, cand: &T::Candidate) -> (Class, f64) {
         let out = self.target.evaluate(cand, self.how).outcome;
         let class = t.record::<T>(self.summary, run, cand, &out);
         self.live.note(class, out.margin);
-        (class, out.margin)
+        (class, self.summary.objective.score(&out))
     }
 
     /// A Monte Carlo block: independent draws for runs `first..end`.
@@ -121,12 +122,13 @@ impl<T: CampaignTarget, F: Fn(Progress) + Sync> Campaign<'_, T, F> {
 
     /// An adversarial chain over runs `first..end`: `restarts` draws (the best admissible one
     /// is kept, strictly better only), then local moves from the current point, a move taken
-    /// when it is admissible and its margin is not larger (ties accepted).
+    /// when it is admissible and its score (the objective's: by default the margin) is not
+    /// larger (ties accepted).
     fn chain(&self, first: u64, end: u64, restarts: u32) -> Tally {
         let mut t = Tally::empty();
         t.planned = end - first;
         t.search.chains = 1;
-        // The current point of the chain: its candidate, admissibility and margin.
+        // The current point of the chain: its candidate, admissibility and score.
         let mut cur: Option<(T::Candidate, bool, f64)> = None;
         for (j, run) in (first..end).enumerate() {
             if self.stop.load(Ordering::Relaxed) {
@@ -139,11 +141,11 @@ impl<T: CampaignTarget, F: Fn(Progress) + Sync> Campaign<'_, T, F> {
                 (Some((c, _, _)), false) => self.target.perturb(c, &mut rng),
                 _ => self.target.draw(&mut rng),
             };
-            let (class, margin) = self.run_one(&mut t, run, &cand);
+            let (class, score) = self.run_one(&mut t, run, &cand);
             let ok = matches!(class, Class::Contained | Class::Escape);
             let improves = match &cur {
                 None => true,
-                Some((_, cur_ok, cur_m)) => ok && (!cur_ok || TotalF64(margin) <= TotalF64(*cur_m)),
+                Some((_, cur_ok, cur_s)) => ok && (!cur_ok || TotalF64(score) <= TotalF64(*cur_s)),
             };
             if !restart {
                 t.search.moves += 1;
@@ -157,13 +159,13 @@ impl<T: CampaignTarget, F: Fn(Progress) + Sync> Campaign<'_, T, F> {
             }
             let take = match &cur {
                 None => true,
-                Some((_, cur_ok, cur_m)) if restart => {
-                    ok && (!cur_ok || TotalF64(margin) < TotalF64(*cur_m))
+                Some((_, cur_ok, cur_s)) if restart => {
+                    ok && (!cur_ok || TotalF64(score) < TotalF64(*cur_s))
                 }
                 Some(_) => improves,
             };
             if take {
-                cur = Some((cand, ok, margin));
+                cur = Some((cand, ok, score));
             }
         }
         t

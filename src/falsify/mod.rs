@@ -345,6 +345,56 @@ impl FromStr for Strategy {
     }
 }
 
+/// What an adversarial chain minimizes over its moves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Objective {
+    /// The run's smallest σ margin (an escape is a negative margin): the soundness search.
+    #[default]
+    Margin,
+    /// Minus the run's largest settled tracking error max(|x − x_d|, |y − y_d|) over
+    /// t ≥ [`crate::sim::TRACKING_FROM`] (robot only): a search for the worst tracking error,
+    /// to set beside a certified tube.
+    Tracking,
+}
+
+impl Objective {
+    /// `true` for the default (kept out of results so that earlier ones read the same).
+    pub fn is_margin(&self) -> bool {
+        *self == Objective::Margin
+    }
+
+    /// The value a chain minimizes for `out` (+∞ when the run says nothing about it).
+    pub(crate) fn score(self, out: &Outcome) -> f64 {
+        match self {
+            Objective::Margin => out.margin,
+            Objective::Tracking => match out.tracking {
+                Some(t) => {
+                    let e = t.settled.unwrap_or(t.all);
+                    -e[0].max(e[1])
+                }
+                None => f64::INFINITY,
+            },
+        }
+    }
+}
+
+impl FromStr for Objective {
+    type Err = FalsifyError;
+
+    /// `margin` or `tracking`, in any case.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_lowercase().as_str() {
+            "margin" => Ok(Objective::Margin),
+            "tracking" => Ok(Objective::Tracking),
+            _ => Err(FalsifyError::BadStrategy(format!(
+                "objective {s:?} (expected margin or tracking)"
+            ))),
+        }
+    }
+}
+
 /// A campaign: what to attack, how, how many runs, from which seed, which shard.
 #[derive(Clone, Debug)]
 pub struct CampaignConfig {
@@ -362,6 +412,8 @@ pub struct CampaignConfig {
     pub shard: Shard,
     /// Search strategy.
     pub strategy: Strategy,
+    /// What the adversarial chains minimize (robot targets and chains only).
+    pub objective: Objective,
     /// An admissible run escapes when its σ margin is below −tolerance (default 1e−9).
     pub tolerance: f64,
 }
@@ -382,6 +434,7 @@ impl CampaignConfig {
             seed: 0,
             shard: Shard::ALL,
             strategy: Strategy::MonteCarlo,
+            objective: Objective::Margin,
             tolerance: crate::sim::TOLERANCE,
         }
     }
@@ -406,6 +459,7 @@ impl CampaignConfig {
             runs: self.runs,
             seed: self.seed,
             strategy: self.strategy,
+            objective: self.objective,
             tolerance: self.tolerance,
         }
     }
@@ -422,6 +476,21 @@ impl CampaignConfig {
     fn checked(&self) -> Result<(Shard, Strategy), FalsifyError> {
         let shard = self.shard.validate()?;
         let strategy = self.strategy.validate()?;
+        if self.objective == Objective::Tracking {
+            if strategy == Strategy::MonteCarlo {
+                return Err(FalsifyError::BadStrategy(
+                    "the tracking objective steers adversarial chains; Monte Carlo runs have \
+                     none (use --strategy adversarial or mixed)"
+                        .into(),
+                ));
+            }
+            if matches!(self.target, Target::Lti { .. }) {
+                return Err(FalsifyError::BadStrategy(
+                    "the tracking objective needs a robot target (an LTI run tracks nothing)"
+                        .into(),
+                ));
+            }
+        }
         if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
             return Err(FalsifyError::BadTolerance(self.tolerance));
         }
@@ -512,6 +581,9 @@ pub struct ConfigSummary {
     pub seed: u64,
     /// Strategy.
     pub strategy: Strategy,
+    /// What the chains minimized (absent in results of the default, the margin).
+    #[serde(default, skip_serializing_if = "Objective::is_margin")]
+    pub objective: Objective,
     /// Escape tolerance.
     #[serde(with = "float")]
     pub tolerance: f64,
@@ -524,11 +596,11 @@ pub struct SearchStats {
     pub chains: u64,
     /// Local moves tried.
     pub moves: u64,
-    /// Moves accepted (admissible and margin not larger).
+    /// Moves accepted (admissible and the objective, by default the margin, not larger).
     pub accepted: u64,
     /// Moves rejected because the new realization was inadmissible.
     pub rejected_inadmissible: u64,
-    /// Moves rejected because the margin grew (or the run failed).
+    /// Moves rejected because the objective grew (or the run failed).
     pub rejected_worse: u64,
 }
 
@@ -898,4 +970,29 @@ pub fn merge(results: &[CampaignResult]) -> Result<CampaignResult, MergeError> {
         tally: all,
         timing,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The tracking score is minus the larger axis of the settled error (the whole run's when
+    /// nothing settled), +∞ without a tracking record; the margin score is the margin.
+    #[test]
+    fn the_objectives_score_the_outcome() {
+        let mut out = Outcome::failed("x".into());
+        assert_eq!(Objective::Tracking.score(&out), f64::INFINITY);
+        out.margin = 0.25;
+        out.tracking = Some(RunTracking {
+            all: [0.5, 0.75],
+            settled: Some([0.125, 0.0625]),
+        });
+        assert_eq!(Objective::Margin.score(&out), 0.25);
+        assert_eq!(Objective::Tracking.score(&out), -0.125);
+        out.tracking = Some(RunTracking {
+            all: [0.5, 0.75],
+            settled: None,
+        });
+        assert_eq!(Objective::Tracking.score(&out), -0.75);
+    }
 }
