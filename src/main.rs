@@ -719,6 +719,45 @@ fn stdin_samples(
     Ok(())
 }
 
+/// The tube of a TUBE.json for `falsify --tube`: re-verified first (a tube that does not verify,
+/// or one whose verdict is not certified, is bad input).
+fn load_tube(path: &Path) -> Result<gtrack::falsify::TubeClaim> {
+    let bad = |why: String| BadInput(format!("--tube {}: {why}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let doc: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    if doc["kind"] != "tube" {
+        return Err(bad(format!("kind {} is not a tube certificate", doc["kind"])).into());
+    }
+    let rep = verify(&doc).map_err(|e| bad(e.to_string()))?;
+    if rep.conclusion() != Conclusion::Verified {
+        return Err(bad(format!(
+            "does not verify as certified (failed checks: {:?})",
+            rep.failed()
+        ))
+        .into());
+    }
+    let rho = doc["rho"]
+        .as_array()
+        .ok_or_else(|| bad("no rho".into()))?
+        .iter()
+        .map(|row| {
+            let v = |i: usize| row.get(i).and_then(serde_json::Value::as_f64);
+            v(0).zip(v(1)).map(|(x, y)| [x, y])
+        })
+        .collect::<Option<Vec<[f64; 2]>>>()
+        .ok_or_else(|| bad("rho is not a list of [x, y] rows".into()))?;
+    let scale = doc["scale"]
+        .as_str()
+        .and_then(|s| gtrack::exact::parse_rational(s).ok())
+        .ok_or_else(|| bad("no exact scale".into()))?;
+    Ok(gtrack::falsify::TubeClaim {
+        rho: rho.into(),
+        scale,
+        document_sha256: doc["document_sha256"].as_str().unwrap_or("").to_owned(),
+    })
+}
+
 /// `gtrack verify`.
 fn verify_command(cert: &Path) -> Result<Outcome> {
     let text = std::fs::read_to_string(cert)
@@ -1069,6 +1108,17 @@ struct CampaignArgs {
     /// --strategy adversarial or mixed.
     #[arg(long, default_value = "margin")]
     objective: String,
+    /// Where the runs start (robot only): fixed (the scenario's true state x0) or box (each
+    /// run draws its true state with σ(0) in the σ(0) box, half the draws at corners; the
+    /// speed stays x0's, which the controller knows; stored in the witness).
+    #[arg(long, default_value = "fixed")]
+    initial: String,
+    /// A verified TUBE.json (`gtrack tube --out`) to hold every admissible robot run against,
+    /// sample by sample: a sample above ρ is an escape (exit 1). The tube must be certified at
+    /// the campaign's --scale on the same grid; run it on the scenario the tube covers (e.g.
+    /// examples/scenarios/tube-sim1.toml for `tube --sim 1 --start on-reference`).
+    #[arg(long, value_name = "TUBE.json")]
+    tube: Option<PathBuf>,
     /// Random draws at the start of each adversarial chain (default 4).
     #[arg(long)]
     restarts: Option<u32>,
@@ -1124,6 +1174,11 @@ fn campaign_config(a: &CampaignArgs) -> Result<CampaignConfig> {
         .parse()
         .map_err(|e| BadInput(format!("--strategy {}: {e}", a.strategy)))?;
     cfg.strategy = chain_lengths(cfg.strategy, a.restarts, a.moves)?;
+    cfg.tube = a.tube.as_deref().map(load_tube).transpose()?;
+    cfg.initial = a
+        .initial
+        .parse()
+        .map_err(|e| BadInput(format!("--initial {}: {e}", a.initial)))?;
     cfg.objective = a
         .objective
         .parse()
@@ -1294,6 +1349,21 @@ fn print_robot_statistics(tally: &gtrack::falsify::Tally) {
         println!(
             "worst tracking error |σ − σ_d| over the admissible runs: t ≥ {} s {settled}; whole run {all}",
             gtrack::sim::TRACKING_FROM
+        );
+    }
+    if let Some(t) = &tally.tube {
+        println!(
+            "tube (--tube): {} admissible runs held against it at {} axis samples, {} samples \
+             above it in {} runs; the largest |σ − σ_d| / ρ was {:.4} (t ≥ {} s: {:.4}, so ρ \
+             is {:.1}× the worst error there)",
+            t.runs,
+            t.samples,
+            t.violations,
+            t.runs_violating,
+            t.worst_ratio,
+            gtrack::sim::TRACKING_FROM,
+            t.worst_ratio_settled,
+            1.0 / t.worst_ratio_settled
         );
     }
     let hist = &tally.tracking_histogram;

@@ -567,3 +567,86 @@ fn help_shows_the_exit_code_table() {
         assert!(out.contains(row), "{out}");
     }
 }
+
+/// `falsify --initial box --tube TUBE.json`: every admissible run of the tube's scenario starts
+/// at its own σ(0) in the box and is held against the verified tube at every sample (none
+/// above it; the corners reach ρ(0), which is the box's half-width); the result records the
+/// tube and the start draw, and the worst run's witness carries its start and replays. A
+/// TUBE.json that does not verify, or a campaign at another scale, is bad input (exit 2).
+#[test]
+fn falsify_holds_box_started_runs_against_a_verified_tube() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let (tube, result) = (path("tube.json"), path("result.json"));
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/scenarios/tube-sim1.toml"
+    );
+    let args = [
+        "tube",
+        "--sim",
+        "1",
+        "--start",
+        "on-reference",
+        "--scale",
+        "19/1024",
+        "--out",
+        &tube,
+    ];
+    let (code, out, err) = gtrack(&args);
+    assert_eq!(code, 0, "{out}{err}");
+    let campaign = |tube: &str, scale: &str| {
+        gtrack(&[
+            "falsify",
+            "--scenario",
+            scenario,
+            "--scale",
+            scale,
+            "--runs",
+            "6",
+            "--initial",
+            "box",
+            "--tube",
+            tube,
+            "--out",
+            &result,
+        ])
+    };
+    let (code, out, err) = campaign(&tube, "19/1024");
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("tube (--tube): 6 admissible runs"), "{out}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    let cert: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&tube).unwrap()).unwrap();
+    assert_eq!(r["config"]["tube"], cert["document_sha256"]);
+    assert_eq!(r["config"]["initial"], "box");
+    let t = &r["tube"];
+    assert_eq!(t["runs"], 6);
+    assert_eq!(t["violations"], 0);
+    assert_eq!(t["samples"], 6 * 2 * 5001);
+    let worst = t["worst_ratio"].as_f64().unwrap();
+    assert!(worst <= 1.0 && worst > 0.9, "worst ratio {worst}");
+    let settled = t["worst_ratio_settled"].as_f64().unwrap();
+    assert!(settled > 0.0 && settled < worst, "settled ratio {settled}");
+    // Starts differ from run to run and from the scenario's true state.
+    let start = &r["worst"]["candidate"]["robot"]["start"];
+    assert!(start.is_array(), "{start}");
+    assert_ne!(start[0].as_f64().unwrap(), 0.0);
+    let witness = path("worst.json");
+    std::fs::write(&witness, r["worst"].to_string()).unwrap();
+    let (code, out, err) = gtrack(&["simulate", "--replay", &witness]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("reproduced: true"), "{out}");
+    // A tube whose ρ was edited no longer verifies: refused before any run.
+    let mut bad = cert.clone();
+    bad["rho"][3000][0] = serde_json::json!(1.0);
+    let edited = path("edited.json");
+    std::fs::write(&edited, bad.to_string()).unwrap();
+    let (code, _, err) = campaign(&edited, "19/1024");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("does not verify"), "{err}");
+    let (code, _, err) = campaign(&tube, "1/100");
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("certified at scale"), "{err}");
+}

@@ -3,8 +3,8 @@
 
 use gtrack::falsify::{
     evaluate, merge, replay, replay_robot, run_campaign, CampaignConfig, CampaignResult,
-    CampaignVerdict, Candidate, Class, FalsifyError, Inadmissible, LtiRealization, MergeError,
-    Objective, Shard, SignalSpec, Strategy, TargetKind, Witness,
+    CampaignVerdict, Candidate, Class, FalsifyError, Inadmissible, InitialDraw, LtiRealization,
+    MergeError, Objective, Shard, SignalSpec, Strategy, TargetKind, TubeClaim, Witness,
 };
 use gtrack::observer::ObserverSpec;
 use gtrack::reference::{design, DesignOptions, ReferenceSpec};
@@ -67,7 +67,14 @@ fn check_counts(r: &CampaignResult) {
     assert_eq!(r.tally.failed, r.tally.failures.values().sum::<u64>());
     assert!(r.tally.failures.keys().eq(r.tally.failure_examples.keys()));
     assert!(r.tally.escapes <= r.tally.admissible);
-    assert!(r.tally.escapes <= r.tally.sigma_escapes + r.tally.theta_v_escapes);
+    let tube_escapes = r.tally.tube.map_or(0, |t| t.runs_violating);
+    assert!(
+        r.tally.escapes
+            <= r.tally.sigma_escapes
+                + r.tally.theta_v_escapes
+                + r.tally.between_escapes
+                + tube_escapes
+    );
     assert!(r.tally.witnesses.len() as u64 == r.tally.escapes.min(20));
     assert!(r.tally.witnesses.iter().all(|w| w.escape));
     // Witnesses are sorted by margin, and none is below the worst margin.
@@ -801,6 +808,7 @@ fn witness_template(cfg: &CampaignConfig) -> Witness {
         theta_v_violations: 0,
         between_violations: 0,
         escape: false,
+        tube_violation: None,
     }
 }
 
@@ -1361,4 +1369,73 @@ fn the_tracking_objective_steers_the_chains_and_is_recorded() {
     assert!(run_campaign(&l, |_| {}, &stop).is_err());
     assert!("Tracking".parse::<Objective>() == Ok(Objective::Tracking));
     assert!("deepest".parse::<Objective>().is_err());
+}
+
+/// A campaign held against a tube counts every admissible run's samples above it, and a run
+/// with one is an escape with a witness: a tube of 1 mm (far below the initial error) is left
+/// by every run, one of 10 m by none; a tube on another grid is refused before any run.
+/// `--initial box` draws each run's start inside the σ(0) box (every draw admissible, the
+/// starts differ), and the start is stored in the candidate.
+#[test]
+fn a_tube_is_held_against_every_sample_and_a_run_above_it_escapes() {
+    let file = gtrack::sim::ScenarioFile::from_file(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/scenarios/tube-sim1.toml"
+    )))
+    .unwrap();
+    let scale = gtrack::exact::parse_rational("19/1024").unwrap();
+    let mut c = robot(1, Mode::Certified, 3, 9);
+    c.target = gtrack::falsify::Target::Scenario {
+        gains: file.default_gains(),
+        file: Box::new(file),
+        scale: scale.clone(),
+    };
+    c.initial = InitialDraw::Box;
+    let claim = |rho: f64, n: usize| TubeClaim {
+        rho: vec![[rho, rho]; n].into(),
+        scale: scale.clone(),
+        document_sha256: "test".into(),
+    };
+    c.tube = Some(claim(1e-3, 5001));
+    let tight = go(&c);
+    check_counts(&tight);
+    let t = tight.tally.tube.unwrap();
+    assert_eq!((t.runs, t.runs_violating), (3, 3));
+    assert!(t.violations > 0 && t.worst_ratio > 1.0);
+    assert_eq!(tight.tally.escapes, 3);
+    assert_eq!(tight.verdict(), CampaignVerdict::Escape { escapes: 3 });
+    assert_eq!(tight.tally.witnesses.len(), 3);
+    let starts: Vec<[f64; 4]> = tight
+        .tally
+        .witnesses
+        .iter()
+        .map(|w| match &w.candidate {
+            Candidate::Robot(r) => r.start.unwrap(),
+            _ => panic!("robot witness expected"),
+        })
+        .collect();
+    assert!(starts[0] != starts[1] && starts[1] != starts[2]);
+    // The witness keeps its first sample above the tube, and the replay (which holds the run
+    // against that one ρ) reproduces it; a witness whose recorded error was edited does not.
+    let w = &tight.tally.witnesses[0];
+    let v = w.tube_violation.unwrap();
+    assert!(v.error > v.rho && v.rho == 1e-3);
+    assert!(replay(w).unwrap().reproduced);
+    let mut edited = w.clone();
+    edited.tube_violation = Some(gtrack::falsify::TubeViolation {
+        error: v.error * 2.0,
+        ..v
+    });
+    assert!(!replay(&edited).unwrap().reproduced);
+    c.tube = Some(claim(10.0, 5001));
+    let loose = go(&c);
+    let t = loose.tally.tube.unwrap();
+    assert_eq!((t.runs, t.violations, t.samples), (3, 0, 3 * 2 * 5001));
+    assert!(t.worst_ratio < 0.01 && t.worst_ratio_settled <= t.worst_ratio);
+    assert_eq!(loose.tally.escapes, 0);
+    assert_eq!(loose.config.tube.as_deref(), Some("test"));
+    c.tube = Some(claim(10.0, 5000));
+    let stop = AtomicBool::new(false);
+    let err = run_campaign(&c, |_| {}, &stop).unwrap_err();
+    assert!(format!("{err}").contains("grid times"), "{err}");
 }

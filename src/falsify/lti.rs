@@ -297,6 +297,7 @@ impl CampaignTarget for LtiTarget {
                     failure: None,
                     coverage: BoundCoverage::default(),
                     tracking: None,
+                    tube: None,
                 },
                 Err(e) => Outcome::failed(e),
             },

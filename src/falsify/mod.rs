@@ -42,10 +42,11 @@ use target::{CampaignTarget, Evaluation, RunSettings};
 
 pub use lti::{IntraSwitch, LtiRealization, SignalSpec};
 pub use names::{parse_controller, parse_mode};
-pub use tally::{Coverage, FailureExample, NearBound, Tally};
+pub use tally::{Coverage, FailureExample, NearBound, Tally, TubeTally};
 pub use tally::{TrackingError, TrackingHistogram, TRACKING_EDGES};
 pub use target::{
-    Candidate, Class, Inadmissible, InformativeSamples, Outcome, RunTracking, Signal, TargetKind,
+    Candidate, Class, Inadmissible, InformativeSamples, Outcome, RunTracking, RunTube, Signal,
+    TargetKind, TubeViolation,
 };
 pub use witness::{replay, replay_robot, Replay, Witness};
 
@@ -395,6 +396,55 @@ impl FromStr for Objective {
     }
 }
 
+/// Where a robot campaign's runs start.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum InitialDraw {
+    /// Every run starts at the scenario's true state x0.
+    #[default]
+    Fixed,
+    /// Every run draws its own true state with σ(0) in the σ(0) box (stored in the
+    /// realization's `start`): positions uniform or, in half the draws, at a corner of their
+    /// ranges; the speed x0[2] (the controller knows it); the heading uniform over, or in half
+    /// the draws at an end of, the directions whose velocity v·(cos θ, sin θ) lies in the box.
+    Box,
+}
+
+impl InitialDraw {
+    /// `true` for the default (kept out of results so that earlier ones read the same).
+    pub fn is_fixed(&self) -> bool {
+        *self == InitialDraw::Fixed
+    }
+}
+
+impl FromStr for InitialDraw {
+    type Err = FalsifyError;
+
+    /// `fixed` or `box`, in any case.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_lowercase().as_str() {
+            "fixed" => Ok(InitialDraw::Fixed),
+            "box" => Ok(InitialDraw::Box),
+            _ => Err(FalsifyError::BadStrategy(format!(
+                "initial {s:?} (expected fixed or box)"
+            ))),
+        }
+    }
+}
+
+/// A certified tube a robot campaign holds its runs against (`gtrack falsify --tube`): the
+/// verified TUBE.json's ρ per grid time, its scale and its document hash.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TubeClaim {
+    /// ρ_x, ρ_y at t_0 … t_N.
+    pub rho: std::sync::Arc<[[f64; 2]]>,
+    /// The uncertainty scale the tube is certified at (the campaign's must be the same).
+    pub scale: Rational,
+    /// The certificate's `document_sha256` (recorded in the result).
+    pub document_sha256: String,
+}
+
 /// A campaign: what to attack, how, how many runs, from which seed, which shard.
 #[derive(Clone, Debug)]
 pub struct CampaignConfig {
@@ -414,6 +464,10 @@ pub struct CampaignConfig {
     pub strategy: Strategy,
     /// What the adversarial chains minimize (robot targets and chains only).
     pub objective: Objective,
+    /// Where the runs start (robot targets only).
+    pub initial: InitialDraw,
+    /// The certified tube every admissible run is held against (robot targets only).
+    pub tube: Option<TubeClaim>,
     /// An admissible run escapes when its σ margin is below −tolerance (default 1e−9).
     pub tolerance: f64,
 }
@@ -435,6 +489,8 @@ impl CampaignConfig {
             shard: Shard::ALL,
             strategy: Strategy::MonteCarlo,
             objective: Objective::Margin,
+            initial: InitialDraw::Fixed,
+            tube: None,
             tolerance: crate::sim::TOLERANCE,
         }
     }
@@ -460,6 +516,8 @@ impl CampaignConfig {
             seed: self.seed,
             strategy: self.strategy,
             objective: self.objective,
+            initial: self.initial,
+            tube: self.tube.as_ref().map(|t| t.document_sha256.clone()),
             tolerance: self.tolerance,
         }
     }
@@ -476,6 +534,28 @@ impl CampaignConfig {
     fn checked(&self) -> Result<(Shard, Strategy), FalsifyError> {
         let shard = self.shard.validate()?;
         let strategy = self.strategy.validate()?;
+        if let Some(t) = &self.tube {
+            let scale = match &self.target {
+                Target::Robot { scale, .. } | Target::Scenario { scale, .. } => scale,
+                Target::Lti { .. } => {
+                    return Err(FalsifyError::BadStrategy(
+                        "--tube holds robot runs against a tracking tube; an LTI spec has none"
+                            .into(),
+                    ))
+                }
+            };
+            if *scale != t.scale {
+                return Err(FalsifyError::BadStrategy(format!(
+                    "the tube is certified at scale {}, the campaign runs at {scale}",
+                    t.scale
+                )));
+            }
+        }
+        if self.initial == InitialDraw::Box && matches!(self.target, Target::Lti { .. }) {
+            return Err(FalsifyError::BadStrategy(
+                "--initial box draws robot start states; an LTI spec draws σ(0) itself".into(),
+            ));
+        }
         if self.objective == Objective::Tracking {
             if strategy == Strategy::MonteCarlo {
                 return Err(FalsifyError::BadStrategy(
@@ -584,6 +664,12 @@ pub struct ConfigSummary {
     /// What the chains minimized (absent in results of the default, the margin).
     #[serde(default, skip_serializing_if = "Objective::is_margin")]
     pub objective: Objective,
+    /// Where the runs started (absent in results of the default, the scenario's x0).
+    #[serde(default, skip_serializing_if = "InitialDraw::is_fixed")]
+    pub initial: InitialDraw,
+    /// The `document_sha256` of the TUBE.json the runs were held against (absent without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tube: Option<String>,
     /// Escape tolerance.
     #[serde(with = "float")]
     pub tolerance: f64,
@@ -794,7 +880,8 @@ pub struct Progress {
 /// prepared on every call (the reference design for the robot), so this is for single runs. A
 /// candidate of the other kind than the target is [`FalsifyError::WrongTarget`].
 pub fn evaluate(cfg: &CampaignConfig, cand: &Candidate) -> Result<Outcome, FalsifyError> {
-    Ok(evaluate_target(&cfg.target, cand, cfg.settings())?.outcome)
+    let tube = cfg.tube.as_ref().map(|t| t.rho.clone());
+    Ok(evaluate_target(&cfg.target, cand, cfg.settings(), tube)?.outcome)
 }
 
 /// Prepares `target` and runs one candidate on it (a single run: [`evaluate`], [`replay`]).
@@ -802,6 +889,7 @@ fn evaluate_target(
     target: &Target,
     cand: &Candidate,
     how: RunSettings,
+    tube: Option<std::sync::Arc<[[f64; 2]]>>,
 ) -> Result<Evaluation, FalsifyError> {
     fn on<T: CampaignTarget>(
         t: &T,
@@ -811,12 +899,14 @@ fn evaluate_target(
         Ok(t.evaluate(T::candidate_of(cand)?, how))
     }
     match target {
-        Target::Robot { sim, gains, scale } => {
-            on(&RobotTarget::prepare(*sim, *gains, scale)?, cand, how)
-        }
+        Target::Robot { sim, gains, scale } => on(
+            &RobotTarget::prepare(*sim, *gains, scale)?.against(tube),
+            cand,
+            how,
+        ),
         Target::Lti { spec, steps } => on(&LtiTarget::prepare(spec, *steps)?, cand, how),
         Target::Scenario { file, gains, scale } => on(
-            &RobotTarget::prepare_file(file, *gains, how.mode, scale)?,
+            &RobotTarget::prepare_file(file, *gains, how.mode, scale)?.against(tube),
             cand,
             how,
         ),
@@ -841,7 +931,7 @@ pub fn run_campaign(
     let (shard, strategy) = cfg.checked()?;
     Ok(match &cfg.target {
         Target::Robot { sim, gains, scale } => {
-            let t = RobotTarget::prepare(*sim, *gains, scale)?;
+            let t = robot_target(RobotTarget::prepare(*sim, *gains, scale)?, cfg)?;
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
         Target::Lti { spec, steps } => {
@@ -856,10 +946,28 @@ pub fn run_campaign(
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
         Target::Scenario { file, gains, scale } => {
-            let t = RobotTarget::prepare_file(file, *gains, cfg.mode, scale)?;
+            let t = robot_target(
+                RobotTarget::prepare_file(file, *gains, cfg.mode, scale)?,
+                cfg,
+            )?;
             campaign::run_on(&t, cfg, shard, strategy, &progress, stop)
         }
     })
+}
+
+/// `t` with the campaign's start draw and tube; a tube of another grid is refused.
+fn robot_target(t: RobotTarget, cfg: &CampaignConfig) -> Result<RobotTarget, FalsifyError> {
+    let rho = cfg.tube.as_ref().map(|c| c.rho.clone());
+    if let Some(r) = &rho {
+        if r.len() != t.grid_times() {
+            return Err(FalsifyError::BadStrategy(format!(
+                "the tube has {} grid times, a run of this target {}",
+                r.len(),
+                t.grid_times()
+            )));
+        }
+    }
+    Ok(t.starting(cfg.initial).against(rho))
 }
 
 /// Why shards could not be merged.
@@ -994,5 +1102,27 @@ mod tests {
             settled: None,
         });
         assert_eq!(Objective::Tracking.score(&out), -0.75);
+    }
+
+    /// A sample above ρ and a NaN error are violations, one exactly at ρ is not; the settled
+    /// ratio looks at t ≥ 2 s only; rows beyond the tube are not compared.
+    #[test]
+    fn a_run_is_held_against_the_tube_sample_by_sample() {
+        let rho = [[1.0, 2.0], [1.0, 2.0], [1.0, 2.0]];
+        let errors = [
+            (0.0, [1.0, 2.5]),
+            (2.0, [0.5, f64::NAN]),
+            (3.0, [0.25, 1.0]),
+            (4.0, [9.0, 9.0]),
+        ];
+        let t = RunTube::of(errors.into_iter(), &rho);
+        assert_eq!((t.samples, t.violations), (6, 2));
+        let first = t.first_violation.unwrap();
+        assert_eq!((first.sample, first.axis, first.error), (0, 1, 2.5));
+        assert_eq!(t.worst_ratio, f64::INFINITY);
+        assert_eq!(t.worst_ratio_settled, f64::INFINITY);
+        let t = RunTube::of([(0.0, [0.5, 3.0]), (2.5, [0.75, 1.0])].into_iter(), &rho);
+        assert_eq!((t.samples, t.violations), (4, 1));
+        assert_eq!((t.worst_ratio, t.worst_ratio_settled), (1.5, 0.75));
     }
 }

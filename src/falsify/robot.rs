@@ -5,9 +5,9 @@
 
 use super::target::{
     normal, scale, CampaignTarget, Candidate, Evaluation, Inadmissible, InformativeSamples,
-    Outcome, RunSettings, RunTracking, TargetKind,
+    Outcome, RunSettings, RunTracking, RunTube, TargetKind,
 };
-use super::FalsifyError;
+use super::{FalsifyError, InitialDraw};
 use crate::exact::Rational;
 use crate::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use crate::robot::UncertaintyBounds;
@@ -15,6 +15,7 @@ use crate::sim::{
     run_with, ControllerKind, Mode, ObserverGains, Realization, RealizationKind, RunOptions,
     RunSummary, Sample, Scenario, ScenarioFile, SimError, SplitMix64,
 };
+use std::sync::Arc;
 
 /// Robot simulation 1 or 2, prepared: its scenario, the certified reference and the limits of
 /// the local moves.
@@ -25,6 +26,10 @@ pub(crate) struct RobotTarget {
     certified: Scenario,
     reference: Reference,
     limits: [ChannelLimit; 6],
+    /// Where drawn runs start.
+    initial: InitialDraw,
+    /// The certified tube ρ(t_k) (per axis) every admissible run is held against, if any.
+    tube: Option<Arc<[[f64; 2]]>>,
 }
 
 impl RobotTarget {
@@ -58,6 +63,8 @@ impl RobotTarget {
             certified,
             reference,
             limits,
+            initial: InitialDraw::Fixed,
+            tube: None,
         })
     }
 
@@ -91,6 +98,8 @@ impl RobotTarget {
             scenario,
             reference,
             limits,
+            initial: InitialDraw::Fixed,
+            tube: None,
         })
     }
 
@@ -112,7 +121,86 @@ impl RobotTarget {
             Mode::Certified => &self.certified,
             _ => &self.scenario,
         };
-        run_with(s, &self.reference, r, mode, controller, log, opts)
+        match r.start {
+            None => run_with(s, &self.reference, r, mode, controller, log, opts),
+            Some(x0) => {
+                let moved = Scenario { x0, ..s.clone() };
+                run_with(&moved, &self.reference, r, mode, controller, log, opts)
+            }
+        }
+    }
+
+    /// The target with every run held against the tube `rho` (one row per grid time).
+    pub(crate) fn against(mut self, rho: Option<Arc<[[f64; 2]]>>) -> Self {
+        self.tube = rho;
+        self
+    }
+
+    /// Holds the admissible run of `log` against the target's tube, if it has one.
+    pub(crate) fn hold(&self, out: &mut Outcome, log: &[Sample]) {
+        if let (Some(rho), None) = (&self.tube, &out.inadmissible) {
+            let errors = log
+                .iter()
+                .map(|x| (x.t, [0, 1].map(|i| (x.truth[i] - x.reference[i]).abs())));
+            out.tube = Some(RunTube::of(errors, rho));
+        }
+    }
+
+    /// The grid times of one run of the certified scenario (t_0 … t_N).
+    pub(crate) fn grid_times(&self) -> usize {
+        let s = &self.certified;
+        (s.horizon / s.h.to_f64()).round() as usize + 1
+    }
+
+    /// The target with drawn runs starting as `initial` says.
+    pub(crate) fn starting(mut self, initial: InitialDraw) -> Self {
+        self.initial = initial;
+        self
+    }
+
+    /// A true initial state [x, y, v, θ] of [`InitialDraw::Box`]: σ(0) inside the σ(0) box,
+    /// drawn from ranges pulled in by 10⁻⁹ of their widths (the float σ(0) must stay in the
+    /// exact box), v = x0[2].
+    fn draw_start(&self, rng: &mut SplitMix64) -> [f64; 4] {
+        let s = &self.scenario;
+        let range = |axis: usize, j: usize| {
+            let (lo, hi) = (
+                s.sigma0[axis].lower[j].to_f64(),
+                s.sigma0[axis].upper[j].to_f64(),
+            );
+            let pull = 1e-9 * (hi - lo);
+            (lo + pull, hi - pull)
+        };
+        let mut pick = |(lo, hi): (f64, f64)| {
+            let u = if rng.unit() < 0.5 {
+                if rng.unit() < 0.5 {
+                    0.0
+                } else {
+                    1.0
+                }
+            } else {
+                rng.unit()
+            };
+            lo + u * (hi - lo)
+        };
+        let (x, y) = (pick(range(0, 0)), pick(range(1, 0)));
+        let (vx, vy) = (range(0, 1), range(1, 1));
+        let v = s.x0[2];
+        let inside = |th: f64| {
+            let (sn, cs) = th.sin_cos();
+            let (a, b) = (v * cs, v * sn);
+            a >= vx.0 && a <= vx.1 && b >= vy.0 && b <= vy.1
+        };
+        let th0 = s.x0[3];
+        let reach = |dir: f64| heading_reach(|d| inside(th0 + dir * d));
+        let (up, down) = (reach(1.0), reach(-1.0));
+        let u = pick((-1.0, 1.0));
+        let theta = if u >= 0.0 {
+            th0 + u * up
+        } else {
+            th0 + u * down
+        };
+        [x, y, v, theta]
     }
 
     /// The move limits of channel `j` of `r`: a speed-proportional shape's target ranges over
@@ -130,6 +218,11 @@ impl RobotTarget {
     /// realization stays speed-proportional: its shapes' targets move within [−1, 1] and its
     /// headroom U within [[`MIN_HEADROOM`], [`MAX_HEADROOM`]].
     fn perturb_once(&self, r: &mut Realization, rng: &mut SplitMix64) {
+        // A drawn start moves too (one move in 13; no draw at all for the scenario's x0).
+        if r.start.is_some() && rng.below(13) == 0 {
+            r.start = Some(self.draw_start(rng));
+            return;
+        }
         let s = scale(rng);
         match rng.below(12) {
             // The headroom U of speed-proportional slip (a no-op for time-function slip).
@@ -217,7 +310,12 @@ impl CampaignTarget for RobotTarget {
         };
         // Slip v_t, v_s proportional to the true speed, admissible by construction (also
         // where the speed passes through zero, as in the paper-mode loop).
-        Realization::draw_speed_proportional(kind, rng.next_u64(), &self.scenario.bounds)
+        let mut r =
+            Realization::draw_speed_proportional(kind, rng.next_u64(), &self.scenario.bounds);
+        if self.initial == InitialDraw::Box {
+            r.start = Some(self.draw_start(rng));
+        }
+        r
     }
 
     fn perturb(&self, cand: &Realization, rng: &mut SplitMix64) -> Realization {
@@ -230,11 +328,19 @@ impl CampaignTarget for RobotTarget {
     }
 
     fn evaluate(&self, r: &Realization, how: RunSettings) -> Evaluation {
-        match self.run(r, (how.mode, how.controller, how.tolerance), None) {
-            Ok(s) => Evaluation {
-                outcome: outcome(&s),
-                summary: Some(s),
-            },
+        let settings = (how.mode, how.controller, how.tolerance);
+        let mut log = self.tube.as_ref().map(|rho| Vec::with_capacity(rho.len()));
+        match self.run(r, settings, log.as_mut()) {
+            Ok(s) => {
+                let mut outcome = outcome(&s);
+                if let Some(log) = &log {
+                    self.hold(&mut outcome, log);
+                }
+                Evaluation {
+                    outcome,
+                    summary: Some(s),
+                }
+            }
             Err(e) => Evaluation {
                 outcome: Outcome::failed(e.to_string()),
                 summary: None,
@@ -283,6 +389,7 @@ pub(super) fn outcome(s: &RunSummary) -> Outcome {
             all: s.max_axis_error,
             settled: s.max_axis_error_settled,
         }),
+        tube: None,
     }
 }
 
@@ -387,4 +494,25 @@ fn project(ch: &mut crate::sim::Channel, lim: ChannelLimit, ramp: f64) {
         ch.centre *= f;
         ch.amplitude *= f;
     }
+}
+
+/// The largest d ∈ [0, π] with `inside(d)`, by bisection from d = 0 (0 if `inside(0)` fails):
+/// the directions of the σ(0) box's velocity range seen from x0's heading form one arc.
+fn heading_reach(inside: impl Fn(f64) -> bool) -> f64 {
+    if !inside(0.0) {
+        return 0.0;
+    }
+    let (mut good, mut bad) = (0.0, std::f64::consts::PI);
+    if inside(bad) {
+        return bad;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (good + bad);
+        if inside(mid) {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    good
 }

@@ -87,6 +87,41 @@ pub struct Tally {
     /// How close the admissible runs' samples came to the bounds (robot; empty for LTI).
     #[serde(default)]
     pub coverage: Coverage,
+    /// Robot campaigns with `--tube`: the admissible runs held against the certified tube
+    /// (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tube: Option<TubeTally>,
+}
+
+/// The admissible runs of a campaign held against a certified tube, sample by sample. A run
+/// with a violation is an escape (and a witness): the tube claimed it could not happen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TubeTally {
+    /// Admissible runs compared.
+    pub runs: u64,
+    /// Axis samples compared (two per grid time).
+    pub samples: u64,
+    /// Samples above the tube.
+    pub violations: u64,
+    /// Runs with at least one.
+    pub runs_violating: u64,
+    /// The largest |σ_i − σ_d,i| / ρ_i over every compared sample.
+    #[serde(with = "float")]
+    pub worst_ratio: f64,
+    /// The same over the samples at t ≥ [`crate::sim::TRACKING_FROM`].
+    #[serde(with = "float")]
+    pub worst_ratio_settled: f64,
+}
+
+impl TubeTally {
+    fn add(&mut self, o: &TubeTally) {
+        self.runs += o.runs;
+        self.samples += o.samples;
+        self.violations += o.violations;
+        self.runs_violating += o.runs_violating;
+        self.worst_ratio = self.worst_ratio.max(o.worst_ratio);
+        self.worst_ratio_settled = self.worst_ratio_settled.max(o.worst_ratio_settled);
+    }
 }
 
 /// How close the admissible runs came to the bounds (22)–(25) and the noise bounds: per
@@ -417,6 +452,7 @@ impl Tally {
             witnesses: Vec::new(),
             search: SearchStats::default(),
             coverage: Coverage::default(),
+            tube: None,
         }
     }
 
@@ -456,6 +492,17 @@ impl Tally {
         self.theta_v_informative.add(&out.informative);
         self.record_between(out);
         self.record_tracking(out);
+        if let Some(t) = &out.tube {
+            let run = TubeTally {
+                runs: 1,
+                samples: t.samples,
+                violations: t.violations,
+                runs_violating: u64::from(t.violations > 0),
+                worst_ratio: t.worst_ratio,
+                worst_ratio_settled: t.worst_ratio_settled,
+            };
+            self.tube.get_or_insert_with(TubeTally::default).add(&run);
+        }
         let witness = || Witness::new(cfg, run, T::witness_candidate(cand), out);
         if self.is_better_than_worst(out.margin, run) {
             self.set_worst(witness());
@@ -572,6 +619,9 @@ impl Tally {
         }
         self.search.add(&o.search);
         self.coverage.absorb(&o.coverage);
+        if let Some(t) = &o.tube {
+            self.tube.get_or_insert_with(TubeTally::default).add(t);
+        }
         if let Some(w) = o.worst {
             if self.is_better_than_worst(w.margin, w.run) {
                 self.set_worst(w);

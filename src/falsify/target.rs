@@ -269,6 +269,76 @@ pub struct Outcome {
     /// Robot: the run's largest per-axis tracking error |x − x_d|, |y − y_d| (`None` for LTI
     /// runs and runs that were not completed).
     pub tracking: Option<RunTracking>,
+    /// Robot campaigns with `--tube`: the run held against the certified tube, sample by
+    /// sample (`None` otherwise).
+    pub tube: Option<RunTube>,
+}
+
+/// One robot run held against a certified tube: at every grid time t_k both axes'
+/// |σ_i(t_k) − σ_d,i(t_k)| against ρ_i(t_k) (a NaN error is a violation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunTube {
+    /// Axis samples compared (two per grid time).
+    pub samples: u64,
+    /// Of those, samples with |σ_i − σ_d,i| > ρ_i (or NaN).
+    pub violations: u64,
+    /// The largest |σ_i − σ_d,i| / ρ_i over the run (how much of the tube the run used; +∞
+    /// for a NaN error).
+    pub worst_ratio: f64,
+    /// The same over t ≥ [`crate::sim::TRACKING_FROM`] (0 without such a sample).
+    pub worst_ratio_settled: f64,
+    /// The first sample above the tube (in grid order, x before y), kept in the witness.
+    pub first_violation: Option<TubeViolation>,
+}
+
+/// A sample of a run above the tube: grid index, axis and the two values (m).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TubeViolation {
+    /// The grid index k of t_k.
+    pub sample: u64,
+    /// 0 for x, 1 for y.
+    pub axis: u8,
+    /// |σ_i(t_k) − σ_d,i(t_k)| of the run (binary64, NaN possible).
+    #[serde(with = "super::float")]
+    pub error: f64,
+    /// ρ_i(t_k) of the tube.
+    #[serde(with = "super::float")]
+    pub rho: f64,
+}
+
+impl RunTube {
+    /// `errors` (t_k and |σ − σ_d| per axis, in grid order) against `rho[k]`, over the grid
+    /// times both have.
+    pub fn of(errors: impl Iterator<Item = (f64, [f64; 2])>, rho: &[[f64; 2]]) -> RunTube {
+        let mut t = RunTube {
+            samples: 0,
+            violations: 0,
+            worst_ratio: 0.0,
+            worst_ratio_settled: 0.0,
+            first_violation: None,
+        };
+        for (k, ((time, e), r)) in errors.zip(rho).enumerate() {
+            for axis in 0..2 {
+                t.samples += 1;
+                if e[axis].is_nan() || e[axis] > r[axis] {
+                    t.violations += 1;
+                    t.first_violation.get_or_insert(TubeViolation {
+                        sample: k as u64,
+                        axis: axis as u8,
+                        error: e[axis],
+                        rho: r[axis],
+                    });
+                }
+                let ratio = e[axis] / r[axis];
+                let ratio = if ratio.is_nan() { f64::INFINITY } else { ratio };
+                t.worst_ratio = t.worst_ratio.max(ratio);
+                if time >= crate::sim::TRACKING_FROM {
+                    t.worst_ratio_settled = t.worst_ratio_settled.max(ratio);
+                }
+            }
+        }
+        t
+    }
 }
 
 /// The largest per-axis tracking errors of one robot run (m).
@@ -327,6 +397,7 @@ impl Outcome {
         } else if self.sigma_escape(tolerance)
             || self.theta_v_violations > 0
             || self.between_violations > 0
+            || self.tube.is_some_and(|t| t.violations > 0)
         {
             Status::Escape
         } else {
@@ -353,6 +424,7 @@ impl Outcome {
             failure: Some(reason),
             coverage: BoundCoverage::default(),
             tracking: None,
+            tube: None,
         }
     }
 
@@ -371,6 +443,7 @@ impl Outcome {
             failure: None,
             coverage: BoundCoverage::default(),
             tracking: None,
+            tube: None,
         }
     }
 }

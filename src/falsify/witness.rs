@@ -3,9 +3,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::robot::RobotTarget;
-use super::target::{CampaignTarget, Candidate, Class, Inadmissible, Outcome};
+use super::target::{CampaignTarget, Candidate, Class, Inadmissible, Outcome, TubeViolation};
 use super::{float, names, ConfigSummary, FalsifyError, Target, TargetSummary, FORMAT};
 use crate::sim::{ControllerKind, Mode, RunSummary, Sample};
+use std::sync::Arc;
 
 /// One run of a campaign, self-contained: the campaign it came from (without the shard, which
 /// does not affect any run), the run index, the full candidate realization, mode, controller and
@@ -40,8 +41,12 @@ pub struct Witness {
     /// written before the check existed).
     #[serde(default)]
     pub between_violations: u64,
-    /// Whether the run is an escape (admissible, and σ or θ/v outside).
+    /// Whether the run is an escape (admissible, and σ or θ/v outside, or above the tube).
     pub escape: bool,
+    /// A campaign with `--tube`: the run's first sample above the tube (absent otherwise).
+    /// A replay holds the run against that one value of ρ and reproduces it bit for bit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tube_violation: Option<TubeViolation>,
 }
 
 impl Witness {
@@ -63,7 +68,19 @@ impl Witness {
             theta_v_violations: out.theta_v_violations,
             between_violations: out.between_violations,
             escape: out.classify(config.tolerance) == Class::Escape,
+            tube_violation: out.tube.and_then(|t| t.first_violation),
         }
+    }
+
+    /// The tube a replay holds the run against: +∞ everywhere but at the recorded violation
+    /// (`None` without one). `n` grid times.
+    fn tube_stub(&self, n: usize) -> Option<Arc<[[f64; 2]]>> {
+        let v = self.tube_violation?;
+        let mut rho = vec![[f64::INFINITY; 2]; n];
+        if let Some(row) = rho.get_mut(v.sample as usize) {
+            row[usize::from(v.axis.min(1))] = v.rho;
+        }
+        Some(rho.into())
     }
 
     /// Pretty JSON.
@@ -117,7 +134,8 @@ impl Replay {
             && out.sigma_violations == w.sigma_violations
             && out.theta_v_violations == w.theta_v_violations
             && out.between_violations == w.between_violations
-            && escape == w.escape;
+            && escape == w.escape
+            && out.tube.and_then(|t| t.first_violation) == w.tube_violation;
         Ok(Replay {
             margin: out.margin,
             sigma_violations: out.sigma_violations,
@@ -150,7 +168,16 @@ pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
         tolerance: w.config.tolerance,
     };
     let target = Target::from_summary(&w.config.target)?;
-    let eval = super::evaluate_target(&target, &w.candidate, how)?;
+    let n = match &target {
+        Target::Robot { sim, gains, scale } => {
+            RobotTarget::prepare(*sim, *gains, scale)?.grid_times()
+        }
+        Target::Scenario { file, gains, scale } => {
+            RobotTarget::prepare_file(file, *gains, w.mode, scale)?.grid_times()
+        }
+        _ => 0,
+    };
+    let eval = super::evaluate_target(&target, &w.candidate, how, w.tube_stub(n))?;
     Replay::of(w, eval.outcome, eval.summary)
 }
 
@@ -172,9 +199,15 @@ pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<Replay, Falsif
         }
         _ => return Err(FalsifyError::NotRobot),
     };
+    let target = {
+        let n = target.grid_times();
+        target.against(w.tube_stub(n))
+    };
     let r = RobotTarget::candidate_of(&w.candidate)?;
     let summary = target
         .run(r, (w.mode, w.controller, w.config.tolerance), Some(log))
         .map_err(|e| FalsifyError::Observer(e.to_string()))?;
-    Replay::of(w, super::robot::outcome(&summary), Some(summary))
+    let mut out = super::robot::outcome(&summary);
+    target.hold(&mut out, log);
+    Replay::of(w, out, Some(summary))
 }

@@ -125,6 +125,11 @@ pub struct Realization {
     /// like the other channels.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed_slip: Option<SpeedSlip>,
+    /// `Some`: the true initial state [x, y, v, θ (rad)] of this run, replacing the scenario's
+    /// `x0` (a campaign's `--initial box` draws it with σ(0) in the σ(0) box; the run is judged
+    /// inadmissible otherwise). `None` (and absent from the JSON): the scenario's own x0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 4]>,
 }
 
 /// (magnitude bound, rate bound) per channel v_t, v_s, w_s, d_x, d_y, d_θ, planned inside
@@ -283,6 +288,7 @@ impl Realization {
             noise_hold,
             noise_switch,
             speed_slip,
+            start: None,
         }
     }
 
