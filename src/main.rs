@@ -751,10 +751,14 @@ fn load_tube(path: &Path) -> Result<gtrack::falsify::TubeClaim> {
         .as_str()
         .and_then(|s| gtrack::exact::parse_rational(s).ok())
         .ok_or_else(|| bad("no exact scale".into()))?;
+    let inputs: gtrack::certificate::TubeInputs =
+        serde_json::from_value(doc["inputs"].clone()).map_err(|e| bad(format!("inputs: {e}")))?;
+    let covers = inputs.covered_loop().map_err(|e| bad(e.to_string()))?;
     Ok(gtrack::falsify::TubeClaim {
         rho: rho.into(),
         scale,
         document_sha256: doc["document_sha256"].as_str().unwrap_or("").to_owned(),
+        covers: Some(Box::new(covers)),
     })
 }
 

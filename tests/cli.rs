@@ -649,4 +649,13 @@ fn falsify_holds_box_started_runs_against_a_verified_tube() {
     let (code, _, err) = campaign(&tube, "1/100");
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("certified at scale"), "{err}");
+    // The paper's start of simulation 1 is another loop than the tube's (on the reference).
+    let (code, _, err) = gtrack(&[
+        "falsify", "--sim", "1", "--scale", "19/1024", "--runs", "2", "--tube", &tube,
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("another loop") && err.contains("sigma(0) box"),
+        "{err}"
+    );
 }

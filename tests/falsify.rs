@@ -1395,6 +1395,7 @@ fn a_tube_is_held_against_every_sample_and_a_run_above_it_escapes() {
         rho: vec![[rho, rho]; n].into(),
         scale: scale.clone(),
         document_sha256: "test".into(),
+        covers: None,
     };
     c.tube = Some(claim(1e-3, 5001));
     let tight = go(&c);

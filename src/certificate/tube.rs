@@ -276,3 +276,22 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     );
     Ok(rep)
 }
+
+impl TubeInputs {
+    /// The loop these inputs describe, as the checker rebuilds it: the certified configuration
+    /// of `simulation` with the heading switch, started as `start` at `scale` (σ(0) box and x0,
+    /// [`tube_scenario`]), its uncertainty bounds multiplied by the scale, and the reference.
+    /// A campaign held against the tube must run this loop (`gtrack falsify --tube`).
+    pub fn covered_loop(&self) -> Result<(Scenario, Reference), CertificateError> {
+        if !(self.simulation == 1 || self.simulation == 2) {
+            return Err(malformed("simulation must be 1 or 2"));
+        }
+        let scale = parse_rational(&self.scale).map_err(malformed)?;
+        let reference = reference_of(&self.reference)?;
+        let mut base = Scenario::certified(self.simulation);
+        base.heading_estimate_width = self.heading_estimate_width;
+        let mut s = tube_scenario(&base, &reference, self.start, &scale).map_err(malformed)?;
+        s.bounds = s.bounds.scaled(&scale).map_err(malformed)?;
+        Ok((s, reference))
+    }
+}

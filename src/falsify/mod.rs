@@ -35,7 +35,8 @@ use std::sync::atomic::AtomicBool;
 
 use crate::exact::{parse_rational, Rational};
 use crate::observer::ObserverSpec;
-use crate::sim::{ControllerKind, Mode, ObserverGains, ScenarioFile};
+use crate::reference::Reference;
+use crate::sim::{ControllerKind, Mode, ObserverGains, Scenario, ScenarioFile};
 use lti::LtiTarget;
 use robot::RobotTarget;
 use target::{CampaignTarget, Evaluation, RunSettings};
@@ -113,6 +114,9 @@ pub enum FalsifyError {
     /// Unknown or invalid strategy.
     #[error("bad strategy: {0}")]
     BadStrategy(String),
+    /// A tube (`--tube`) the campaign cannot be held against.
+    #[error("bad tube: {0}")]
+    BadTube(String),
     /// The tolerance must be finite and ≥ 0.
     #[error("bad tolerance {0}: must be finite and >= 0")]
     BadTolerance(f64),
@@ -435,7 +439,7 @@ impl FromStr for InitialDraw {
 
 /// A certified tube a robot campaign holds its runs against (`gtrack falsify --tube`): the
 /// verified TUBE.json's ρ per grid time, its scale and its document hash.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct TubeClaim {
     /// ρ_x, ρ_y at t_0 … t_N.
     pub rho: std::sync::Arc<[[f64; 2]]>,
@@ -443,6 +447,61 @@ pub struct TubeClaim {
     pub scale: Rational,
     /// The certificate's `document_sha256` (recorded in the result).
     pub document_sha256: String,
+    /// The loop the tube covers ([`crate::tube::tube_scenario`] with the bounds scaled) and its
+    /// reference: a campaign on another loop is refused. `None` skips the check (a library
+    /// caller's own tube).
+    pub covers: Option<Box<(Scenario, Reference)>>,
+}
+
+/// `Ok` when the campaign's certified loop `got` (with its reference) is the loop `want` a tube
+/// covers, names aside; else the fields that differ.
+fn same_loop(got: (&Scenario, &Reference), want: &(Scenario, Reference)) -> Result<(), String> {
+    let (g, w) = (got.0, &want.0);
+    let mut differ: Vec<&str> = Vec::new();
+    let mut note = |same: bool, name: &'static str| {
+        if !same {
+            differ.push(name);
+        }
+    };
+    note(g.sigma0 == w.sigma0, "sigma(0) box");
+    note(g.x0 == w.x0, "true state x0");
+    note(g.bounds == w.bounds, "uncertainty bounds");
+    note(g.geometry == w.geometry, "robot geometry");
+    note(
+        g.l == w.l && g.observer_gains == w.observer_gains,
+        "observer gains",
+    );
+    note(g.gains == w.gains, "tracking gains");
+    note(g.estimator_l == w.estimator_l, "estimator gain");
+    note(g.heading_gain == w.heading_gain, "heading gain");
+    note(
+        g.heading_estimate_width == w.heading_estimate_width,
+        "heading switch",
+    );
+    note(
+        g.h == w.h && g.substeps == w.substeps && g.horizon == w.horizon,
+        "timing",
+    );
+    note(g.v_known == w.v_known && g.v0 == w.v0, "speed knowledge");
+    note(
+        got.1.position() == want.1.position() && got.1.velocity() == want.1.velocity(),
+        "reference",
+    );
+    let named = Scenario {
+        name: w.name.clone(),
+        ..g.clone()
+    };
+    if differ.is_empty() && named != *w {
+        differ.push("other settings");
+    }
+    if differ.is_empty() {
+        Ok(())
+    } else {
+        Err(format!(
+            "the tube covers another loop than this campaign's (differs in: {})",
+            differ.join(", ")
+        ))
+    }
 }
 
 /// A campaign: what to attack, how, how many runs, from which seed, which shard.
@@ -538,14 +597,14 @@ impl CampaignConfig {
             let scale = match &self.target {
                 Target::Robot { scale, .. } | Target::Scenario { scale, .. } => scale,
                 Target::Lti { .. } => {
-                    return Err(FalsifyError::BadStrategy(
+                    return Err(FalsifyError::BadTube(
                         "--tube holds robot runs against a tracking tube; an LTI spec has none"
                             .into(),
                     ))
                 }
             };
             if *scale != t.scale {
-                return Err(FalsifyError::BadStrategy(format!(
+                return Err(FalsifyError::BadTube(format!(
                     "the tube is certified at scale {}, the campaign runs at {scale}",
                     t.scale
                 )));
@@ -957,10 +1016,20 @@ pub fn run_campaign(
 
 /// `t` with the campaign's start draw and tube; a tube of another grid is refused.
 fn robot_target(t: RobotTarget, cfg: &CampaignConfig) -> Result<RobotTarget, FalsifyError> {
+    if let Some(c) = &cfg.tube {
+        if cfg.mode != Mode::Certified || cfg.controller != ControllerKind::Gfbtc {
+            return Err(FalsifyError::BadTube(
+                "a tube covers the certified GFBTC loop: run --tube in certified mode".into(),
+            ));
+        }
+        if let Some(want) = &c.covers {
+            same_loop(t.certified_loop(), want).map_err(FalsifyError::BadTube)?;
+        }
+    }
     let rho = cfg.tube.as_ref().map(|c| c.rho.clone());
     if let Some(r) = &rho {
         if r.len() != t.grid_times() {
-            return Err(FalsifyError::BadStrategy(format!(
+            return Err(FalsifyError::BadTube(format!(
                 "the tube has {} grid times, a run of this target {}",
                 r.len(),
                 t.grid_times()

@@ -146,6 +146,11 @@ impl RobotTarget {
         }
     }
 
+    /// The scenario of certified mode (bounds scaled) and the reference it tracks.
+    pub(crate) fn certified_loop(&self) -> (&Scenario, &Reference) {
+        (&self.certified, &self.reference)
+    }
+
     /// The grid times of one run of the certified scenario (t_0 … t_N).
     pub(crate) fn grid_times(&self) -> usize {
         let s = &self.certified;
