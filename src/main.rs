@@ -1223,6 +1223,15 @@ fn chain_lengths(
     Ok(strategy)
 }
 
+/// Restores the default action of SIGPIPE (Rust ignores it, so `gtrack … | head` would panic
+/// on the first print after the reader left): the process ends quietly, as Unix tools do.
+/// Results are written atomically, so none is left half written.
+fn default_sigpipe() {
+    use nix::sys::signal::{signal, SigHandler, Signal};
+    // SAFETY: installs the default disposition before any thread exists; no handler runs.
+    let _ = unsafe { signal(Signal::SIGPIPE, SigHandler::SigDfl) };
+}
+
 /// Sets `stop` on Ctrl-C, SIGTERM (what batch schedulers send before killing a job) or SIGHUP,
 /// saying once on stderr that the campaign stops and keeps its partial result.
 fn stop_on_signals(stop: Arc<AtomicBool>) {
@@ -1825,6 +1834,7 @@ fn describe(e: &anyhow::Error) -> String {
 }
 
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = Cli::parse();
     match run(cli) {
         Ok(outcome) => outcome.exit_code(),

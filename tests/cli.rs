@@ -659,3 +659,29 @@ fn falsify_holds_box_started_runs_against_a_verified_tube() {
         "{err}"
     );
 }
+
+/// A reader that leaves early (`gtrack … | head`) ends gtrack by SIGPIPE, quietly, instead of
+/// a panic on the next print.
+#[test]
+fn a_closed_stdout_ends_the_process_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gtrack"))
+        .args([
+            "tube",
+            "--sim",
+            "1",
+            "--start",
+            "on-reference",
+            "--scale",
+            "1/1000",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.signal(), Some(13), "{:?} {err}", out.status);
+}
