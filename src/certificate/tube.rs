@@ -198,6 +198,49 @@ fn reference_of(t: &ReferenceText) -> Result<Reference, CertificateError> {
     Reference::new(x, y).map_err(malformed)
 }
 
+/// The claims of a certified document, re-derived from its witnesses: the invariance and its
+/// margin (the stated one is the recomputed one, bit for bit), ρ, ρ∞ and `certified_scale`.
+fn check_certified(
+    rep: &mut VerifyReport,
+    d: &TubeDocument,
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+) -> Result<(), CertificateError> {
+    let set = &d.inputs.settings;
+    let margin = check_tube(s, reference, scale, set, &d.witnesses).map_err(malformed)?;
+    let (ok, detail) = match margin {
+        Ok(m) => (
+            m >= 0.0,
+            format!("F(T_k) ⊆ T_(k+1) for all k, margin {m:.3e}"),
+        ),
+        Err(f) => (false, format!("fails: {f}")),
+    };
+    rep.push("invariance", ok, detail);
+    let recomputed = margin.ok();
+    rep.push(
+        "margin",
+        recomputed.is_some() && recomputed == d.margin,
+        format!("recomputed {recomputed:?}"),
+    );
+    let rho = tube_rho(s, reference, scale, set, &d.witnesses).map_err(malformed)?;
+    rep.push("rho", rho == d.rho, "ρ_k = the witnesses' position bounds");
+    let u = ultimate(&rho, s.h.to_f64(), set.ultimate_from);
+    rep.push(
+        "rho_ultimate",
+        u == d.rho_ultimate,
+        format!("recomputed [{:.6}, {:.6}]", u[0], u[1]),
+    );
+    if let Some(c) = &d.certified_scale {
+        rep.push(
+            "certified_scale",
+            c.as_deref() == Some(d.scale.as_str()),
+            "equals the certified S",
+        );
+    }
+    Ok(())
+}
+
 /// Re-checks a tube certificate (see the module docs).
 pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError> {
     let d: TubeDocument = serde_json::from_value(doc.clone()).map_err(malformed)?;
@@ -237,30 +280,7 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
         format!("recomputed A_0 = {a0:.6e} rad (the loop's Θ_0)"),
     );
     if d.verdict == DocumentVerdict::Certified {
-        let margin = check_tube(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
-        let (ok, detail) = match margin {
-            Ok(m) => (
-                m >= 0.0,
-                format!("F(T_k) ⊆ T_(k+1) for all k, margin {m:.3e}"),
-            ),
-            Err(f) => (false, format!("fails: {f}")),
-        };
-        rep.push("invariance", ok, detail);
-        let rho = tube_rho(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
-        rep.push("rho", rho == d.rho, "ρ_k = the witnesses' position bounds");
-        let u = ultimate(&rho, s.h.to_f64(), set.ultimate_from);
-        rep.push(
-            "rho_ultimate",
-            u == d.rho_ultimate,
-            format!("recomputed [{:.6}, {:.6}]", u[0], u[1]),
-        );
-        if let Some(c) = &d.certified_scale {
-            rep.push(
-                "certified_scale",
-                c.as_deref() == Some(d.scale.as_str()),
-                "equals the certified S",
-            );
-        }
+        check_certified(&mut rep, &d, &s, &reference, &scale)?;
     } else {
         let stated = match &d.failure {
             Some(f) => f.text.clone(),
