@@ -52,8 +52,10 @@ pub struct TubeInputs {
     pub settings: TubeSettings,
 }
 
-/// What the document states beside the witnesses.
+/// What the document states beside the witnesses. Unknown fields are refused: every field of
+/// a tube certificate is a claim the checker re-derives.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TubeDocument {
     /// [`FORMAT`].
     pub format: String,
