@@ -71,8 +71,13 @@ pub struct TubeDocument {
     pub verdict: DocumentVerdict,
     /// S (exact).
     pub scale: String,
-    /// With `--max-scale`: the largest certified S found (exact), or null when none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// With `--max-scale`: the largest certified S found (exact), or null when none (absent
+    /// without `--max-scale`; null is read as `Some(None)`, not as absent).
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub certified_scale: Option<Option<String>>,
     /// ρ per grid time, per axis (m).
     pub rho: Vec<[f64; 2]>,
@@ -89,6 +94,11 @@ pub struct TubeDocument {
     pub witnesses: Vec<TubeState>,
     /// Seal.
     pub document_sha256: String,
+}
+
+/// A field that is present, null or not (serde reads a null `Option<Option<_>>` as absent).
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<String>>, D::Error> {
+    Option::<String>::deserialize(d).map(Some)
 }
 
 /// A [`TubeFailure`] as written (the excess as a decimal string: it may be infinite).
@@ -289,6 +299,13 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
             None => "no failure stated".into(),
         };
         rep.push("not_certified", d.failure.is_some(), stated);
+        if let Some(c) = &d.certified_scale {
+            rep.push(
+                "certified_scale",
+                c.is_none(),
+                "null beside not_certified (`--max-scale` certified nothing)",
+            );
+        }
     }
     let seal = document_hash(doc);
     rep.push(
