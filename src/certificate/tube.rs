@@ -253,6 +253,29 @@ fn check_certified(
     Ok(())
 }
 
+/// The claims of a not-certified document: no tube (ρ, ρ∞ and the margin are what the writer
+/// states for an inconclusive verdict: empty, zero, null), a failure, and no certified S.
+fn check_not_certified(rep: &mut VerifyReport, d: &TubeDocument) {
+    let no_tube = d.rho.is_empty() && d.rho_ultimate == [0.0; 2] && d.margin.is_none();
+    rep.push(
+        "no_tube",
+        no_tube,
+        "no ρ, ρ∞ or margin beside not_certified",
+    );
+    let stated = match &d.failure {
+        Some(f) => f.text.clone(),
+        None => "no failure stated".into(),
+    };
+    rep.push("not_certified", d.failure.is_some(), stated);
+    if let Some(c) = &d.certified_scale {
+        rep.push(
+            "certified_scale",
+            c.is_none(),
+            "null beside not_certified (`--max-scale` certified nothing)",
+        );
+    }
+}
+
 /// Re-checks a tube certificate (see the module docs).
 pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError> {
     let d: TubeDocument = serde_json::from_value(doc.clone()).map_err(malformed)?;
@@ -294,18 +317,7 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     if d.verdict == DocumentVerdict::Certified {
         check_certified(&mut rep, &d, &s, &reference, &scale)?;
     } else {
-        let stated = match &d.failure {
-            Some(f) => f.text.clone(),
-            None => "no failure stated".into(),
-        };
-        rep.push("not_certified", d.failure.is_some(), stated);
-        if let Some(c) = &d.certified_scale {
-            rep.push(
-                "certified_scale",
-                c.is_none(),
-                "null beside not_certified (`--max-scale` certified nothing)",
-            );
-        }
+        check_not_certified(&mut rep, &d);
     }
     let seal = document_hash(doc);
     rep.push(
