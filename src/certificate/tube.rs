@@ -14,8 +14,8 @@ use crate::exact::{parse_rational, rational_to_string, Rational};
 use crate::reference::{Bernstein, Reference};
 use crate::sim::Scenario;
 use crate::tube::{
-    check_tube, initial_heading_width, tube_rho, tube_scenario, ultimate, Start, TubeError,
-    TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
+    check_failure, check_tube, initial_heading_width, tube_rho, tube_scenario, ultimate, Start,
+    TubeError, TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -211,7 +211,8 @@ fn reference_of(t: &ReferenceText) -> Result<Reference, CertificateError> {
 }
 
 /// The claims of a certified document, re-derived from its witnesses: the invariance and its
-/// margin (the stated one is the recomputed one, bit for bit), ρ, ρ∞ and `certified_scale`.
+/// margin (the stated one is the recomputed one, bit for bit), ρ, ρ∞, no failure and
+/// `certified_scale`.
 fn check_certified(
     rep: &mut VerifyReport,
     d: &TubeDocument,
@@ -243,6 +244,11 @@ fn check_certified(
         u == d.rho_ultimate,
         format!("recomputed [{:.6}, {:.6}]", u[0], u[1]),
     );
+    rep.push(
+        "failure",
+        d.failure.is_none(),
+        "no failure beside certified",
+    );
     if let Some(c) = &d.certified_scale {
         rep.push(
             "certified_scale",
@@ -254,19 +260,29 @@ fn check_certified(
 }
 
 /// The claims of a not-certified document: no tube (ρ, ρ∞ and the margin are what the writer
-/// states for an inconclusive verdict: empty, zero, null), a failure, and no certified S.
-fn check_not_certified(rep: &mut VerifyReport, d: &TubeDocument) {
+/// states for an inconclusive verdict: empty, zero, null), the failure re-derived from the
+/// witnesses (inequality, time, axis, excess and text), and no certified S.
+fn check_not_certified(
+    rep: &mut VerifyReport,
+    d: &TubeDocument,
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+) -> Result<(), CertificateError> {
     let no_tube = d.rho.is_empty() && d.rho_ultimate == [0.0; 2] && d.margin.is_none();
     rep.push(
         "no_tube",
         no_tube,
         "no ρ, ρ∞ or margin beside not_certified",
     );
-    let stated = match &d.failure {
-        Some(f) => f.text.clone(),
-        None => "no failure stated".into(),
+    let derived =
+        check_failure(s, reference, scale, &d.inputs.settings, &d.witnesses).map_err(malformed)?;
+    let (ok, detail) = match (derived, &d.failure) {
+        (Ok(f), Some(stated)) => (FailureText::from(&f) == *stated, format!("re-derived: {f}")),
+        (Ok(f), None) => (false, format!("re-derived {f}, none stated")),
+        (Err(why), _) => (false, format!("not re-derived: {why}")),
     };
-    rep.push("not_certified", d.failure.is_some(), stated);
+    rep.push("failure", ok, detail);
     if let Some(c) = &d.certified_scale {
         rep.push(
             "certified_scale",
@@ -274,6 +290,7 @@ fn check_not_certified(rep: &mut VerifyReport, d: &TubeDocument) {
             "null beside not_certified (`--max-scale` certified nothing)",
         );
     }
+    Ok(())
 }
 
 /// Re-checks a tube certificate (see the module docs).
@@ -317,7 +334,7 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     if d.verdict == DocumentVerdict::Certified {
         check_certified(&mut rep, &d, &s, &reference, &scale)?;
     } else {
-        check_not_certified(&mut rep, &d);
+        check_not_certified(&mut rep, &d, &s, &reference, &scale)?;
     }
     let seal = document_hash(doc);
     rep.push(

@@ -566,6 +566,52 @@ pub fn check_tube(
     Ok(invariance_margin(&model, tube))
 }
 
+/// Re-derives an inconclusive verdict from its witnesses (the checker's entry point for a
+/// not-certified TUBE.json): T_0 … T_m pass the check (T_0 ⊇ the initial bounds,
+/// F(T_0 … T_k) ⊆ T_{k+1} for k < m, every hypothesis holding) and the step from T_m fails;
+/// returns that failure. With no witnesses, the initial bounds must fail (§5). `Ok(Err(why))`
+/// when the witnesses do not end in a failure of the argument.
+pub fn check_failure(
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+    settings: &TubeSettings,
+    tube: &[TubeState],
+) -> Result<Result<TubeFailure, String>, TubeError> {
+    let bounds = scaled_bounds(s, scale)?;
+    let model = bound::Model::new(s, &bounds, reference, settings)?;
+    let init = match (model.initial(s, &bounds), tube.is_empty()) {
+        (Err(f), true) => return Ok(Ok(f)),
+        (Err(f), false) => return Ok(Err(format!("the initial bounds fail ({f}) before T_0"))),
+        (Ok(_), true) => return Ok(Err("no witnesses, and the initial bounds hold".into())),
+        (Ok(init), false) => init,
+    };
+    let last = tube.len() - 1;
+    if last + 1 >= model.samples() {
+        return Ok(Err(format!(
+            "{} witnesses cover the horizon: no step is left to fail",
+            tube.len()
+        )));
+    }
+    if let Err(excess) = slack(&init, &tube[0]) {
+        return Ok(Err(format!("T_0 misses the initial bounds by {excess:e}")));
+    }
+    let mut forced = model.forced()?;
+    for k in 0..last {
+        let next = match model.step(k, &tube[k], &mut forced) {
+            Ok(pb) => pb.next,
+            Err(f) => return Ok(Err(format!("the argument fails earlier: {f}"))),
+        };
+        if let Err(excess) = slack(&next, &tube[k + 1]) {
+            return Ok(Err(format!("F(T_{k}) ⊄ T_{} by {excess:e}", k + 1)));
+        }
+    }
+    Ok(match model.step(last, &tube[last], &mut forced) {
+        Ok(_) => Err(format!("the step from T_{last} does not fail")),
+        Err(f) => Ok(f),
+    })
+}
+
 /// A_0 (`proofs/tube.md` §5): the upper bound of the width of the heading enclosure Θ_0 that
 /// every certified-mode run of `s` with its bounds multiplied by `scale` starts from (the
 /// loop's own start, computed from the scenario alone; `s` as given to [`certify_tube`]).
