@@ -220,6 +220,39 @@ fn the_stated_failure_is_re_derived() {
     assert_rejected_by(&bad, "failure");
 }
 
+/// An argument that fails at t = 0 (simulation 1's paper start at S = 1: no initial heading)
+/// has no witnesses; one added is refused by the failure check.
+#[test]
+fn a_failure_at_the_start_has_no_witnesses() {
+    let doc = document(
+        Start::Paper,
+        Rational::from(1),
+        &TubeSettings::default(),
+        None,
+    );
+    assert_eq!(doc["failure"]["inequality"], "initial-heading");
+    assert_eq!(doc["witnesses"].as_array().map(Vec::len), Some(0));
+    assert_eq!(conclusion(&doc), Conclusion::ConsistentNotCertified);
+    let w0 = certified()["witnesses"][0].clone();
+    let bad = resealed(&doc, |d| d["witnesses"] = json!([w0]));
+    assert_rejected_by(&bad, "failure");
+}
+
+/// Finding: fields unknown to the settings and to a witness were dropped when the document
+/// was read, and the input hash is computed over the typed inputs, so an unread
+/// `settings.horizon` (the input hash left as it was) or a witness's `rho` verified.
+#[test]
+fn unknown_nested_fields_are_refused() {
+    let mut bad = certified().clone();
+    bad["inputs"]["settings"]["horizon"] = json!(10.0);
+    seal(&mut bad);
+    assert_malformed(&bad, "horizon");
+    let bad = resealed(certified(), |d| {
+        d["witnesses"][7]["rho"] = json!([1e-3, 1e-3])
+    });
+    assert_malformed(&bad, "rho");
+}
+
 /// Finding: top-level fields the checker does not know were ignored (sealed, but claims that
 /// nothing re-checks, e.g. a `rho_max`).
 #[test]
@@ -399,9 +432,11 @@ fn the_ultimate_window_is_named() {
         .find(|c| c.name == "rho_ultimate")
         .unwrap();
     assert!(c.detail.contains("t ≥ 4.5 s"), "{}", c.detail);
-    // The old ρ∞ beside the new window is refused.
+    // (ρ grows toward the end of the run here, so ρ∞ is the same over [2 s, 5 s].) A ρ∞
+    // below the window's maximum is refused.
     let bad = resealed(d0, |d| {
-        d["inputs"]["settings"]["ultimate_from"] = json!(4.5)
+        d["inputs"]["settings"]["ultimate_from"] = json!(4.5);
+        d["rho_ultimate"] = json!([late[0] * 0.5, late[1]]);
     });
     assert_rejected_by(&bad, "rho_ultimate");
 }

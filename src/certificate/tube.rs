@@ -242,7 +242,10 @@ fn check_certified(
     rep.push(
         "rho_ultimate",
         u == d.rho_ultimate,
-        format!("recomputed [{:.6}, {:.6}]", u[0], u[1]),
+        format!(
+            "recomputed [{:.6}, {:.6}] over t ≥ {} s",
+            u[0], u[1], set.ultimate_from
+        ),
     );
     rep.push(
         "failure",
