@@ -13,8 +13,10 @@ use crate::robot::{UncertaintyBounds, V_MIN};
 use crate::sim::Scenario;
 
 /// The candidate tube at one grid time t_k: upper bounds of every quantity the argument
-/// carries (`proofs/tube.md` §2).
+/// carries (`proofs/tube.md` §2). Unknown fields are refused (a witness states these bounds
+/// and nothing else).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TubeState {
     /// Per axis [x, y], upper bounds of |σ − σ_d| and |σ̇ − σ̇_d| (m, m/s).
     pub e: [[f64; 2]; 2],

@@ -29,8 +29,10 @@ use crate::sim::Scenario;
 /// Documented constants of the argument (`proofs/tube.md` §7). The rounding allowances bound
 /// the binary64 controller code the loop runs (the feedback, B̂⁻¹ and B̂·u, the point
 /// estimator's RK4, the heading filter); each is orders of magnitude above the standard
-/// rounding-error bound of that code.
+/// rounding-error bound of that code. Unknown fields are refused (a certificate's input hash
+/// is computed over these fields only).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TubeSettings {
     /// The ultimate bound ρ∞ is the largest ρ over grid times t ≥ this (s).
     pub ultimate_from: f64,
