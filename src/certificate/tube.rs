@@ -6,7 +6,9 @@
 //! reference is read from its control points, not designed), recomputes A_0 (the width bound
 //! of the loop's initial heading enclosure, stated as `initial_heading_width`), checks T_0 ⊇ the
 //! initial bounds and F(T_0 … T_k) ⊆ T_{k+1} for every k in outward-rounded intervals, and
-//! regenerates ρ and ρ∞ from the witnesses.
+//! regenerates ρ, ρ∞ and the margin from the witnesses. A not-certified document states no
+//! tube, and its failure is re-derived from its witnesses ([`check_failure`]). Every field is
+//! one the checker knows (`proofs/tube.md` §7).
 
 use super::format::{document_hash, input_hash, seal, FORMAT, VERSION};
 use super::report::{CertificateError, DocumentVerdict, VerifyReport};
