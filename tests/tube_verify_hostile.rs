@@ -339,6 +339,45 @@ fn simulation_start_and_switch_swaps_are_refused() {
         });
         assert_rejected_by(&bad, "invariance");
     }
+    // Simulation 2's certificate (at its S*, 43/4096) presented as simulation 1's.
+    let s2 = {
+        let s = Scenario::certified(2);
+        let q = Rational::from((43, 4096));
+        let o = certify_start(
+            &s,
+            reference(),
+            Start::OnReference,
+            &q,
+            &TubeSettings::default(),
+        )
+        .unwrap();
+        tube_certificate(2, &s, reference(), Start::OnReference, &o, None).unwrap()
+    };
+    assert_eq!(conclusion(&s2), Conclusion::Verified);
+    // Its tube passes simulation 1's invariance check (simulation 1 at this smaller S is
+    // inside it: a true, looser tube), but the stated A_0 and margin are simulation 2's.
+    let bad = resealed(&s2, |d| d["inputs"]["simulation"] = json!(1));
+    assert_rejected_by(&bad, "initial_heading_width");
+    assert_rejected_by(&bad, "margin");
+    // The paper start's failure presented as the on-reference start's (which certifies at
+    // S = 0): the witnesses no longer end in a failure.
+    let bad = resealed(inconclusive(), |d| {
+        d["inputs"]["start"] = json!("on-reference")
+    });
+    assert_rejected_by(&bad, "failure");
+    // The axes swapped in every witness, in ρ and in ρ∞ (x and y track different references).
+    let bad = resealed(certified(), |d| {
+        for w in d["witnesses"].as_array_mut().unwrap() {
+            for field in ["e", "eps", "kq"] {
+                w[field].as_array_mut().unwrap().swap(0, 1);
+            }
+        }
+        for r in d["rho"].as_array_mut().unwrap() {
+            r.as_array_mut().unwrap().swap(0, 1);
+        }
+        d["rho_ultimate"].as_array_mut().unwrap().swap(0, 1);
+    });
+    assert_rejected_by(&bad, "invariance");
     // A switch so wide that the loop always takes the centre: the tube's A_k < W everywhere,
     // exactly as at W = 0.5, so the same witnesses prove the (true) claim for that loop.
     let ok = resealed(certified(), |d| {

@@ -236,7 +236,10 @@ fn check_certified(
     rep.push(
         "margin",
         recomputed.is_some() && recomputed == d.margin,
-        format!("recomputed {recomputed:?}"),
+        match recomputed {
+            Some(m) => format!("recomputed {m:e} (stated {:?})", d.margin),
+            None => "not recomputed: the invariance check fails".into(),
+        },
     );
     let rho = tube_rho(s, reference, scale, set, &d.witnesses).map_err(malformed)?;
     rep.push("rho", rho == d.rho, "ρ_k = the witnesses' position bounds");
