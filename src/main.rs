@@ -723,7 +723,7 @@ fn stdin_samples(
 fn verify_command(cert: &Path) -> Result<Outcome> {
     let text = std::fs::read_to_string(cert)
         .map_err(|e| BadInput(format!("{}: cannot read: {e}", cert.display())))?;
-    let doc: serde_json::Value = serde_json::from_str(&text)
+    let doc = gtrack::certificate::parse_document(&text)
         .map_err(|e| BadInput(format!("{}: not JSON: {e}", cert.display())))?;
     let rep =
         verify(&doc).map_err(|e| anyhow::Error::new(e).context(cert.display().to_string()))?;

@@ -7,7 +7,7 @@
 //! The base document is the brief's: `gtrack tube --sim 1 --start on-reference --scale
 //! 19/1024` (certified); the inconclusive one is simulation 1's paper start at S = 0.
 
-use gtrack::certificate::{input_hash, seal, tube_certificate, verify, Conclusion};
+use gtrack::certificate::{input_hash, parse_document, seal, tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
 use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use gtrack::sim::Scenario;
@@ -251,6 +251,27 @@ fn unknown_nested_fields_are_refused() {
         d["witnesses"][7]["rho"] = json!([1e-3, 1e-3])
     });
     assert_malformed(&bad, "rho");
+}
+
+/// Finding: a key given twice in the file's text was resolved silently (serde_json keeps the
+/// last): a TUBE.json showing ρ∞ = 1 mm before the true ρ∞ verified with `gtrack verify`.
+/// `parse_document` (what `gtrack verify` reads with) refuses it; a written document parses
+/// to itself.
+#[test]
+fn a_key_given_twice_is_refused() {
+    let text = serde_json::to_string_pretty(certified()).unwrap();
+    assert_eq!(&parse_document(&text).unwrap(), certified());
+    let at = text.find("\"margin\"").unwrap();
+    let twice = format!(
+        "{}\"rho_ultimate\": [0.001, 0.001],\n  {}",
+        &text[..at],
+        &text[at..]
+    );
+    assert!(serde_json::from_str::<Value>(&twice).is_ok());
+    let err = parse_document(&twice).unwrap_err().to_string();
+    assert!(err.contains("duplicate key `rho_ultimate`"), "{err}");
+    let nested = text.replacen("\"psi\":", "\"psi\": 1e308, \"psi\":", 1);
+    assert!(parse_document(&nested).is_err());
 }
 
 /// Finding: top-level fields the checker does not know were ignored (sealed, but claims that

@@ -475,3 +475,68 @@ pub(crate) fn binary64(s: &str, what: &str) -> Result<f64, CertificateError> {
 pub(crate) fn binary64s(v: &[String], what: &str) -> Result<Vec<f64>, CertificateError> {
     v.iter().map(|s| binary64(s, what)).collect()
 }
+
+/// Parses a certificate's text, refusing a key that occurs twice in one object. (`serde_json`
+/// keeps the last occurrence silently, so a file could show one value of a field to a reader
+/// and have the other checked, and the seal is over the parsed document.)
+pub fn parse_document(text: &str) -> Result<serde_json::Value, CertificateError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let v = serde::Deserializer::deserialize_any(&mut de, UniqueKeys)
+        .and_then(|v| de.end().map(|()| v))
+        .map_err(|e| CertificateError::Malformed(e.to_string()))?;
+    Ok(v)
+}
+
+/// A JSON value whose objects have distinct keys (see [`parse_document`]).
+struct UniqueKeys;
+
+struct Unique(serde_json::Value);
+
+impl<'de> Deserialize<'de> for Unique {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(UniqueKeys).map(Unique)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for UniqueKeys {
+    type Value = serde_json::Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value without duplicate keys")
+    }
+    fn visit_bool<E>(self, b: bool) -> Result<Self::Value, E> {
+        Ok(b.into())
+    }
+    fn visit_i64<E>(self, n: i64) -> Result<Self::Value, E> {
+        Ok(n.into())
+    }
+    fn visit_u64<E>(self, n: u64) -> Result<Self::Value, E> {
+        Ok(n.into())
+    }
+    fn visit_f64<E>(self, x: f64) -> Result<Self::Value, E> {
+        Ok(x.into())
+    }
+    fn visit_str<E>(self, s: &str) -> Result<Self::Value, E> {
+        Ok(s.into())
+    }
+    fn visit_unit<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+        let mut out = Vec::new();
+        while let Some(Unique(v)) = a.next_element()? {
+            out.push(v);
+        }
+        Ok(out.into())
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+        let mut out = serde_json::Map::new();
+        while let Some(key) = a.next_key::<String>()? {
+            let Unique(v) = a.next_value()?;
+            if out.insert(key.clone(), v).is_some() {
+                return Err(serde::de::Error::custom(format!("duplicate key `{key}`")));
+            }
+        }
+        Ok(out.into())
+    }
+}

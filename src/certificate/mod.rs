@@ -17,9 +17,9 @@ mod write;
 
 pub use check::verify;
 pub use format::{
-    document_hash, input_hash, seal, BoundsText, BoxText, ClaimText, DerivedText, Inputs,
-    LmiDecisionText, LmiInputs, LmiText, MatText, ObserverDocument, ProposedG, ReferenceDocument,
-    Witnesses, FORMAT, SEAL, VERSION,
+    document_hash, input_hash, parse_document, seal, BoundsText, BoxText, ClaimText, DerivedText,
+    Inputs, LmiDecisionText, LmiInputs, LmiText, MatText, ObserverDocument, ProposedG,
+    ReferenceDocument, Witnesses, FORMAT, SEAL, VERSION,
 };
 pub use report::{
     CertificateError, Check, CheckOutcome, Conclusion, DocumentVerdict, VerifyReport,
