@@ -6,7 +6,9 @@
 //! reference is read from its control points, not designed), recomputes A_0 (the width bound
 //! of the loop's initial heading enclosure, stated as `initial_heading_width`), checks T_0 ⊇ the
 //! initial bounds and F(T_0 … T_k) ⊆ T_{k+1} for every k in outward-rounded intervals, and
-//! regenerates ρ and ρ∞ from the witnesses.
+//! regenerates ρ, ρ∞ and the margin from the witnesses. A not-certified document states no
+//! tube, and its failure is re-derived from its witnesses ([`check_failure`]). Every field is
+//! one the checker knows (`proofs/tube.md` §7).
 
 use super::format::{document_hash, input_hash, seal, FORMAT, VERSION};
 use super::report::{CertificateError, DocumentVerdict, VerifyReport};
@@ -14,8 +16,8 @@ use crate::exact::{parse_rational, rational_to_string, Rational};
 use crate::reference::{Bernstein, Reference};
 use crate::sim::Scenario;
 use crate::tube::{
-    check_tube, initial_heading_width, tube_rho, tube_scenario, ultimate, Start, TubeError,
-    TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
+    check_failure, check_tube, initial_heading_width, tube_rho, tube_scenario, ultimate, Start,
+    TubeError, TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -52,8 +54,10 @@ pub struct TubeInputs {
     pub settings: TubeSettings,
 }
 
-/// What the document states beside the witnesses.
+/// What the document states beside the witnesses. Unknown fields are refused: every field of
+/// a tube certificate is a claim the checker re-derives.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TubeDocument {
     /// [`FORMAT`].
     pub format: String,
@@ -69,8 +73,13 @@ pub struct TubeDocument {
     pub verdict: DocumentVerdict,
     /// S (exact).
     pub scale: String,
-    /// With `--max-scale`: the largest certified S found (exact), or null when none.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// With `--max-scale`: the largest certified S found (exact), or null when none (absent
+    /// without `--max-scale`; null is read as `Some(None)`, not as absent).
+    #[serde(
+        default,
+        deserialize_with = "present",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub certified_scale: Option<Option<String>>,
     /// ρ per grid time, per axis (m).
     pub rho: Vec<[f64; 2]>,
@@ -87,6 +96,11 @@ pub struct TubeDocument {
     pub witnesses: Vec<TubeState>,
     /// Seal.
     pub document_sha256: String,
+}
+
+/// A field that is present, null or not (serde reads a null `Option<Option<_>>` as absent).
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<String>>, D::Error> {
+    Option::<String>::deserialize(d).map(Some)
 }
 
 /// A [`TubeFailure`] as written (the excess as a decimal string: it may be infinite).
@@ -198,6 +212,95 @@ fn reference_of(t: &ReferenceText) -> Result<Reference, CertificateError> {
     Reference::new(x, y).map_err(malformed)
 }
 
+/// The claims of a certified document, re-derived from its witnesses: the invariance and its
+/// margin (the stated one is the recomputed one, bit for bit), ρ, ρ∞, no failure and
+/// `certified_scale`.
+fn check_certified(
+    rep: &mut VerifyReport,
+    d: &TubeDocument,
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+) -> Result<(), CertificateError> {
+    let set = &d.inputs.settings;
+    let margin = check_tube(s, reference, scale, set, &d.witnesses).map_err(malformed)?;
+    let (ok, detail) = match margin {
+        Ok(m) => (
+            m >= 0.0,
+            format!("F(T_k) ⊆ T_(k+1) for all k, margin {m:.3e}"),
+        ),
+        Err(f) => (false, format!("fails: {f}")),
+    };
+    rep.push("invariance", ok, detail);
+    let recomputed = margin.ok();
+    rep.push(
+        "margin",
+        recomputed.is_some() && recomputed == d.margin,
+        match recomputed {
+            Some(m) => format!("recomputed {m:e} (stated {:?})", d.margin),
+            None => "not recomputed: the invariance check fails".into(),
+        },
+    );
+    let rho = tube_rho(s, reference, scale, set, &d.witnesses).map_err(malformed)?;
+    rep.push("rho", rho == d.rho, "ρ_k = the witnesses' position bounds");
+    let u = ultimate(&rho, s.h.to_f64(), set.ultimate_from);
+    rep.push(
+        "rho_ultimate",
+        u == d.rho_ultimate,
+        format!(
+            "recomputed [{:.6}, {:.6}] over t ≥ {} s",
+            u[0], u[1], set.ultimate_from
+        ),
+    );
+    rep.push(
+        "failure",
+        d.failure.is_none(),
+        "no failure beside certified",
+    );
+    if let Some(c) = &d.certified_scale {
+        rep.push(
+            "certified_scale",
+            c.as_deref() == Some(d.scale.as_str()),
+            "equals the certified S",
+        );
+    }
+    Ok(())
+}
+
+/// The claims of a not-certified document: no tube (ρ, ρ∞ and the margin are what the writer
+/// states for an inconclusive verdict: empty, zero, null), the failure re-derived from the
+/// witnesses (inequality, time, axis, excess and text), and no certified S.
+fn check_not_certified(
+    rep: &mut VerifyReport,
+    d: &TubeDocument,
+    s: &Scenario,
+    reference: &Reference,
+    scale: &Rational,
+) -> Result<(), CertificateError> {
+    let no_tube = d.rho.is_empty() && d.rho_ultimate == [0.0; 2] && d.margin.is_none();
+    rep.push(
+        "no_tube",
+        no_tube,
+        "no ρ, ρ∞ or margin beside not_certified",
+    );
+    let derived =
+        check_failure(s, reference, scale, &d.inputs.settings, &d.witnesses).map_err(malformed)?;
+    let (ok, detail) = match (derived, &d.failure) {
+        (Ok(f), Some(stated)) => (FailureText::from(&f) == *stated, format!("re-derived: {f}")),
+        (Ok(f), None) => (false, format!("re-derived {f}, none stated")),
+        (Err(why), _) => (false, format!("not re-derived: {why}")),
+    };
+    rep.push("failure", ok, detail);
+    if let Some(c) = &d.certified_scale {
+        rep.push(
+            "certified_scale",
+            c.is_none(),
+            "null beside not_certified (`--max-scale` certified nothing)",
+        );
+    }
+    Ok(())
+}
+
 /// Re-checks a tube certificate (see the module docs).
 pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError> {
     let d: TubeDocument = serde_json::from_value(doc.clone()).map_err(malformed)?;
@@ -237,36 +340,9 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
         format!("recomputed A_0 = {a0:.6e} rad (the loop's Θ_0)"),
     );
     if d.verdict == DocumentVerdict::Certified {
-        let margin = check_tube(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
-        let (ok, detail) = match margin {
-            Ok(m) => (
-                m >= 0.0,
-                format!("F(T_k) ⊆ T_(k+1) for all k, margin {m:.3e}"),
-            ),
-            Err(f) => (false, format!("fails: {f}")),
-        };
-        rep.push("invariance", ok, detail);
-        let rho = tube_rho(&s, &reference, &scale, set, &d.witnesses).map_err(malformed)?;
-        rep.push("rho", rho == d.rho, "ρ_k = the witnesses' position bounds");
-        let u = ultimate(&rho, s.h.to_f64(), set.ultimate_from);
-        rep.push(
-            "rho_ultimate",
-            u == d.rho_ultimate,
-            format!("recomputed [{:.6}, {:.6}]", u[0], u[1]),
-        );
-        if let Some(c) = &d.certified_scale {
-            rep.push(
-                "certified_scale",
-                c.as_deref() == Some(d.scale.as_str()),
-                "equals the certified S",
-            );
-        }
+        check_certified(&mut rep, &d, &s, &reference, &scale)?;
     } else {
-        let stated = match &d.failure {
-            Some(f) => f.text.clone(),
-            None => "no failure stated".into(),
-        };
-        rep.push("not_certified", d.failure.is_some(), stated);
+        check_not_certified(&mut rep, &d, &s, &reference, &scale)?;
     }
     let seal = document_hash(doc);
     rep.push(
