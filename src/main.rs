@@ -724,8 +724,8 @@ fn stdin_samples(
 fn load_tube(path: &Path) -> Result<gtrack::falsify::TubeClaim> {
     let bad = |why: String| BadInput(format!("--tube {}: {why}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
-    let doc: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let doc = gtrack::certificate::parse_document(&text)
+        .map_err(|e| bad(format!("not a certificate's JSON: {e}")))?;
     if doc["kind"] != "tube" {
         return Err(bad(format!("kind {} is not a tube certificate", doc["kind"])).into());
     }
