@@ -4,9 +4,9 @@
 //! candidate refused, the documented failure of the paper's start, and a tampered TUBE.json
 //! rejected.
 
+mod tube_common;
 use gtrack::certificate::{input_hash, seal, tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
-use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use gtrack::sim::{
     run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, Scenario,
 };
@@ -15,15 +15,7 @@ use gtrack::tube::{
     TubeVerdict,
 };
 use std::sync::OnceLock;
-
-fn reference() -> &'static Reference {
-    static R: OnceLock<Reference> = OnceLock::new();
-    R.get_or_init(|| {
-        design(&ReferenceSpec::paper(), &DesignOptions::default())
-            .unwrap()
-            .reference
-    })
-}
+use tube_common::{assert_rejected_by, reference};
 
 /// Simulation 1's certified configuration with the heading switch at 0.05 rad.
 fn base() -> Scenario {
@@ -357,17 +349,6 @@ fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
     ] {
         assert!(settings.check_sound(5.0).unwrap_err().contains(name));
     }
-}
-
-/// `doc` is rejected, and the check named `name` is among the failed ones.
-fn assert_rejected_by(doc: &serde_json::Value, name: &str) {
-    let rep = verify(doc).unwrap();
-    assert_eq!(rep.conclusion(), Conclusion::Rejected);
-    let failed = rep.failed();
-    assert!(
-        failed.contains(&name),
-        "failed checks {failed:?}, expected {name}"
-    );
 }
 
 /// `gtrack tube --trace`: one row per grid time with the outcome's own numbers (round trip),

@@ -7,20 +7,15 @@
 //!
 //! `GTRACK_REVIEW_SEEDS` sets the seeds per family and start (default 2).
 
+mod tube_common;
 use gtrack::certificate::{input_hash, seal, tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
-use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use gtrack::robot::{b_apply, V_MIN};
 use gtrack::sim::{
     run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, Sample, Scenario,
 };
 use gtrack::tube::{certify_start, tube_scenario, Start, TubeSettings, TubeState};
-
-fn reference() -> Reference {
-    design(&ReferenceSpec::paper(), &DesignOptions::default())
-        .unwrap()
-        .reference
-}
+use tube_common::{assert_rejected_by, reference};
 
 /// The loop's point-estimator step (closed_loop.rs `luenberger_step`), replicated.
 fn luenberger(x: [f64; 2], l: [f64; 2], y: f64, v: f64, h: f64) -> [f64; 2] {
@@ -230,17 +225,6 @@ fn sim1_at_s_star_every_claim_holds_on_admissible_runs() {
 fn sim2_at_s_star_every_claim_holds_on_admissible_runs() {
     let r = campaign(2, Rational::from((43, 4096)));
     assert!(r.eps_raw > 0.0 && r.kq_raw > 0.0 && r.width > 0.0);
-}
-
-/// `doc` is rejected, and the check named `name` is among the failed ones.
-fn assert_rejected_by(doc: &serde_json::Value, name: &str) {
-    let rep = verify(doc).unwrap();
-    assert_eq!(rep.conclusion(), Conclusion::Rejected);
-    let failed = rep.failed();
-    assert!(
-        failed.contains(&name),
-        "failed checks {failed:?}, expected {name}"
-    );
 }
 
 /// A TUBE.json tampered in the joint recursion's new parts, re-sealed (input hash included)

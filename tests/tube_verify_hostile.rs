@@ -7,22 +7,14 @@
 //! The base document is the brief's: `gtrack tube --sim 1 --start on-reference --scale
 //! 19/1024` (certified); the inconclusive one is simulation 1's paper start at S = 0.
 
+mod tube_common;
 use gtrack::certificate::{input_hash, parse_document, seal, tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
-use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
 use gtrack::sim::Scenario;
 use gtrack::tube::{certify_start, Start, TubeSettings};
 use serde_json::{json, Value};
 use std::sync::OnceLock;
-
-fn reference() -> &'static Reference {
-    static R: OnceLock<Reference> = OnceLock::new();
-    R.get_or_init(|| {
-        design(&ReferenceSpec::paper(), &DesignOptions::default())
-            .unwrap()
-            .reference
-    })
-}
+use tube_common::{assert_rejected_by, reference};
 
 /// The certificate of simulation 1 at `scale` with `start` and `settings`; `max` as the
 /// `--max-scale` writer passes it.
@@ -80,21 +72,6 @@ fn resealed(doc: &Value, edit: impl FnOnce(&mut Value)) -> Value {
     d["input_sha256"] = Value::String(input_hash(&d["inputs"]));
     seal(&mut d);
     d
-}
-
-/// `doc` is rejected and `name` is among the failed checks.
-fn assert_rejected_by(doc: &Value, name: &str) {
-    let rep = verify(doc).expect("a well-formed document");
-    let failed = rep.failed();
-    assert_eq!(
-        rep.conclusion(),
-        Conclusion::Rejected,
-        "accepted (expected the {name} check to fail)"
-    );
-    assert!(
-        failed.contains(&name),
-        "failed checks {failed:?}, expected {name}"
-    );
 }
 
 /// `doc` is refused as malformed (an error, not a report), with `why` in the message.
