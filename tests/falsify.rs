@@ -1435,6 +1435,22 @@ fn a_tube_is_held_against_every_sample_and_a_run_above_it_escapes() {
     assert!(t.worst_ratio < 0.01 && t.worst_ratio_settled <= t.worst_ratio);
     assert_eq!(loose.tally.escapes, 0);
     assert_eq!(loose.config.tube.as_deref(), Some("test"));
+    // Shards merge to the same tube tally, and a shard held against another tube does not
+    // merge.
+    let shard = |index: u64| {
+        let mut p = c.clone();
+        p.shard = Shard { index, count: 2 };
+        go(&p)
+    };
+    let merged = merge(&[shard(1), shard(0)]).unwrap();
+    assert_eq!(merged.tally.tube, loose.tally.tube);
+    let mut other = c.clone();
+    other.tube = Some(TubeClaim {
+        document_sha256: "another".into(),
+        ..claim(10.0, 5001)
+    });
+    other.shard = Shard { index: 1, count: 2 };
+    assert!(merge(&[shard(0), go(&other)]).is_err());
     c.tube = Some(claim(10.0, 5000));
     let stop = AtomicBool::new(false);
     let err = run_campaign(&c, |_| {}, &stop).unwrap_err();
