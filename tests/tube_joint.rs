@@ -147,9 +147,9 @@ fn campaign(sim: u32, scale: Rational) -> Ratios {
     let reference = reference();
     let base = Scenario::certified(sim);
     let settings = TubeSettings::default();
-    let outcome = certify_start(&base, &reference, Start::OnReference, &scale, &settings).unwrap();
+    let outcome = certify_start(&base, reference, Start::OnReference, &scale, &settings).unwrap();
     assert!(outcome.certified(), "sim {sim}: {:?}", outcome.verdict);
-    let mut s = tube_scenario(&base, &reference, Start::OnReference, &scale).unwrap();
+    let mut s = tube_scenario(&base, reference, Start::OnReference, &scale).unwrap();
     s.bounds = s.bounds.scaled(&scale).unwrap();
     let seeds: u64 = std::env::var("GTRACK_REVIEW_SEEDS")
         .ok()
@@ -189,7 +189,7 @@ fn campaign(sim: u32, scale: Rational) -> Ratios {
                     let mut log = Vec::new();
                     let sum = run_with(
                         &sx,
-                        &reference,
+                        reference,
                         &real,
                         Mode::Certified,
                         ControllerKind::Gfbtc,
@@ -238,13 +238,13 @@ fn tampered_joint_witnesses_are_rejected() {
     let scale = Rational::from((1, 100));
     let o = certify_start(
         &base,
-        &reference,
+        reference,
         Start::OnReference,
         &scale,
         &TubeSettings::default(),
     )
     .unwrap();
-    let doc = tube_certificate(1, &base, &reference, Start::OnReference, &o, None).unwrap();
+    let doc = tube_certificate(1, &base, reference, Start::OnReference, &o, None).unwrap();
     assert_eq!(verify(&doc).unwrap().conclusion(), Conclusion::Verified);
     let last = o.tube.len() - 1;
     for (k, axis) in [(0, 0), (0, 1), (last, 0), (last, 1)] {
