@@ -177,38 +177,149 @@ pub struct Majorant {
 #[derive(Clone, Debug, PartialEq)]
 struct HotConstants {
     /// inf and sup of [μ_l^K].
-    decay_lag_lo: Vec<f64>,
-    decay_lag_hi: Vec<f64>,
-    /// (|c_l|, |s_l|).
-    rot_abs: Vec<(f64, f64)>,
-    /// up(|x̃_K|, |ỹ_K|) of z̃_l^K.
-    rot_lag_mag: Vec<f64>,
-    /// up(|α_x|, |α_y|) of each rotation's coefficient pair, at (i·m + c)·L_r + l.
-    alpha_rot_mag: Vec<f64>,
+    decay_lag_lo: Vec<Lanes>,
+    decay_lag_hi: Vec<Lanes>,
+    /// μ_l in blocks of [`LANES`] (padded with 0, like the two above).
+    decay: Vec<Lanes>,
+    /// The rotations' constants, one vector per quantity (so the rotation loop vectorizes).
+    rot: RotConstants,
+    /// The coefficients of [`Majorant::add_radius`] by term, [`LANES`] outputs side by side:
+    /// for output block b (outputs b·LANES …) and channel c, the terms of
+    /// `(b·m + c)·T .. (b·m + c + 1)·T`, T = L_d + 3·L_r + 1, in the order the sum takes
+    /// them: α of each decay, then per rotation α_x, α_y and up(|α_x|, |α_y|), then the tail
+    /// y. Lanes past n hold 0.
+    lanes: Vec<[f64; LANES]>,
+}
+
+/// Per rotation l, in blocks of [`LANES`] rotations (lanes past L_r hold 0): c_l, s_l, |c_l|,
+/// |s_l|, ν̄_l, the parts x̃_K, ỹ_K, ē_K of z̃_l^K and up(|x̃_K|, |ỹ_K|).
+#[derive(Clone, Debug, PartialEq)]
+struct RotConstants {
+    c: Vec<Lanes>,
+    s: Vec<Lanes>,
+    c_abs: Vec<Lanes>,
+    s_abs: Vec<Lanes>,
+    nu: Vec<Lanes>,
+    lag_x: Vec<Lanes>,
+    lag_y: Vec<Lanes>,
+    lag_e: Vec<Lanes>,
+    lag_mag: Vec<Lanes>,
+}
+
+/// [`LANES`] values side by side.
+type Lanes = [f64; LANES];
+
+/// `values` in blocks of [`LANES`], the last one padded with 0.
+fn in_lanes(values: impl Iterator<Item = f64>) -> Vec<Lanes> {
+    let mut out: Vec<Lanes> = Vec::new();
+    for (l, v) in values.enumerate() {
+        if l % LANES == 0 {
+            out.push([0.0; LANES]);
+        }
+        if let Some(b) = out.last_mut() {
+            b[l % LANES] = v;
+        }
+    }
+    out
+}
+
+impl RotConstants {
+    fn new(rotation: &[(f64, f64)], rot_norm: &[f64], rot_lags: &[RotPower]) -> Self {
+        let of = |f: &dyn Fn(f64, f64) -> f64| in_lanes(rotation.iter().map(|(c, s)| f(*c, *s)));
+        let lag = |f: &dyn Fn(&RotPower) -> f64| in_lanes(rot_lags.iter().map(f));
+        RotConstants {
+            c: of(&|c, _| c),
+            s: of(&|_, s| s),
+            c_abs: of(&|c, _| c.abs()),
+            s_abs: of(&|_, s| s.abs()),
+            nu: in_lanes(rot_norm.iter().copied()),
+            lag_x: lag(&|q| q.x),
+            lag_y: lag(&|q| q.y),
+            lag_e: lag(&|q| q.e),
+            lag_mag: lag(&|q| up(q.x.abs(), q.y.abs())),
+        }
+    }
+}
+
+/// Outputs of [`Majorant::add_radius`] accumulated side by side (independent sums, each with
+/// the operations of the scalar sum in the same order, so the loop over lanes vectorizes and
+/// every lane's value is unchanged).
+const LANES: usize = 4;
+
+/// The coefficient table [`HotConstants::lanes`] (see there) from α, |α_x| + |α_y| and y.
+/// (`alpha_rot_mag`: up(|α_x|, |α_y|) of each rotation's coefficient pair, at (i·m + c)·L_r + l.)
+fn lane_coefficients(
+    (n, m): (usize, usize),
+    (nd, nr): (usize, usize),
+    alpha: &[f64],
+    alpha_rot_mag: &[f64],
+    tail: &[f64],
+) -> Vec<[f64; LANES]> {
+    let (nf, terms) = (nd + 2 * nr, nd + 3 * nr + 1);
+    let blocks = n.div_ceil(LANES);
+    let mut lanes = vec![[0.0; LANES]; blocks * m * terms];
+    for i in 0..n {
+        let (b, lane) = (i / LANES, i % LANES);
+        for c in 0..m {
+            let ic = i * m + c;
+            let a = &alpha[ic * nf..(ic + 1) * nf];
+            let row = &mut lanes[(b * m + c) * terms..(b * m + c + 1) * terms];
+            let (dec, rest) = row.split_at_mut(nd);
+            let (rot, last) = rest.split_at_mut(3 * nr);
+            for (k, al) in dec.iter_mut().zip(&a[..nd]) {
+                k[lane] = *al;
+            }
+            let mags = &alpha_rot_mag[ic * nr..(ic + 1) * nr];
+            for ((k, ab), mag) in rot
+                .chunks_exact_mut(3)
+                .zip(a[nd..].chunks_exact(2))
+                .zip(mags)
+            {
+                (k[0][lane], k[1][lane], k[2][lane]) = (ab[0], ab[1], *mag);
+            }
+            last[0][lane] = tail[ic];
+        }
+    }
+    lanes
+}
+
+/// `acc_i ← up(acc_i, up_mul(k_i, v))` in every lane.
+#[inline(always)]
+fn lanes_add(acc: &mut [f64; LANES], k: &[f64; LANES], v: f64) {
+    for (a, k) in acc.iter_mut().zip(k) {
+        *a = up(*a, succ(k * v));
+    }
+}
+
+/// As [`lanes_add`] with v = `hi` where k_i ≥ 0 and `lo` elsewhere (the worst end of a
+/// decay sum [lo, hi] for the coefficient's sign).
+#[inline(always)]
+fn lanes_add_end(acc: &mut [f64; LANES], k: &[f64; LANES], lo: f64, hi: f64) {
+    for (a, k) in acc.iter_mut().zip(k) {
+        let s = if *k >= 0.0 { hi } else { lo };
+        *a = up(*a, succ(k * s));
+    }
 }
 
 impl HotConstants {
     fn new(
         basis: &MajorantBasis,
-        decay_lags: &[Interval],
-        rot_lags: &[RotPower],
+        (decay_lags, rot_lags, rot_norm): (&[Interval], &[RotPower], &[f64]),
         alpha: &[f64],
+        (tail, n, m): (&[f64], usize, usize),
     ) -> Self {
         let (nd, nf) = (basis.decay.len(), basis.functions());
-        let alpha_rot_mag = alpha
+        let alpha_rot_mag: Vec<f64> = alpha
             .chunks_exact(nf.max(1))
             .flat_map(|a| a[nd..].chunks_exact(2).map(|p| up(p[0].abs(), p[1].abs())))
             .collect();
+        let dims = (nd, basis.rotation.len());
         HotConstants {
-            alpha_rot_mag,
-            decay_lag_lo: decay_lags.iter().map(|q| q.inf()).collect(),
-            decay_lag_hi: decay_lags.iter().map(|q| q.sup()).collect(),
-            rot_abs: basis
-                .rotation
-                .iter()
-                .map(|(c, s)| (c.abs(), s.abs()))
-                .collect(),
-            rot_lag_mag: rot_lags.iter().map(|q| up(q.x.abs(), q.y.abs())).collect(),
+            lanes: lane_coefficients((n, m), dims, alpha, &alpha_rot_mag, tail),
+            decay_lag_lo: in_lanes(decay_lags.iter().map(|q| q.inf())),
+            decay_lag_hi: in_lanes(decay_lags.iter().map(|q| q.sup())),
+            decay: in_lanes(basis.decay.iter().copied()),
+            rot: RotConstants::new(&basis.rotation, rot_norm, rot_lags),
         }
     }
 }
@@ -288,7 +399,7 @@ pub(crate) fn verify_majorant(
         }
     }
     let steady = sums.iter().zip(tail).map(|(s, y)| up(*s, *y)).collect();
-    let hot = HotConstants::new(basis, &dec, &rot, alpha);
+    let hot = HotConstants::new(basis, (&dec, &rot, &rot_norm), alpha, (tail, n, m));
     Ok(Majorant {
         n,
         m,
@@ -350,14 +461,27 @@ fn basis_values(dec: &[Interval], rot: &[RotPower], out: &mut [Interval]) {
     }
 }
 
+/// Channel c's values of one quantity of [`MajorantState`] (B blocks per channel), as one
+/// slice over the decays or rotations (and the padding lanes after them).
+fn channel_lanes(v: &[Lanes], c: usize, blocks: usize) -> &[f64] {
+    v[c * blocks..(c + 1) * blocks].as_flattened()
+}
+
+/// One channel's rotation sums (x, y, e), as [`Majorant::push`] updates them.
+type RotSums<'a> = (&'a mut [Lanes], &'a mut [Lanes], &'a mut [Lanes]);
+
 /// The run-time state of the recursion (allocated once by [`Majorant::new_state`]).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct MajorantState {
-    /// Lower and upper ends of the decay sums at c·L_d + l.
-    s_lo: Vec<f64>,
-    s_hi: Vec<f64>,
-    /// Rotation sums z̃ with their bounds e at c·L_r + l.
-    rot: Vec<RotPower>,
+    /// Lower and upper ends of the decay sums, in blocks of [`LANES`] decays: block b of
+    /// channel c at c·B + b, B = ⌈L_d / LANES⌉.
+    s_lo: Vec<Lanes>,
+    s_hi: Vec<Lanes>,
+    /// Rotation sums z̃ = x + iy with their bounds e, in blocks of [`LANES`] rotations
+    /// (`RotConstants`): block b of channel c at c·B + b, B = ⌈L_r / LANES⌉.
+    rot_x: Vec<Lanes>,
+    rot_y: Vec<Lanes>,
+    rot_e: Vec<Lanes>,
     /// The last K radii, slot (k mod K)·m + c.
     ring: Vec<f64>,
     steps: u64,
@@ -370,16 +494,11 @@ impl Majorant {
     pub(crate) fn new_state(&self) -> MajorantState {
         let (nd, nr) = (self.basis.decay.len(), self.basis.rotation.len());
         MajorantState {
-            s_lo: vec![0.0; self.m * nd],
-            s_hi: vec![0.0; self.m * nd],
-            rot: vec![
-                RotPower {
-                    x: 0.0,
-                    y: 0.0,
-                    e: 0.0
-                };
-                self.m * nr
-            ],
+            s_lo: vec![[0.0; LANES]; self.m * nd.div_ceil(LANES)],
+            s_hi: vec![[0.0; LANES]; self.m * nd.div_ceil(LANES)],
+            rot_x: vec![[0.0; LANES]; self.m * nr.div_ceil(LANES)],
+            rot_y: vec![[0.0; LANES]; self.m * nr.div_ceil(LANES)],
+            rot_e: vec![[0.0; LANES]; self.m * nr.div_ceil(LANES)],
             ring: vec![0.0; self.lags * self.m],
             steps: 0,
             old_max: vec![0.0; self.m],
@@ -398,13 +517,20 @@ impl Majorant {
         for (c, &rc) in r.iter().enumerate().take(m) {
             let old = if full { st.ring[slot + c] } else { 0.0 };
             st.old_max[c] = st.old_max[c].max(old);
+            let bd = nd.div_ceil(LANES);
             self.push_decays(
-                &mut st.s_lo[c * nd..(c + 1) * nd],
-                &mut st.s_hi[c * nd..(c + 1) * nd],
+                &mut st.s_lo[c * bd..(c + 1) * bd],
+                &mut st.s_hi[c * bd..(c + 1) * bd],
                 rc,
                 old,
             );
-            self.push_rotations(&mut st.rot[c * nr..(c + 1) * nr], rc, old);
+            let br = nr.div_ceil(LANES);
+            let sums = (
+                &mut st.rot_x[c * br..(c + 1) * br],
+                &mut st.rot_y[c * br..(c + 1) * br],
+                &mut st.rot_e[c * br..(c + 1) * br],
+            );
+            self.push_rotations(sums, rc, old);
             st.ring[slot + c] = rc;
         }
         st.steps += 1;
@@ -414,81 +540,101 @@ impl Majorant {
     /// rounded its own way (upper: μ·hi up, + r up, − inf(μ^K)·old rounded down, result up;
     /// lower: the mirror with sup(μ^K)), so s stays enclosed since s, r, old ≥ 0.
     #[inline]
-    fn push_decays(&self, s_lo: &mut [f64], s_hi: &mut [f64], rc: f64, old: f64) {
+    fn push_decays(&self, s_lo: &mut [Lanes], s_hi: &mut [Lanes], rc: f64, old: f64) {
         let hot = &self.hot;
-        let lanes = s_lo
-            .iter_mut()
-            .zip(s_hi.iter_mut())
-            .zip(&self.basis.decay)
-            .zip(hot.decay_lag_lo.iter().zip(&hot.decay_lag_hi));
-        for (((lo, hi), u), (q_lo, q_hi)) in lanes {
-            let h = up(up_mul(*u, *hi), rc);
-            let h = succ(h - pred(q_lo * old));
-            let l = pred(pred(*u * *lo) + rc);
-            let l = pred(l - up_mul(*q_hi, old));
-            *hi = h;
-            *lo = l.max(0.0);
+        let consts = hot
+            .decay
+            .iter()
+            .zip(&hot.decay_lag_lo)
+            .zip(&hot.decay_lag_hi);
+        for ((lo, hi), ((u, q_lo), q_hi)) in s_lo.iter_mut().zip(s_hi.iter_mut()).zip(consts) {
+            // Copies in and out, so that the lanes are independent of any aliasing.
+            let (lo0, hi0) = (*lo, *hi);
+            let (mut lo1, mut hi1) = ([0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let h = up(up_mul(u[l], hi0[l]), rc);
+                hi1[l] = succ(h - pred(q_lo[l] * old));
+                let d = pred(pred(u[l] * lo0[l]) + rc);
+                lo1[l] = pred(d - up_mul(q_hi[l], old)).max(0.0);
+            }
+            (*lo, *hi) = (lo1, hi1);
         }
     }
 
     /// The rotation sums of one channel: z̃ ← z z̃ + r − z̃^K·old in binary64 with the error
     /// bound e (module docs: two dot products of at most four terms, the dot-product lemma).
     #[inline]
-    fn push_rotations(&self, rot: &mut [RotPower], rc: f64, old: f64) {
-        let hot = &self.hot;
-        let lanes = rot
-            .iter_mut()
-            .zip(&self.basis.rotation)
-            .zip(hot.rot_abs.iter().zip(&hot.rot_lag_mag))
-            .zip(self.rot_norm.iter().zip(&self.rot_lags));
-        for (((z, &(cc, ss)), (&(ca, sa), &qmag)), (&nu, q)) in lanes {
-            let (x, y) = (z.x, z.y);
-            let (xa, ya) = (x.abs(), y.abs());
-            let terms = up(
-                up(up(up_mul(ca, xa), up_mul(sa, ya)), rc),
-                up(up(up_mul(sa, xa), up_mul(ca, ya)), up_mul(qmag, old)),
-            );
-            let e = up(up_mul(nu, z.e), up_mul(GAMMA4, terms));
-            z.e = up(up(e, ROT_FLOOR), up_mul(q.e, old));
-            z.x = cc * x - ss * y + rc - q.x * old;
-            z.y = ss * x + cc * y - q.y * old;
+    fn push_rotations(&self, (xs, ys, es): RotSums<'_>, rc: f64, old: f64) {
+        let k = &self.hot.rot;
+        let blocks = xs.iter_mut().zip(ys.iter_mut()).zip(es.iter_mut());
+        let consts = (k.c.iter().zip(&k.s)).zip(k.c_abs.iter().zip(&k.s_abs));
+        let lags = (k.nu.iter().zip(&k.lag_mag)).zip(k.lag_x.iter().zip(&k.lag_y).zip(&k.lag_e));
+        for (((xs, ys), es), (((cs, ss), (ca, sa)), ((nu, qmag), ((qx, qy), qe)))) in
+            blocks.zip(consts.zip(lags))
+        {
+            // Copies in and out, so that the lanes are independent of any aliasing.
+            let (x0, y0, e0) = (*xs, *ys, *es);
+            let (mut x1, mut y1, mut e1) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let (x, y) = (x0[l], y0[l]);
+                let (xa, ya) = (x.abs(), y.abs());
+                let terms = up(
+                    up(up(up_mul(ca[l], xa), up_mul(sa[l], ya)), rc),
+                    up(
+                        up(up_mul(sa[l], xa), up_mul(ca[l], ya)),
+                        up_mul(qmag[l], old),
+                    ),
+                );
+                let e = up(up_mul(nu[l], e0[l]), up_mul(GAMMA4, terms));
+                e1[l] = up(up(e, ROT_FLOOR), up_mul(qe[l], old));
+                x1[l] = cs[l] * x - ss[l] * y + rc - qx[l] * old;
+                y1[l] = ss[l] * x + cs[l] * y - qy[l] * old;
+            }
+            (*xs, *ys, *es) = (x1, y1, e1);
         }
     }
 
     /// `out_i` ← upper bound of `out_i` + W^Δ_{k,i} (module docs): Σ_c Σ_f α·s with each
     /// product at its worst end (decays: the end of [s_lo, s_hi] by the sign of α; rotations:
     /// a x̃ + b ỹ + (|a| + |b|)e, with |a| + |b| rounded up once at the design), plus y·max of
-    /// the old radii; every product and every addition rounded up, in the basis order.
+    /// the old radii; every product and every addition rounded up, in the basis order. Up to
+    /// [`LANES`] outputs are summed side by side, each in that order.
     pub(crate) fn add_radius(&self, st: &MajorantState, out: &mut [f64]) {
         let (n, m) = (self.n, self.m);
-        let (nd, nr, nf) = (
-            self.basis.decay.len(),
-            self.basis.rotation.len(),
-            self.basis.functions(),
-        );
-        for (i, o) in out.iter_mut().enumerate().take(n) {
-            let mut acc = *o;
-            for c in 0..m {
-                let ic = i * m + c;
-                let (a_dec, a_rot) = self.alpha[ic * nf..(ic + 1) * nf].split_at(nd);
-                let dec = st.s_lo[c * nd..(c + 1) * nd]
-                    .iter()
-                    .zip(&st.s_hi[c * nd..(c + 1) * nd]);
-                for (al, (lo, hi)) in a_dec.iter().zip(dec) {
-                    let s = if *al >= 0.0 { *hi } else { *lo };
-                    acc = up(acc, succ(al * s));
-                }
-                let rots = st.rot[c * nr..(c + 1) * nr]
-                    .iter()
-                    .zip(&self.hot.alpha_rot_mag[ic * nr..(ic + 1) * nr]);
-                for (ab, (z, mag)) in a_rot.chunks_exact(2).zip(rots) {
-                    acc = up(acc, succ(ab[0] * z.x));
-                    acc = up(acc, succ(ab[1] * z.y));
-                    acc = up(acc, up_mul(*mag, z.e));
-                }
-                acc = up(acc, up_mul(self.tail[ic], st.old_max[c]));
+        let (nd, nr) = (self.basis.decay.len(), self.basis.rotation.len());
+        let terms = nd + 3 * nr + 1;
+        let blocks = self.hot.lanes.chunks_exact(m * terms);
+        let n = n.min(out.len());
+        for (outs, block) in out[..n].chunks_mut(LANES).zip(blocks) {
+            let mut acc = [0.0; LANES];
+            for (a, o) in acc.iter_mut().zip(outs.iter()) {
+                *a = *o;
             }
-            *o = acc;
+            for (c, k) in block.chunks_exact(terms).enumerate() {
+                let (k_dec, rest) = k.split_at(nd);
+                let (k_rot, k_tail) = rest.split_at(3 * nr);
+                let bd = nd.div_ceil(LANES);
+                let ends = channel_lanes(&st.s_lo, c, bd)
+                    .iter()
+                    .zip(channel_lanes(&st.s_hi, c, bd));
+                for (k, (lo, hi)) in k_dec.iter().zip(ends) {
+                    lanes_add_end(&mut acc, k, *lo, *hi);
+                }
+                let br = nr.div_ceil(LANES);
+                let sums = channel_lanes(&st.rot_x, c, br)
+                    .iter()
+                    .zip(channel_lanes(&st.rot_y, c, br))
+                    .zip(channel_lanes(&st.rot_e, c, br));
+                for (k, ((x, y), e)) in k_rot.chunks_exact(3).zip(sums) {
+                    lanes_add(&mut acc, &k[0], *x);
+                    lanes_add(&mut acc, &k[1], *y);
+                    lanes_add(&mut acc, &k[2], *e);
+                }
+                lanes_add(&mut acc, &k_tail[0], st.old_max[c]);
+            }
+            for (o, a) in outs.iter_mut().zip(acc) {
+                *o = a;
+            }
         }
     }
 }
