@@ -93,6 +93,12 @@ pub struct DerivedIntervals {
     pub d: [Interval; 6],
     /// [η̲, η̄] (outward) for x (index 0) and y (index 1).
     pub eta: [Interval; 2],
+    /// The enclosures of each exact end d̲ᵢ, d̄ᵢ, η̲, η̄ alone (`from_rational`), kept for the
+    /// admissibility check, which needs them on every window.
+    pub(crate) d_lower: [Interval; 6],
+    pub(crate) d_upper: [Interval; 6],
+    pub(crate) eta_lower: [Interval; 2],
+    pub(crate) eta_upper: [Interval; 2],
     /// [1 − γ₁, 1 + γ₁] ⊇ {(v + v_t)/v : |v_t| ≤ γ₁|v|}.
     pub forward_factor: Interval,
     /// [1 − γ₁, √((1 + γ₁)² + γ₂²)] ⊇ {|(v + v_t, v_s)|/v : v > 0, (22)}, the speed divisor.
@@ -279,12 +285,12 @@ impl DerivedIntervals {
     ) -> Self {
         let g: [Interval; 6] = std::array::from_fn(|i| from_rational(&gamma[i]));
         let gamma_sym: [Interval; 6] = std::array::from_fn(|i| (-g[i]).convex_hull(g[i]));
-        let d: [Interval; 6] = std::array::from_fn(|i| {
-            from_rational(&d_lower[i]).convex_hull(from_rational(&d_upper[i]))
-        });
-        let eta: [Interval; 2] = std::array::from_fn(|i| {
-            from_rational(&eta_lower[i]).convex_hull(from_rational(&eta_upper[i]))
-        });
+        let (d_lower, d_upper) = (d_lower.each_ref(), d_upper.each_ref());
+        let (d_lower, d_upper) = (d_lower.map(from_rational), d_upper.map(from_rational));
+        let (eta_lower, eta_upper) = (eta_lower.each_ref(), eta_upper.each_ref());
+        let (eta_lower, eta_upper) = (eta_lower.map(from_rational), eta_upper.map(from_rational));
+        let d: [Interval; 6] = std::array::from_fn(|i| d_lower[i].convex_hull(d_upper[i]));
+        let eta: [Interval; 2] = std::array::from_fn(|i| eta_lower[i].convex_hull(eta_upper[i]));
         let one = point(1.0);
         let forward_factor = one + gamma_sym[0];
         let one_minus = one - g[0];
@@ -301,6 +307,10 @@ impl DerivedIntervals {
             gamma_sym,
             d,
             eta,
+            d_lower,
+            d_upper,
+            eta_lower,
+            eta_upper,
             forward_factor,
             speed_divisor,
             speed_gain,
@@ -573,10 +583,8 @@ impl<'a> Limits<'a> {
     fn new(bounds: &'a UncertaintyBounds, h: &'a Rational) -> Self {
         let iv = bounds.intervals();
         let h_iv = from_rational(h);
-        let d_lo_iv: [Interval; 6] = std::array::from_fn(|i| from_rational(&bounds.d_lower[i]));
-        let d_hi_iv: [Interval; 6] = std::array::from_fn(|i| from_rational(&bounds.d_upper[i]));
-        let eta_lo_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_lower[i]));
-        let eta_hi_iv: [Interval; 2] = std::array::from_fn(|i| from_rational(&bounds.eta_upper[i]));
+        let (d_lo_iv, d_hi_iv) = (iv.d_lower, iv.d_upper);
+        let (eta_lo_iv, eta_hi_iv) = (iv.eta_lower, iv.eta_upper);
         let sym_slope: [Interval; 3] = std::array::from_fn(|k| iv.gamma[3 + k] * h_iv);
         let box_allowed: [Interval; 3] = std::array::from_fn(|k| iv.d[3 + k] * h_iv);
         let box_lo: [Interval; 3] = std::array::from_fn(|k| d_lo_iv[3 + k] * h_iv);
