@@ -57,56 +57,97 @@ impl BoundCoverage {
     }
 }
 
-/// The limits [lo, hi] of every quantity at one sample, in [`Quantity::ALL`] order, from
-/// the bounds rounded to binary64 (`speed` is the true v, which scales the slip bounds (22)).
+/// The thresholds of one quantity's range [lo, hi]: a value is near its bound when
+/// `value >= near_hi || value <= near_lo` and at half of it when
+/// `value >= half_hi || value <= half_lo` (the comparisons of [`near`] and [`at_half`], with
+/// their threshold expressions evaluated once).
+#[derive(Clone, Copy, Debug)]
+struct Thresholds {
+    near_lo: f64,
+    near_hi: f64,
+    half_lo: f64,
+    half_hi: f64,
+}
+
+impl Thresholds {
+    #[inline]
+    fn of(lo: f64, hi: f64) -> Self {
+        Thresholds {
+            near_lo: lo + NEAR_BOUND * lo.abs(),
+            near_hi: hi - NEAR_BOUND * hi.abs(),
+            half_lo: HALF_BOUND * lo,
+            half_hi: HALF_BOUND * hi,
+        }
+    }
+
+    /// (near, at half) of `value`: the same as `near(value, lo, hi)`, `at_half(value, lo, hi)`.
+    #[inline]
+    fn count(&self, value: f64) -> (bool, bool) {
+        (
+            value >= self.near_hi || value <= self.near_lo,
+            value >= self.half_hi || value <= self.half_lo,
+        )
+    }
+}
+
+/// The thresholds of every quantity, in [`Quantity::ALL`] order, from the bounds rounded to
+/// binary64: those of the slip bounds (22) at each sample (they scale with the true speed),
+/// the others once.
 struct Limits {
-    gamma: [f64; 6],
-    d: [(f64, f64); 6],
-    eta: [(f64, f64); 2],
+    gamma_slip: [f64; 2],
+    fixed: [Thresholds; 12],
 }
 
 impl Limits {
     fn new(b: &UncertaintyBounds) -> Self {
+        let gamma: [f64; 6] = std::array::from_fn(|i| b.gamma(i + 1).to_f64());
+        let d: [(f64, f64); 6] =
+            std::array::from_fn(|i| (b.d_lower(i + 1).to_f64(), b.d_upper(i + 1).to_f64()));
+        let eta: [(f64, f64); 2] =
+            std::array::from_fn(|i| (b.eta_lower(i).to_f64(), b.eta_upper(i).to_f64()));
+        let fixed = std::array::from_fn(|k| match k {
+            0..=3 => Thresholds::of(-gamma[k + 2], gamma[k + 2]),
+            4..=9 => Thresholds::of(d[k - 4].0, d[k - 4].1),
+            _ => Thresholds::of(eta[k - 10].0, eta[k - 10].1),
+        });
         Limits {
-            gamma: std::array::from_fn(|i| b.gamma(i + 1).to_f64()),
-            d: std::array::from_fn(|i| (b.d_lower(i + 1).to_f64(), b.d_upper(i + 1).to_f64())),
-            eta: std::array::from_fn(|i| (b.eta_lower(i).to_f64(), b.eta_upper(i).to_f64())),
+            gamma_slip: [gamma[0], gamma[1]],
+            fixed,
         }
     }
 
-    /// (value, lo, hi) of every quantity at one sample, in [`Quantity::ALL`] order.
-    fn at(&self, s: &SlipDisturbance, speed: f64, eta: [f64; 2]) -> [(f64, f64, f64); 14] {
-        let g = self.gamma;
-        let sym = |v: f64, b: f64| (v, -b, b);
-        let boxed = |v: f64, (lo, hi): (f64, f64)| (v, lo, hi);
-        [
-            sym(s.v_t, g[0] * speed.abs()),
-            sym(s.v_s, g[1] * speed.abs()),
-            sym(s.w_s, g[2]),
-            sym(s.dv_t, g[3]),
-            sym(s.dv_s, g[4]),
-            sym(s.dw_s, g[5]),
-            boxed(s.d_x, self.d[0]),
-            boxed(s.d_y, self.d[1]),
-            boxed(s.d_theta, self.d[2]),
-            boxed(s.dd_x, self.d[3]),
-            boxed(s.dd_y, self.d[4]),
-            boxed(s.dd_theta, self.d[5]),
-            boxed(eta[0], self.eta[0]),
-            boxed(eta[1], self.eta[1]),
-        ]
+    /// Adds the sample's (near, at half) counts to `near`, `half` ([`Quantity::ALL`] order).
+    #[inline]
+    fn tally(&self, s: &SlipDisturbance, speed: f64, eta: [f64; 2], c: &mut BoundCoverage) {
+        let slip = [s.v_t, s.v_s];
+        let others = [
+            s.w_s, s.dv_t, s.dv_s, s.dw_s, s.d_x, s.d_y, s.d_theta, s.dd_x, s.dd_y, s.dd_theta,
+            eta[0], eta[1],
+        ];
+        for (i, (v, g)) in slip.iter().zip(self.gamma_slip).enumerate() {
+            let b = g * speed.abs();
+            let (n, h) = Thresholds::of(-b, b).count(*v);
+            c.near[i] += u64::from(n);
+            c.half[i] += u64::from(h);
+        }
+        let counts = c.near[2..].iter_mut().zip(&mut c.half[2..]);
+        for ((near, half), (v, t)) in counts.zip(others.iter().zip(&self.fixed)) {
+            let (n, h) = t.count(*v);
+            *near += u64::from(n);
+            *half += u64::from(h);
+        }
     }
 }
 
 /// `value` within [`NEAR_BOUND`] of the end `lo` or `hi` of its range (relative to that end's
 /// magnitude).
-#[inline]
+#[cfg(test)]
 fn near(value: f64, lo: f64, hi: f64) -> bool {
     value >= hi - NEAR_BOUND * hi.abs() || value <= lo + NEAR_BOUND * lo.abs()
 }
 
 /// `value` at [`HALF_BOUND`] of the end `lo` or `hi` of its range or beyond.
-#[inline]
+#[cfg(test)]
 fn at_half(value: f64, lo: f64, hi: f64) -> bool {
     value >= HALF_BOUND * hi || value <= HALF_BOUND * lo
 }
@@ -124,10 +165,7 @@ pub fn bound_coverage(
     let mut c = BoundCoverage::default();
     for ((s, &v), &eta) in slip.iter().zip(speed).zip(noise) {
         c.samples += 1;
-        for (i, (value, lo, hi)) in lim.at(s, v, eta).into_iter().enumerate() {
-            c.near[i] += u64::from(near(value, lo, hi));
-            c.half[i] += u64::from(at_half(value, lo, hi));
-        }
+        lim.tally(s, v, eta, &mut c);
     }
     c
 }
@@ -145,6 +183,20 @@ mod tests {
         // Half: 0.2 of [−0.2, 0.4] is at half, −0.1 too, 0.19 and −0.09 are not.
         assert!(at_half(0.2, -0.2, 0.4) && at_half(-0.1, -0.2, 0.4));
         assert!(!at_half(0.19, -0.2, 0.4) && !at_half(-0.09, -0.2, 0.4));
+    }
+
+    #[test]
+    fn thresholds_decide_as_near_and_at_half() {
+        let ends = [-3.7, -1.0, -0.2, -0.0, 0.0, 0.4, 1.0, 2.5e-3];
+        for (k, lo) in ends.iter().enumerate() {
+            for hi in &ends[k..] {
+                let t = Thresholds::of(*lo, *hi);
+                for i in -400..=400 {
+                    let v = f64::from(i) * 0.01 + 1e-3;
+                    assert_eq!(t.count(v), (near(v, *lo, *hi), at_half(v, *lo, *hi)));
+                }
+            }
+        }
     }
 
     #[test]
