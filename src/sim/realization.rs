@@ -450,17 +450,17 @@ impl GridPlan {
         };
         let h = last as f64 * dt;
         let p = PeriodStart { v, u1, h };
-        let mut rates = [0.0; 2];
-        for i in 0..2 {
-            let (a, unit) = (sp.params.gain[i], sp.unit[i]);
-            let rho = sp.params.slope(i, p, unit, grid[last][i]);
-            for (j, g) in grid.iter_mut().enumerate() {
-                g[i] = a * (unit + rho * (j as f64 * dt));
-            }
-            rates[i] = a * rho;
-            sp.unit[i] = unit + rho * h;
+        // Each column's slope reads only that column's target at the period end, so both
+        // slopes are taken before the grid is rewritten (one pass over the grid for both).
+        let (a, unit) = (sp.params.gain, sp.unit);
+        let rho: [f64; 2] = std::array::from_fn(|i| sp.params.slope(i, p, unit[i], grid[last][i]));
+        for (j, g) in grid.iter_mut().enumerate() {
+            let t = j as f64 * dt;
+            g[0] = a[0] * (unit[0] + rho[0] * t);
+            g[1] = a[1] * (unit[1] + rho[1] * t);
         }
-        (sample.dv_t, sample.dv_s) = (rates[0], rates[1]);
+        sp.unit = std::array::from_fn(|i| unit[i] + rho[i] * h);
+        (sample.dv_t, sample.dv_s) = (a[0] * rho[0], a[1] * rho[1]);
     }
 }
 
