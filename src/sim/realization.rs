@@ -357,23 +357,21 @@ impl Realization {
         let mut s8: [f64; 8] = std::array::from_fn(|i| sn.get(i).copied().unwrap_or(0.0));
         let mut c8: [f64; 8] = std::array::from_fn(|i| cs.get(i).copied().unwrap_or(1.0));
         let last = out.len().saturating_sub(1);
-        for (j, o) in out.iter_mut().enumerate() {
-            let (r, _) = ramp(t0 + j as f64 * plan.dt, self.ramp);
-            let r8: [f64; 8] = std::array::from_fn(|i| if unramped[i] { 1.0 } else { r });
-            let mut q = [0.0f64; 8];
-            for i in 0..8 {
-                let sat = (gain[i] * s8[i]).clamp(-1.0, 1.0);
-                q[i] = r8[i] * (centre[i] + (amp_sine[i] * s8[i] + amp_bang[i] * sat));
-            }
-            o.copy_from_slice(&q[..6]);
-            if j < last {
-                // Advance to the next time: sin(a + b), cos(a + b).
-                for i in 0..8 {
-                    let s_next = s8[i] * rc[i] + c8[i] * rs[i];
-                    c8[i] = c8[i] * rc[i] - s8[i] * rs[i];
-                    s8[i] = s_next;
-                }
-            }
+        let lanes = GridLanes {
+            centre,
+            amp_sine,
+            amp_bang,
+            gain,
+            unramped,
+            rs,
+            rc,
+        };
+        if t0 >= self.ramp {
+            // Past the ramp every grid time t₀ + j·dt ≥ t₀ has r = 1, and 1·q = q exactly.
+            lanes.fill::<false>(out, (&mut s8, &mut c8), |_| 1.0);
+        } else {
+            let r_at = |j: usize| ramp(t0 + j as f64 * plan.dt, self.ramp).0;
+            lanes.fill::<true>(out, (&mut s8, &mut c8), r_at);
         }
         sn.copy_from_slice(&s8[..6]);
         cs.copy_from_slice(&c8[..6]);
@@ -461,6 +459,53 @@ impl GridPlan {
         }
         sp.unit = std::array::from_fn(|i| unit[i] + rho[i] * h);
         (sample.dv_t, sample.dv_s) = (a[0] * rho[0], a[1] * rho[1]);
+    }
+}
+
+/// The per-lane constants of [`Realization::sample_with_grid`]'s grid loop (six channels and
+/// two idle lanes, so that the loops vectorize).
+struct GridLanes {
+    centre: [f64; 8],
+    amp_sine: [f64; 8],
+    amp_bang: [f64; 8],
+    gain: [f64; 8],
+    unramped: [bool; 8],
+    rs: [f64; 8],
+    rc: [f64; 8],
+}
+
+impl GridLanes {
+    /// Writes the grid values from the lanes' (sin, cos) at the first grid time, advancing them
+    /// by one rotation per grid time (not past the last). `RAMPED`: each value is multiplied by
+    /// the ramp r(t_j) = `r_at(j)` (1 in the unramped lanes); without it r = 1 is taken as
+    /// exactly that, the product skipped (1·q = q exactly).
+    #[inline(always)]
+    fn fill<const RAMPED: bool>(
+        &self,
+        out: &mut [[f64; 6]],
+        (s8, c8): (&mut [f64; 8], &mut [f64; 8]),
+        r_at: impl Fn(usize) -> f64,
+    ) {
+        let last = out.len().saturating_sub(1);
+        for (j, o) in out.iter_mut().enumerate() {
+            let r = if RAMPED { r_at(j) } else { 1.0 };
+            let r8: [f64; 8] = std::array::from_fn(|i| if self.unramped[i] { 1.0 } else { r });
+            let mut q = [0.0f64; 8];
+            for i in 0..8 {
+                let sat = (self.gain[i] * s8[i]).clamp(-1.0, 1.0);
+                let v = self.centre[i] + (self.amp_sine[i] * s8[i] + self.amp_bang[i] * sat);
+                q[i] = if RAMPED { r8[i] * v } else { v };
+            }
+            o.copy_from_slice(&q[..6]);
+            if j < last {
+                // Advance to the next time: sin(a + b), cos(a + b).
+                for i in 0..8 {
+                    let s_next = s8[i] * self.rc[i] + c8[i] * self.rs[i];
+                    c8[i] = c8[i] * self.rc[i] - s8[i] * self.rs[i];
+                    s8[i] = s_next;
+                }
+            }
+        }
     }
 }
 
