@@ -504,15 +504,17 @@ impl IntervalObserver for HullObserver {
     }
 
     fn sigma_bounds(&self, state: &HullState, lo: &mut [f64], hi: &mut [f64]) {
-        for i in 0..state.sigma_hat.len() {
-            if state.valid {
-                let h = state.half[i];
-                lo[i] = pred(state.sigma_hat[i] - h);
-                hi[i] = up(state.sigma_hat[i], h);
-            } else {
-                lo[i] = f64::NEG_INFINITY;
-                hi[i] = f64::INFINITY;
-            }
+        let n = state.sigma_hat.len();
+        let (lo, hi) = (&mut lo[..n], &mut hi[..n]);
+        if !state.valid {
+            lo.fill(f64::NEG_INFINITY);
+            hi.fill(f64::INFINITY);
+            return;
+        }
+        let centre_half = state.sigma_hat.iter().zip(&state.half);
+        for ((l, u), (s, h)) in lo.iter_mut().zip(hi.iter_mut()).zip(centre_half) {
+            *l = pred(s - h);
+            *u = up(*s, *h);
         }
     }
 }
