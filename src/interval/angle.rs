@@ -34,7 +34,8 @@ impl Heading {
         match self {
             Heading::FullCircle => true,
             Heading::Arc(arc) => {
-                let two_pi = Interval::PI * point(2.0);
+                // inari's TAU: the same interval as PI·2 (doubling is exact; unit test).
+                let two_pi = Interval::TAU;
                 let t = point(theta);
                 // Shift θ by integer multiples of 2π towards the arc and test membership.
                 let k = ((arc.mid() - theta) / (2.0 * std::f64::consts::PI)).round();
@@ -101,6 +102,13 @@ mod tests {
 
     fn i(a: f64, b: f64) -> Interval {
         Interval::try_from((a, b)).unwrap()
+    }
+
+    #[test]
+    fn tau_is_pi_doubled() {
+        let doubled = Interval::PI * point(2.0);
+        let ends = |x: Interval| (x.inf().to_bits(), x.sup().to_bits());
+        assert_eq!(ends(Interval::TAU), ends(doubled));
     }
 
     #[test]
