@@ -1108,8 +1108,9 @@ struct CampaignArgs {
     strategy: String,
     /// What adversarial chains minimize: margin (the σ margin, the soundness search) or
     /// tracking (minus the settled tracking error max(|x − x_d|, |y − y_d|) over t ≥ 2 s,
-    /// robot only: the worst tracking error to hold against a certified tube). Needs
-    /// --strategy adversarial or mixed.
+    /// robot only: the worst tracking error to hold against a certified tube) or tube (minus
+    /// the largest |σ − σ_d|/ρ over t ≥ 2 s against --tube: a search for a sample above the
+    /// tube). Needs --strategy adversarial or mixed.
     #[arg(long, default_value = "margin")]
     objective: String,
     /// Where the runs start (robot only): fixed (the scenario's true state x0) or box (each

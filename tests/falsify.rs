@@ -1355,7 +1355,7 @@ fn the_tracking_objective_steers_the_chains_and_is_recorded() {
     let stop = AtomicBool::new(false);
     c.strategy = Strategy::MonteCarlo;
     let err = run_campaign(&c, |_| {}, &stop).unwrap_err();
-    assert!(format!("{err}").contains("tracking objective"));
+    assert!(format!("{err}").contains("tracking and tube objectives"));
     let mut l = lti(
         Mode::Paper,
         4,

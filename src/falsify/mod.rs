@@ -362,6 +362,9 @@ pub enum Objective {
     /// t ≥ [`crate::sim::TRACKING_FROM`] (robot only): a search for the worst tracking error,
     /// to set beside a certified tube.
     Tracking,
+    /// Minus the run's largest |σ_i − σ_d,i| / ρ_i over t ≥ [`crate::sim::TRACKING_FROM`]
+    /// against the campaign's tube (`--tube` needed): a search for a sample above the tube.
+    Tube,
 }
 
 impl Objective {
@@ -381,6 +384,7 @@ impl Objective {
                 }
                 None => f64::INFINITY,
             },
+            Objective::Tube => out.tube.map_or(f64::INFINITY, |t| -t.worst_ratio_settled),
         }
     }
 }
@@ -388,13 +392,14 @@ impl Objective {
 impl FromStr for Objective {
     type Err = FalsifyError;
 
-    /// `margin` or `tracking`, in any case.
+    /// `margin`, `tracking` or `tube`, in any case.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.to_lowercase().as_str() {
             "margin" => Ok(Objective::Margin),
             "tracking" => Ok(Objective::Tracking),
+            "tube" => Ok(Objective::Tube),
             _ => Err(FalsifyError::BadStrategy(format!(
-                "objective {s:?} (expected margin or tracking)"
+                "objective {s:?} (expected margin, tracking or tube)"
             ))),
         }
     }
@@ -615,17 +620,23 @@ impl CampaignConfig {
                 "--initial box draws robot start states; an LTI spec draws σ(0) itself".into(),
             ));
         }
-        if self.objective == Objective::Tracking {
+        if self.objective == Objective::Tube && self.tube.is_none() {
+            return Err(FalsifyError::BadTube(
+                "the tube objective climbs |σ − σ_d|/ρ: give the tube (--tube)".into(),
+            ));
+        }
+        if self.objective != Objective::Margin {
             if strategy == Strategy::MonteCarlo {
                 return Err(FalsifyError::BadStrategy(
-                    "the tracking objective steers adversarial chains; Monte Carlo runs have \
-                     none (use --strategy adversarial or mixed)"
+                    "the tracking and tube objectives steer adversarial chains; Monte Carlo \
+                     runs have none (use --strategy adversarial or mixed)"
                         .into(),
                 ));
             }
             if matches!(self.target, Target::Lti { .. }) {
                 return Err(FalsifyError::BadStrategy(
-                    "the tracking objective needs a robot target (an LTI run tracks nothing)"
+                    "the tracking and tube objectives need a robot target (an LTI run tracks \
+                     nothing)"
                         .into(),
                 ));
             }
@@ -1171,6 +1182,17 @@ mod tests {
             settled: None,
         });
         assert_eq!(Objective::Tracking.score(&out), -0.75);
+        assert_eq!(Objective::Tube.score(&out), f64::INFINITY);
+        out.tube = Some(RunTube::of([(2.0, [0.5, 0.25])].into_iter(), &[[1.0, 1.0]]));
+        assert_eq!(Objective::Tube.score(&out), -0.5);
+        // Without a tube the objective is refused before anything runs.
+        let mut c = CampaignConfig::robot(1, Mode::Certified);
+        c.strategy = Strategy::Adversarial {
+            restarts: 1,
+            moves: 1,
+        };
+        c.objective = Objective::Tube;
+        assert!(matches!(c.validate(), Err(FalsifyError::BadTube(_))));
     }
 
     /// A sample above ρ and a NaN error are violations, one exactly at ρ is not; the settled
