@@ -737,27 +737,14 @@ fn load_tube(path: &Path) -> Result<gtrack::falsify::TubeClaim> {
         ))
         .into());
     }
-    let rho = doc["rho"]
-        .as_array()
-        .ok_or_else(|| bad("no rho".into()))?
-        .iter()
-        .map(|row| {
-            let v = |i: usize| row.get(i).and_then(serde_json::Value::as_f64);
-            v(0).zip(v(1)).map(|(x, y)| [x, y])
-        })
-        .collect::<Option<Vec<[f64; 2]>>>()
-        .ok_or_else(|| bad("rho is not a list of [x, y] rows".into()))?;
-    let scale = doc["scale"]
-        .as_str()
-        .and_then(|s| gtrack::exact::parse_rational(s).ok())
-        .ok_or_else(|| bad("no exact scale".into()))?;
-    let inputs: gtrack::certificate::TubeInputs =
-        serde_json::from_value(doc["inputs"].clone()).map_err(|e| bad(format!("inputs: {e}")))?;
-    let covers = inputs.covered_loop().map_err(|e| bad(e.to_string()))?;
+    let d: gtrack::certificate::TubeDocument =
+        serde_json::from_value(doc).map_err(|e| bad(format!("malformed: {e}")))?;
+    let scale = gtrack::exact::parse_rational(&d.scale).map_err(|e| bad(e.to_string()))?;
+    let covers = d.inputs.covered_loop().map_err(|e| bad(e.to_string()))?;
     Ok(gtrack::falsify::TubeClaim {
-        rho: rho.into(),
+        rho: d.rho.into(),
         scale,
-        document_sha256: doc["document_sha256"].as_str().unwrap_or("").to_owned(),
+        document_sha256: d.document_sha256,
         covers: Some(Box::new(covers)),
     })
 }

@@ -315,19 +315,12 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
         hash == d.input_sha256,
         format!("recomputed {hash}"),
     );
-    if !(d.inputs.simulation == 1 || d.inputs.simulation == 2) {
-        return Err(malformed("simulation must be 1 or 2"));
-    }
-    let scale = parse_rational(&d.inputs.scale).map_err(malformed)?;
+    let (s, reference, scale) = d.inputs.started_loop()?;
     rep.push(
         "scale",
         d.scale == d.inputs.scale,
         format!("inputs say {}", d.inputs.scale),
     );
-    let reference = reference_of(&d.inputs.reference)?;
-    let mut base = Scenario::certified(d.inputs.simulation);
-    base.heading_estimate_width = d.inputs.heading_estimate_width;
-    let s = tube_scenario(&base, &reference, d.inputs.start, &scale).map_err(malformed)?;
     let set = &d.inputs.settings;
     match set.check_sound(s.horizon) {
         Ok(()) => rep.push("settings", true, "allowances at least the documented ones"),
@@ -359,6 +352,14 @@ impl TubeInputs {
     /// [`tube_scenario`]), its uncertainty bounds multiplied by the scale, and the reference.
     /// A campaign held against the tube must run this loop (`gtrack falsify --tube`).
     pub fn covered_loop(&self) -> Result<(Scenario, Reference), CertificateError> {
+        let (mut s, reference, scale) = self.started_loop()?;
+        s.bounds = s.bounds.scaled(&scale).map_err(malformed)?;
+        Ok((s, reference))
+    }
+
+    /// The started scenario (bounds not yet scaled: the argument scales them), the reference
+    /// and the scale: what [`verify_tube`] re-checks the claims on.
+    fn started_loop(&self) -> Result<(Scenario, Reference, Rational), CertificateError> {
         if !(self.simulation == 1 || self.simulation == 2) {
             return Err(malformed("simulation must be 1 or 2"));
         }
@@ -366,8 +367,7 @@ impl TubeInputs {
         let reference = reference_of(&self.reference)?;
         let mut base = Scenario::certified(self.simulation);
         base.heading_estimate_width = self.heading_estimate_width;
-        let mut s = tube_scenario(&base, &reference, self.start, &scale).map_err(malformed)?;
-        s.bounds = s.bounds.scaled(&scale).map_err(malformed)?;
-        Ok((s, reference))
+        let s = tube_scenario(&base, &reference, self.start, &scale).map_err(malformed)?;
+        Ok((s, reference, scale))
     }
 }

@@ -950,16 +950,17 @@ pub struct Progress {
 /// prepared on every call (the reference design for the robot), so this is for single runs. A
 /// candidate of the other kind than the target is [`FalsifyError::WrongTarget`].
 pub fn evaluate(cfg: &CampaignConfig, cand: &Candidate) -> Result<Outcome, FalsifyError> {
-    let tube = cfg.tube.as_ref().map(|t| t.rho.clone());
+    let tube = |_: usize| cfg.tube.as_ref().map(|t| t.rho.clone());
     Ok(evaluate_target(&cfg.target, cand, cfg.settings(), tube)?.outcome)
 }
 
-/// Prepares `target` and runs one candidate on it (a single run: [`evaluate`], [`replay`]).
+/// Prepares `target` and runs one candidate on it (a single run: [`evaluate`], [`replay`]). A
+/// robot run is held against `tube(grid times of the target)`, when that is a tube.
 fn evaluate_target(
     target: &Target,
     cand: &Candidate,
     how: RunSettings,
-    tube: Option<std::sync::Arc<[[f64; 2]]>>,
+    tube: impl FnOnce(usize) -> Option<std::sync::Arc<[[f64; 2]]>>,
 ) -> Result<Evaluation, FalsifyError> {
     fn on<T: CampaignTarget>(
         t: &T,
@@ -970,13 +971,13 @@ fn evaluate_target(
     }
     match target {
         Target::Robot { sim, gains, scale } => on(
-            &RobotTarget::prepare(*sim, *gains, scale)?.against(tube),
+            &RobotTarget::prepare(*sim, *gains, scale)?.held_against(tube),
             cand,
             how,
         ),
         Target::Lti { spec, steps } => on(&LtiTarget::prepare(spec, *steps)?, cand, how),
         Target::Scenario { file, gains, scale } => on(
-            &RobotTarget::prepare_file(file, *gains, how.mode, scale)?.against(tube),
+            &RobotTarget::prepare_file(file, *gains, how.mode, scale)?.held_against(tube),
             cand,
             how,
         ),

@@ -136,6 +136,12 @@ impl RobotTarget {
         self
     }
 
+    /// The target held against the tube `tube` gives for its number of grid times.
+    pub(crate) fn held_against(self, tube: impl FnOnce(usize) -> Option<Arc<[[f64; 2]]>>) -> Self {
+        let rho = tube(self.grid_times());
+        self.against(rho)
+    }
+
     /// Holds the admissible run of `log` against the target's tube, if it has one.
     pub(crate) fn hold(&self, out: &mut Outcome, log: &[Sample]) {
         if let (Some(rho), None) = (&self.tube, &out.inadmissible) {

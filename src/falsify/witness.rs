@@ -135,7 +135,7 @@ impl Replay {
             && out.theta_v_violations == w.theta_v_violations
             && out.between_violations == w.between_violations
             && escape == w.escape
-            && out.tube.and_then(|t| t.first_violation) == w.tube_violation;
+            && same_violation(out.tube.and_then(|t| t.first_violation), w.tube_violation);
         Ok(Replay {
             margin: out.margin,
             sigma_violations: out.sigma_violations,
@@ -157,6 +157,13 @@ impl Replay {
     }
 }
 
+/// The same first sample above the tube, bit for bit (a NaN error included, which `==` on the
+/// floats would never call equal).
+fn same_violation(a: Option<TubeViolation>, b: Option<TubeViolation>) -> bool {
+    let key = |v: TubeViolation| (v.sample, v.axis, v.error.to_bits(), v.rho.to_bits());
+    a.map(key) == b.map(key)
+}
+
 /// Re-runs a witness of either target (docs/design.md §7): same target, realization, mode and
 /// controller, hence the same margin bit for bit. `reproduced` says whether it matched what the
 /// campaign recorded. A candidate of the other kind than the witness's target is
@@ -168,16 +175,7 @@ pub fn replay(w: &Witness) -> Result<Replay, FalsifyError> {
         tolerance: w.config.tolerance,
     };
     let target = Target::from_summary(&w.config.target)?;
-    let n = match &target {
-        Target::Robot { sim, gains, scale } => {
-            RobotTarget::prepare(*sim, *gains, scale)?.grid_times()
-        }
-        Target::Scenario { file, gains, scale } => {
-            RobotTarget::prepare_file(file, *gains, w.mode, scale)?.grid_times()
-        }
-        _ => 0,
-    };
-    let eval = super::evaluate_target(&target, &w.candidate, how, w.tube_stub(n))?;
+    let eval = super::evaluate_target(&target, &w.candidate, how, |n| w.tube_stub(n))?;
     Replay::of(w, eval.outcome, eval.summary)
 }
 
@@ -199,10 +197,7 @@ pub fn replay_robot(w: &Witness, log: &mut Vec<Sample>) -> Result<Replay, Falsif
         }
         _ => return Err(FalsifyError::NotRobot),
     };
-    let target = {
-        let n = target.grid_times();
-        target.against(w.tube_stub(n))
-    };
+    let target = target.held_against(|n| w.tube_stub(n));
     let r = RobotTarget::candidate_of(&w.candidate)?;
     let summary = target
         .run(r, (w.mode, w.controller, w.config.tolerance), Some(log))
