@@ -1530,9 +1530,15 @@ fn scaled_scenario(
 /// The options of `gtrack tube`.
 #[derive(clap::Args)]
 struct TubeArgs {
-    /// Simulation 1 or 2 (its certified configuration: optimized observer gains).
+    /// Simulation 1 or 2 (its certified configuration: optimized observer gains): a
+    /// shorthand for --scenario examples/scenarios/sim{1,2}.toml.
     #[arg(long, default_value_t = 1)]
     sim: u32,
+    /// A robot scenario file (docs/scenario-format.md) instead of --sim: the tube is about its
+    /// certified configuration (default observer gains) tracking the reference its
+    /// `[reference]` designs. The file's text is pinned in the certificate.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
     /// Uncertainty scale S, an exact decimal (with --max-scale: the upper end of the
     /// bisection).
     #[arg(long, default_value = "1")]
@@ -1540,8 +1546,9 @@ struct TubeArgs {
     /// Bisect for the largest certified scale S* in [0, --scale].
     #[arg(long)]
     max_scale: bool,
-    /// Where the robot starts: `paper` (section VII's x0 and σ(0) box, not scaled) or
-    /// `on-reference` (on the reference, σ(0) box = σ_d(0) ± S × the paper's half-widths).
+    /// Where the robot starts: `paper` (alias `scenario`: the scenario's own x0 and σ(0) box,
+    /// not scaled; section VII's for --sim) or `on-reference` (on the reference, σ(0) box =
+    /// σ_d(0) ± S × the scenario's half-widths).
     #[arg(long, default_value = "paper")]
     start: String,
     /// The loop's heading-estimate switch (rad): θ̂ is the heading enclosure's centre when
@@ -1563,8 +1570,8 @@ struct TubeArgs {
 }
 
 fn tube_command(a: &TubeArgs) -> Result<Outcome> {
-    let (sim, scale, max, out) = (a.sim, a.scale.as_str(), a.max_scale, a.out.as_deref());
-    check_sim(sim)?;
+    let (scale, max, out) = (a.scale.as_str(), a.max_scale, a.out.as_deref());
+    let file = load_scenario(a.sim, a.scenario.as_deref())?;
     let start = gtrack::tube::Start::parse(&a.start).ok_or_else(|| {
         BadInput(format!(
             "--start {}: expected paper or on-reference",
@@ -1579,14 +1586,24 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
     if let Some(trace) = &a.trace {
         check_writable("--trace", trace)?;
     }
-    let mut s = gtrack::sim::Scenario::certified(sim);
-    if let Some(w) = a.heading_width {
-        if !(w.is_finite() && w >= 0.0) {
-            return Err(BadInput(format!("--heading-width {w}: expected a width ≥ 0")).into());
+    let switch = match a.heading_width {
+        Some(w) if !(w.is_finite() && w >= 0.0) => {
+            return Err(BadInput(format!("--heading-width {w}: expected a width ≥ 0")).into())
         }
-        s.heading_estimate_width = w;
-    }
-    let reference = paper_reference()?;
+        Some(w) => w,
+        None => {
+            file.scenario(Mode::Certified, None)
+                .map_err(BadInput::from)?
+                .heading_estimate_width
+        }
+    };
+    let s = gtrack::tube::tube_base(&file, switch)?;
+    let reference = gtrack::reference::design(
+        file.reference_spec(),
+        &gtrack::reference::DesignOptions::default(),
+    )
+    .map_err(|e| anyhow::Error::new(e).context("reference"))?
+    .reference;
     let settings = gtrack::tube::TubeSettings::default();
     let (outcome, certified_scale) = if max {
         let m =
@@ -1622,8 +1639,8 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
     }
     if let Some(out) = out {
         let doc = gtrack::certificate::tube_certificate(
-            sim,
-            &s,
+            &file,
+            switch,
             &reference,
             start,
             &outcome,
@@ -1636,16 +1653,6 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
 
 /// Bisection steps of `gtrack tube --max-scale` (resolution 2⁻¹² of the upper end).
 const TUBE_BISECTION_STEPS: u32 = 12;
-
-/// The paper's reference (62), the one every simulation tracks.
-fn paper_reference() -> Result<gtrack::reference::Reference> {
-    Ok(gtrack::reference::design(
-        &gtrack::reference::ReferenceSpec::paper(),
-        &gtrack::reference::DesignOptions::default(),
-    )
-    .map_err(|e| anyhow::Error::new(e).context("reference"))?
-    .reference)
-}
 
 /// The binary64 nearest to `q`, for display (`Rational::to_f64` rounds toward zero, which
 /// prints 1/50 as 0.019999999999999997).

@@ -660,6 +660,73 @@ fn falsify_holds_box_started_runs_against_a_verified_tube() {
     );
 }
 
+/// `tube --scenario FILE`: the tube of a user's scenario file, here the shipped campaign file
+/// that starts simulation 1 on the reference with the σ(0) box of S = 19/1024. Its own start
+/// (`--start scenario`) is the same loop as `--sim 1 --start on-reference` at that scale, so
+/// the two tubes are the same numbers; the certificate pins the file's text (name and TOML),
+/// and a campaign of that file is held against it.
+#[test]
+fn tube_of_a_scenario_file_pins_its_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/scenarios/tube-sim1.toml"
+    );
+    let (from_file, from_sim) = (path("file.json"), path("sim.json"));
+    let tube = |args: &[&str], out: &str| {
+        let mut all = vec!["tube", "--scale", "19/1024", "--out", out];
+        all.extend_from_slice(args);
+        gtrack(&all)
+    };
+    let (code, out, err) = tube(&["--scenario", scenario, "--start", "scenario"], &from_file);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("tube campaign"),
+        "the file's name is printed: {out}"
+    );
+    let (code, out, err) = tube(&["--sim", "1", "--start", "on-reference"], &from_sim);
+    assert_eq!(code, 0, "{out}{err}");
+    let read = |p: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let (a, b) = (read(&from_file), read(&from_sim));
+    assert_eq!(a["inputs"]["scenario"]["file"], scenario);
+    assert_eq!(
+        a["inputs"]["scenario"]["toml"],
+        std::fs::read_to_string(scenario).unwrap()
+    );
+    assert!(b["inputs"]["scenario"]["file"]
+        .as_str()
+        .unwrap()
+        .ends_with("examples/scenarios/sim1.toml"));
+    assert_eq!(a["inputs"]["start"], "paper");
+    assert_eq!(a["rho"], b["rho"]);
+    assert_eq!(a["rho_ultimate"], b["rho_ultimate"]);
+    let (code, out, err) = gtrack(&["verify", &from_file]);
+    assert_eq!(code, 0, "{out}{err}");
+    let (code, out, err) = gtrack(&[
+        "falsify",
+        "--scenario",
+        scenario,
+        "--scale",
+        "19/1024",
+        "--runs",
+        "2",
+        "--tube",
+        &from_file,
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("tube (--tube): 2 admissible runs"), "{out}");
+    // A file that is not a scenario is bad input naming it.
+    let bogus = path("bogus.toml");
+    std::fs::write(&bogus, "name = 3\n").unwrap();
+    let (code, _, err) = tube(&["--scenario", &bogus], &path("never.json"));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bogus.toml"), "{err}");
+    assert!(!std::path::Path::new(&path("never.json")).exists());
+}
+
 /// A reader that leaves early (`gtrack … | head`) ends gtrack by SIGPIPE, quietly, instead of
 /// a panic on the next print.
 #[test]

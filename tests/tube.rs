@@ -15,7 +15,7 @@ use gtrack::tube::{
     TubeVerdict,
 };
 use std::sync::OnceLock;
-use tube_common::{assert_rejected_by, reference};
+use tube_common::{assert_rejected_by, reference, sim_file};
 
 /// Simulation 1's certified configuration with the heading switch at 0.05 rad.
 fn base() -> Scenario {
@@ -243,8 +243,8 @@ fn the_paper_start_is_inconclusive_with_a_named_inequality() {
     assert!(failure.t < 0.01 && failure.excess > 0.0);
     // Its certificate is consistent and says not_certified.
     let doc = tube_certificate(
-        1,
-        &Scenario::certified(1),
+        &sim_file(1),
+        Scenario::certified(1).heading_estimate_width,
         reference(),
         Start::Paper,
         &o,
@@ -261,7 +261,15 @@ fn the_paper_start_is_inconclusive_with_a_named_inequality() {
 #[test]
 fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
     let o = certified();
-    let doc = tube_certificate(1, &base(), reference(), Start::OnReference, o, None).unwrap();
+    let doc = tube_certificate(
+        &sim_file(1),
+        base().heading_estimate_width,
+        reference(),
+        Start::OnReference,
+        o,
+        None,
+    )
+    .unwrap();
     assert_eq!(doc["verdict"], "certified");
     assert!(doc["rho"].is_array() && doc["rho_ultimate"].is_array());
     assert_eq!(verify(&doc).unwrap().conclusion(), Conclusion::Verified);

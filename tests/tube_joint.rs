@@ -15,7 +15,7 @@ use gtrack::sim::{
     run_with, ControllerKind, Mode, Realization, RealizationKind, RunOptions, Sample, Scenario,
 };
 use gtrack::tube::{certify_start, tube_scenario, Start, TubeSettings, TubeState};
-use tube_common::{assert_rejected_by, reference};
+use tube_common::{assert_rejected_by, reference, sim_file};
 
 /// The loop's point-estimator step (closed_loop.rs `luenberger_step`), replicated.
 fn luenberger(x: [f64; 2], l: [f64; 2], y: f64, v: f64, h: f64) -> [f64; 2] {
@@ -244,7 +244,15 @@ fn tampered_joint_witnesses_are_rejected() {
         &TubeSettings::default(),
     )
     .unwrap();
-    let doc = tube_certificate(1, &base, reference, Start::OnReference, &o, None).unwrap();
+    let doc = tube_certificate(
+        &sim_file(1),
+        base.heading_estimate_width,
+        reference,
+        Start::OnReference,
+        &o,
+        None,
+    )
+    .unwrap();
     assert_eq!(verify(&doc).unwrap().conclusion(), Conclusion::Verified);
     let last = o.tube.len() - 1;
     for (k, axis) in [(0, 0), (0, 1), (last, 0), (last, 1)] {

@@ -8,13 +8,15 @@
 //! 19/1024` (certified); the inconclusive one is simulation 1's paper start at S = 0.
 
 mod tube_common;
-use gtrack::certificate::{input_hash, parse_document, seal, tube_certificate, verify, Conclusion};
+use gtrack::certificate::{
+    input_hash, parse_document, seal, tube_certificate, verify, Conclusion, ScenarioText,
+};
 use gtrack::exact::Rational;
 use gtrack::sim::Scenario;
 use gtrack::tube::{certify_start, Start, TubeSettings};
 use serde_json::{json, Value};
 use std::sync::OnceLock;
-use tube_common::{assert_rejected_by, reference};
+use tube_common::{assert_rejected_by, reference, sim_file};
 
 /// The certificate of simulation 1 at `scale` with `start` and `settings`; `max` as the
 /// `--max-scale` writer passes it.
@@ -26,7 +28,15 @@ fn document(
 ) -> Value {
     let s = Scenario::certified(1);
     let o = certify_start(&s, reference(), start, &scale, settings).unwrap();
-    tube_certificate(1, &s, reference(), start, &o, max).unwrap()
+    tube_certificate(
+        &sim_file(1),
+        s.heading_estimate_width,
+        reference(),
+        start,
+        &o,
+        max,
+    )
+    .unwrap()
 }
 
 fn s_star() -> Rational {
@@ -324,19 +334,27 @@ fn the_scale_is_checked_by_value_and_sign() {
 /// switch moved: each is re-run on the edited input and refused.
 #[test]
 fn simulation_start_and_switch_swaps_are_refused() {
-    let bad = resealed(certified(), |d| d["inputs"]["simulation"] = json!(2));
+    let sim2_text = json!(ScenarioText::of(&sim_file(2)));
+    let bad = resealed(certified(), |d| d["inputs"]["scenario"] = sim2_text.clone());
     assert_rejected_by(&bad, "initial_heading_width");
     assert_rejected_by(&bad, "invariance");
-    let bad = resealed(certified(), |d| d["inputs"]["simulation"] = json!(3));
-    assert_malformed(&bad, "simulation must be 1 or 2");
+    let bad = resealed(certified(), |d| {
+        d["inputs"]["scenario"]["toml"] = json!("name = \"not a scenario\"")
+    });
+    assert_malformed(&bad, "sim1.toml");
     let bad = resealed(certified(), |d| d["inputs"]["start"] = json!("paper"));
     assert_rejected_by(&bad, "invariance");
-    for w in [0.05, 0.0, -1.0] {
+    for w in [0.05, 0.0] {
         let bad = resealed(certified(), |d| {
             d["inputs"]["heading_estimate_width"] = json!(w)
         });
         assert_rejected_by(&bad, "invariance");
     }
+    // A negative switch is no loop at all: refused at the door.
+    let bad = resealed(certified(), |d| {
+        d["inputs"]["heading_estimate_width"] = json!(-1.0)
+    });
+    assert_malformed(&bad, "heading switch -1");
     // Simulation 2's certificate (at its S*, 43/4096) presented as simulation 1's.
     let s2 = {
         let s = Scenario::certified(2);
@@ -349,12 +367,14 @@ fn simulation_start_and_switch_swaps_are_refused() {
             &TubeSettings::default(),
         )
         .unwrap();
-        tube_certificate(2, &s, reference(), Start::OnReference, &o, None).unwrap()
+        let w = s.heading_estimate_width;
+        tube_certificate(&sim_file(2), w, reference(), Start::OnReference, &o, None).unwrap()
     };
     assert_eq!(conclusion(&s2), Conclusion::Verified);
     // Its tube passes simulation 1's invariance check (simulation 1 at this smaller S is
     // inside it: a true, looser tube), but the stated A_0 and margin are simulation 2's.
-    let bad = resealed(&s2, |d| d["inputs"]["simulation"] = json!(1));
+    let sim1_text = json!(ScenarioText::of(&sim_file(1)));
+    let bad = resealed(&s2, |d| d["inputs"]["scenario"] = sim1_text.clone());
     assert_rejected_by(&bad, "initial_heading_width");
     assert_rejected_by(&bad, "margin");
     // The paper start's failure presented as the on-reference start's (which certifies at
@@ -502,4 +522,40 @@ fn extreme_witness_values() {
         }
     });
     assert_eq!(conclusion(&ok), Conclusion::Verified);
+}
+
+/// The scenario is pinned as text and the checker reads that text, not the build's built-in
+/// simulation: a comment added to it changes no number and the re-sealed tube still
+/// verifies; larger slip bounds in the text make the same witnesses fail the invariance
+/// check, and an invalid bound is a malformed document naming the key.
+#[test]
+fn the_pinned_scenario_text_is_what_is_checked() {
+    let text = certified()["inputs"]["scenario"]["toml"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let gamma = r#"gamma = ["0.4", "0.4", "0.4", "0.5", "0.5", "0.5"]"#;
+    assert!(text.contains(gamma), "simulation 1's slip bounds");
+    let commented = format!("{text}\n# a reviewer's comment: no number changes\n");
+    let ok = resealed(certified(), |d| {
+        d["inputs"]["scenario"]["toml"] = json!(commented.clone())
+    });
+    assert_ne!(ok["input_sha256"], certified()["input_sha256"]);
+    assert_eq!(conclusion(&ok), Conclusion::Verified);
+    let wider = text.replace(
+        gamma,
+        r#"gamma = ["0.8", "0.8", "0.8", "1.0", "1.0", "1.0"]"#,
+    );
+    let bad = resealed(certified(), |d| {
+        d["inputs"]["scenario"]["toml"] = json!(wider.clone())
+    });
+    assert_rejected_by(&bad, "invariance");
+    let invalid = text.replace(
+        gamma,
+        r#"gamma = ["1.5", "0.4", "0.4", "0.5", "0.5", "0.5"]"#,
+    );
+    let bad = resealed(certified(), |d| {
+        d["inputs"]["scenario"]["toml"] = json!(invalid.clone())
+    });
+    assert_malformed(&bad, "gamma");
 }

@@ -24,5 +24,7 @@ pub use format::{
 pub use report::{
     CertificateError, Check, CheckOutcome, Conclusion, DocumentVerdict, VerifyReport,
 };
-pub use tube::{tube_certificate, FailureText, ReferenceText, TubeDocument, TubeInputs};
+pub use tube::{
+    tube_certificate, FailureText, ReferenceText, ScenarioText, TubeDocument, TubeInputs,
+};
 pub use write::{inputs_json, observer_certificate, observer_document, reference_certificate};

@@ -1,9 +1,11 @@
 //! TUBE.json: the tracking-tube certificate (`proofs/tube.md` §8) and its re-check.
 //!
-//! Inputs: the simulation, the start, the scale S (exact), the heading-switch width, the
-//! reference's exact control points and the argument's settings; witnesses: the candidate tube
-//! T_0 … T_N. [`verify_tube`] rebuilds the bound map from the inputs alone (no solver: the
-//! reference is read from its control points, not designed), recomputes A_0 (the width bound
+//! Inputs: the scenario file's text (pinned: the checker parses it, so a later build whose
+//! built-in simulations differ re-checks the file against the scenario it was made for), the
+//! start, the scale S (exact), the heading-switch width, the reference's exact control points
+//! and the argument's settings; witnesses: the candidate tube T_0 … T_N. [`verify_tube`]
+//! rebuilds the bound map from the inputs alone (no solver: the reference is read from its
+//! control points, not designed), recomputes A_0 (the width bound
 //! of the loop's initial heading enclosure, stated as `initial_heading_width`), checks T_0 ⊇ the
 //! initial bounds and F(T_0 … T_k) ⊆ T_{k+1} for every k in outward-rounded intervals, and
 //! regenerates ρ, ρ∞ and the margin from the witnesses. A not-certified document states no
@@ -14,13 +16,14 @@ use super::format::{document_hash, input_hash, seal, FORMAT, VERSION};
 use super::report::{CertificateError, DocumentVerdict, VerifyReport};
 use crate::exact::{parse_rational, rational_to_string, Rational};
 use crate::reference::{Bernstein, Reference};
-use crate::sim::Scenario;
+use crate::sim::{Scenario, ScenarioFile};
 use crate::tube::{
-    check_failure, check_tube, initial_heading_width, tube_rho, tube_scenario, ultimate, Start,
-    TubeError, TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
+    check_failure, check_tube, initial_heading_width, tube_base, tube_rho, tube_scenario, ultimate,
+    Start, TubeError, TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use std::path::Path;
 
 /// The reference as exact control points.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,12 +39,39 @@ pub struct ReferenceText {
     pub y: Vec<String>,
 }
 
+/// The scenario file a tube is about, as text: every number of the loop the tube covers
+/// (robot, bounds, σ(0) box, x0, gains, timing) is read from it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioText {
+    /// The file's name as given (for messages; `examples/scenarios/sim{k}.toml` for `--sim k`).
+    pub file: String,
+    /// The file's TOML text, as read (docs/scenario-format.md).
+    pub toml: String,
+}
+
+impl ScenarioText {
+    /// The text of `file`.
+    pub fn of(file: &ScenarioFile) -> Self {
+        ScenarioText {
+            file: file.file().display().to_string(),
+            toml: file.text().to_owned(),
+        }
+    }
+
+    /// The validated scenario file (an invalid text is a malformed certificate).
+    pub fn parse(&self) -> Result<ScenarioFile, CertificateError> {
+        ScenarioFile::from_toml(&self.toml, Path::new(&self.file)).map_err(malformed)
+    }
+}
+
 /// The inputs of a tube certificate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TubeInputs {
-    /// Simulation 1 or 2 (its certified configuration, [`Scenario::certified`]).
-    pub simulation: u32,
+    /// The scenario file (its certified configuration with its default observer gains,
+    /// [`tube_base`]).
+    pub scenario: ScenarioText,
     /// Where the robot starts.
     pub start: Start,
     /// The uncertainty scale S (exact).
@@ -142,30 +172,31 @@ fn reference_text(r: &Reference) -> ReferenceText {
     }
 }
 
-/// The tube certificate of `outcome` (simulation `sim`, scenario `s` before
-/// [`tube_scenario`], start `start`); `certified_scale` for `--max-scale`.
+/// The tube certificate of `outcome`, certified on [`tube_base`]`(file,
+/// heading_estimate_width)` started as `start` ([`crate::tube::certify_start`]);
+/// `certified_scale` for `--max-scale`. The file's text is pinned in the inputs.
 pub fn tube_certificate(
-    sim: u32,
-    s: &Scenario,
+    file: &ScenarioFile,
+    heading_estimate_width: f64,
     reference: &Reference,
     start: Start,
     outcome: &TubeOutcome,
     certified_scale: Option<&Option<Rational>>,
 ) -> Result<Value, TubeError> {
     let inputs = TubeInputs {
-        simulation: sim,
+        scenario: ScenarioText::of(file),
         start,
         scale: rational_to_string(&outcome.scale),
-        heading_estimate_width: s.heading_estimate_width,
+        heading_estimate_width,
         reference: reference_text(reference),
         settings: outcome.settings.clone(),
     };
     let inputs_value =
         serde_json::to_value(&inputs).map_err(|e| TubeError::Bounds(e.to_string()))?;
-    let initial_heading_width = initial_heading_width(
-        &tube_scenario(s, reference, start, &outcome.scale)?,
-        &outcome.scale,
-    )?;
+    let (started, _, _) = inputs
+        .started_loop()
+        .map_err(|e| TubeError::Bounds(e.to_string()))?;
+    let initial_heading_width = initial_heading_width(&started, &outcome.scale)?;
     let (rho, rho_ultimate, margin, failure) = match &outcome.verdict {
         TubeVerdict::Certified {
             margin,
@@ -347,8 +378,8 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
 }
 
 impl TubeInputs {
-    /// The loop these inputs describe, as the checker rebuilds it: the certified configuration
-    /// of `simulation` with the heading switch, started as `start` at `scale` (σ(0) box and x0,
+    /// The loop these inputs describe, as the checker rebuilds it: the scenario file's
+    /// certified configuration with the heading switch ([`tube_base`]), started as `start` at `scale` (σ(0) box and x0,
     /// [`tube_scenario`]), its uncertainty bounds multiplied by the scale, and the reference.
     /// A campaign held against the tube must run this loop (`gtrack falsify --tube`).
     pub fn covered_loop(&self) -> Result<(Scenario, Reference), CertificateError> {
@@ -360,13 +391,10 @@ impl TubeInputs {
     /// The started scenario (bounds not yet scaled: the argument scales them), the reference
     /// and the scale: what [`verify_tube`] re-checks the claims on.
     fn started_loop(&self) -> Result<(Scenario, Reference, Rational), CertificateError> {
-        if !(self.simulation == 1 || self.simulation == 2) {
-            return Err(malformed("simulation must be 1 or 2"));
-        }
         let scale = parse_rational(&self.scale).map_err(malformed)?;
         let reference = reference_of(&self.reference)?;
-        let mut base = Scenario::certified(self.simulation);
-        base.heading_estimate_width = self.heading_estimate_width;
+        let base =
+            tube_base(&self.scenario.parse()?, self.heading_estimate_width).map_err(malformed)?;
         let s = tube_scenario(&base, &reference, self.start, &scale).map_err(malformed)?;
         Ok((s, reference, scale))
     }

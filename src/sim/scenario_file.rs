@@ -312,6 +312,11 @@ impl ScenarioFile {
     pub fn text(&self) -> &str {
         &self.text
     }
+
+    /// The file's name as given (for `--sim k`, `examples/scenarios/sim{k}.toml`).
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
 }
 
 /// `observer.default`: `optimized` or `paper`, naming a set the file has.

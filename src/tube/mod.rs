@@ -24,7 +24,7 @@ pub use trace::trace_csv;
 use crate::exact::Rational;
 use crate::reference::Reference;
 use crate::robot::UncertaintyBounds;
-use crate::sim::Scenario;
+use crate::sim::{Mode, Scenario, ScenarioFile};
 
 /// Documented constants of the argument (`proofs/tube.md` §7). The rounding allowances bound
 /// the binary64 controller code the loop runs (the feedback, B̂⁻¹ and B̂·u, the point
@@ -293,7 +293,8 @@ pub enum TubeError {
 #[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum Start {
-    /// The simulation's own start: x0 and the σ(0) box of section VII, not scaled by S.
+    /// The scenario's own start: its x0 and σ(0) box as given, not scaled by S (for
+    /// `--sim 1|2`, section VII's).
     #[default]
     Paper,
     /// On the reference: x0 is the reference's nominal state at t = 0 and the σ(0) box is
@@ -310,14 +311,31 @@ impl Start {
         }
     }
 
-    /// Parses `paper` or `on-reference`.
+    /// Parses `paper` (alias `scenario`: the scenario's own start) or `on-reference`.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
-            "paper" => Some(Start::Paper),
+            "paper" | "scenario" => Some(Start::Paper),
             "on-reference" => Some(Start::OnReference),
             _ => None,
         }
     }
+}
+
+/// The scenario a tube of `file` is about, before [`tube_scenario`]: the file's certified
+/// configuration (its default observer gains, [`ScenarioFile::scenario`]) with the loop's
+/// heading switch set to `heading_estimate_width`. The command line and the checker of
+/// TUBE.json both build the loop this way, from the file's text (the certificate pins it).
+pub fn tube_base(file: &ScenarioFile, heading_estimate_width: f64) -> Result<Scenario, TubeError> {
+    if !(heading_estimate_width.is_finite() && heading_estimate_width >= 0.0) {
+        return Err(TubeError::Bounds(format!(
+            "heading switch {heading_estimate_width}: expected a finite width ≥ 0"
+        )));
+    }
+    let mut s = file
+        .scenario(Mode::Certified, None)
+        .map_err(|e| TubeError::Bounds(e.to_string()))?;
+    s.heading_estimate_width = heading_estimate_width;
+    Ok(s)
 }
 
 /// The scenario the tube is about: `s` itself for [`Start::Paper`]; for

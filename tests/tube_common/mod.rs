@@ -3,6 +3,7 @@
 
 use gtrack::certificate::{verify, Conclusion};
 use gtrack::reference::{design, DesignOptions, Reference, ReferenceSpec};
+use gtrack::sim::ScenarioFile;
 use std::sync::OnceLock;
 
 /// The paper's reference (63)–(64), designed once per test binary.
@@ -13,6 +14,11 @@ pub fn reference() -> &'static Reference {
             .unwrap()
             .reference
     })
+}
+
+/// The shipped scenario file of simulation `k` (what `--sim k` means).
+pub fn sim_file(k: u32) -> ScenarioFile {
+    ScenarioFile::simulation(k).expect("simulations 1 and 2 ship")
 }
 
 /// `doc` is well formed and rejected, and the check `name` is among the failed ones.
