@@ -1543,7 +1543,9 @@ struct TubeArgs {
     /// bisection).
     #[arg(long, default_value = "1")]
     scale: String,
-    /// Bisect for the largest certified scale S* in [0, --scale].
+    /// Bisect for the largest certified scale S* in [0, --scale] (12 halvings). TUBE.json then
+    /// states `certified_scale` and `refused_scale`, the smallest scale tried that did not
+    /// certify and why; `gtrack verify` re-runs the argument there.
     #[arg(long)]
     max_scale: bool,
     /// Where the robot starts: `paper` (alias `scenario`: the scenario's own x0 and σ(0) box,
@@ -1622,7 +1624,8 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
         if let Some(f) = &m.first_failure {
             println!("at the smallest uncertified scale tried: {f}");
         }
-        (m.outcome, Some(m.certified_scale))
+        let search = m.search();
+        (m.outcome, Some(search))
     } else {
         (
             gtrack::tube::certify_start(&s, &reference, start, &q, &settings)?,

@@ -13,19 +13,23 @@ use gtrack::certificate::{
 };
 use gtrack::exact::Rational;
 use gtrack::sim::Scenario;
-use gtrack::tube::{certify_start, Start, TubeSettings};
+use gtrack::tube::{certify_start, ScaleSearch, Start, TubeSettings, TubeVerdict};
 use serde_json::{json, Value};
 use std::sync::OnceLock;
 use tube_common::{assert_rejected_by, reference, sim_file};
 
 /// The certificate of simulation 1 at `scale` with `start` and `settings`; `max` as the
-/// `--max-scale` writer passes it.
+/// `--max-scale` writer passes it (the certified scale; no refused scale).
 fn document(
     start: Start,
     scale: Rational,
     settings: &TubeSettings,
     max: Option<&Option<Rational>>,
 ) -> Value {
+    let search = max.map(|c| ScaleSearch {
+        certified_scale: c.clone(),
+        refused: None,
+    });
     let s = Scenario::certified(1);
     let o = certify_start(&s, reference(), start, &scale, settings).unwrap();
     tube_certificate(
@@ -34,7 +38,7 @@ fn document(
         reference(),
         start,
         &o,
-        max,
+        search.as_ref(),
     )
     .unwrap()
 }
@@ -558,4 +562,71 @@ fn the_pinned_scenario_text_is_what_is_checked() {
         d["inputs"]["scenario"]["toml"] = json!(invalid.clone())
     });
     assert_malformed(&bad, "gamma");
+}
+
+/// `--max-scale` states the smallest scale it tried that did not certify (77/4096 for
+/// simulation 1, one step of 2⁻¹² above S* = 76/4096) and the failure there; the checker re-runs
+/// the argument at that scale. The true statement verifies; a refused scale that is not above
+/// S, one at which the argument certifies, and an edited failure are refused.
+#[test]
+fn the_refused_scale_is_re_derived() {
+    let s = Scenario::certified(1);
+    let set = TubeSettings::default();
+    let above = Rational::from((77, 4096));
+    let o = certify_start(&s, reference(), Start::OnReference, &above, &set).unwrap();
+    let TubeVerdict::Inconclusive { failure } = o.verdict else {
+        panic!("77/4096 certified: S* moved, update the test");
+    };
+    let search = ScaleSearch {
+        certified_scale: Some(s_star()),
+        refused: Some((above, failure)),
+    };
+    let star = certify_start(&s, reference(), Start::OnReference, &s_star(), &set).unwrap();
+    let w = s.heading_estimate_width;
+    let doc = tube_certificate(
+        &sim_file(1),
+        w,
+        reference(),
+        Start::OnReference,
+        &star,
+        Some(&search),
+    )
+    .unwrap();
+    assert_eq!(doc["refused_scale"]["scale"], "77/4096");
+    assert_eq!(conclusion(&doc), Conclusion::Verified);
+    for not_above in ["19/1024", "1/100"] {
+        let bad = resealed(&doc, |d| d["refused_scale"]["scale"] = json!(not_above));
+        assert_rejected_by(&bad, "refused_scale");
+    }
+    // 1/100 is below S* (a refused scale must be above it); 39/2048 = 78/4096 fails too, but
+    // not with the stated failure (another excess).
+    let bad = resealed(&doc, |d| d["refused_scale"]["scale"] = json!("39/2048"));
+    assert_rejected_by(&bad, "refused_scale");
+    let bad = resealed(&doc, |d| {
+        d["refused_scale"]["failure"]["excess"] = json!("0.5")
+    });
+    assert_rejected_by(&bad, "refused_scale");
+    // A refused scale at which the argument certifies: simulation 1 at 1/1000 stated as
+    // refused beside a tube at 1/2000.
+    let low = certify_start(
+        &s,
+        reference(),
+        Start::OnReference,
+        &Rational::from((1, 2000)),
+        &set,
+    )
+    .unwrap();
+    let mut lie = search.clone();
+    lie.certified_scale = Some(Rational::from((1, 2000)));
+    lie.refused.as_mut().unwrap().0 = Rational::from((1, 1000));
+    let doc = tube_certificate(
+        &sim_file(1),
+        w,
+        reference(),
+        Start::OnReference,
+        &low,
+        Some(&lie),
+    )
+    .unwrap();
+    assert_rejected_by(&doc, "refused_scale");
 }

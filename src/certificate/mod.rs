@@ -25,6 +25,7 @@ pub use report::{
     CertificateError, Check, CheckOutcome, Conclusion, DocumentVerdict, VerifyReport,
 };
 pub use tube::{
-    tube_certificate, FailureText, ReferenceText, ScenarioText, TubeDocument, TubeInputs,
+    tube_certificate, FailureText, ReferenceText, RefusedScale, ScenarioText, TubeDocument,
+    TubeInputs,
 };
 pub use write::{inputs_json, observer_certificate, observer_document, reference_certificate};

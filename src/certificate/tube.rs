@@ -18,8 +18,9 @@ use crate::exact::{parse_rational, rational_to_string, Rational};
 use crate::reference::{Bernstein, Reference};
 use crate::sim::{Scenario, ScenarioFile};
 use crate::tube::{
-    check_failure, check_tube, initial_heading_width, tube_base, tube_rho, tube_scenario, ultimate,
-    Start, TubeError, TubeFailure, TubeOutcome, TubeSettings, TubeState, TubeVerdict,
+    certify_start, check_failure, check_tube, initial_heading_width, tube_base, tube_rho,
+    tube_scenario, ultimate, ScaleSearch, Start, TubeError, TubeFailure, TubeOutcome, TubeSettings,
+    TubeState, TubeVerdict,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -111,6 +112,11 @@ pub struct TubeDocument {
         skip_serializing_if = "Option::is_none"
     )]
     pub certified_scale: Option<Option<String>>,
+    /// With `--max-scale`: the smallest scale the bisection tried that the argument did not
+    /// certify, and why (absent when the bracket's upper end certified, and without
+    /// `--max-scale`). The checker re-runs the argument there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refused_scale: Option<RefusedScale>,
     /// ρ per grid time, per axis (m).
     pub rho: Vec<[f64; 2]>,
     /// ρ∞ per axis (m); zero when not certified.
@@ -131,6 +137,16 @@ pub struct TubeDocument {
 /// A field that is present, null or not (serde reads a null `Option<Option<_>>` as absent).
 fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<String>>, D::Error> {
     Option::<String>::deserialize(d).map(Some)
+}
+
+/// A scale the argument did not certify, and its failure.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RefusedScale {
+    /// S (exact).
+    pub scale: String,
+    /// The argument's failure at S.
+    pub failure: FailureText,
 }
 
 /// A [`TubeFailure`] as written (the excess as a decimal string: it may be infinite).
@@ -174,14 +190,15 @@ fn reference_text(r: &Reference) -> ReferenceText {
 
 /// The tube certificate of `outcome`, certified on [`tube_base`]`(file,
 /// heading_estimate_width)` started as `start` ([`crate::tube::certify_start`]);
-/// `certified_scale` for `--max-scale`. The file's text is pinned in the inputs.
+/// `search` for `--max-scale` (`certified_scale`, `refused_scale`). The file's text is pinned
+/// in the inputs.
 pub fn tube_certificate(
     file: &ScenarioFile,
     heading_estimate_width: f64,
     reference: &Reference,
     start: Start,
     outcome: &TubeOutcome,
-    certified_scale: Option<&Option<Rational>>,
+    search: Option<&ScaleSearch>,
 ) -> Result<Value, TubeError> {
     let inputs = TubeInputs {
         scenario: ScenarioText::of(file),
@@ -215,7 +232,13 @@ pub fn tube_certificate(
         inputs,
         verdict: DocumentVerdict::of(outcome.certified()),
         scale: rational_to_string(&outcome.scale),
-        certified_scale: certified_scale.map(|c| c.as_ref().map(rational_to_string)),
+        certified_scale: search.map(|c| c.certified_scale.as_ref().map(rational_to_string)),
+        refused_scale: search
+            .and_then(|c| c.refused.as_ref())
+            .map(|(q, f)| RefusedScale {
+                scale: rational_to_string(q),
+                failure: FailureText::from(f),
+            }),
         rho,
         rho_ultimate,
         margin,
@@ -332,6 +355,43 @@ fn check_not_certified(
     Ok(())
 }
 
+/// `refused_scale`: a scale above the document's certified S (or, when nothing certified, at
+/// least its S), at which the argument, re-run on the pinned loop, fails as stated. With the
+/// certified tube at S this re-derives the claim that S is the largest certified scale at the
+/// bisection's resolution (`proofs/tube.md` §7).
+fn check_refused(
+    rep: &mut VerifyReport,
+    d: &TubeDocument,
+    r: &RefusedScale,
+) -> Result<(), CertificateError> {
+    let q = parse_rational(&r.scale).map_err(malformed)?;
+    let stated = parse_rational(&d.scale).map_err(malformed)?;
+    let above = match d.verdict {
+        DocumentVerdict::Certified => q > stated,
+        _ => q >= stated,
+    };
+    if !above {
+        rep.push(
+            "refused_scale",
+            false,
+            format!("{} is not above the document's S = {}", r.scale, d.scale),
+        );
+        return Ok(());
+    }
+    let (base, reference, _) = d.inputs.base_loop()?;
+    let settings = &d.inputs.settings;
+    let o = certify_start(&base, &reference, d.inputs.start, &q, settings).map_err(malformed)?;
+    let (ok, detail) = match &o.verdict {
+        TubeVerdict::Inconclusive { failure } => (
+            FailureText::from(failure) == r.failure,
+            format!("re-run at S = {}: {failure}", r.scale),
+        ),
+        _ => (false, format!("re-run at S = {}: certified", r.scale)),
+    };
+    rep.push("refused_scale", ok, detail);
+    Ok(())
+}
+
 /// Re-checks a tube certificate (see the module docs).
 pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError> {
     let d: TubeDocument = serde_json::from_value(doc.clone()).map_err(malformed)?;
@@ -368,6 +428,9 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
     } else {
         check_not_certified(&mut rep, &d, &s, &reference, &scale)?;
     }
+    if let Some(r) = &d.refused_scale {
+        check_refused(&mut rep, &d, r)?;
+    }
     let seal = document_hash(doc);
     rep.push(
         "document_sha256",
@@ -378,6 +441,16 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
 }
 
 impl TubeInputs {
+    /// The loop before its start ([`tube_base`] of the pinned scenario text), the reference
+    /// and the scale.
+    fn base_loop(&self) -> Result<(Scenario, Reference, Rational), CertificateError> {
+        let scale = parse_rational(&self.scale).map_err(malformed)?;
+        let reference = reference_of(&self.reference)?;
+        let base =
+            tube_base(&self.scenario.parse()?, self.heading_estimate_width).map_err(malformed)?;
+        Ok((base, reference, scale))
+    }
+
     /// The loop these inputs describe, as the checker rebuilds it: the scenario file's
     /// certified configuration with the heading switch ([`tube_base`]), started as `start` at `scale` (σ(0) box and x0,
     /// [`tube_scenario`]), its uncertainty bounds multiplied by the scale, and the reference.
@@ -391,10 +464,7 @@ impl TubeInputs {
     /// The started scenario (bounds not yet scaled: the argument scales them), the reference
     /// and the scale: what [`verify_tube`] re-checks the claims on.
     fn started_loop(&self) -> Result<(Scenario, Reference, Rational), CertificateError> {
-        let scale = parse_rational(&self.scale).map_err(malformed)?;
-        let reference = reference_of(&self.reference)?;
-        let base =
-            tube_base(&self.scenario.parse()?, self.heading_estimate_width).map_err(malformed)?;
+        let (base, reference, scale) = self.base_loop()?;
         let s = tube_scenario(&base, &reference, self.start, &scale).map_err(malformed)?;
         Ok((s, reference, scale))
     }

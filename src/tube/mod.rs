@@ -681,6 +681,35 @@ pub struct MaxScale {
     pub tried: Vec<(Rational, bool)>,
 }
 
+/// What `--max-scale` claims beside the tube at S*: the largest certified scale found, and the
+/// smallest scale tried that the argument did not certify, with its failure (the bisection's
+/// upper end, so S* is the largest certified scale at the bisection's resolution).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScaleSearch {
+    /// S* (`None`: not even S = 0 certified).
+    pub certified_scale: Option<Rational>,
+    /// The smallest uncertified scale tried and why it failed (`None` when the bracket's upper
+    /// end itself certified).
+    pub refused: Option<(Rational, TubeFailure)>,
+}
+
+impl MaxScale {
+    /// The claim of the search ([`ScaleSearch`]).
+    pub fn search(&self) -> ScaleSearch {
+        let refused = self
+            .tried
+            .iter()
+            .filter(|(_, ok)| !ok)
+            .map(|(q, _)| q)
+            .min()
+            .cloned();
+        ScaleSearch {
+            certified_scale: self.certified_scale.clone(),
+            refused: refused.zip(self.first_failure),
+        }
+    }
+}
+
 /// Bisection on S ∈ [0, `upper`] (`steps` halvings; each step a full [`certify_tube`]): the
 /// largest certified S found. Tries `upper` first, then 0, then bisects. S* is a certified
 /// scale; certification is not claimed monotone in S, so S* is the largest certified scale
