@@ -630,3 +630,23 @@ fn the_refused_scale_is_re_derived() {
     .unwrap();
     assert_rejected_by(&doc, "refused_scale");
 }
+
+/// Finding (with the pinned scenario): the argument assumes the speed is known (A1, v(0) =
+/// x0[2]); only the certifier refused a scenario without it. A pinned text with
+/// `speed_known = false` (the loop then starts its speed enclosure from `speed_range`, and
+/// its v̂ is not the true speed) was accepted by the checker with the same witnesses. The map
+/// itself now refuses it, so the checker reports a malformed document.
+#[test]
+fn a_pinned_scenario_without_a_known_speed_is_refused() {
+    let text = certified()["inputs"]["scenario"]["toml"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let known = "speed_known = true";
+    assert!(text.contains(known));
+    let unknown = text.replace(known, "speed_known = false");
+    let bad = resealed(certified(), |d| {
+        d["inputs"]["scenario"]["toml"] = json!(unknown.clone())
+    });
+    assert_malformed(&bad, "the speed must be known");
+}

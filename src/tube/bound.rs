@@ -254,6 +254,13 @@ impl Model {
         reference: &Reference,
         settings: &TubeSettings,
     ) -> Result<Self, TubeError> {
+        // A1: v(0) = x0[2]. Checked here, where the certifier and both checkers build the map,
+        // so a pinned scenario text that does not know its speed cannot pass the checker.
+        if !s.v_known {
+            return Err(TubeError::Unsupported(
+                "the speed must be known (v_known)".into(),
+            ));
+        }
         let k = [[s.gains.x.k1, s.gains.x.k2], [s.gains.y.k1, s.gains.y.k2]];
         let bad = || TubeError::Unsupported("non-finite gain or clamp factor".into());
         let lambda0 = settings.clamp_nominal;

@@ -392,11 +392,6 @@ pub fn certify_tube(
     scale: &Rational,
     settings: &TubeSettings,
 ) -> Result<TubeOutcome, TubeError> {
-    if !s.v_known {
-        return Err(TubeError::Unsupported(
-            "the speed must be known (v_known)".into(),
-        ));
-    }
     settings
         .check_sound(s.horizon)
         .map_err(TubeError::Unsupported)?;
