@@ -348,11 +348,13 @@ fn simulation_start_and_switch_swaps_are_refused() {
     assert_malformed(&bad, "sim1.toml");
     let bad = resealed(certified(), |d| d["inputs"]["start"] = json!("paper"));
     assert_rejected_by(&bad, "invariance");
+    // Another switch than the text's is another loop than the text's (third review,
+    // tests/tube_scenario_hostile.rs): refused at the door.
     for w in [0.05, 0.0] {
         let bad = resealed(certified(), |d| {
             d["inputs"]["heading_estimate_width"] = json!(w)
         });
-        assert_rejected_by(&bad, "invariance");
+        assert_malformed(&bad, "heading_switch");
     }
     // A negative switch is no loop at all: refused at the door.
     let bad = resealed(certified(), |d| {
@@ -400,12 +402,12 @@ fn simulation_start_and_switch_swaps_are_refused() {
         d["rho_ultimate"].as_array_mut().unwrap().swap(0, 1);
     });
     assert_rejected_by(&bad, "invariance");
-    // A switch so wide that the loop always takes the centre: the tube's A_k < W everywhere,
-    // exactly as at W = 0.5, so the same witnesses prove the (true) claim for that loop.
-    let ok = resealed(certified(), |d| {
+    // A switch so wide that the loop always takes the centre: the same witnesses would prove
+    // the claim for that loop, but it is not the loop of the text (switch 0.5): refused.
+    let bad = resealed(certified(), |d| {
         d["inputs"]["heading_estimate_width"] = json!(1e308)
     });
-    assert_eq!(conclusion(&ok), Conclusion::Verified);
+    assert_malformed(&bad, "heading_switch");
 }
 
 /// An edited input, re-sealed, is the one the argument is re-run on: a larger (documented

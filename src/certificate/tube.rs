@@ -15,7 +15,7 @@
 use super::format::{document_hash, input_hash, seal, FORMAT, VERSION};
 use super::report::{CertificateError, DocumentVerdict, VerifyReport};
 use crate::exact::{parse_rational, rational_to_string, Rational};
-use crate::reference::{Bernstein, Reference};
+use crate::reference::{Bernstein, Reference, ReferenceSpec};
 use crate::sim::{Scenario, ScenarioFile};
 use crate::tube::{
     certify_start, check_failure, check_tube, initial_heading_width, tube_base, tube_rho,
@@ -266,6 +266,53 @@ fn reference_of(t: &ReferenceText) -> Result<Reference, CertificateError> {
     Reference::new(x, y).map_err(malformed)
 }
 
+/// Whether `r` (the inputs' reference, the one the tube's σ_d is) is a curve of the pinned
+/// text's `[reference]` problem: the same degree and interval [t₀, t_f], and σ_d, σ̇_d at t₀
+/// and t_f exactly the text's `start` and `end` (a Bézier curve's end values and slopes are
+/// those of its end control points). The loop the text describes tracks the design of that
+/// problem; a curve of another problem (another start, end, degree or interval) is not its
+/// reference. `Err` names the first that differs. That the control points are the solver's
+/// design itself is not re-derived here (it needs the solver; `gtrack falsify --tube`
+/// compares them with its own design).
+fn reference_of_text(spec: &ReferenceSpec, r: &Reference) -> Result<(), String> {
+    let (px, py) = r.position();
+    if px.degree() != spec.degree || px.t0() != &spec.t0 || px.tf() != &spec.tf {
+        return Err(format!(
+            "degree {} on [{}, {}], the text's [reference] says degree {} on [{}, {}]",
+            px.degree(),
+            px.t0(),
+            px.tf(),
+            spec.degree,
+            spec.t0,
+            spec.tf
+        ));
+    }
+    let (vx, vy) = r.velocity();
+    let ends = [
+        (
+            "start position",
+            [px.first(), py.first()],
+            &spec.start.position,
+        ),
+        (
+            "start velocity",
+            [vx.first(), vy.first()],
+            &spec.start.velocity,
+        ),
+        ("end position", [px.last(), py.last()], &spec.end.position),
+        ("end velocity", [vx.last(), vy.last()], &spec.end.velocity),
+    ];
+    for (what, got, want) in ends {
+        if got[0] != &want[0] || got[1] != &want[1] {
+            return Err(format!(
+                "{what} ({}, {}), the text's [reference] says ({}, {})",
+                got[0], got[1], want[0], want[1]
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The claims of a certified document, re-derived from its witnesses: the invariance and its
 /// margin (the stated one is the recomputed one, bit for bit), ρ, ρ∞, no failure and
 /// `certified_scale`.
@@ -407,6 +454,15 @@ pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError>
         format!("recomputed {hash}"),
     );
     let (s, reference, scale) = d.inputs.started_loop()?;
+    let spec = d.inputs.scenario.parse()?;
+    let (ok, detail) = match reference_of_text(spec.reference_spec(), &reference) {
+        Ok(()) => (
+            true,
+            "the text's [reference] problem: degree, interval, ends".into(),
+        ),
+        Err(why) => (false, why),
+    };
+    rep.push("reference", ok, detail);
     rep.push(
         "scale",
         d.scale == d.inputs.scale,

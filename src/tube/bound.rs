@@ -518,6 +518,17 @@ fn reference_grid(s: &Scenario, r: &Reference, k: [[f64; 2]; 2]) -> Result<Vec<R
             "the reference must span [0, horizon]".into(),
         ));
     }
+    // A5 on the grid: t_N = N·h (N = round(horizon/h), the loop's count) must not pass the
+    // horizon (≤ t_f), or the last period runs where J̄ (a hull over [t₀, t_f]) bounds no
+    // jerk and the loop's reference is clamped to the horizon (third review).
+    let t_last = Rational::from(&s.h * steps as u32);
+    if Rational::from_f64(s.horizon).is_none_or(|hz| t_last > hz) {
+        return Err(TubeError::Unsupported(format!(
+            "the last grid time N·h = {t_last} s (N = {steps}) is past the horizon {} s: \
+             the sample period must divide the horizon or the grid end below it",
+            s.horizon
+        )));
+    }
     let polys: Vec<(&Bernstein, &Bernstein)> = (0..3)
         .map(|o| r.derivative(o).expect("orders 0..3 exist"))
         .collect();

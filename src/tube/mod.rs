@@ -322,19 +322,29 @@ impl Start {
 }
 
 /// The scenario a tube of `file` is about, before [`tube_scenario`]: the file's certified
-/// configuration (its default observer gains, [`ScenarioFile::scenario`]) with the loop's
-/// heading switch set to `heading_estimate_width`. The command line and the checker of
-/// TUBE.json both build the loop this way, from the file's text (the certificate pins it).
+/// configuration (its default observer gains, [`ScenarioFile::scenario`]). The command line
+/// and the checker of TUBE.json both build the loop this way, from the file's text (the
+/// certificate pins it). `heading_estimate_width` (the certificate's W) must be the file's own
+/// `controller.heading_switch`, bit for bit: the loop the text describes (`gtrack simulate
+/// --scenario`) runs that switch, so a tube of another W would be about another loop
+/// (`proofs/tube.md` §7, third review); such a W is refused.
 pub fn tube_base(file: &ScenarioFile, heading_estimate_width: f64) -> Result<Scenario, TubeError> {
     if !(heading_estimate_width.is_finite() && heading_estimate_width >= 0.0) {
         return Err(TubeError::Bounds(format!(
             "heading switch {heading_estimate_width}: expected a finite width ≥ 0"
         )));
     }
-    let mut s = file
+    let s = file
         .scenario(Mode::Certified, None)
         .map_err(|e| TubeError::Bounds(e.to_string()))?;
-    s.heading_estimate_width = heading_estimate_width;
+    if s.heading_estimate_width.to_bits() != heading_estimate_width.to_bits() {
+        return Err(TubeError::Unsupported(format!(
+            "heading switch {heading_estimate_width} rad: the scenario's \
+             controller.heading_switch is {} rad, and the tube is of the loop the scenario \
+             describes (set the switch in the file)",
+            s.heading_estimate_width
+        )));
+    }
     Ok(s)
 }
 
