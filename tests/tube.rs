@@ -24,6 +24,21 @@ fn base() -> Scenario {
     s
 }
 
+/// Simulation 1's file with its heading switch at 0.05 rad: the text of [`base`] (a tube of
+/// W = 0.05 pins a text that states that switch, `proofs/tube.md` §7, third review).
+fn base_file() -> gtrack::sim::ScenarioFile {
+    let text = sim_file(1)
+        .text()
+        .replace("heading_switch = \"0.5\"", "heading_switch = \"0.05\"");
+    let file = gtrack::sim::ScenarioFile::from_toml(
+        &text,
+        std::path::Path::new("examples/scenarios/sim1.toml"),
+    )
+    .unwrap();
+    assert_eq!(file.scenario(Mode::Certified, None).unwrap(), base());
+    file
+}
+
 fn scale() -> Rational {
     Rational::from((1, 1000))
 }
@@ -262,7 +277,7 @@ fn the_paper_start_is_inconclusive_with_a_named_inequality() {
 fn tube_certificate_verifies_and_a_tampered_one_is_rejected() {
     let o = certified();
     let doc = tube_certificate(
-        &sim_file(1),
+        &base_file(),
         base().heading_estimate_width,
         reference(),
         Start::OnReference,

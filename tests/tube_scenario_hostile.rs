@@ -12,8 +12,9 @@
 mod tube_common;
 use gtrack::certificate::{input_hash, seal, tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
+use gtrack::reference::{design, DesignOptions};
 use gtrack::sim::ScenarioFile;
-use gtrack::tube::{certify_start, tube_base, Start, TubeError, TubeSettings};
+use gtrack::tube::{certify_start, tube_base, Start, TubeError, TubeSettings, TubeVerdict};
 use serde_json::{json, Value};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -120,6 +121,28 @@ fn the_reference_is_the_one_of_the_text() {
     ] {
         assert_rejected_by(&with_text(&toml), "reference");
     }
+    // The claim was false for every admissible run of the loop the first text describes: it
+    // tracks R₂, the design of its problem, whose own tube at S* certifies |y(5) − y_d,R₂(5)|
+    // ≤ ρ₂ ≈ 0.196 m, and y_d,R₂(5) − y_d,R₁(5) = 1 m exactly (the text's end conditions), so
+    // |y(5) − y_d,R₁(5)| ≥ 1 − ρ₂ > ρ_y(5) ≈ 0.184 m, the bound the document stated.
+    let moved = file_of(&edited(
+        end,
+        r#"end = { position = ["4", "8"], velocity = ["1", "1"] }"#,
+    ));
+    let r2 = design(moved.reference_spec(), &DesignOptions::default())
+        .unwrap()
+        .reference;
+    let (y1, y2) = (reference().position().1.last(), r2.position().1.last());
+    assert_eq!((y1.to_f64(), y2.to_f64()), (7.0, 8.0));
+    let s2 = tube_base(&moved, 0.5).unwrap();
+    let q = Rational::from((19, 1024));
+    let o = certify_start(&s2, &r2, Start::OnReference, &q, &TubeSettings::default()).unwrap();
+    let TubeVerdict::Certified { rho: rho2, .. } = o.verdict else {
+        panic!("the moved reference's own tube at S* did not certify")
+    };
+    let n = rho2.len() - 1;
+    let stated = certified()["rho"][n][1].as_f64().unwrap();
+    assert!(1.0 - rho2[n][1] > stated, "{} vs {stated}", rho2[n][1]);
     // A comment in the reference section changes no number.
     let ok = with_text(&edited(end, &format!("{end} # the paper's (64)")));
     assert_eq!(conclusion(&ok), Conclusion::Verified);
