@@ -1553,12 +1553,6 @@ struct TubeArgs {
     /// σ_d(0) ± S × the scenario's half-widths).
     #[arg(long, default_value = "paper")]
     start: String,
-    /// The loop's heading-estimate switch (rad): θ̂ is the heading enclosure's centre when
-    /// the enclosure is narrower than this, else the heading filter (default: the
-    /// scenario's, 0.5). The tube bounds the enclosure's width a priori (A_k, open loop):
-    /// while A_k < W the loop provably uses the centre and |θ − θ̂| ≤ A_k/2.
-    #[arg(long)]
-    heading_width: Option<f64>,
     /// Where to write the tube certificate JSON (atomically).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -1576,7 +1570,7 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
     let file = load_scenario(a.sim, a.scenario.as_deref())?;
     let start = gtrack::tube::Start::parse(&a.start).ok_or_else(|| {
         BadInput(format!(
-            "--start {}: expected paper or on-reference",
+            "--start {}: expected paper, scenario or on-reference",
             a.start
         ))
     })?;
@@ -1588,17 +1582,12 @@ fn tube_command(a: &TubeArgs) -> Result<Outcome> {
     if let Some(trace) = &a.trace {
         check_writable("--trace", trace)?;
     }
-    let switch = match a.heading_width {
-        Some(w) if !(w.is_finite() && w >= 0.0) => {
-            return Err(BadInput(format!("--heading-width {w}: expected a width ≥ 0")).into())
-        }
-        Some(w) => w,
-        None => {
-            file.scenario(Mode::Certified, None)
-                .map_err(BadInput::from)?
-                .heading_estimate_width
-        }
-    };
+    // The loop's heading switch W is the scenario's `controller.heading_switch`: the tube is
+    // about the loop the file describes (to certify another W, copy the file and set it).
+    let switch = file
+        .scenario(Mode::Certified, None)
+        .map_err(BadInput::from)?
+        .heading_estimate_width;
     let s = gtrack::tube::tube_base(&file, switch)?;
     let reference = gtrack::reference::design(
         file.reference_spec(),
