@@ -964,6 +964,30 @@ proptest! {
         assert_ends_contain(&acc, shifted.as_slice(), "SparseMat::mul_vec_add_into")?;
     }
 
+    /// FixedMat::mul_vec gives the ends of SparseMat::mul_vec_into bit for bit (the shapes of
+    /// the hull step: 1×2, 2×3, 2×4), and refuses another shape.
+    #[test]
+    fn fixed_mul_vec_is_sparse_mul_vec((a24, x4) in (structured_mat(2, 4, 8.0), box_vec(4, 8.0)),
+                                       (a23, x3) in (structured_mat(2, 3, 8.0), box_vec(3, 8.0)),
+                                       (a12, x2) in (structured_mat(1, 2, 8.0), box_vec(2, 8.0))) {
+        fn same<const R: usize, const C: usize>(a: &IMat, x: &[Interval]) -> bool {
+            let sm = SparseMat::compile(a).expect("bounded entries");
+            let x = ends(x);
+            let mut out = vec![Ends::point(f64::NAN); R];
+            sm.mul_vec_into(&x, &mut out);
+            let xs: [Ends; C] = x.as_slice().try_into().expect("length C");
+            let fixed = sm.fixed::<R, C>().expect("shape").mul_vec(&xs);
+            let bits = |a: &Ends, b: &Ends| {
+                a.lo.to_bits() == b.lo.to_bits() && a.hi.to_bits() == b.hi.to_bits()
+            };
+            let refused = R == C || sm.fixed::<C, R>().is_none();
+            refused && out.iter().zip(&fixed).all(|(a, b)| bits(a, b))
+        }
+        prop_assert!(same::<2, 4>(&a24.imat, &x4.0));
+        prop_assert!(same::<2, 3>(&a23.imat, &x3.0));
+        prop_assert!(same::<1, 2>(&a12.imat, &x2.0));
+    }
+
     /// Ends::add, sub and scale_from_zero enclose x + y, x − y and t·x, t ∈ [0, h].
     #[test]
     fn ends_ops_enclose(x in interval(1e6), y in interval(1e-6), tx in unit(), ty in unit(),

@@ -402,6 +402,55 @@ impl SparseMat {
     }
 }
 
+/// A [`SparseMat`] with R rows and C columns in fixed-size arrays, for the small shapes of the
+/// observer's hot loop: the same stored entries in the same order, so
+/// [`FixedMat::mul_vec`] performs exactly the operations of [`SparseMat::mul_vec_into`] (the
+/// same binary64 results) without the row bookkeeping of a runtime shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedMat<const R: usize, const C: usize> {
+    /// Row i's stored entries are `entries[i][..len[i]]` (column, coefficient).
+    entries: [[(usize, Coef); C]; R],
+    len: [usize; R],
+}
+
+impl SparseMat {
+    /// The same matrix as a [`FixedMat`]; `None` unless it has exactly R rows and C columns.
+    pub fn fixed<const R: usize, const C: usize>(&self) -> Option<FixedMat<R, C>> {
+        if self.rows != R || self.cols != C {
+            return None;
+        }
+        let mut entries = [[(0, Coef::One); C]; R];
+        let mut len = [0; R];
+        for (i, (row, l)) in entries.iter_mut().zip(len.iter_mut()).enumerate() {
+            let stored = &self.entries[self.start[i]..self.start[i + 1]];
+            for (slot, e) in row.iter_mut().zip(stored) {
+                *slot = *e;
+            }
+            *l = stored.len();
+        }
+        Some(FixedMat { entries, len })
+    }
+}
+
+impl<const R: usize, const C: usize> FixedMat<R, C> {
+    /// `self·x`: contains A·x for every A in the compiled matrix and x ∈ [x] (outward
+    /// rounding; finite input ends, as for [`SparseMat::mul_vec_into`], whose operations it
+    /// performs one for one: the first stored entry of a row by [`term`], the rest by
+    /// [`accumulate`], an empty row the point 0).
+    #[inline(always)]
+    pub fn mul_vec(&self, x: &[Ends; C]) -> [Ends; R] {
+        std::array::from_fn(|i| {
+            let row = &self.entries[i][..self.len[i].min(C)];
+            match row.split_first() {
+                None => Ends::point(0.0),
+                Some((&(j, c), rest)) => rest
+                    .iter()
+                    .fold(term(c, x[j]), |acc, &(j, c)| accumulate(acc, c, x[j])),
+            }
+        })
+    }
+}
+
 /// The outward product c·x of one coefficient with an interval.
 #[inline(always)]
 pub(super) fn term<const O: bool>(c: Coef, x: EndsR<O>) -> EndsR<O> {

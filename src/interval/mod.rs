@@ -23,7 +23,7 @@ pub use convert::{
 pub use expm::{
     expm_enclosure, phi_k, sampled_data_matrices, ExpmError, ExpmMethod, SampledDataMatrices,
 };
-pub use fast::{Coef, Ends, EndsR, NearestEnds, SparseMat};
+pub use fast::{Coef, Ends, EndsR, FixedMat, NearestEnds, SparseMat};
 pub use inari::Interval;
 pub use matrix::{inf_vec, sign_split_f64, sup_vec, IMat, SMat, SVec};
 pub use power::{check_neumann_witness, NeumannRefusal, PowerError, PowerSequence};

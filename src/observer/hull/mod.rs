@@ -74,6 +74,7 @@ mod floor;
 mod majorant;
 mod observer;
 mod propose;
+mod small;
 mod tables;
 
 pub use certificate::{

@@ -6,6 +6,7 @@
 use super::design::HullDesign;
 use super::discrete::centred;
 use super::majorant::MajorantState;
+use super::small::SmallKernel;
 use super::tables::{pred, up};
 use crate::interval::{point, Ends, IMat, Interval, SparseMat};
 use crate::observer::spec::RBox;
@@ -120,6 +121,8 @@ pub struct HullObserver {
     design: Arc<HullDesign>,
     mode: DeltaMode,
     ws: Work,
+    /// The fixed-shape step of n = 2, m = 1, p = 1 (the same values as the general step).
+    small: Option<SmallKernel>,
 }
 
 /// The compiled matrices of the hot loop (outward kernel of `crate::interval::fast`) and the
@@ -189,7 +192,13 @@ impl HullObserver {
             out_box: ze(n),
             s: vec![point(0.0); n],
         };
-        Ok(HullObserver { mode, ws, design })
+        let small = SmallKernel::new(&design, (&ws.resid, &ws.c, &ws.period));
+        Ok(HullObserver {
+            mode,
+            ws,
+            design,
+            small,
+        })
     }
 
     /// The design.
@@ -313,12 +322,20 @@ impl HullObserver {
             });
         }
         self.delta_centres(delta)?;
-        self.float_update(state, y, v);
-        self.check_residual(state, y, v)?;
-        self.period_box(state, v, delta)?;
-        // Commit.
-        state.sigma_hat.copy_from_slice(&self.ws.next);
-        std::mem::swap(&mut state.period, &mut self.ws.s);
+        if let Some(kernel) = &self.small {
+            let ins = ((y[0], v[0]), (delta[0], self.ws.centre[0]));
+            let out = kernel.step((&state.sigma_hat, &state.half), ins.0, ins.1)?;
+            // Commit.
+            state.sigma_hat.copy_from_slice(&out.next);
+            state.period.copy_from_slice(&out.period);
+        } else {
+            self.float_update(state, y, v);
+            self.check_residual(state, y, v)?;
+            self.period_box(state, v, delta)?;
+            // Commit.
+            state.sigma_hat.copy_from_slice(&self.ws.next);
+            std::mem::swap(&mut state.period, &mut self.ws.s);
+        }
         if let (Some(ms), Some(mj)) = (state.majorant.as_mut(), self.design.majorant.as_ref()) {
             mj.push(ms, &self.ws.radius);
         }
@@ -515,6 +532,56 @@ impl IntervalObserver for HullObserver {
         for ((l, u), (s, h)) in lo.iter_mut().zip(hi.iter_mut()).zip(centre_half) {
             *l = pred(s - h);
             *u = up(*s, *h);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{DeltaMode, HullObserver, HullState};
+    use crate::interval::{interval_or_entire, Interval};
+    use crate::observer::hull::{certify_hull, HullSettings};
+    use crate::sim::{axis_hull_spec, Scenario};
+    use std::sync::Arc;
+
+    /// The state's values as bit patterns (σ̂, H, the period box's ends, k, validity).
+    fn bits(st: &HullState) -> Vec<u64> {
+        let ends = st.period.iter().flat_map(|i| [i.inf(), i.sup()]);
+        let vals = st.sigma_hat.iter().chain(&st.half).copied().chain(ends);
+        vals.map(f64::to_bits)
+            .chain([st.k, u64::from(st.valid)])
+            .collect()
+    }
+
+    /// The fixed-shape step of the robot's axes (n = 2, m = 1, p = 1) gives the general step's
+    /// state bit for bit, and the same errors, over a run with varying y, v and Δ boxes
+    /// (one of them not finite).
+    #[test]
+    fn small_kernel_matches_the_general_step() {
+        let spec = axis_hull_spec(&Scenario::certified(1), 0);
+        let design = Arc::new(certify_hull(&spec, &HullSettings::default()).expect("design"));
+        let mut fast = HullObserver::new(design.clone(), DeltaMode::TimeVarying).expect("obs");
+        assert!(fast.small.is_some(), "the robot's axis has the fixed shape");
+        let mut general = fast.clone();
+        general.small = None;
+        let mut a = fast.initial_state(&spec.initial);
+        let mut b = a.clone();
+        for k in 0..400u32 {
+            let t = f64::from(k) * 0.01;
+            let y = [0.3 * t.sin() + 1e-3 * (7.0 * t).cos()];
+            let v = [0.5 * (1.3 * t).cos()];
+            let delta = if k == 200 {
+                [Interval::ENTIRE]
+            } else {
+                let c = 0.2 * (0.7 * t).sin();
+                [interval_or_entire(c - 0.05 - 0.01 * t, c + 0.04)]
+            };
+            let (ra, rb) = (
+                fast.step(&mut a, &y, &v, &delta),
+                general.step(&mut b, &y, &v, &delta),
+            );
+            assert_eq!(ra, rb, "step {k}");
+            assert_eq!(bits(&a), bits(&b), "step {k}");
         }
     }
 }
