@@ -512,6 +512,9 @@ impl Majorant {
     /// exactly, so their lower ends are clamped at 0. No allocation.
     pub(crate) fn push(&self, st: &mut MajorantState, r: &[f64]) {
         let (m, nd, nr) = (self.m, self.basis.decay.len(), self.basis.rotation.len());
+        if let ([rc], 1, (8, 4)) = (r, m, (nd, nr)) {
+            return self.push_one::<2, 1>(st, *rc);
+        }
         let slot = (st.steps % self.lags as u64) as usize * m;
         let full = st.steps >= self.lags as u64;
         for (c, &rc) in r.iter().enumerate().take(m) {
@@ -536,17 +539,36 @@ impl Majorant {
         st.steps += 1;
     }
 
+    /// [`Majorant::push`] for one Δ channel (m = 1) whose decays and rotations fill `BD` and
+    /// `BR` blocks of lanes: the same operations in the same order, with the block counts known
+    /// at compile time (so the loops unroll and no slice lengths are reconciled at run time).
+    #[inline]
+    fn push_one<const BD: usize, const BR: usize>(&self, st: &mut MajorantState, rc: f64) {
+        let slot = (st.steps % self.lags as u64) as usize;
+        let full = st.steps >= self.lags as u64;
+        let old = if full { st.ring[slot] } else { 0.0 };
+        st.old_max[0] = st.old_max[0].max(old);
+        self.push_decays(&mut st.s_lo[..BD], &mut st.s_hi[..BD], rc, old);
+        let sums = (
+            &mut st.rot_x[..BR],
+            &mut st.rot_y[..BR],
+            &mut st.rot_e[..BR],
+        );
+        self.push_rotations(sums, rc, old);
+        st.ring[slot] = rc;
+        st.steps += 1;
+    }
+
     /// The decay sums of one channel: [lo, hi] ∋ s with s ← μ s + r − μ^K·old, each end
     /// rounded its own way (upper: μ·hi up, + r up, − inf(μ^K)·old rounded down, result up;
     /// lower: the mirror with sup(μ^K)), so s stays enclosed since s, r, old ≥ 0.
     #[inline]
     fn push_decays(&self, s_lo: &mut [Lanes], s_hi: &mut [Lanes], rc: f64, old: f64) {
-        let hot = &self.hot;
-        let consts = hot
-            .decay
+        let (hot, b) = (&self.hot, s_lo.len());
+        let consts = hot.decay[..b]
             .iter()
-            .zip(&hot.decay_lag_lo)
-            .zip(&hot.decay_lag_hi);
+            .zip(&hot.decay_lag_lo[..b])
+            .zip(&hot.decay_lag_hi[..b]);
         for ((lo, hi), ((u, q_lo), q_hi)) in s_lo.iter_mut().zip(s_hi.iter_mut()).zip(consts) {
             // Copies in and out, so that the lanes are independent of any aliasing.
             let (lo0, hi0) = (*lo, *hi);
@@ -565,10 +587,11 @@ impl Majorant {
     /// bound e (module docs: two dot products of at most four terms, the dot-product lemma).
     #[inline]
     fn push_rotations(&self, (xs, ys, es): RotSums<'_>, rc: f64, old: f64) {
-        let k = &self.hot.rot;
+        let (k, b) = (&self.hot.rot, xs.len());
         let blocks = xs.iter_mut().zip(ys.iter_mut()).zip(es.iter_mut());
-        let consts = (k.c.iter().zip(&k.s)).zip(k.c_abs.iter().zip(&k.s_abs));
-        let lags = (k.nu.iter().zip(&k.lag_mag)).zip(k.lag_x.iter().zip(&k.lag_y).zip(&k.lag_e));
+        let consts = (k.c[..b].iter().zip(&k.s[..b])).zip(k.c_abs[..b].iter().zip(&k.s_abs[..b]));
+        let lags = (k.nu[..b].iter().zip(&k.lag_mag[..b]))
+            .zip(k.lag_x[..b].iter().zip(&k.lag_y[..b]).zip(&k.lag_e[..b]));
         for (((xs, ys), es), (((cs, ss), (ca, sa)), ((nu, qmag), ((qx, qy), qe)))) in
             blocks.zip(consts.zip(lags))
         {
