@@ -458,8 +458,9 @@ impl GridPlan {
         // slopes are taken before the grid is rewritten (one pass over the grid for both).
         let (a, unit) = (sp.params.gain, sp.unit);
         let rho: [f64; 2] = std::array::from_fn(|i| sp.params.slope(i, p, unit[i], grid[last][i]));
-        for (j, g) in grid.iter_mut().enumerate() {
-            let t = j as f64 * dt;
+        // A u32 index converts to f64 in one instruction (the same exact integer as usize's).
+        for (j, g) in (0u32..).zip(grid.iter_mut()) {
+            let t = f64::from(j) * dt;
             g[0] = a[0] * (unit[0] + rho[0] * t);
             g[1] = a[1] * (unit[1] + rho[1] * t);
         }
