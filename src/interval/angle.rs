@@ -37,9 +37,11 @@ impl Heading {
                 // inari's TAU: the same interval as PI·2 (doubling is exact; unit test).
                 let two_pi = Interval::TAU;
                 let t = point(theta);
-                // Shift θ by integer multiples of 2π towards the arc and test membership.
+                // Shift θ by integer multiples of 2π towards the arc and test membership; the
+                // nearest shift first (the answer, an `or` over the five, does not depend on
+                // the order, and the nearest one usually decides it).
                 let k = ((arc.mid() - theta) / (2.0 * std::f64::consts::PI)).round();
-                (-2..=2).any(|d| {
+                [0, -1, 1, -2, 2].into_iter().any(|d| {
                     let shifted = t + two_pi * point(k + d as f64);
                     !shifted.intersection(arc).is_empty()
                 })
