@@ -33,6 +33,9 @@ pub trait Arith:
     /// (the paper's bound dynamics can cross; nothing computed from a crossed pair is an
     /// enclosure); for inari the interval [lo, hi], or `ENTIRE` when that is not an interval.
     fn from_ends(lo: f64, hi: f64) -> Self;
+    /// `x` in this arithmetic from its ends `(x.inf(), x.sup())` computed beforehand: the same
+    /// value as [`Arith::of`]`(x)` whenever `ends` are those ends (an interval type keeps `x`).
+    fn of_ends(x: Interval, ends: (f64, f64)) -> Self;
     /// Back to inari (`ENTIRE` when the ends do not form an interval).
     fn to_interval(self) -> Interval;
     /// Lower end.
@@ -84,6 +87,11 @@ impl<const O: bool> Arith for EndsR<O> {
 
     #[inline(always)]
     fn from_ends(lo: f64, hi: f64) -> Self {
+        EndsR::<O> { lo, hi }
+    }
+
+    #[inline(always)]
+    fn of_ends(_x: Interval, (lo, hi): (f64, f64)) -> Self {
         EndsR::<O> { lo, hi }
     }
 
@@ -177,6 +185,11 @@ impl Arith for Interval {
     #[inline]
     fn from_ends(lo: f64, hi: f64) -> Self {
         Interval::try_from((lo, hi)).unwrap_or(Interval::ENTIRE)
+    }
+
+    #[inline]
+    fn of_ends(x: Interval, _ends: (f64, f64)) -> Self {
+        x
     }
 
     #[inline]

@@ -162,35 +162,41 @@ fn lumped<T: Arith>(
 ) -> Option<(T, T)> {
     let iv = bounds.intervals();
     let e = T::of;
+    // The constants from their ends computed once (the same values as `e` of them).
+    let (k, gs, d) = (
+        &iv.ends,
+        |i: usize| T::of_ends(iv.gamma_sym[i], iv.ends.gamma_sym[i]),
+        |i: usize| T::of_ends(iv.d[i], iv.ends.d[i]),
+    );
     let (s, c) = sin_cos(theta);
     let (s, c, v) = (e(s), e(c), e(v));
     if T::NEEDS_FINITE && !(s.is_finite() && c.is_finite()) {
         return None;
     }
-    let theta_dot = T::point(u[1]) + e(iv.gamma_sym[2]) + e(iv.d[2]);
-    let w = v * e(iv.forward_factor);
+    let theta_dot = T::point(u[1]) + gs(2) + d(2);
+    let w = v * T::of_ends(iv.forward_factor, k.forward_factor);
     let abs_v = v.abs();
-    let v_s = abs_v * e(iv.gamma_sym[1]);
-    let norm = abs_v * e(iv.speed_gain);
+    let v_s = abs_v * gs(1);
+    let norm = abs_v * T::of_ends(iv.speed_gain, k.speed_gain);
     // norm ≥ 0, so [−n̄, n̄] is the hull of ±norm.
     let norm_sym = T::from_ends(-norm.hi(), norm.hi());
-    let a_t = T::point(u[0]) + e(iv.gamma_sym[3]);
-    let dv_s = e(iv.gamma_sym[4]);
+    let a_t = T::point(u[0]) + gs(3);
+    let dv_s = gs(4);
     // Both are enclosures of the same quantity, so the intersection is non-empty whenever the
     // inputs are; fall back to the first operand defensively.
     let rot_x = c * v_s - s * w;
     let rot_y = c * w + s * v_s;
     let q_x = rot_x.intersect(norm_sym).unwrap_or(rot_x);
     let q_y = rot_y.intersect(norm_sym).unwrap_or(rot_y);
-    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + e(iv.d[3]) - T::point(v_cmd[0]);
-    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + e(iv.d[4]) - T::point(v_cmd[1]);
+    let delta_x = c * a_t + s * dv_s + theta_dot * q_x + d(3) - T::point(v_cmd[0]);
+    let delta_y = s * a_t - c * dv_s + theta_dot * q_y + d(4) - T::point(v_cmd[1]);
     // Whatever θ, the heading-dependent part is a rotated vector of bounded norm (see the doc).
     let r = rotation_radius(a_t, dv_s, theta_dot, v_s, w, norm);
     let delta_x = delta_x
-        .intersect(r + e(iv.d[3]) - T::point(v_cmd[0]))
+        .intersect(r + d(3) - T::point(v_cmd[0]))
         .unwrap_or(delta_x);
     let delta_y = delta_y
-        .intersect(r + e(iv.d[4]) - T::point(v_cmd[1]))
+        .intersect(r + d(4) - T::point(v_cmd[1]))
         .unwrap_or(delta_y);
     if T::NEEDS_FINITE && !(delta_x.is_finite() && delta_y.is_finite()) {
         return None;

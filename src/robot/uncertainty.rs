@@ -111,6 +111,19 @@ pub struct DerivedIntervals {
     /// Every constant above has magnitude at most 1e3, so the fast path of
     /// [`crate::robot::lumped_uncertainty`] cannot overflow (`proofs/fast-kernel.md`).
     pub fast_ok: bool,
+    /// The ends (inf, sup) of the constants the Δ bound reads on every call, computed once:
+    /// `gamma_sym`, `d`, `forward_factor`, `speed_gain`.
+    pub(crate) ends: ConstantEnds,
+}
+
+/// The ends `(inf, sup)` of some [`DerivedIntervals`] (the same values `inf()`, `sup()` give
+/// on every call).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ConstantEnds {
+    pub gamma_sym: [(f64, f64); 6],
+    pub d: [(f64, f64); 6],
+    pub forward_factor: (f64, f64),
+    pub speed_gain: (f64, f64),
 }
 
 impl UncertaintyBounds {
@@ -299,6 +312,7 @@ impl DerivedIntervals {
         // β = atan(γ₂ / (1 − γ₁)); 1 − γ₁ > 0 by validation. atan is increasing, so the upper
         // end of the enclosure of atan over the quotient enclosure bounds β from above.
         let beta = (g[1] / one_minus).atan().sup();
+        let ends = |x: Interval| (x.inf(), x.sup());
         let small = |x: &Interval| x.mag() <= 1e3;
         let fast_ok = g.iter().chain(&gamma_sym).chain(&d).all(small)
             && [forward_factor, speed_gain].iter().all(small);
@@ -316,6 +330,12 @@ impl DerivedIntervals {
             speed_gain,
             slip_angle: interval_or_entire(-beta, beta),
             fast_ok,
+            ends: ConstantEnds {
+                gamma_sym: gamma_sym.map(ends),
+                d: d.map(ends),
+                forward_factor: ends(forward_factor),
+                speed_gain: ends(speed_gain),
+            },
         }
     }
 }
@@ -767,5 +787,32 @@ fn violation(
         value,
         allowed_lower: allowed.inf(),
         allowed_upper: allowed.sup(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::UncertaintyBounds;
+    use crate::exact::Rational;
+    use crate::interval::Interval;
+
+    /// The cached ends of the Δ bound's constants are the constants' own `inf`, `sup`, bit for
+    /// bit, for both simulations and a scaled copy.
+    #[test]
+    fn cached_constant_ends_are_the_intervals_ends() {
+        let bits = |x: Interval, (lo, hi): (f64, f64)| {
+            x.inf().to_bits() == lo.to_bits() && x.sup().to_bits() == hi.to_bits()
+        };
+        let quarter = Rational::from((1, 4));
+        let s1 = UncertaintyBounds::simulation_1();
+        let scaled = s1.scaled(&quarter).expect("scaled bounds");
+        for b in [s1, UncertaintyBounds::simulation_2(), scaled] {
+            let iv = b.intervals();
+            let k = &iv.ends;
+            assert!((0..6).all(|i| bits(iv.gamma_sym[i], k.gamma_sym[i])));
+            assert!((0..6).all(|i| bits(iv.d[i], k.d[i])));
+            assert!(bits(iv.forward_factor, k.forward_factor));
+            assert!(bits(iv.speed_gain, k.speed_gain));
+        }
     }
 }
