@@ -439,15 +439,16 @@ impl<const R: usize, const C: usize> FixedMat<R, C> {
     /// [`accumulate`], an empty row the point 0).
     #[inline(always)]
     pub fn mul_vec(&self, x: &[Ends; C]) -> [Ends; R] {
-        std::array::from_fn(|i| {
-            let row = &self.entries[i][..self.len[i].min(C)];
-            match row.split_first() {
-                None => Ends::point(0.0),
-                Some((&(j, c), rest)) => rest
+        let mut out = [Ends::point(0.0); R];
+        for ((o, entries), len) in out.iter_mut().zip(&self.entries).zip(self.len) {
+            let row = &entries[..len.min(C)];
+            if let Some((&(j, c), rest)) = row.split_first() {
+                *o = rest
                     .iter()
-                    .fold(term(c, x[j]), |acc, &(j, c)| accumulate(acc, c, x[j])),
+                    .fold(term(c, x[j]), |acc, &(j, c)| accumulate(acc, c, x[j]));
             }
-        })
+        }
+        out
     }
 }
 
