@@ -10,7 +10,7 @@
 //! tests/tube_verify_hostile.rs).
 
 mod tube_common;
-use gtrack::certificate::{input_hash, seal, tube_certificate, verify, Conclusion};
+use gtrack::certificate::{tube_certificate, verify, Conclusion};
 use gtrack::exact::Rational;
 use gtrack::reference::{design, DesignOptions};
 use gtrack::sim::ScenarioFile;
@@ -18,7 +18,9 @@ use gtrack::tube::{certify_start, tube_base, Start, TubeError, TubeSettings, Tub
 use serde_json::{json, Value};
 use std::path::Path;
 use std::sync::OnceLock;
-use tube_common::{assert_rejected_by, reference, sim_file};
+use tube_common::{
+    assert_malformed, assert_rejected_by, conclusion, reference, resealed, sim_file,
+};
 
 /// The certificate of `file`'s text started as `start` at `scale`, with the file's own heading
 /// switch (what `gtrack tube --scenario FILE` writes).
@@ -53,31 +55,6 @@ fn with_text(toml: &str) -> Value {
     resealed(certified(), |d| {
         d["inputs"]["scenario"]["toml"] = json!(toml)
     })
-}
-
-/// `doc` with `edit` applied and both hashes recomputed.
-fn resealed(doc: &Value, edit: impl FnOnce(&mut Value)) -> Value {
-    let mut d = doc.clone();
-    edit(&mut d);
-    d["input_sha256"] = Value::String(input_hash(&d["inputs"]));
-    seal(&mut d);
-    d
-}
-
-/// `doc` is refused as malformed (an error, not a report), with `why` in the message.
-fn assert_malformed(doc: &Value, why: &str) {
-    match verify(doc) {
-        Err(e) => assert!(e.to_string().contains(why), "{e}"),
-        Ok(rep) => panic!(
-            "expected a malformed document ({why}), got {:?} with failed {:?}",
-            rep.conclusion(),
-            rep.failed()
-        ),
-    }
-}
-
-fn conclusion(doc: &Value) -> Conclusion {
-    verify(doc).unwrap().conclusion()
 }
 
 /// A scenario file of `toml` (named as the shipped one).

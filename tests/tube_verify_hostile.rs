@@ -9,14 +9,16 @@
 
 mod tube_common;
 use gtrack::certificate::{
-    input_hash, parse_document, seal, tube_certificate, verify, Conclusion, ScenarioText,
+    parse_document, seal, tube_certificate, verify, Conclusion, ScenarioText,
 };
 use gtrack::exact::Rational;
 use gtrack::sim::Scenario;
 use gtrack::tube::{certify_start, ScaleSearch, Start, TubeSettings, TubeVerdict};
 use serde_json::{json, Value};
 use std::sync::OnceLock;
-use tube_common::{assert_rejected_by, reference, sim_file};
+use tube_common::{
+    assert_malformed, assert_rejected_by, conclusion, reference, resealed, sim_file,
+};
 
 /// The certificate of simulation 1 at `scale` with `start` and `settings`; `max` as the
 /// `--max-scale` writer passes it (the certified scale; no refused scale).
@@ -77,31 +79,6 @@ fn inconclusive() -> &'static Value {
             None,
         )
     })
-}
-
-/// `doc` with `edit` applied and both hashes recomputed.
-fn resealed(doc: &Value, edit: impl FnOnce(&mut Value)) -> Value {
-    let mut d = doc.clone();
-    edit(&mut d);
-    d["input_sha256"] = Value::String(input_hash(&d["inputs"]));
-    seal(&mut d);
-    d
-}
-
-/// `doc` is refused as malformed (an error, not a report), with `why` in the message.
-fn assert_malformed(doc: &Value, why: &str) {
-    match verify(doc) {
-        Err(e) => assert!(e.to_string().contains(why), "{e}"),
-        Ok(rep) => panic!(
-            "expected a malformed document ({why}), got {:?} with failed {:?}",
-            rep.conclusion(),
-            rep.failed()
-        ),
-    }
-}
-
-fn conclusion(doc: &Value) -> Conclusion {
-    verify(doc).unwrap().conclusion()
 }
 
 #[test]

@@ -435,8 +435,8 @@ impl SparseMat {
 impl<const R: usize, const C: usize> FixedMat<R, C> {
     /// `self·x`: contains A·x for every A in the compiled matrix and x ∈ [x] (outward
     /// rounding; finite input ends, as for [`SparseMat::mul_vec_into`], whose operations it
-    /// performs one for one: the first stored entry of a row by [`term`], the rest by
-    /// [`accumulate`], an empty row the point 0).
+    /// performs one for one: the first stored entry of a row by the private `term`, the rest
+    /// by `accumulate`, an empty row the point 0).
     #[inline(always)]
     pub fn mul_vec(&self, x: &[Ends; C]) -> [Ends; R] {
         let mut out = [Ends::point(0.0); R];
