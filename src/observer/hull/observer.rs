@@ -427,19 +427,7 @@ impl HullObserver {
             *e = Ends::point(*yo) - Ends::point(*eta) - *cx;
         }
         ws.resid.mul_vec_into(&ws.w, &mut ws.rho);
-        for (i, (r, nx)) in ws.rho.iter().zip(&ws.next).enumerate() {
-            let r = *r - Ends::point(*nx);
-            let budget = d.radii.residual[i];
-            if !(r.lo >= -budget && r.hi <= budget) {
-                return Err(HullStepError::ResidualBudget {
-                    component: i,
-                    lo: r.lo,
-                    hi: r.hi,
-                    budget,
-                });
-            }
-        }
-        Ok(())
+        residual_within(&ws.rho, &ws.next, &d.radii.residual)
     }
 
     /// The box over [t_k, t_k + h] into `ws.s` (`proofs/error-hull.md` §7): for s ∈ [0, h],
@@ -534,6 +522,33 @@ impl IntervalObserver for HullObserver {
             *u = up(*s, *h);
         }
     }
+}
+
+/// The residual check of one step: for every component i, the enclosure `rho[i]` of the exact
+/// update less the stored binary64 `next[i]` lies in [−budget[i], budget[i]] (r_ρ,
+/// `proofs/error-hull.md`); the first component that does not is the error. One subtraction
+/// (outward) and two comparisons per component, shared by the general and the fixed-shape step.
+#[inline(always)]
+pub(super) fn residual_within(
+    rho: &[Ends],
+    next: &[f64],
+    budget: &[f64],
+) -> Result<(), HullStepError> {
+    for (i, (r, nx)) in rho.iter().zip(next).enumerate() {
+        let r = *r - Ends::point(*nx);
+        // Indexed, not zipped: a budget shorter than the state is a broken design and panics
+        // rather than leaving a component unchecked.
+        let budget = budget[i];
+        if !(r.lo >= -budget && r.hi <= budget) {
+            return Err(HullStepError::ResidualBudget {
+                component: i,
+                lo: r.lo,
+                hi: r.hi,
+                budget,
+            });
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

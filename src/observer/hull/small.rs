@@ -8,7 +8,7 @@
 //! bookkeeping of a runtime shape and the workspace vectors are gone.
 
 use super::design::HullDesign;
-use super::observer::HullStepError;
+use super::observer::{residual_within, HullStepError};
 use crate::interval::{Ends, FixedMat, Interval, SparseMat};
 
 /// The constants of one step for n = 2, m = 1, p = 1.
@@ -96,19 +96,7 @@ impl SmallKernel {
         let [cx] = self.c.mul_vec(&wx);
         let wi = Ends::point(y) - Ends::point(self.eta) - cx;
         let rho = self.resid.mul_vec(&[wx[0], wx[1], wu, wi]);
-        for (i, (r, nx)) in rho.iter().zip(next).enumerate() {
-            let r = *r - Ends::point(nx);
-            let budget = self.budget[i];
-            if !(r.lo >= -budget && r.hi <= budget) {
-                return Err(HullStepError::ResidualBudget {
-                    component: i,
-                    lo: r.lo,
-                    hi: r.hi,
-                    budget,
-                });
-            }
-        }
-        Ok(())
+        residual_within(&rho, &next, &self.budget)
     }
 
     /// The box over the period from S_k = σ̂_k ± H_k and v + [Δ] (the operations and errors of
