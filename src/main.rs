@@ -154,10 +154,11 @@ enum Command {
     },
     /// Certify a tracking-error tube of the certified GFBTC closed loop (proofs/tube.md).
     ///
-    /// Proves, for every admissible realization of simulation N with its slip, disturbance and
-    /// noise bounds multiplied by S (with --start paper the initial state and box are section
-    /// VII's, not scaled; with --start on-reference the robot starts on the reference and the
-    /// box is S × the paper's about σ_d(0)), that the tracking error
+    /// Proves, for every admissible realization of simulation N (or of the --scenario file)
+    /// with its slip, disturbance and noise bounds multiplied by S (with --start paper the
+    /// initial state and box are the scenario's, section VII's for --sim, not scaled; with
+    /// --start on-reference the robot starts on the reference and the box is S × the
+    /// scenario's about σ_d(0)), that the tracking error
     /// e = σ − σ_d stays within ρ(t) per axis on the simulation's grid: an induction over
     /// periods with a causal one-period bound map F, checked as F(T_k) ⊆ T_{k+1} in
     /// outward-rounded intervals. Prints the verdict, ρ∞ (the largest ρ over t ≥ 2 s, per axis,
@@ -165,12 +166,14 @@ enum Command {
     /// largest Δ contributions (rotation/speed-ratio error, slip, disturbance, m/s²); when the
     /// argument fails, which inequality fails, at which time and by how much.
     /// --max-scale bisects S in [0, --scale] (each step a full certification) and reports the
-    /// largest certified S* with ρ∞ at S*. Exit 0 only when certified. Today the argument
-    /// certifies only a start on the reference (the paper's start fails within the first
-    /// periods: its heading error is too large); with the loop's default heading switch,
-    /// S* = 75/4096 ≈ 0.018 for simulation 1 here:
+    /// largest certified S* with ρ∞ at S*. Exit 0 only when certified. TUBE.json pins the
+    /// scenario file's text; `gtrack verify TUBE.json` re-checks every claim without a solver.
+    /// Today the argument certifies only a start on the reference (the paper's start fails
+    /// within the first periods: its heading error is too large); with the loop's default
+    /// heading switch (0.5 rad), S* = 19/1024 ≈ 0.0186 for simulation 1 (77/4096 refused):
     ///
     ///   gtrack tube --sim 1 --start on-reference --max-scale --out TUBE.json
+    ///   gtrack tube --scenario my-robot.toml --start on-reference --scale 1/100
     Tube(TubeArgs),
     /// The main job: reproduce the paper's simulations soundly and write a report.
     ///
