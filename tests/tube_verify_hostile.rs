@@ -629,3 +629,16 @@ fn a_pinned_scenario_without_a_known_speed_is_refused() {
     });
     assert_malformed(&bad, "the speed must be known");
 }
+
+/// A TUBE.json of the format before the scenario was pinned (`inputs.simulation`, no
+/// `inputs.scenario`) is malformed with a message that says how to get a current one; it is
+/// never re-checked against the build's built-in simulation.
+#[test]
+fn a_certificate_from_before_the_pinned_scenario_is_refused_with_advice() {
+    let old = resealed(certified(), |d| {
+        let inputs = d["inputs"].as_object_mut().unwrap();
+        inputs.remove("scenario");
+        inputs.insert("simulation".into(), json!(1));
+    });
+    assert_malformed(&old, "re-create it with `gtrack tube`");
+}

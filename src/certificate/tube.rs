@@ -441,6 +441,12 @@ fn check_refused(
 
 /// Re-checks a tube certificate (see the module docs).
 pub(crate) fn verify_tube(doc: &Value) -> Result<VerifyReport, CertificateError> {
+    if doc["inputs"].get("simulation").is_some() && doc["inputs"].get("scenario").is_none() {
+        return Err(malformed(
+            "inputs.simulation: this TUBE.json was written before tube certificates pinned \
+             their scenario file's text; re-create it with `gtrack tube`",
+        ));
+    }
     let d: TubeDocument = serde_json::from_value(doc.clone()).map_err(malformed)?;
     let mut rep = VerifyReport {
         checks: Vec::new(),
