@@ -809,4 +809,51 @@ mod tests {
         t.psi = f64::NAN;
         assert_eq!(slack(&state(1.0), &t), Err(f64::INFINITY));
     }
+
+    /// The search's claim names the *smallest* uncertified scale tried with the failure
+    /// stored for it (the bisection stores the failure of its last, smallest, refused scale),
+    /// none when every scale tried certified, and 0 when even S = 0 did not.
+    #[test]
+    fn the_search_refuses_the_smallest_uncertified_scale_tried() {
+        let q = |n: u32, d: u32| Rational::from((n, d));
+        let failure = TubeFailure {
+            inequality: Inequality::SpeedSaturation,
+            t: 4.961,
+            axis: None,
+            excess: 0.013,
+        };
+        let outcome = TubeOutcome {
+            scale: q(1, 2),
+            verdict: TubeVerdict::Inconclusive { failure },
+            tube: Vec::new(),
+            delta_max: DeltaParts::default(),
+            periods: Vec::new(),
+            settings: TubeSettings::default(),
+        };
+        let m = |tried: Vec<(Rational, bool)>, certified: Option<Rational>| MaxScale {
+            certified_scale: certified,
+            outcome: outcome.clone(),
+            first_failure: tried.iter().any(|(_, ok)| !ok).then_some(failure),
+            tried,
+        };
+        let bisected = m(
+            vec![
+                (q(1, 1), false),
+                (q(0, 1), true),
+                (q(1, 2), false),
+                (q(1, 4), true),
+                (q(3, 8), false),
+                (q(5, 16), true),
+            ],
+            Some(q(5, 16)),
+        );
+        let search = bisected.search();
+        assert_eq!(search.certified_scale, Some(q(5, 16)));
+        assert_eq!(search.refused, Some((q(3, 8), failure)));
+        let all = m(vec![(q(1, 1), true)], Some(q(1, 1))).search();
+        assert_eq!(all.refused, None);
+        let none = m(vec![(q(1, 1), false), (q(0, 1), false)], None).search();
+        assert_eq!(none.certified_scale, None);
+        assert_eq!(none.refused, Some((q(0, 1), failure)));
+    }
 }
